@@ -1,0 +1,1 @@
+//! Parameter estimation (placeholder being written).

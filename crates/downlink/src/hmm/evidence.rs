@@ -1,0 +1,126 @@
+use super::{Hmm, HmmError};
+use crate::Matrix;
+
+/// Per-image evidence `e_t(x) = P(Y_t | X_t = x)`, a `T x d` table of likelihoods, together with
+/// the labels already known for some images.
+///
+/// Discrete classifications become rows of the emission matrix ([`Evidence::from_symbols`]);
+/// soft evidence is given directly ([`Evidence::from_likelihoods`]). A known label `x*` at
+/// image `t` (from an earlier downlink) multiplies `e_t` by the indicator `[x = x*]`, so it is
+/// conditioned on like any other evidence and splits the chain for free.
+///
+/// Likelihoods need not be normalised; only ratios within a row matter for the posterior (the
+/// log-likelihood is that of the given numbers).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Evidence {
+    lik: Matrix,
+    known: Vec<Option<usize>>,
+}
+
+impl Evidence {
+    /// Evidence from discrete observations (symbol indices of `hmm`): `e_t = B(., y_t)`.
+    pub fn from_symbols(hmm: &Hmm, obs: &[usize]) -> Result<Self, HmmError> {
+        let b = hmm.emission().ok_or(HmmError::NoEmission)?;
+        if obs.is_empty() {
+            return Err(HmmError::EmptySequence);
+        }
+        let d = hmm.n_states();
+        let mut lik = Matrix::zeros(obs.len(), d);
+        for (t, &y) in obs.iter().enumerate() {
+            if y >= b.cols() {
+                return Err(HmmError::UnknownSymbol { t, symbol: y, symbols: b.cols() });
+            }
+            for x in 0..d {
+                lik.set(t, x, b.get(x, y));
+            }
+        }
+        Ok(Self { lik, known: vec![None; obs.len()] })
+    }
+
+    /// Soft evidence: row `t` of `lik` is `e_t`, one column per state of `hmm`.
+    pub fn from_likelihoods(hmm: &Hmm, lik: Matrix) -> Result<Self, HmmError> {
+        if lik.rows() == 0 {
+            return Err(HmmError::EmptySequence);
+        }
+        if lik.cols() != hmm.n_states() {
+            return Err(HmmError::Shape {
+                what: "likelihoods",
+                expected: format!("{} columns (one per state)", hmm.n_states()),
+                got: format!("{} columns", lik.cols()),
+            });
+        }
+        for t in 0..lik.rows() {
+            let row = lik.row(t);
+            if row.iter().any(|v| !v.is_finite() || *v < 0.0) || row.iter().all(|v| *v == 0.0) {
+                return Err(HmmError::BadLikelihood { t });
+            }
+        }
+        let known = vec![None; lik.rows()];
+        Ok(Self { lik, known })
+    }
+
+    /// Marks the true label of image `t` as known to be `state`.
+    pub fn set_known(&mut self, t: usize, state: usize) -> Result<(), HmmError> {
+        let d = self.lik.cols();
+        if t >= self.len() {
+            return Err(HmmError::Shape {
+                what: "known label",
+                expected: format!("an image index < {}", self.len()),
+                got: t.to_string(),
+            });
+        }
+        if state >= d {
+            return Err(HmmError::UnknownState { t, state, states: d });
+        }
+        self.known[t] = Some(state);
+        Ok(())
+    }
+
+    /// Builder form of [`Evidence::set_known`].
+    pub fn with_known(mut self, t: usize, state: usize) -> Result<Self, HmmError> {
+        self.set_known(t, state)?;
+        Ok(self)
+    }
+
+    /// Number of images `T`.
+    pub fn len(&self) -> usize {
+        self.lik.rows()
+    }
+
+    /// True when there are no images (never, for a constructed value).
+    pub fn is_empty(&self) -> bool {
+        self.lik.rows() == 0
+    }
+
+    /// Number of states `d`.
+    pub fn n_states(&self) -> usize {
+        self.lik.cols()
+    }
+
+    /// The raw likelihood table (without the known-label indicators).
+    pub fn likelihoods(&self) -> &Matrix {
+        &self.lik
+    }
+
+    /// Known labels, one entry per image.
+    pub fn known(&self) -> &[Option<usize>] {
+        &self.known
+    }
+
+    /// The effective likelihood `e_t(x)`, including a known label's indicator.
+    #[inline]
+    pub fn at(&self, t: usize, x: usize) -> f64 {
+        match self.known[t] {
+            Some(k) if k != x => 0.0,
+            _ => self.lik.get(t, x),
+        }
+    }
+
+    /// Fills `out` with the effective likelihood row `e_t`.
+    #[inline]
+    pub fn row_into(&self, t: usize, out: &mut [f64]) {
+        for (x, o) in out.iter_mut().enumerate() {
+            *o = self.at(t, x);
+        }
+    }
+}

@@ -1,0 +1,170 @@
+use super::{Evidence, Hmm, HmmError};
+use crate::Matrix;
+
+/// Output of the scaled forward-backward recursions.
+///
+/// * `alpha.row(t)` is the filtered distribution `P(X_t | Y_0..Y_t)` (Rabiner's scaled
+///   `alpha-hat`), with scale factors `c_t = P(Y_t | Y_0..Y_{t-1})`;
+/// * `beta.row(t)` is proportional to `P(Y_{t+1}..Y_{T-1} | X_t)`, normalised to sum to 1
+///   (any positive per-step scale gives the same posterior);
+/// * `log_likelihood = ln P(Y_0..Y_{T-1}) = sum_t ln c_t` (natural log, as hmmlearn reports).
+#[derive(Debug, Clone)]
+pub struct ForwardBackward {
+    /// Filtered distributions, `T x d`.
+    pub alpha: Matrix,
+    /// Normalised backward messages, `T x d`.
+    pub beta: Matrix,
+    /// Forward scale factors `c_t`.
+    pub scale: Vec<f64>,
+    /// `ln P(Y)` in nats.
+    pub log_likelihood: f64,
+}
+
+/// Posterior marginals `gamma_t(x) = P(X_t = x | C)` and the log-likelihood.
+#[derive(Debug, Clone)]
+pub struct Posterior {
+    /// `T x d` posterior marginals; each row sums to 1.
+    pub marginals: Matrix,
+    /// `ln P(Y)` in nats.
+    pub log_likelihood: f64,
+}
+
+impl ForwardBackward {
+    /// Posterior marginals `gamma_t ∝ alpha_t * beta_t`.
+    pub fn marginals(&self) -> Matrix {
+        let (t_len, d) = (self.alpha.rows(), self.alpha.cols());
+        let mut g = Matrix::zeros(t_len, d);
+        for t in 0..t_len {
+            let (a, b) = (self.alpha.row(t), self.beta.row(t));
+            let row = g.row_mut(t);
+            let mut z = 0.0;
+            for x in 0..d {
+                row[x] = a[x] * b[x];
+                z += row[x];
+            }
+            for v in row.iter_mut() {
+                *v /= z;
+            }
+        }
+        g
+    }
+}
+
+/// Scaled forward-backward (Rabiner 1989, section V.A):
+///
+/// ```text
+/// alpha_0(x) ∝ pi(x) e_0(x),      alpha_t(v) ∝ e_t(v) sum_u alpha_{t-1}(u) A(u,v)
+/// beta_{T-1}(x) = 1,              beta_t(u) ∝ sum_v A(u,v) e_{t+1}(v) beta_{t+1}(v)
+/// ```
+///
+/// Each message is renormalised at every step, so nothing underflows: `T = 1,000,000` is
+/// routine.
+///
+/// # Errors
+/// [`HmmError::ImpossibleEvidence`] when `P(Y_0..Y_t) = 0` for some `t` (for example a known
+/// label that contradicts zero-probability evidence), [`HmmError::Shape`] when the evidence has
+/// a different number of states from the model.
+///
+/// # Complexity
+/// `O(T d^2)` time, `O(T d)` memory.
+pub fn forward_backward(hmm: &Hmm, ev: &Evidence) -> Result<ForwardBackward, HmmError> {
+    let d = hmm.n_states();
+    let t_len = ev.len();
+    if t_len == 0 {
+        return Err(HmmError::EmptySequence);
+    }
+    if ev.n_states() != d {
+        return Err(HmmError::Shape {
+            what: "evidence",
+            expected: format!("{d} states"),
+            got: format!("{} states", ev.n_states()),
+        });
+    }
+    let a = hmm.transition();
+    let mut alpha = Matrix::zeros(t_len, d);
+    let mut scale = vec![0.0; t_len];
+    let mut e = vec![0.0; d];
+    let mut log_likelihood = 0.0;
+    for t in 0..t_len {
+        ev.row_into(t, &mut e);
+        let mut z = 0.0;
+        if t == 0 {
+            let row = alpha.row_mut(0);
+            for x in 0..d {
+                row[x] = hmm.initial()[x] * e[x];
+                z += row[x];
+            }
+        } else {
+            let (prev, cur) = split_rows(&mut alpha, t);
+            for v in 0..d {
+                let mut s = 0.0;
+                for u in 0..d {
+                    s += prev[u] * a.get(u, v);
+                }
+                cur[v] = s * e[v];
+                z += cur[v];
+            }
+        }
+        if !(z > 0.0) || !z.is_finite() {
+            return Err(HmmError::ImpossibleEvidence { t });
+        }
+        for v in alpha.row_mut(t) {
+            *v /= z;
+        }
+        scale[t] = z;
+        log_likelihood += z.ln();
+    }
+    let mut beta = Matrix::zeros(t_len, d);
+    beta.row_mut(t_len - 1).fill(1.0 / d as f64);
+    let mut w = vec![0.0; d];
+    for t in (0..t_len - 1).rev() {
+        ev.row_into(t + 1, &mut e);
+        {
+            let next = beta.row(t + 1);
+            for v in 0..d {
+                w[v] = e[v] * next[v];
+            }
+        }
+        let cur = beta.row_mut(t);
+        let mut z = 0.0;
+        for u in 0..d {
+            let mut s = 0.0;
+            for v in 0..d {
+                s += a.get(u, v) * w[v];
+            }
+            cur[u] = s;
+            z += s;
+        }
+        if !(z > 0.0) || !z.is_finite() {
+            return Err(HmmError::ImpossibleEvidence { t: t + 1 });
+        }
+        for v in cur.iter_mut() {
+            *v /= z;
+        }
+    }
+    Ok(ForwardBackward { alpha, beta, scale, log_likelihood })
+}
+
+/// Posterior marginals `P(X_t | C)` and `ln P(C)`; see [`forward_backward`].
+///
+/// ```
+/// use downlink::hmm::{posterior, Evidence, Hmm};
+/// use approx::assert_abs_diff_eq;
+/// // One image, uniform prior, classifier right 90%: P(X = y) = 0.9 by Bayes' rule.
+/// let hmm = Hmm::symmetric(2, 0.9, 0.9).unwrap();
+/// let post = posterior(&hmm, &Evidence::from_symbols(&hmm, &[1]).unwrap()).unwrap();
+/// assert_abs_diff_eq!(post.marginals.get(0, 1), 0.9, epsilon = 1e-12);
+/// // P(Y = 1) = 0.5 * 0.9 + 0.5 * 0.1 = 0.5.
+/// assert_abs_diff_eq!(post.log_likelihood, 0.5f64.ln(), epsilon = 1e-12);
+/// ```
+pub fn posterior(hmm: &Hmm, ev: &Evidence) -> Result<Posterior, HmmError> {
+    let fb = forward_backward(hmm, ev)?;
+    Ok(Posterior { marginals: fb.marginals(), log_likelihood: fb.log_likelihood })
+}
+
+/// Rows `t-1` (shared) and `t` (mutable) of a matrix.
+fn split_rows(m: &mut Matrix, t: usize) -> (&[f64], &mut [f64]) {
+    let d = m.cols();
+    let (head, tail) = m.as_mut_slice().split_at_mut(t * d);
+    (&head[(t - 1) * d..], &mut tail[..d])
+}

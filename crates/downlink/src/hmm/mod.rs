@@ -1,0 +1,37 @@
+//! Hidden Markov models over an ordered traverse.
+//!
+//! Notation (seed paper, Rabiner 1989): hidden labels `X_0..X_{T-1}` over `d` states, initial
+//! distribution `pi(x) = P(X_0 = x)`, transition matrix `A(u, v) = P(X_t = v | X_{t-1} = u)`
+//! (rows = from), and per-image evidence `e_t(x) = P(Y_t | X_t = x)`: a row of the emission matrix
+//! `B(x, y) = P(Y = y | X = x)` for a discrete classification, or a soft likelihood vector.
+//!
+//! * [`Hmm`]: the model, validated once at construction.
+//! * [`Evidence`]: per-image likelihoods, from symbols, soft likelihoods, and known labels.
+//! * [`forward_backward`] / [`posterior`]: scaled forward-backward (log-likelihood, marginals).
+//! * [`posterior_chain`]: the posterior `P(X | C)` as an inhomogeneous Markov chain, the input of
+//!   [`crate::select`].
+//! * [`viterbi`]: the most probable label sequence.
+//! * [`estimate`]: supervised counts, Baum-Welch, AIC/BIC.
+//!
+//! # References
+//! * L. R. Rabiner, "A tutorial on hidden Markov models and selected applications in speech
+//!   recognition", Proc. IEEE 77(2), 1989.
+//! * D. R. Thompson, T. Smith, D. Wettergreen, ICRA 2008 (the seed paper).
+
+mod chain;
+mod error;
+pub mod estimate;
+mod evidence;
+mod forward_backward;
+mod model;
+mod viterbi;
+
+pub use chain::{posterior_chain, PosteriorChain};
+pub use error::HmmError;
+pub use evidence::Evidence;
+pub use forward_backward::{forward_backward, posterior, ForwardBackward, Posterior};
+pub use model::Hmm;
+pub use viterbi::{viterbi, ViterbiPath};
+
+/// Tolerance on the row sums of stochastic matrices and on the sum of the initial distribution.
+pub const STOCHASTIC_TOLERANCE: f64 = 1e-6;
