@@ -26,7 +26,7 @@
 //! let evidence = Evidence::from_symbols(&hmm, &obs).unwrap();
 //! let chain = downlink::hmm::posterior_chain(&hmm, &evidence).unwrap();
 //! let costs = SegmentCosts::compute(&chain);
-//! let plan = select::optimal(&costs, Budget::Count(2), &Constraints::none(8)).unwrap();
+//! let plan = select::optimal(&costs, &Budget::Count(2), &Constraints::default()).unwrap();
 //! // The two returned images straddle the likely boundary between images 3 and 4.
 //! assert_eq!(plan.selected, vec![3, 4]);
 //! // Returning them can only lower the expected entropy left over.

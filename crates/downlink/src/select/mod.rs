@@ -1,1 +1,151 @@
-//! Selection.
+//! Choosing which images to return.
+//!
+//! Returning a subset `S` reveals the true labels `X_S`. The objective (seed paper, eq. 3;
+//! design note `selection.md`) is the expected residual entropy, in bits,
+//!
+//! ```text
+//! ER(S) = E_{x_S ~ P(X_S | C)} [ sum_{t not in S} H(X_t | X_S = x_S, C) ].
+//! ```
+//!
+//! On a chain it decomposes over consecutive returned images (`s_0 = -1`, `s_{m+1} = T` are
+//! virtual ends):
+//!
+//! ```text
+//! ER(S) = sum_{i=0..m} c(s_i, s_{i+1}),   c(a, b) = sum_{a<t<b} H(X_t | X_a, X_b, C),
+//! ```
+//!
+//! so the best fixed subset is a shortest path in a DAG (Krause and Guestrin 2005).
+//!
+//! * [`SegmentCosts`]: every `c(a, b)` in `O(T^2 d^3)` by the Markov identity
+//!   `H(X_t | X_a, X_b, C) = H(X_t | X_a, C) + H(X_b | X_t, C) - H(X_b | X_a, C)`.
+//! * [`optimal`]: the exact optimum for a count budget (`O(k T log T)` after the costs, by
+//!   divide and conquer over the Monge cost matrix) or a cost budget (`O(B T^2)`);
+//!   [`optimal_reference`] is the plain `O(k T^2)` DP kept as an oracle.
+//! * [`expected_residual_entropy`]: ER of any given subset in `O(T d^3)`, the common scale on
+//!   which every method is scored.
+//! * Baselines: [`periodic`], [`random`], [`uncertainty`], [`greedy`].
+//!
+//! # References
+//! * D. R. Thompson, T. Smith, D. Wettergreen, "Information-optimal selective data return for
+//!   autonomous rover traverse science and survey", ICRA 2008.
+//! * A. Krause, C. Guestrin, "Optimal nonmyopic value of information in graphical models:
+//!   efficient algorithms and theoretical limits", IJCAI 2005.
+//! * Z. Galil, K. Park, "Dynamic programming with convexity, concavity and sparsity",
+//!   Theoretical Computer Science 92, 1992 (monotone argmins of Monge matrices).
+
+mod baselines;
+mod problem;
+mod dp;
+mod error;
+mod evaluate;
+mod segment_costs;
+
+pub use baselines::{greedy, periodic, random, uncertainty};
+pub use dp::{optimal, optimal_reference};
+pub use error::SelectError;
+pub use evaluate::{expected_residual_entropy, segment_cost};
+pub use segment_costs::SegmentCosts;
+
+use serde::{Deserialize, Serialize};
+
+/// How much may be returned.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Budget {
+    /// At most `k` images (the optimum always uses exactly `k`: more images never raise ER).
+    Count(usize),
+    /// Images have integer sizes `costs[t] >= 1` (bytes, kilobytes, ...); the total size of
+    /// the returned images may not exceed `budget`.
+    Cost {
+        /// Size of each image, one per image.
+        costs: Vec<u64>,
+        /// The total allowed.
+        budget: u64,
+    },
+}
+
+/// Images that must or must not be returned. Images whose label is already known (see
+/// [`crate::hmm::Evidence::set_known`]) are never candidates: returning them would tell
+/// nothing new.
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Constraints {
+    /// Images that must be in the returned set (they count against the budget).
+    pub must: Vec<usize>,
+    /// Images that must not be returned.
+    pub must_not: Vec<usize>,
+}
+
+impl Constraints {
+    /// No constraints for a traverse of `len` images.
+    pub fn none(_len: usize) -> Self {
+        Self::default()
+    }
+}
+
+/// A chosen subset and its score.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Selection {
+    /// Returned images, 0-based, ascending.
+    pub selected: Vec<usize>,
+    /// `ER(selected)` in bits.
+    pub expected_residual_entropy_bits: f64,
+}
+
+/// The selection methods, for callers that pick one by name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// The exact optimum ([`optimal`]).
+    Optimal,
+    /// Evenly spaced images ([`periodic`]).
+    Periodic,
+    /// A seeded uniformly random subset ([`random`]).
+    Random,
+    /// The images with the largest marginal entropy `H(X_t | C)` ([`uncertainty`]).
+    Uncertainty,
+    /// Greedy: repeatedly add the image with the largest drop in ER ([`greedy`]).
+    Greedy,
+}
+
+impl Method {
+    /// All methods, in the order above.
+    pub const ALL: [Method; 5] =
+        [Method::Optimal, Method::Periodic, Method::Random, Method::Uncertainty, Method::Greedy];
+
+    /// Lower-case name, as used on the command line and in JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Optimal => "optimal",
+            Method::Periodic => "periodic",
+            Method::Random => "random",
+            Method::Uncertainty => "uncertainty",
+            Method::Greedy => "greedy",
+        }
+    }
+
+    /// Parses a lower-case name.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|m| m.name() == name)
+    }
+}
+
+/// Runs `method` on `chain`. Builds the [`SegmentCosts`] only for the methods that need them
+/// (`optimal`, `greedy`); `seed` is used by `random` only.
+pub fn run(
+    method: Method,
+    chain: &crate::hmm::PosteriorChain,
+    budget: &Budget,
+    constraints: &Constraints,
+    seed: u64,
+) -> Result<Selection, SelectError> {
+    match method {
+        Method::Optimal => optimal(&SegmentCosts::compute(chain), budget, constraints),
+        Method::Greedy => greedy(&SegmentCosts::compute(chain), budget, constraints),
+        Method::Periodic => periodic(chain, budget, constraints),
+        Method::Random => {
+            use rand::SeedableRng;
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            random(chain, budget, constraints, &mut rng)
+        }
+        Method::Uncertainty => uncertainty(chain, budget, constraints),
+    }
+}

@@ -1,0 +1,210 @@
+use crate::entropy::entropy_bits;
+use crate::hmm::PosteriorChain;
+use rayon::prelude::*;
+
+/// All segment costs `c(a, b)` of a posterior chain, for `-1 <= a < b <= T` (nodes `-1` and `T`
+/// are the virtual ends), stored as a packed upper triangle over the `T + 2` nodes.
+///
+/// # Method
+/// With `G(a, t) = H(X_t | X_a, C)` for `a < t`, the Markov property gives, for `a < t < b`,
+///
+/// ```text
+/// H(X_t | X_a, X_b, C) = G(a, t) + G(t, b) - G(a, b),
+/// c(a, b)  = sum_{a<t<b} G(a, t) + sum_{a<t<b} G(t, b) - (b - a - 1) G(a, b),
+/// c(-1, b) = sum_{t<b} [H(X_t | C) + G(t, b) - H(X_b | C)],     c(a, T) = sum_{a<t<T} G(a, t).
+/// ```
+///
+/// Row `a` of `G` comes from propagating the `d x d` matrix `P(X_t | X_a = i, C)` forward with
+/// the posterior kernels (`O(d^3)` a step). Rows are produced from `a = T-1` down to `0`, so the
+/// column sums `sum_{a<t<b} G(t, b)` accumulate as they go and `G` itself is never stored:
+/// memory is the cost table alone. Rows are computed in parallel (rayon) in fixed blocks and
+/// folded sequentially, so the result does not depend on the thread count.
+///
+/// # Complexity
+/// `O(T^2 d^3)` time (`O(T^2 d^2)` logarithms), `O(T^2)` memory: `(T+2)(T+1)/2` values,
+/// 400 MB for `T = 10,000`. The textbook route (clamp both ends, run forward-backward per
+/// segment) is `O(T^3 d^2)`.
+#[derive(Debug, Clone)]
+pub struct SegmentCosts {
+    t_len: usize,
+    /// Packed upper triangle over nodes `0..T+2` (node `n` = image `n - 1`).
+    costs: Vec<f64>,
+    entropies: Vec<f64>,
+    known: Vec<bool>,
+}
+
+/// Rows of `G` computed per parallel block.
+const BLOCK: usize = 64;
+
+impl SegmentCosts {
+    /// Computes every segment cost of `chain`.
+    pub fn compute(chain: &PosteriorChain) -> Self {
+        let t_len = chain.len();
+        let n = t_len + 2;
+        let mut costs = vec![0.0; n * (n - 1) / 2];
+        let entropies = chain.marginal_entropies();
+        // colacc[b] = sum_{a<t<b} G(t, b) for the current row a.
+        let mut colacc = vec![0.0; t_len];
+        let mut hi = t_len;
+        while hi > 0 {
+            let lo = hi.saturating_sub(BLOCK);
+            let rows: Vec<Vec<f64>> = (lo..hi).into_par_iter().map(|a| g_row(chain, a)).collect();
+            for a in (lo..hi).rev() {
+                let g = &rows[a - lo];
+                let base = index(n, a + 1, a + 2);
+                let mut rowacc = 0.0;
+                for b in a + 1..t_len {
+                    let gab = g[b - a - 1];
+                    let c = rowacc + colacc[b] - (b - a - 1) as f64 * gab;
+                    costs[base + (b - a - 1)] = c.max(0.0);
+                    rowacc += gab;
+                }
+                costs[base + (t_len - a - 1)] = rowacc.max(0.0);
+                for b in a + 1..t_len {
+                    colacc[b] += g[b - a - 1];
+                }
+            }
+            hi = lo;
+        }
+        // Virtual start: c(-1, b) = sum_{t<b} H_t + sum_{t<b} G(t, b) - b H_b.
+        let mut prefix = 0.0;
+        for b in 0..t_len {
+            let c = prefix + colacc[b] - b as f64 * entropies[b];
+            costs[index(n, 0, b + 1)] = c.max(0.0);
+            prefix += entropies[b];
+        }
+        costs[index(n, 0, n - 1)] = prefix;
+        Self { t_len, costs, entropies, known: chain.known().to_vec() }
+    }
+
+    /// Number of images `T`.
+    pub fn len(&self) -> usize {
+        self.t_len
+    }
+
+    /// Always false for a computed table.
+    pub fn is_empty(&self) -> bool {
+        self.t_len == 0
+    }
+
+    /// `c(a, b)` in bits for `a < b`, where `None` is the virtual start (as `a`) or end (as
+    /// `b`).
+    #[inline]
+    pub fn cost(&self, a: Option<usize>, b: Option<usize>) -> f64 {
+        let na = a.map_or(0, |a| a + 1);
+        let nb = b.map_or(self.t_len + 1, |b| b + 1);
+        self.node_cost(na, nb)
+    }
+
+    /// `c` between nodes (`0` = virtual start, `t + 1` = image `t`, `T + 1` = virtual end).
+    #[inline]
+    pub(crate) fn node_cost(&self, a: usize, b: usize) -> f64 {
+        debug_assert!(a < b && b < self.t_len + 2);
+        self.costs[index(self.t_len + 2, a, b)]
+    }
+
+    /// `ER({}) = sum_t H(X_t | C)`, the expected entropy with nothing returned.
+    pub fn prior_residual_entropy_bits(&self) -> f64 {
+        self.node_cost(0, self.t_len + 1)
+    }
+
+    /// Marginal entropies `H(X_t | C)` in bits.
+    pub fn marginal_entropies(&self) -> &[f64] {
+        &self.entropies
+    }
+
+    /// Which images have known labels.
+    pub fn known(&self) -> &[bool] {
+        &self.known
+    }
+
+    /// `ER(S)` for a sorted, duplicate-free subset, from the table: `O(|S|)`.
+    pub(crate) fn path_value(&self, sorted: &[usize]) -> f64 {
+        let mut prev = 0;
+        let mut total = 0.0;
+        for &s in sorted {
+            total += self.node_cost(prev, s + 1);
+            prev = s + 1;
+        }
+        total + self.node_cost(prev, self.t_len + 1)
+    }
+}
+
+/// Offset of pair `(a, b)`, `a < b < n`, in the packed upper triangle.
+#[inline]
+fn index(n: usize, a: usize, b: usize) -> usize {
+    a * (2 * n - a - 1) / 2 + (b - a - 1)
+}
+
+/// `G(a, t) = H(X_t | X_a, C)` for `t = a+1..T-1`.
+pub(crate) fn g_row(chain: &PosteriorChain, a: usize) -> Vec<f64> {
+    match chain.n_states() {
+        2 => g_row_fixed::<2>(chain, a),
+        3 => g_row_fixed::<3>(chain, a),
+        4 => g_row_fixed::<4>(chain, a),
+        _ => g_row_dyn(chain, a),
+    }
+}
+
+fn g_row_fixed<const D: usize>(chain: &PosteriorChain, a: usize) -> Vec<f64> {
+    let t_len = chain.len();
+    let gamma = chain.marginals().row(a);
+    let live: Vec<usize> = (0..D).filter(|&i| gamma[i] > 0.0).collect();
+    let mut m = [[0.0f64; D]; D];
+    for i in 0..D {
+        m[i][i] = 1.0;
+    }
+    let mut out = Vec::with_capacity(t_len - a - 1);
+    for t in a + 1..t_len {
+        let k = chain.kernel(t);
+        let mut g = 0.0;
+        for &i in &live {
+            let mut row = [0.0f64; D];
+            for (u, &miu) in m[i].iter().enumerate() {
+                if miu != 0.0 {
+                    for v in 0..D {
+                        row[v] += miu * k[u * D + v];
+                    }
+                }
+            }
+            m[i] = row;
+            g += gamma[i] * entropy_bits(&row);
+        }
+        out.push(g);
+    }
+    out
+}
+
+fn g_row_dyn(chain: &PosteriorChain, a: usize) -> Vec<f64> {
+    let d = chain.n_states();
+    let t_len = chain.len();
+    let gamma = chain.marginals().row(a);
+    let mut m = vec![0.0; d * d];
+    for i in 0..d {
+        m[i * d + i] = 1.0;
+    }
+    let mut row = vec![0.0; d];
+    let mut out = Vec::with_capacity(t_len - a - 1);
+    for t in a + 1..t_len {
+        let k = chain.kernel(t);
+        let mut g = 0.0;
+        for i in 0..d {
+            if gamma[i] <= 0.0 {
+                continue;
+            }
+            row.fill(0.0);
+            for u in 0..d {
+                let miu = m[i * d + u];
+                if miu != 0.0 {
+                    for v in 0..d {
+                        row[v] += miu * k[u * d + v];
+                    }
+                }
+            }
+            m[i * d..(i + 1) * d].copy_from_slice(&row);
+            g += gamma[i] * entropy_bits(&row);
+        }
+        out.push(g);
+    }
+    out
+}
