@@ -1,1 +1,61 @@
-fn main() {}
+//! `downlink`: information-optimal selective data return from the command line.
+//!
+//! Parse (clap), validate into typed library values, run, print. Results go to stdout; every
+//! error is one line on stderr and exit code 2.
+
+mod args;
+mod commands;
+mod render;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "downlink",
+    version,
+    about = "Information-optimal selective data return on a hidden Markov chain",
+    long_about = "Chooses which images of an ordered traverse to send home so that the scientists \
+                  are left least uncertain about the whole traverse (Thompson, Smith and \
+                  Wettergreen, ICRA 2008). Entropies are in bits."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run the built-in example: the seed paper's Fig. 3 traverse (30 images, 6 returned)
+    Demo(commands::demo::DemoArgs),
+    /// Choose the images to return within a budget
+    Select(commands::select::SelectArgs),
+    /// Score a given subset: its expected residual entropy
+    Evaluate(commands::evaluate::EvaluateArgs),
+    /// Posterior marginals, Viterbi path and log-likelihood of a traverse
+    Posterior(commands::posterior::PosteriorArgs),
+    /// Estimate a model (supervised counts or Baum-Welch) and write MODEL.toml
+    Fit(commands::fit::FitArgs),
+    /// Time the core algorithms at the sizes the README quotes
+    Bench(commands::bench::BenchArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Demo(a) => commands::demo::run(a),
+        Command::Select(a) => commands::select::run(a),
+        Command::Evaluate(a) => commands::evaluate::run(a),
+        Command::Posterior(a) => commands::posterior::run(a),
+        Command::Fit(a) => commands::fit::run(a),
+        Command::Bench(a) => commands::bench::run(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            let msg = format!("{e:#}").replace('\n', " ");
+            eprintln!("downlink: error: {msg}");
+            ExitCode::from(2)
+        }
+    }
+}

@@ -1,0 +1,94 @@
+//! Text rendering: tables and the one-character-per-image traverse picture.
+
+use crate::args::Loaded;
+use std::fmt::Write;
+
+/// What the traverse says about image `t`: its classification, or its most likely soft label.
+fn observation(l: &Loaded, t: usize) -> String {
+    let tr = &l.traverse;
+    match (&tr.obs, l.hmm.symbols()) {
+        (Some(obs), symbols) if !symbols.is_empty() => symbols[obs[t]].clone(),
+        _ => {
+            let row = tr.evidence.likelihoods().row(t);
+            let best = argmax(row);
+            format!("~{}", l.hmm.states()[best])
+        }
+    }
+}
+
+pub fn argmax(row: &[f64]) -> usize {
+    let mut best = 0;
+    for (i, &v) in row.iter().enumerate() {
+        if v > row[best] {
+            best = i;
+        }
+    }
+    best
+}
+
+/// The returned images with their classification and posterior.
+pub fn image_table(l: &Loaded, selected: &[usize]) -> String {
+    let tr = &l.traverse;
+    let m = l.chain.marginals();
+    let mut s = String::new();
+    let _ = writeln!(s, "{:>7}  {:<16} {:<10} {:<14} {:>8}", "index", "id", "obs", "P(X|all Y)", "H bits");
+    for &t in selected {
+        let row = m.row(t);
+        let best = argmax(row);
+        let _ = writeln!(
+            s,
+            "{:>7}  {:<16} {:<10} {:<14} {:>8.4}",
+            t,
+            tr.ids[t],
+            observation(l, t),
+            format!("{} {:.3}", l.hmm.states()[best], row[best]),
+            downlink::entropy::entropy_bits(row)
+        );
+    }
+    s
+}
+
+/// Every image: classification, posterior per state, entropy, Viterbi label.
+pub fn posterior_table(l: &Loaded, viterbi: &[usize]) -> String {
+    let tr = &l.traverse;
+    let m = l.chain.marginals();
+    let names = l.hmm.states();
+    let mut s = String::new();
+    let _ = write!(s, "{:>7}  {:<16} {:<10}", "index", "id", "obs");
+    for n in names {
+        let _ = write!(s, " {:>10}", format!("P({n})"));
+    }
+    let _ = writeln!(s, " {:>8}  viterbi", "H bits");
+    for t in 0..tr.len() {
+        let _ = write!(s, "{:>7}  {:<16} {:<10}", t, tr.ids[t], observation(l, t));
+        for &p in m.row(t) {
+            let _ = write!(s, " {:>10.4}", p);
+        }
+        let _ = writeln!(
+            s,
+            " {:>8.4}  {}",
+            downlink::entropy::entropy_bits(m.row(t)),
+            names[viterbi[t]]
+        );
+    }
+    s
+}
+
+/// A bar of eight heights for a probability.
+pub fn bar(p: f64) -> char {
+    const BARS: [char; 9] = [' ', '▁', '▂', '▃', '▄', '▅', '▆', '▇', '█'];
+    BARS[((p.clamp(0.0, 1.0) * 8.0).round()) as usize]
+}
+
+/// Tens and units rulers over `t_len` columns.
+pub fn ruler(t_len: usize, indent: usize) -> String {
+    let pad = " ".repeat(indent);
+    let tens: String = (0..t_len).map(|t| if t % 10 == 0 { char::from_digit((t / 10 % 10) as u32, 10).unwrap() } else { ' ' }).collect();
+    let units: String = (0..t_len).map(|t| char::from_digit((t % 10) as u32, 10).unwrap()).collect();
+    format!("{pad}{tens}\n{pad}{units}\n")
+}
+
+/// A row marking the chosen images with `^`.
+pub fn marks(t_len: usize, selected: &[usize]) -> String {
+    (0..t_len).map(|t| if selected.contains(&t) { '^' } else { '·' }).collect()
+}
