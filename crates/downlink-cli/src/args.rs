@@ -4,7 +4,7 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use downlink::hmm::{posterior_chain, Hmm, PosteriorChain};
 use downlink::io::{locate_hmm_error, read_model, read_traverse, Traverse};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Where the model comes from: a MODEL.toml, or the seed paper's symmetric shorthand.
 #[derive(Args, Debug, Clone)]
@@ -57,7 +57,7 @@ pub struct Loaded {
 
 /// Reads the model and the traverse and runs forward-backward, placing an impossible-evidence
 /// error at its line of the traverse file.
-pub fn load(model: &ModelArgs, traverse: &PathBuf) -> Result<Loaded> {
+pub fn load(model: &ModelArgs, traverse: &Path) -> Result<Loaded> {
     let hmm = model.load()?;
     let traverse = read_traverse(traverse, &hmm)?;
     let chain =

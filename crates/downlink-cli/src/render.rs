@@ -31,7 +31,11 @@ pub fn image_table(l: &Loaded, selected: &[usize]) -> String {
     let tr = &l.traverse;
     let m = l.chain.marginals();
     let mut s = String::new();
-    let _ = writeln!(s, "{:>7}  {:<16} {:<10} {:<14} {:>8}", "index", "id", "obs", "P(X|all Y)", "H bits");
+    let _ = writeln!(
+        s,
+        "{:>7}  {:<16} {:<10} {:<14} {:>8}",
+        "index", "id", "obs", "P(X|all Y)", "H bits"
+    );
     for &t in selected {
         let row = m.row(t);
         let best = argmax(row);
@@ -83,8 +87,18 @@ pub fn bar(p: f64) -> char {
 /// Tens and units rulers over `t_len` columns.
 pub fn ruler(t_len: usize, indent: usize) -> String {
     let pad = " ".repeat(indent);
-    let tens: String = (0..t_len).map(|t| if t % 10 == 0 { char::from_digit((t / 10 % 10) as u32, 10).unwrap() } else { ' ' }).collect();
-    let units: String = (0..t_len).map(|t| char::from_digit((t % 10) as u32, 10).unwrap()).collect();
+    let tens: String =
+        (0..t_len)
+            .map(|t| {
+                if t % 10 == 0 {
+                    char::from_digit((t / 10 % 10) as u32, 10).unwrap()
+                } else {
+                    ' '
+                }
+            })
+            .collect();
+    let units: String =
+        (0..t_len).map(|t| char::from_digit((t % 10) as u32, 10).unwrap()).collect();
     format!("{pad}{tens}\n{pad}{units}\n")
 }
 

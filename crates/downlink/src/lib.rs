@@ -34,6 +34,8 @@
 //! ```
 #![deny(missing_docs)]
 #![warn(clippy::float_cmp)]
+// Index loops mirror the recurrences in the docs (alpha_t(v) = sum_u ...).
+#![allow(clippy::needless_range_loop)]
 
 pub mod entropy;
 pub mod hmm;

@@ -4,7 +4,9 @@ mod common;
 
 use approx::assert_abs_diff_eq;
 use common::*;
-use downlink::hmm::{forward_backward, posterior, posterior_chain, viterbi, Evidence, Hmm, HmmError};
+use downlink::hmm::{
+    forward_backward, posterior, posterior_chain, viterbi, Evidence, Hmm, HmmError,
+};
 use downlink::Matrix;
 use proptest::prelude::*;
 use rand::Rng;
@@ -93,7 +95,9 @@ fn a_million_images_are_stable() {
     // Every factor c_t = P(Y_t | Y_<t) = sum_x P(X_t = x | Y_<t) B(x, Y_t) lies between the
     // smallest and largest emission probabilities, 0.15 and 0.7.
     let t_len = 1_000_000.0;
-    assert!(post.log_likelihood > t_len * 0.15f64.ln() && post.log_likelihood < t_len * 0.7f64.ln());
+    assert!(
+        post.log_likelihood > t_len * 0.15f64.ln() && post.log_likelihood < t_len * 0.7f64.ln()
+    );
     for t in (0..1_000_000).step_by(997) {
         let s: f64 = post.marginals.row(t).iter().sum();
         assert_abs_diff_eq!(s, 1.0, epsilon = 1e-12);
@@ -141,7 +145,9 @@ fn invalid_models_are_errors() {
         Err(HmmError::RowNotStochastic { matrix: "initial", .. })
     ));
     assert!(Hmm::new(vec!["a".into(), "a".into()], vec![0.5, 0.5], good.clone(), None).is_err());
-    assert!(Hmm::new(vec!["a".into()], vec![1.0], Matrix::from_rows(&[[1.0]]).unwrap(), None).is_err());
+    assert!(
+        Hmm::new(vec!["a".into()], vec![1.0], Matrix::from_rows(&[[1.0]]).unwrap(), None).is_err()
+    );
     let hmm = Hmm::new(names, vec![0.5, 0.5], good, None).unwrap();
     assert_eq!(Evidence::from_symbols(&hmm, &[0]).unwrap_err(), HmmError::NoEmission);
     let sym = Hmm::symmetric(2, 0.9, 0.9).unwrap();

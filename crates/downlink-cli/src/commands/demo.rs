@@ -72,13 +72,22 @@ pub fn run(a: DemoArgs) -> Result<()> {
     let budget = Budget::Count(a.budget);
     let none = Constraints::default();
     let mut results = Vec::new();
-    for m in [Method::Optimal, Method::Greedy, Method::Periodic, Method::Uncertainty, Method::Random] {
+    for m in
+        [Method::Optimal, Method::Greedy, Method::Periodic, Method::Uncertainty, Method::Random]
+    {
         results.push((m, select::run(m, &loaded.chain, &budget, &none, a.seed)?));
     }
     let tr = &loaded.traverse;
     let truth_col = tr.column("truth").expect("demo CSV has a truth column");
-    let truth: String = tr.records.iter().map(|r| r[truth_col].chars().next().unwrap_or('?')).collect();
-    let obs: String = tr.obs.as_ref().expect("demo uses symbols").iter().map(|&o| char::from_digit(o as u32, 10).unwrap()).collect();
+    let truth: String =
+        tr.records.iter().map(|r| r[truth_col].chars().next().unwrap_or('?')).collect();
+    let obs: String = tr
+        .obs
+        .as_ref()
+        .expect("demo uses symbols")
+        .iter()
+        .map(|&o| char::from_digit(o as u32, 10).unwrap())
+        .collect();
     let m = loaded.chain.marginals();
     let p1: String = (0..t_len).map(|t| bar(m.get(t, 1))).collect();
     let h: String = (0..t_len).map(|t| bar(entropy_bits(m.row(t)))).collect();

@@ -19,7 +19,12 @@ pub struct SelectArgs {
     #[command(flatten)]
     pub model: ModelArgs,
     /// Number of images to return
-    #[arg(long, value_name = "K", required_unless_present = "cost_budget", conflicts_with = "cost_budget")]
+    #[arg(
+        long,
+        value_name = "K",
+        required_unless_present = "cost_budget",
+        conflicts_with = "cost_budget"
+    )]
     pub budget: Option<usize>,
     /// Total cost allowed, in the unit of the traverse's `cost` column
     #[arg(long, value_name = "B")]

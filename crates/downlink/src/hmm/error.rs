@@ -18,7 +18,9 @@ pub enum HmmError {
         got: String,
     },
     /// A probability is negative, NaN or infinite.
-    #[error("{matrix} row {row} column {col}: probability must be a finite number >= 0, got {value}")]
+    #[error(
+        "{matrix} row {row} column {col}: probability must be a finite number >= 0, got {value}"
+    )]
     BadProbability {
         /// Which table.
         matrix: &'static str,

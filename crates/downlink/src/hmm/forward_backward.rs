@@ -105,7 +105,7 @@ pub fn forward_backward(hmm: &Hmm, ev: &Evidence) -> Result<ForwardBackward, Hmm
                 z += cur[v];
             }
         }
-        if !(z > 0.0) || !z.is_finite() {
+        if z <= 0.0 || !z.is_finite() {
             return Err(HmmError::ImpossibleEvidence { t });
         }
         for v in alpha.row_mut(t) {
@@ -135,7 +135,7 @@ pub fn forward_backward(hmm: &Hmm, ev: &Evidence) -> Result<ForwardBackward, Hmm
             cur[u] = s;
             z += s;
         }
-        if !(z > 0.0) || !z.is_finite() {
+        if z <= 0.0 || !z.is_finite() {
             return Err(HmmError::ImpossibleEvidence { t: t + 1 });
         }
         for v in cur.iter_mut() {

@@ -24,6 +24,7 @@ pub mod estimate;
 mod evidence;
 mod forward_backward;
 mod model;
+mod sample;
 mod viterbi;
 
 pub use chain::{posterior_chain, PosteriorChain};
@@ -31,6 +32,7 @@ pub use error::HmmError;
 pub use evidence::Evidence;
 pub use forward_backward::{forward_backward, posterior, ForwardBackward, Posterior};
 pub use model::Hmm;
+pub use sample::{sample, Sample};
 pub use viterbi::{viterbi, ViterbiPath};
 
 /// Tolerance on the row sums of stochastic matrices and on the sum of the initial distribution.

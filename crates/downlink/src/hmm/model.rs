@@ -68,12 +68,7 @@ impl Hmm {
             }
             m
         };
-        Self::new(
-            names.clone(),
-            vec![1.0 / d as f64; d],
-            sym(stay),
-            Some((names, sym(accuracy))),
-        )
+        Self::new(names.clone(), vec![1.0 / d as f64; d], sym(stay), Some((names, sym(accuracy))))
     }
 
     /// Checks shapes, that every probability is finite and `>= 0`, that `pi` and every row of

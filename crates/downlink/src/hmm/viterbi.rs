@@ -40,8 +40,7 @@ pub fn viterbi(hmm: &Hmm, ev: &Evidence) -> Result<ViterbiPath, HmmError> {
         return Err(HmmError::EmptySequence);
     }
     let ln = |p: f64| if p > 0.0 { p.ln() } else { f64::NEG_INFINITY };
-    let log_a: Vec<f64> =
-        (0..d * d).map(|i| ln(hmm.transition().get(i / d, i % d))).collect();
+    let log_a: Vec<f64> = (0..d * d).map(|i| ln(hmm.transition().get(i / d, i % d))).collect();
     let mut delta: Vec<f64> = (0..d).map(|x| ln(hmm.initial()[x]) + ln(ev.at(0, x))).collect();
     let mut next = vec![0.0; d];
     let mut back = vec![0u32; t_len * d];

@@ -8,7 +8,11 @@ use rand::Rng;
 
 /// Images chosen in some preference order, each added while it still fits the budget (for a
 /// count budget: the first `k - |must|`).
-fn fill_in_order(prob: &Problem, budget: &Budget, order: impl Iterator<Item = usize>) -> Vec<usize> {
+fn fill_in_order(
+    prob: &Problem,
+    budget: &Budget,
+    order: impl Iterator<Item = usize>,
+) -> Vec<usize> {
     let mut chosen = prob.must();
     let mut spent: u64 = match budget {
         Budget::Count(_) => chosen.len() as u64,
@@ -197,10 +201,8 @@ pub fn greedy(
         }
     }
     let chosen: Vec<usize> = (0..t_len).filter(|&t| selected[t]).collect();
-    let mut result = Selection {
-        expected_residual_entropy_bits: costs.path_value(&chosen),
-        selected: chosen,
-    };
+    let mut result =
+        Selection { expected_residual_entropy_bits: costs.path_value(&chosen), selected: chosen };
     if !prob.is_count {
         let mut base = prob.must();
         let base_cost: u64 = base.iter().map(|&t| cost_of(t)).sum();
@@ -213,7 +215,8 @@ pub fn greedy(
                 base.pop();
                 let v = costs.path_value(&s);
                 if best_single.as_ref().is_none_or(|b| v < b.expected_residual_entropy_bits) {
-                    best_single = Some(Selection { selected: s, expected_residual_entropy_bits: v });
+                    best_single =
+                        Some(Selection { selected: s, expected_residual_entropy_bits: v });
                 }
             }
         }

@@ -206,7 +206,9 @@ fn cost_dp(costs: &SegmentCosts, prob: &Problem) -> Result<Selection, SelectErro
     for beta in 0..=budget {
         w[beta * width] = 0.0;
         for p in 0..n_cands {
-            let Some(rest) = beta.checked_sub(unit[p]) else { continue };
+            let Some(rest) = beta.checked_sub(unit[p]) else {
+                continue;
+            };
             let node = prob.cands[p] + 1;
             let row = &w[rest * width..rest * width + width];
             let mut best = f64::INFINITY;

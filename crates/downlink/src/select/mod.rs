@@ -34,10 +34,10 @@
 //!   Theoretical Computer Science 92, 1992 (monotone argmins of Monge matrices).
 
 mod baselines;
-mod problem;
 mod dp;
 mod error;
 mod evaluate;
+mod problem;
 mod segment_costs;
 
 pub use baselines::{greedy, periodic, random, uncertainty};

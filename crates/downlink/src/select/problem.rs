@@ -79,7 +79,10 @@ impl Problem {
                 let cost: Vec<u64> = cands.iter().map(|&t| costs[t]).collect();
                 let must_cost: u64 = must.iter().map(|&t| costs[t]).sum();
                 if must_cost > *budget {
-                    return Err(SelectError::MustExceedsBudget { must: must_cost, budget: *budget });
+                    return Err(SelectError::MustExceedsBudget {
+                        must: must_cost,
+                        budget: *budget,
+                    });
                 }
                 (cost, *budget, false)
             }
@@ -117,7 +120,9 @@ impl Problem {
     pub fn fits(&self, budget: &Budget, chosen: &[usize]) -> bool {
         match budget {
             Budget::Count(k) => chosen.len() <= *k,
-            Budget::Cost { costs, budget } => chosen.iter().map(|&t| costs[t]).sum::<u64>() <= *budget,
+            Budget::Cost { costs, budget } => {
+                chosen.iter().map(|&t| costs[t]).sum::<u64>() <= *budget
+            }
         }
     }
 

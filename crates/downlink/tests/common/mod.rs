@@ -38,14 +38,13 @@ pub fn random_dist(rng: &mut ChaCha8Rng, d: usize, sparse: bool) -> Vec<f64> {
 pub fn random_hmm(rng: &mut ChaCha8Rng, d: usize, m: usize, sparse: bool) -> Hmm {
     let names = |n: usize, p: &str| (0..n).map(|i| format!("{p}{i}")).collect::<Vec<_>>();
     let rows = |rng: &mut ChaCha8Rng, r: usize, c: usize| {
-        Matrix::from_rows(&(0..r).map(|_| random_dist(rng, c, sparse)).collect::<Vec<_>>())
-            .unwrap()
+        Matrix::from_rows(&(0..r).map(|_| random_dist(rng, c, sparse)).collect::<Vec<_>>()).unwrap()
     };
     let initial = random_dist(rng, d, false);
     let a = rows(rng, d, d);
     // Emission rows are dense so that every symbol sequence stays possible.
-    let b = Matrix::from_rows(&(0..d).map(|_| random_dist(rng, m, false)).collect::<Vec<_>>())
-        .unwrap();
+    let b =
+        Matrix::from_rows(&(0..d).map(|_| random_dist(rng, m, false)).collect::<Vec<_>>()).unwrap();
     Hmm::new(names(d, "s"), initial, a, Some((names(m, "y"), b))).unwrap()
 }
 
@@ -141,13 +140,13 @@ pub fn er_by_clamping(hmm: &Hmm, ev: &Evidence, subset: &[usize]) -> f64 {
             clamped.set_known(s, c % d).unwrap();
             c /= d;
         }
-        let Ok(fb) = forward_backward(hmm, &clamped) else { continue };
+        let Ok(fb) = forward_backward(hmm, &clamped) else {
+            continue;
+        };
         let w = (fb.log_likelihood - base).exp();
         let g = fb.marginals();
-        let h: f64 = (0..ev.len())
-            .filter(|t| !subset.contains(t))
-            .map(|t| entropy_bits(g.row(t)))
-            .sum();
+        let h: f64 =
+            (0..ev.len()).filter(|t| !subset.contains(t)).map(|t| entropy_bits(g.row(t))).sum();
         er += w * h;
     }
     er

@@ -1,0 +1,225 @@
+//! The real `downlink` binary, run as a user would.
+
+use assert_cmd::Command;
+use predicates::prelude::*;
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+
+fn downlink() -> Command {
+    Command::cargo_bin("downlink").unwrap()
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+const MODEL: &str = r#"# a two-unit model
+states = ["soil", "rock"]
+symbols = ["soil", "rock"]
+initial = [0.5, 0.5]
+transition = [[0.9, 0.1],
+              [0.2, 0.8]]
+emission = [[0.85, 0.15],
+            [0.25, 0.75]]
+"#;
+
+fn traverse(n: usize) -> String {
+    let mut s = String::from("id,obs,cost,note\n");
+    for t in 0..n {
+        let obs = if (t / 7) % 2 == 0 { "soil" } else { "rock" };
+        let obs = if t % 5 == 3 {
+            if obs == "soil" {
+                "rock"
+            } else {
+                "soil"
+            }
+        } else {
+            obs
+        };
+        s.push_str(&format!("im{t},{obs},{},x\n", 1 + t % 3));
+    }
+    s
+}
+
+fn json(out: &[u8]) -> Value {
+    serde_json::from_slice(out).expect("valid JSON on stdout")
+}
+
+#[test]
+fn demo_runs() {
+    downlink()
+        .arg("demo")
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("optimal").and(predicate::str::contains("periodic")));
+}
+
+#[test]
+fn every_subcommand_has_help() {
+    for sub in ["demo", "select", "evaluate", "posterior", "fit", "bench"] {
+        downlink()
+            .args([sub, "--help"])
+            .assert()
+            .success()
+            .stdout(predicate::str::contains("Usage"));
+    }
+}
+
+#[test]
+fn select_json_is_consistent_with_evaluate() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = write(dir.path(), "model.toml", MODEL);
+    let tr = write(dir.path(), "traverse.csv", &traverse(40));
+    let mut best = f64::INFINITY;
+    for method in ["optimal", "periodic", "random", "uncertainty", "greedy"] {
+        let out = downlink()
+            .args(["select", "--model"])
+            .arg(&model)
+            .args(["--budget", "5", "--method", method, "--seed", "3", "--json"])
+            .arg(&tr)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let v = json(&out.stdout);
+        assert_eq!(v["method"], method);
+        assert_eq!(v["budget"], 5);
+        let sel: Vec<u64> =
+            v["selected"].as_array().unwrap().iter().map(|x| x.as_u64().unwrap()).collect();
+        assert_eq!(sel.len(), 5);
+        assert!(sel.windows(2).all(|w| w[0] < w[1]), "ascending");
+        let er = v["expected_residual_entropy_bits"].as_f64().unwrap();
+        assert!(er <= v["prior_residual_entropy_bits"].as_f64().unwrap());
+        if method == "optimal" {
+            best = er;
+        } else {
+            assert!(er >= best - 1e-9, "{method} beat optimal");
+        }
+        let subset = sel.iter().map(|s| s.to_string()).collect::<Vec<_>>().join(",");
+        let out = downlink()
+            .args(["evaluate", "--model"])
+            .arg(&model)
+            .args(["--subset", &subset, "--json"])
+            .arg(&tr)
+            .output()
+            .unwrap();
+        let e = json(&out.stdout)["expected_residual_entropy_bits"].as_f64().unwrap();
+        approx::assert_abs_diff_eq!(e, er, epsilon = 1e-9);
+    }
+}
+
+#[test]
+fn cost_budget_uses_the_cost_column() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = write(dir.path(), "model.toml", MODEL);
+    let tr = write(dir.path(), "traverse.csv", &traverse(30));
+    let out = downlink()
+        .args(["select", "--model"])
+        .arg(&model)
+        .args(["--cost-budget", "7", "--json"])
+        .arg(&tr)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v = json(&out.stdout);
+    let costs: u64 =
+        v["selected"].as_array().unwrap().iter().map(|t| 1 + t.as_u64().unwrap() % 3).sum();
+    assert!(costs <= 7);
+    assert_eq!(v["total_cost"].as_u64().unwrap(), costs);
+}
+
+#[test]
+fn symmetric_shorthand_and_posterior() {
+    let dir = tempfile::tempdir().unwrap();
+    let tr = write(dir.path(), "t.csv", "obs\n0\n0\n1\n1\n");
+    let out = downlink()
+        .args(["posterior", "--states", "2", "--stay", "0.9", "--accuracy", "0.8", "--json"])
+        .arg(&tr)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let v = json(&out.stdout);
+    assert_eq!(v["marginals"].as_array().unwrap().len(), 4);
+    assert_eq!(v["viterbi"].as_array().unwrap().len(), 4);
+    assert!(v["log_likelihood"].as_f64().unwrap() < 0.0);
+    downlink()
+        .args(["posterior", "--states", "2", "--stay", "0.9", "--accuracy", "0.8"])
+        .arg(&tr)
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("viterbi"));
+}
+
+/// Bad input: one line on stderr naming the file (and line and field where there is one),
+/// exit code 2, nothing on stdout.
+#[test]
+fn bad_inputs_exit_2_with_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = write(dir.path(), "model.toml", MODEL);
+    let bad_model = write(dir.path(), "bad.toml", &MODEL.replace("[0.9, 0.1]", "[0.9, 0.2]"));
+    let good = write(dir.path(), "good.csv", &traverse(10));
+    let cases: Vec<(PathBuf, PathBuf, Vec<&str>, &str)> = vec![
+        (bad_model.clone(), good.clone(), vec!["--budget", "2"], "bad.toml:5"),
+        (
+            model.clone(),
+            write(dir.path(), "unknown.csv", "obs\nsoil\ngravel\n"),
+            vec!["--budget", "1"],
+            "unknown.csv:3",
+        ),
+        (
+            model.clone(),
+            write(dir.path(), "ragged.csv", "id,obs\na,soil\nb\n"),
+            vec!["--budget", "1"],
+            "ragged.csv:3",
+        ),
+        (
+            model.clone(),
+            write(dir.path(), "empty.csv", "id,obs\n"),
+            vec!["--budget", "1"],
+            "empty.csv",
+        ),
+        (
+            model.clone(),
+            write(dir.path(), "cost.csv", "obs,cost\nsoil,1\nrock,2.5\n"),
+            vec!["--cost-budget", "3"],
+            "cost.csv:3",
+        ),
+        (model.clone(), good.clone(), vec!["--budget", "11"], "budget 11"),
+        (
+            model.clone(),
+            write(dir.path(), "nocost.csv", "obs\nsoil\n"),
+            vec!["--cost-budget", "3"],
+            "cost",
+        ),
+    ];
+    for (m, t, extra, needle) in cases {
+        let out =
+            downlink().args(["select", "--model"]).arg(&m).args(&extra).arg(&t).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{needle}");
+        assert!(out.stdout.is_empty());
+        let err = String::from_utf8(out.stderr).unwrap();
+        assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
+        assert!(err.contains(needle), "{err:?} should contain {needle:?}");
+    }
+}
+
+#[test]
+fn impossible_known_label_is_reported_at_its_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = MODEL.replace("[0.85, 0.15]", "[1.0, 0.0]");
+    let model = write(dir.path(), "strict.toml", &model);
+    let tr = write(dir.path(), "t.csv", "obs,known\nsoil,\nrock,soil\nrock,\n");
+    let out = downlink().args(["posterior", "--model"]).arg(&model).arg(&tr).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(err.contains("t.csv:3") && err.contains("impossible"), "{err}");
+}
+
+#[test]
+fn bench_quick_runs() {
+    let out = downlink().args(["bench", "--quick", "--runs", "1", "--json"]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v = json(&out.stdout);
+    assert_eq!(v.as_array().unwrap().len(), 3);
+}
