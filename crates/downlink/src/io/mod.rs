@@ -20,6 +20,7 @@
 mod atomic;
 mod error;
 mod model_file;
+mod table;
 mod traverse;
 
 pub use atomic::write_atomic;
@@ -28,4 +29,5 @@ pub use model_file::{
     model_to_toml, model_to_toml_with_comment, parse_model, read_model, write_model,
     write_model_with_comment,
 };
+pub use table::{parse_table, read_table, Table};
 pub use traverse::{locate_hmm_error, parse_traverse, read_traverse, Traverse};

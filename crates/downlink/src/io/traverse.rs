@@ -1,4 +1,5 @@
 use super::error::quoted_list;
+use super::table::{parse_table, Table};
 use super::IoError;
 use crate::hmm::{Evidence, Hmm, HmmError};
 use crate::Matrix;
@@ -111,62 +112,9 @@ pub fn parse_traverse<R: Read>(reader: R, file: &str, hmm: &Hmm) -> Result<Trave
     let err = |line: Option<usize>, field: Option<&str>, message: String| {
         IoError::parse(file, line, field, message)
     };
-    let mut input = Vec::new();
-    let mut reader = reader;
-    reader.read_to_end(&mut input).map_err(|e| IoError::io(file, "cannot read", e))?;
-    // A UTF-8 byte order mark is no part of the first column name.
-    let input = input.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(&input);
-    let mut index = LineIndex { bytes: input, pos: 0, line: 1 };
-    let mut rdr = csv::ReaderBuilder::new()
-        .has_headers(false)
-        .flexible(true)
-        .trim(csv::Trim::All)
-        .from_reader(input);
-    let mut rows = Vec::new();
-    let mut record = csv::StringRecord::new();
-    loop {
-        match rdr.read_record(&mut record) {
-            Ok(false) => break,
-            Ok(true) => {
-                // A whitespace-only line (e.g. a trailing one) is no record.
-                if record.len() == 1 && record[0].is_empty() {
-                    continue;
-                }
-                let line = record.position().map_or(rows.len() + 1, |p| index.line_at(p.byte()));
-                rows.push((line, record.iter().map(str::to_owned).collect::<Vec<_>>()));
-            }
-            Err(e) => {
-                let line = e.position().map(|p| index.line_at(p.byte()));
-                return Err(csv_error(file, line, e));
-            }
-        }
-    }
-    let mut rows = rows.into_iter();
-    let Some((header_line, header)) = rows.next() else {
-        return Err(err(
-            Some(1),
-            None,
-            "empty file: expected a header row, then one row per image".into(),
-        ));
-    };
-    let (lines, records): (Vec<usize>, Vec<Vec<String>>) = rows.unzip();
-    if records.is_empty() {
-        return Err(err(
-            Some(header_line + 1),
-            None,
-            "no data rows: expected one row per image after the header".into(),
-        ));
-    }
+    let table = parse_table(reader, file)?;
+    let Table { header_line, header, lines, records, .. } = table;
     let hl = Some(header_line);
-    for (j, name) in header.iter().enumerate() {
-        if let Some(i) = header[..j].iter().position(|h| h == name) {
-            return Err(err(
-                hl,
-                Some(name),
-                format!("duplicate column name (columns {} and {})", i + 1, j + 1),
-            ));
-        }
-    }
     let col = |name: &str| header.iter().position(|h| h == name);
     let states = hmm.states();
     let d = states.len();
@@ -259,17 +207,6 @@ pub fn parse_traverse<R: Read>(reader: R, file: &str, hmm: &Hmm) -> Result<Trave
     let mut known = Vec::with_capacity(t_len);
     for (t, (rec, &line)) in records.iter().zip(&lines).enumerate() {
         let at = Some(line);
-        if rec.len() != header.len() {
-            let (n, m) = (header.len(), rec.len());
-            let expected =
-                format!("expected {n} fields as in the header (line {header_line}), got {m}");
-            return Err(match header.get(m) {
-                Some(missing) => {
-                    err(at, Some(missing), format!("{expected}: no value for this column"))
-                }
-                None => err(at, None, expected),
-            });
-        }
         ids.push(id_col.map_or_else(|| t.to_string(), |j| rec[j].clone()));
         match &source {
             Source::Obs(j) => {
@@ -380,55 +317,6 @@ pub fn parse_traverse<R: Read>(reader: R, file: &str, hmm: &Hmm) -> Result<Trave
     let obs = matches!(source, Source::Obs(_)).then_some(obs);
     let costs = cost_col.map(|_| costs);
     Ok(Traverse { file: file.to_owned(), ids, evidence, obs, costs, header, records, lines })
-}
-
-/// Finds the 1-based line at which a record starts.
-///
-/// The csv crate's record position is where the previous record ended, before any skipped empty
-/// lines, so its line number is off after blank lines; this recomputes it from the bytes.
-struct LineIndex<'a> {
-    bytes: &'a [u8],
-    /// A byte offset, and the 1-based line it lies on.
-    pos: usize,
-    line: usize,
-}
-
-impl LineIndex<'_> {
-    /// The line of the first byte at or after `byte` that is not a line terminator.
-    fn line_at(&mut self, byte: u64) -> usize {
-        let n = self.bytes.len();
-        let mut start = usize::try_from(byte).unwrap_or(n).min(n);
-        while start < n && matches!(self.bytes[start], b'\n' | b'\r') {
-            start += 1;
-        }
-        let newlines = |b: &[u8]| b.iter().filter(|&&c| c == b'\n').count();
-        if start < self.pos {
-            return 1 + newlines(&self.bytes[..start]);
-        }
-        self.line += newlines(&self.bytes[self.pos..start]);
-        self.pos = start;
-        self.line
-    }
-}
-
-/// A CSV reading error at its line.
-fn csv_error(file: &str, line: Option<usize>, e: csv::Error) -> IoError {
-    match e.into_kind() {
-        csv::ErrorKind::Io(source) => IoError::io(file, "cannot read", source),
-        csv::ErrorKind::Utf8 { err, .. } => IoError::parse(
-            file,
-            line,
-            None::<&str>,
-            format!("invalid UTF-8 in field {}: expected text", err.field() + 1),
-        ),
-        csv::ErrorKind::UnequalLengths { expected_len, len, .. } => IoError::parse(
-            file,
-            line,
-            None::<&str>,
-            format!("expected {expected_len} fields as in the header, got {len}"),
-        ),
-        other => IoError::parse(file, line, None::<&str>, format!("unreadable CSV: {other:?}")),
-    }
 }
 
 /// Places an inference error about image `t` (such as [`HmmError::ImpossibleEvidence`] from

@@ -1,0 +1,202 @@
+//! A CSV table with a header row, every data row at its real file line. The traverse, the
+//! training manifests and every other CSV input are read through this, so they all report
+//! errors the same way.
+
+use super::IoError;
+use std::io::Read;
+use std::path::Path;
+
+/// A CSV file: header, rows of trimmed fields, and the 1-based file line of each row.
+///
+/// Whitespace-only lines are skipped anywhere, a UTF-8 byte-order mark is dropped, and every
+/// row must have as many fields as the header.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Table {
+    /// The file name used in error messages.
+    pub file: String,
+    /// 1-based line of the header row.
+    pub header_line: usize,
+    /// Column names (trimmed).
+    pub header: Vec<String>,
+    /// 1-based line of each data row.
+    pub lines: Vec<usize>,
+    /// Fields of each data row (trimmed).
+    pub records: Vec<Vec<String>>,
+}
+
+impl Table {
+    /// Index of a column by name.
+    pub fn column(&self, name: &str) -> Option<usize> {
+        self.header.iter().position(|h| h == name)
+    }
+
+    /// Index of a column that must be present, or an error at the header line naming it.
+    pub fn require(&self, name: &str) -> Result<usize, IoError> {
+        self.column(name).ok_or_else(|| {
+            IoError::parse(
+                &self.file,
+                Some(self.header_line),
+                Some(name),
+                format!(
+                    "missing column; the header has {}",
+                    super::error::quoted_list(&self.header)
+                ),
+            )
+        })
+    }
+
+    /// Number of data rows.
+    pub fn len(&self) -> usize {
+        self.records.len()
+    }
+
+    /// True when there are no data rows (never, for a parsed table).
+    pub fn is_empty(&self) -> bool {
+        self.records.is_empty()
+    }
+
+    /// An error at data row `i` (0-based) in column `field`.
+    pub fn error_at(&self, i: usize, field: &str, message: impl Into<String>) -> IoError {
+        IoError::parse(&self.file, self.lines.get(i).copied(), Some(field), message)
+    }
+}
+
+/// Reads a CSV file into a [`Table`].
+pub fn read_table(path: &Path) -> Result<Table, IoError> {
+    let file = path.display().to_string();
+    let f = std::fs::File::open(path).map_err(|e| IoError::io(file.clone(), "cannot open", e))?;
+    parse_table(f, &file)
+}
+
+/// Parses CSV text into a [`Table`].
+///
+/// # Errors
+/// An empty input, a header without data rows, duplicate column names, a row with a different
+/// number of fields from the header, invalid UTF-8: each at its line.
+///
+/// ```
+/// let t = downlink::io::parse_table("a,b\n1,2\n\n3,4\n".as_bytes(), "t.csv").unwrap();
+/// assert_eq!(t.lines, vec![2, 4]);
+/// let e = downlink::io::parse_table("a,b\n1,2\n3\n".as_bytes(), "t.csv").unwrap_err();
+/// assert!(e.to_string().starts_with("t.csv:3: field 'b'"));
+/// ```
+pub fn parse_table<R: Read>(reader: R, file: &str) -> Result<Table, IoError> {
+    let err = |line: Option<usize>, field: Option<&str>, message: String| {
+        IoError::parse(file, line, field, message)
+    };
+    let mut input = Vec::new();
+    let mut reader = reader;
+    reader.read_to_end(&mut input).map_err(|e| IoError::io(file, "cannot read", e))?;
+    // A UTF-8 byte order mark is no part of the first column name.
+    let input = input.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(&input);
+    let mut index = LineIndex { bytes: input, pos: 0, line: 1 };
+    let mut rdr = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .from_reader(input);
+    let mut rows = Vec::new();
+    let mut record = csv::StringRecord::new();
+    loop {
+        match rdr.read_record(&mut record) {
+            Ok(false) => break,
+            Ok(true) => {
+                // A whitespace-only line (e.g. a trailing one) is no record.
+                if record.len() == 1 && record[0].is_empty() {
+                    continue;
+                }
+                let line = record.position().map_or(rows.len() + 1, |p| index.line_at(p.byte()));
+                rows.push((line, record.iter().map(str::to_owned).collect::<Vec<_>>()));
+            }
+            Err(e) => {
+                let line = e.position().map(|p| index.line_at(p.byte()));
+                return Err(csv_error(file, line, e));
+            }
+        }
+    }
+    let mut rows = rows.into_iter();
+    let Some((header_line, header)) = rows.next() else {
+        return Err(err(Some(1), None, "empty file: expected a header row, then data rows".into()));
+    };
+    let (lines, records): (Vec<usize>, Vec<Vec<String>>) = rows.unzip();
+    if records.is_empty() {
+        return Err(err(
+            Some(header_line + 1),
+            None,
+            "no data rows: expected one row per item after the header".into(),
+        ));
+    }
+    let hl = Some(header_line);
+    for (j, name) in header.iter().enumerate() {
+        if let Some(i) = header[..j].iter().position(|h| h == name) {
+            return Err(err(
+                hl,
+                Some(name),
+                format!("duplicate column name (columns {} and {})", i + 1, j + 1),
+            ));
+        }
+    }
+    for (rec, &line) in records.iter().zip(&lines) {
+        if rec.len() != header.len() {
+            let (n, m) = (header.len(), rec.len());
+            let expected =
+                format!("expected {n} fields as in the header (line {header_line}), got {m}");
+            return Err(match header.get(m) {
+                Some(missing) => {
+                    err(Some(line), Some(missing), format!("{expected}: no value for this column"))
+                }
+                None => err(Some(line), None, expected),
+            });
+        }
+    }
+    Ok(Table { file: file.to_owned(), header_line, header, lines, records })
+}
+
+/// Finds the 1-based line at which a record starts.
+///
+/// The csv crate's record position is where the previous record ended, before any skipped empty
+/// lines, so its line number is off after blank lines; this recomputes it from the bytes.
+struct LineIndex<'a> {
+    bytes: &'a [u8],
+    /// A byte offset, and the 1-based line it lies on.
+    pos: usize,
+    line: usize,
+}
+
+impl LineIndex<'_> {
+    /// The line of the first byte at or after `byte` that is not a line terminator.
+    fn line_at(&mut self, byte: u64) -> usize {
+        let n = self.bytes.len();
+        let mut start = usize::try_from(byte).unwrap_or(n).min(n);
+        while start < n && matches!(self.bytes[start], b'\n' | b'\r') {
+            start += 1;
+        }
+        let newlines = |b: &[u8]| b.iter().filter(|&&c| c == b'\n').count();
+        if start < self.pos {
+            return 1 + newlines(&self.bytes[..start]);
+        }
+        self.line += newlines(&self.bytes[self.pos..start]);
+        self.pos = start;
+        self.line
+    }
+}
+
+/// A CSV reading error at its line.
+fn csv_error(file: &str, line: Option<usize>, e: csv::Error) -> IoError {
+    match e.into_kind() {
+        csv::ErrorKind::Io(source) => IoError::io(file, "cannot read", source),
+        csv::ErrorKind::Utf8 { err, .. } => IoError::parse(
+            file,
+            line,
+            None::<&str>,
+            format!("invalid UTF-8 in field {}: expected text", err.field() + 1),
+        ),
+        csv::ErrorKind::UnequalLengths { expected_len, len, .. } => IoError::parse(
+            file,
+            line,
+            None::<&str>,
+            format!("expected {expected_len} fields as in the header, got {len}"),
+        ),
+        other => IoError::parse(file, line, None::<&str>, format!("unreadable CSV: {other:?}")),
+    }
+}
