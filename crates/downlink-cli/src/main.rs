@@ -53,7 +53,17 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            let msg = format!("{e:#}").replace('\n', " ");
+            // Contexts and causes on one line; a cause already quoted by its parent is skipped.
+            let mut msg = String::new();
+            for cause in e.chain() {
+                let text = cause.to_string().replace('\n', " ");
+                if !msg.contains(&text) {
+                    if !msg.is_empty() {
+                        msg.push_str(": ");
+                    }
+                    msg.push_str(&text);
+                }
+            }
             eprintln!("downlink: error: {msg}");
             ExitCode::from(2)
         }

@@ -223,3 +223,73 @@ fn bench_quick_runs() {
     let v = json(&out.stdout);
     assert_eq!(v.as_array().unwrap().len(), 3);
 }
+
+#[test]
+fn fit_supervised_and_baum_welch_write_usable_models() {
+    let dir = tempfile::tempdir().unwrap();
+    // Two segments; labels follow the observations except at two images.
+    let mut csv = String::from("site,obs,label\n");
+    for t in 0..60 {
+        let label = if (t / 10) % 2 == 0 { "soil" } else { "rock" };
+        let obs = if t % 13 == 5 {
+            if label == "soil" {
+                "rock"
+            } else {
+                "soil"
+            }
+        } else {
+            label
+        };
+        csv.push_str(&format!("{},{obs},{label}\n", t / 30));
+    }
+    let data = write(dir.path(), "train.csv", &csv);
+    let model = dir.path().join("sup.toml");
+    let out = downlink()
+        .args(["fit", "--supervised", "--segment-column", "site", "--json", "--out"])
+        .arg(&model)
+        .arg(&data)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v = json(&out.stdout);
+    assert_eq!(v["sequences"], 2);
+    // The written model is read back by select.
+    let text = std::fs::read_to_string(&model).unwrap();
+    assert!(text.contains("states = [\"rock\", \"soil\"]"), "{text}");
+    // Hand count with pseudocount 1: soil->soil transitions. Each segment of 30 has runs
+    // soil(10) rock(10) soil(10) [segment 0] and rock soil rock [segment 1]; soil->soil pairs:
+    // 9 + 9 (segment 0) + 9 (segment 1) = 27, soil->rock: 1 (segment 0) + 1 (segment 1) = 2,
+    // so A(soil, soil) = (27 + 1) / (29 + 2).
+    let hmm = downlink::io::read_model(&model).unwrap();
+    let s = hmm.state_index("soil").unwrap();
+    approx::assert_abs_diff_eq!(hmm.transition().get(s, s), 28.0 / 31.0, epsilon = 1e-12);
+    downlink()
+        .args(["select", "--budget", "4", "--model"])
+        .arg(&model)
+        .arg(&data)
+        .assert()
+        .success();
+    let bw = dir.path().join("bw.toml");
+    let out = downlink()
+        .args(["fit", "--baum-welch", "--max-states", "3", "--seed", "1", "--json", "--out"])
+        .arg(&bw)
+        .arg(&data)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v = json(&out.stdout);
+    assert_eq!(v["scores"].as_array().unwrap().len(), 3);
+    assert!(downlink::io::read_model(&bw).is_ok());
+    // Missing label column: one line, exit 2, no model written.
+    let nolabel = write(dir.path(), "nolabel.csv", "obs\nsoil\nrock\n");
+    let never = dir.path().join("never.toml");
+    let out = downlink()
+        .args(["fit", "--supervised", "--out"])
+        .arg(&never)
+        .arg(&nolabel)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("nolabel.csv:1: field 'label'"));
+    assert!(!never.exists());
+}
