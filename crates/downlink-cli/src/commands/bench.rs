@@ -109,8 +109,8 @@ pub fn run(a: BenchArgs) -> Result<()> {
         println!(
             "{:<10} {:>9} {:>3} {:>6} {:>12.4} {:>12.1}  {:.6}",
             r["case"].as_str().unwrap_or(""),
-            r["T"],
-            r["d"],
+            r["T"].as_u64().unwrap_or(0),
+            r["d"].as_u64().unwrap_or(0),
             r["k"].as_u64().map_or("-".into(), |k| k.to_string()),
             r["median_seconds"].as_f64().unwrap_or(f64::NAN),
             r["peak_rss_bytes"].as_f64().map_or(f64::NAN, |b| b / 1048576.0),

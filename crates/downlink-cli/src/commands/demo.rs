@@ -33,7 +33,7 @@ pub struct DemoArgs {
     #[arg(long, default_value_t = 6)]
     pub budget: usize,
     /// Seed of the classifier errors and of the random baseline
-    #[arg(long, default_value_t = 11)]
+    #[arg(long, default_value_t = 2)]
     pub seed: u64,
     /// Also write the traverse as TRAVERSE.csv (with a `truth` column) to this file
     #[arg(long, value_name = "FILE")]
