@@ -42,5 +42,6 @@ pub mod hmm;
 pub mod io;
 pub mod matrix;
 pub mod select;
+pub mod sim;
 
 pub use matrix::Matrix;
