@@ -5,6 +5,7 @@
 
 mod args;
 mod commands;
+mod figures;
 mod render;
 
 use clap::{Parser, Subcommand};
@@ -36,11 +37,28 @@ enum Command {
     Posterior(commands::posterior::PosteriorArgs),
     /// Estimate a model (supervised counts or Baum-Welch) and write MODEL.toml
     Fit(commands::fit::FitArgs),
+    /// Simulate a traverse, choose its downlink and draw it (the seed paper's Fig. 3 and 4)
+    Simulate(commands::simulate::SimulateArgs),
+    /// Sweep switch and error probabilities over many simulated traverses (the seed paper's Fig. 5)
+    Sweep(commands::sweep::SweepArgs),
+    /// Redraw figures from a sweep.csv or a selection.json
+    Plot(commands::plot::PlotArgs),
     /// Time the core algorithms at the sizes the README quotes
     Bench(commands::bench::BenchArgs),
 }
 
+/// Restores the default SIGPIPE action so that `downlink ... | head` ends quietly, as Unix tools
+/// do, instead of failing on a closed stdout.
+fn reset_sigpipe() {
+    #[cfg(unix)]
+    // SAFETY: setting a signal disposition to its default at start-up, before any thread exists.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
 fn main() -> ExitCode {
+    reset_sigpipe();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Demo(a) => commands::demo::run(a),
@@ -48,6 +66,9 @@ fn main() -> ExitCode {
         Command::Evaluate(a) => commands::evaluate::run(a),
         Command::Posterior(a) => commands::posterior::run(a),
         Command::Fit(a) => commands::fit::run(a),
+        Command::Simulate(a) => commands::simulate::run(a),
+        Command::Sweep(a) => commands::sweep::run(a),
+        Command::Plot(a) => commands::plot::run(a),
         Command::Bench(a) => commands::bench::run(a),
     };
     match result {

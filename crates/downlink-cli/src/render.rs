@@ -106,3 +106,44 @@ pub fn ruler(t_len: usize, indent: usize) -> String {
 pub fn marks(t_len: usize, selected: &[usize]) -> String {
     (0..t_len).map(|t| if selected.contains(&t) { '^' } else { '·' }).collect()
 }
+
+/// The one-character-per-image picture of a traverse: rulers, true units (if known),
+/// classifications, Viterbi path, a bar of `P(last state)` (for two states) and of the marginal
+/// entropy, then one row of `^` marks per method. Labels are state indices (first character).
+pub struct Picture<'a> {
+    pub truth: Option<&'a [usize]>,
+    pub obs: &'a [usize],
+    pub viterbi: &'a [usize],
+    pub marginals: &'a downlink::Matrix,
+    pub rows: Vec<(&'a str, &'a [usize])>,
+}
+
+impl Picture<'_> {
+    pub fn render(&self) -> String {
+        let t_len = self.obs.len();
+        let w = 14;
+        let digits = |v: &[usize]| -> String {
+            v.iter().map(|&x| char::from_digit((x % 36) as u32, 36).unwrap_or('?')).collect()
+        };
+        let mut s = ruler(t_len, w);
+        if let Some(truth) = self.truth {
+            let _ = writeln!(s, "{:<w$}{}", "true unit", digits(truth));
+        }
+        let _ = writeln!(s, "{:<w$}{}", "classified", digits(self.obs));
+        let _ = writeln!(s, "{:<w$}{}", "Viterbi", digits(self.viterbi));
+        let d = self.marginals.cols();
+        if d == 2 {
+            let p: String = (0..t_len).map(|t| bar(self.marginals.get(t, 1))).collect();
+            let _ = writeln!(s, "{:<w$}{p}", "P(unit 1|Y)");
+        }
+        let hmax = (d as f64).log2();
+        let h: String = (0..t_len)
+            .map(|t| bar(downlink::entropy::entropy_bits(self.marginals.row(t)) / hmax))
+            .collect();
+        let _ = writeln!(s, "{:<w$}{h}", "H(X_t|Y)");
+        for (name, sel) in &self.rows {
+            let _ = writeln!(s, "{:<w$}{}", name, marks(t_len, sel));
+        }
+        s
+    }
+}

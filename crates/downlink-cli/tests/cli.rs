@@ -221,7 +221,7 @@ fn bench_quick_runs() {
     let out = downlink().args(["bench", "--quick", "--runs", "1", "--json"]).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v = json(&out.stdout);
-    assert_eq!(v.as_array().unwrap().len(), 3);
+    assert_eq!(v.as_array().unwrap().len(), 4);
 }
 
 #[test]
@@ -292,4 +292,145 @@ fn fit_supervised_and_baum_welch_write_usable_models() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("nolabel.csv:1: field 'label'"));
     assert!(!never.exists());
+}
+
+fn png_size(path: &Path) -> (u32, u32) {
+    let b = std::fs::read(path).unwrap();
+    assert_eq!(&b[..8], b"\x89PNG\r\n\x1a\n", "{}", path.display());
+    let be = |i: usize| u32::from_be_bytes([b[i], b[i + 1], b[i + 2], b[i + 3]]);
+    (be(16), be(20))
+}
+
+#[test]
+fn simulate_writes_traverse_selection_and_figure() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = downlink()
+        .args([
+            "simulate", "--switch", "0.1", "--error", "0.1", "--budget", "6", "--seed", "4",
+            "--out",
+        ])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let sel: Value = json(&std::fs::read(dir.path().join("selection.json")).unwrap());
+    assert_eq!(sel["selected"].as_array().unwrap().len(), 6);
+    assert_eq!(sel["truth"].as_array().unwrap().len(), 30);
+    // The traverse file is a core TRAVERSE.csv: select on it reproduces the selection.
+    let tr = dir.path().join("traverse.csv");
+    let again = downlink()
+        .args([
+            "select",
+            "--states",
+            "2",
+            "--stay",
+            "0.9",
+            "--accuracy",
+            "0.9",
+            "--budget",
+            "6",
+            "--json",
+        ])
+        .arg(&tr)
+        .output()
+        .unwrap();
+    let again = json(&again.stdout);
+    assert_eq!(again["selected"], sel["selected"]);
+    approx::assert_abs_diff_eq!(
+        again["expected_residual_entropy_bits"].as_f64().unwrap(),
+        sel["expected_residual_entropy_bits"].as_f64().unwrap(),
+        epsilon = 1e-12
+    );
+    let svg = std::fs::read_to_string(dir.path().join("figure.svg")).unwrap();
+    assert!(svg.contains("<svg") && svg.contains("Simulated traverse"));
+    let (w, h) = png_size(&dir.path().join("figure.png"));
+    assert!(w >= 600 && h >= 300);
+    // Redrawn from the JSON alone.
+    let redraw = tempfile::tempdir().unwrap();
+    downlink()
+        .arg("plot")
+        .arg(dir.path().join("selection.json"))
+        .arg("--out")
+        .arg(redraw.path())
+        .assert()
+        .success();
+    assert_eq!(std::fs::read_to_string(redraw.path().join("figure.svg")).unwrap(), svg);
+    // Same seed, same output.
+    let a = downlink().args(["simulate", "--seed", "4", "--json"]).output().unwrap();
+    let b = downlink().args(["simulate", "--seed", "4", "--json"]).output().unwrap();
+    assert_eq!(a.stdout, b.stdout);
+}
+
+#[test]
+fn sweep_writes_csv_and_figures_independent_of_threads() {
+    let one = tempfile::tempdir().unwrap();
+    let two = tempfile::tempdir().unwrap();
+    for (dir, threads) in [(&one, "1"), (&two, "2")] {
+        let out = downlink()
+            .env("RAYON_NUM_THREADS", threads)
+            .args([
+                "sweep",
+                "--switch",
+                "0.1,0.3",
+                "--error",
+                "0.05:0.25:0.1",
+                "--trials",
+                "12",
+                "--seed",
+                "5",
+                "--out",
+            ])
+            .arg(dir.path())
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    }
+    let a = std::fs::read_to_string(one.path().join("sweep.csv")).unwrap();
+    let b = std::fs::read_to_string(two.path().join("sweep.csv")).unwrap();
+    assert_eq!(a, b);
+    let header = a.lines().next().unwrap();
+    for col in [
+        "switch",
+        "error",
+        "method",
+        "trials",
+        "seed",
+        "gap_variance_mean",
+        "gap_variance_sd",
+        "expected_residual_entropy_bits_mean",
+        "realised_residual_entropy_bits_mean",
+        "label_error_mean",
+        "boundary_distance_mean",
+    ] {
+        assert!(header.split(',').any(|h| h == col), "missing column {col}");
+    }
+    // 2 x 3 cells x 4 methods.
+    assert_eq!(a.lines().count(), 1 + 24);
+    for stem in ["gap_variance_optimal", "label_error_ratio_optimal_periodic"] {
+        assert!(one.path().join(format!("{stem}.svg")).exists(), "{stem}");
+        png_size(&one.path().join(format!("{stem}.png")));
+    }
+    // Figures redrawn from the CSV alone.
+    let redraw = tempfile::tempdir().unwrap();
+    downlink()
+        .arg("plot")
+        .arg(one.path().join("sweep.csv"))
+        .arg("--out")
+        .arg(redraw.path())
+        .assert()
+        .success();
+    assert!(redraw.path().join("realised_residual_entropy_periodic.png").exists());
+    // Bad grids are one-line errors.
+    let out = downlink()
+        .args(["sweep", "--switch", "0.5:0.1:0.1", "--out"])
+        .arg(redraw.path())
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let out = downlink()
+        .args(["sweep", "--error", "0.2,1.5", "--out"])
+        .arg(redraw.path())
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
 }

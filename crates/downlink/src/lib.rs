@@ -41,6 +41,8 @@ pub mod entropy;
 pub mod hmm;
 pub mod io;
 pub mod matrix;
+#[cfg(feature = "plot")]
+pub mod plot;
 pub mod select;
 pub mod sim;
 

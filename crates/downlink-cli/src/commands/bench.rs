@@ -5,13 +5,14 @@ use anyhow::Result;
 use clap::Args;
 use downlink::hmm::{posterior, posterior_chain, sample, Evidence, Hmm};
 use downlink::select::{optimal, Budget, Constraints, SegmentCosts};
+use downlink::sim::sweep::{sweep, SweepParams};
 use rand::SeedableRng;
 use serde_json::json;
 use std::time::Instant;
 
 #[derive(Args, Debug)]
-#[command(about = "Time the core algorithms (posterior, exact selection) at the README's sizes \
-                   and report peak memory")]
+#[command(about = "Time the core algorithms (posterior, exact selection, the Fig. 5 sweep) at \
+                   the README's sizes and report peak memory")]
 pub struct BenchArgs {
     /// Small sizes (a smoke test of the benchmark itself)
     #[arg(long)]
@@ -97,6 +98,38 @@ pub fn run(a: BenchArgs) -> Result<()> {
             "result": check,
         }));
     }
+    // The seed paper's Fig. 5 sweep: 25 x 25 cells of (switch, error) in 0.02..0.5, 200
+    // traverses per cell (T = 30, k = 6), four methods.
+    let grid: Vec<f64> = (1..=if a.quick { 3 } else { 25 }).map(|i| i as f64 * 0.02).collect();
+    let sp = SweepParams {
+        switch: grid.clone(),
+        error: grid,
+        trials: if a.quick { 5 } else { 200 },
+        ..SweepParams::default()
+    };
+    let mut times = Vec::with_capacity(runs);
+    reset_peak_rss();
+    let mut n_rows = 0;
+    for _ in 0..runs {
+        let start = Instant::now();
+        n_rows = sweep(&sp, &|_| {})?.len();
+        times.push(start.elapsed().as_secs_f64());
+    }
+    times.sort_by(f64::total_cmp);
+    rows.push(json!({
+        "case": "sweep",
+        "T": sp.length,
+        "d": sp.states,
+        "k": sp.budget,
+        "cells": sp.switch.len() * sp.error.len(),
+        "trials": sp.trials,
+        "runs": runs,
+        "median_seconds": times[times.len() / 2],
+        "min_seconds": times[0],
+        "peak_rss_bytes": peak_rss(),
+        "threads": rayon::current_num_threads(),
+        "result": n_rows,
+    }));
     if a.json {
         println!("{}", serde_json::to_string_pretty(&rows)?);
         return Ok(());
@@ -117,6 +150,9 @@ pub fn run(a: BenchArgs) -> Result<()> {
             r["result"].as_f64().unwrap_or(f64::NAN),
         );
     }
-    println!("(result: ln P(Y) in nats for posterior, ER of the optimum in bits for optimal)");
+    println!(
+        "(result: ln P(Y) in nats for posterior, ER of the optimum in bits for optimal, rows \
+         for sweep: cells x 4 methods, each cell 200 traverses)"
+    );
     Ok(())
 }

@@ -1,10 +1,9 @@
 //! `downlink demo`: the built-in example, the seed paper's Fig. 3 situation.
 
 use crate::args::Loaded;
-use crate::render::{bar, marks, ruler};
+use crate::render::Picture;
 use anyhow::{bail, Result};
 use clap::Args;
-use downlink::entropy::entropy_bits;
 use downlink::hmm::{posterior_chain, viterbi, Hmm};
 use downlink::io::{parse_traverse, write_atomic};
 use downlink::select::{self, Budget, Constraints, Method};
@@ -79,22 +78,17 @@ pub fn run(a: DemoArgs) -> Result<()> {
     }
     let tr = &loaded.traverse;
     let truth_col = tr.column("truth").expect("demo CSV has a truth column");
-    let truth: String =
-        tr.records.iter().map(|r| r[truth_col].chars().next().unwrap_or('?')).collect();
-    let obs: String = tr
-        .obs
-        .as_ref()
-        .expect("demo uses symbols")
-        .iter()
-        .map(|&o| char::from_digit(o as u32, 10).unwrap())
-        .collect();
-    let m = loaded.chain.marginals();
-    let p1: String = (0..t_len).map(|t| bar(m.get(t, 1))).collect();
-    let h: String = (0..t_len).map(|t| bar(entropy_bits(m.row(t)))).collect();
+    let truth: Vec<usize> = tr.records.iter().map(|r| usize::from(r[truth_col] == "1")).collect();
+    let obs = tr.obs.as_ref().expect("demo uses symbols");
     let vit = viterbi(&loaded.hmm, &tr.evidence)?;
-    let vit: String = vit.states.iter().map(|&s| char::from_digit(s as u32, 10).unwrap()).collect();
-    let errors = truth.chars().zip(obs.chars()).filter(|(x, y)| x != y).count();
-
+    let errors = truth.iter().zip(obs).filter(|(x, y)| x != y).count();
+    let picture = Picture {
+        truth: Some(&truth),
+        obs,
+        viterbi: &vit.states,
+        marginals: loaded.chain.marginals(),
+        rows: results.iter().map(|(m, s)| (m.name(), s.selected.as_slice())).collect(),
+    };
     println!("downlink demo: a synthetic traverse like the seed paper's Fig. 3");
     println!(
         "{t_len} images in two units (the second starts at image {}); the unit changes between \
@@ -103,16 +97,7 @@ pub fn run(a: DemoArgs) -> Result<()> {
         a.boundary, a.switch, a.error, a.seed, a.budget
     );
     println!();
-    let w = 14;
-    print!("{}", ruler(t_len, w));
-    println!("{:<w$}{truth}", "true unit");
-    println!("{:<w$}{obs}", "classified");
-    println!("{:<w$}{vit}", "Viterbi");
-    println!("{:<w$}{p1}", "P(unit 1|Y)");
-    println!("{:<w$}{h}", "H(X_t|Y)");
-    for (m, s) in &results {
-        println!("{:<w$}{}", m.name(), marks(t_len, &s.selected));
-    }
+    print!("{}", picture.render());
     println!();
     let prior: f64 = loaded.chain.marginal_entropies().iter().sum();
     println!("expected residual entropy ER (bits; nothing returned: {prior:.4}):");
@@ -127,7 +112,7 @@ pub fn run(a: DemoArgs) -> Result<()> {
     println!();
     println!("The optimal images gather where the unit boundary is likely; periodic sampling");
     println!("spends its budget where the labels are already nearly certain.");
-    println!("Bars: P(unit 1 | all classifications) and the marginal entropy in bits, 0 to 1.");
+    println!("Bars: P(unit 1 | all classifications) and the marginal entropy, 0 to 1 bit.");
     if a.write_traverse.is_none() {
         println!();
         println!("Rerun on a file: downlink demo --write-traverse demo.csv && \\");

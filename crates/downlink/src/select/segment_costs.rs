@@ -36,6 +36,9 @@ pub struct SegmentCosts {
 /// Rows of `G` computed per parallel block.
 const BLOCK: usize = 64;
 
+/// Chains up to this length build their table on one thread.
+const PARALLEL_MIN: usize = 256;
+
 impl SegmentCosts {
     /// Computes every segment cost of `chain`.
     pub fn compute(chain: &PosteriorChain) -> Self {
@@ -48,7 +51,13 @@ impl SegmentCosts {
         let mut hi = t_len;
         while hi > 0 {
             let lo = hi.saturating_sub(BLOCK);
-            let rows: Vec<Vec<f64>> = (lo..hi).into_par_iter().map(|a| g_row(chain, a)).collect();
+            // Short chains are not worth the threads (and are often already inside a parallel
+            // loop, e.g. a sweep).
+            let rows: Vec<Vec<f64>> = if t_len <= PARALLEL_MIN {
+                (lo..hi).map(|a| g_row(chain, a)).collect()
+            } else {
+                (lo..hi).into_par_iter().map(|a| g_row(chain, a)).collect()
+            };
             for a in (lo..hi).rev() {
                 let g = &rows[a - lo];
                 let base = index(n, a + 1, a + 2);

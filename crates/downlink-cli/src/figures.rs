@@ -1,0 +1,211 @@
+//! Figures, always drawn from the data files a run writes (`selection.json`, `sweep.csv`), so
+//! that `downlink plot FILE` redraws any of them.
+
+use anyhow::{Context, Result};
+use downlink::io::write_atomic;
+use downlink::plot::{
+    heatmap_png, heatmap_svg, traverse_png, traverse_svg, Heatmap, TraverseFigure,
+};
+use downlink::sim::sweep::{SweepRow, TrialOutcome};
+use downlink::Matrix;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// `selection.json` of `downlink simulate`: the core's selection fields, plus everything the
+/// figure needs.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct SimulationRecord {
+    pub method: String,
+    pub budget: usize,
+    pub selected: Vec<usize>,
+    pub expected_residual_entropy_bits: f64,
+    pub prior_residual_entropy_bits: f64,
+    pub seed: u64,
+    pub states: usize,
+    pub length: usize,
+    pub switch: f64,
+    pub error: f64,
+    pub assumed_switch: f64,
+    pub assumed_error: f64,
+    pub state_names: Vec<String>,
+    pub truth: Vec<usize>,
+    pub obs: Vec<usize>,
+    pub posterior: Vec<Vec<f64>>,
+    pub viterbi: Vec<usize>,
+    pub comparison: Option<String>,
+    pub outcomes: Vec<TrialOutcome>,
+}
+
+/// Writes `stem.svg` and `stem.png` in `dir`, each atomically.
+pub fn write_pair(dir: &Path, stem: &str, svg: String, png: Vec<u8>) -> Result<Vec<PathBuf>> {
+    let s = dir.join(format!("{stem}.svg"));
+    let p = dir.join(format!("{stem}.png"));
+    write_atomic(&s, svg.as_bytes())?;
+    write_atomic(&p, &png)?;
+    Ok(vec![s, p])
+}
+
+/// The Fig. 3-style figure of a simulation record.
+pub fn traverse_figure(r: &SimulationRecord) -> Result<TraverseFigure> {
+    let posterior = Matrix::from_rows(&r.posterior).context("selection.json: ragged posterior")?;
+    let comparison = r.comparison.as_ref().and_then(|name| {
+        r.outcomes.iter().find(|o| &o.method == name).map(|o| (name.clone(), o.selected.clone()))
+    });
+    let assumed = if r.assumed_switch != r.switch || r.assumed_error != r.error {
+        format!(" (rover assumes {} and {})", r.assumed_switch, r.assumed_error)
+    } else {
+        String::new()
+    };
+    Ok(TraverseFigure {
+        title: format!(
+            "Simulated traverse: {} images, switch {}, error {}{}; {} returned by {} (seed {})",
+            r.length, r.switch, r.error, assumed, r.budget, r.method, r.seed
+        ),
+        state_names: r.state_names.clone(),
+        truth: Some(r.truth.clone()),
+        classification: r.obs.iter().map(|&o| Some(o)).collect(),
+        posterior,
+        selected: r.selected.clone(),
+        selected_label: r.method.clone(),
+        comparison,
+    })
+}
+
+/// Draws `figure.svg` / `figure.png` from a record.
+pub fn draw_simulation(r: &SimulationRecord, dir: &Path) -> Result<Vec<PathBuf>> {
+    let fig = traverse_figure(r)?;
+    write_pair(dir, "figure", traverse_svg(&fig)?, traverse_png(&fig)?)
+}
+
+/// A figure of merit of `sweep.csv`.
+struct Merit {
+    key: &'static str,
+    title: &'static str,
+    what: &'static str,
+    unit: &'static str,
+    get: fn(&SweepRow) -> f64,
+    /// Whether a ratio to periodic means anything (periodic's gap variance is 0).
+    ratio: bool,
+}
+
+const MERITS: [Merit; 5] = [
+    Merit {
+        key: "gap_variance",
+        title: "Gap variance",
+        what: "variance of gaps between returned images",
+        unit: "images²",
+        get: |r| r.gap_variance_mean,
+        ratio: false,
+    },
+    Merit {
+        key: "expected_residual_entropy",
+        title: "Expected residual entropy",
+        what: "expected residual entropy ER",
+        unit: "bits",
+        get: |r| r.expected_residual_entropy_bits_mean,
+        ratio: true,
+    },
+    Merit {
+        key: "realised_residual_entropy",
+        title: "Realised residual entropy",
+        what: "residual entropy given true labels",
+        unit: "bits",
+        get: |r| r.realised_residual_entropy_bits_mean,
+        ratio: true,
+    },
+    Merit {
+        key: "label_error",
+        title: "Posterior label error",
+        what: "label error after the return",
+        unit: "fraction of images",
+        get: |r| r.label_error_mean,
+        ratio: true,
+    },
+    Merit {
+        key: "boundary_distance",
+        title: "Boundary distance",
+        what: "boundary to nearest returned image",
+        unit: "images",
+        get: |r| r.boundary_distance_mean,
+        ratio: true,
+    },
+];
+
+/// Heat maps of every figure of merit for every method, and the ratio optimal / periodic.
+pub fn draw_sweep(rows: &[SweepRow], dir: &Path) -> Result<Vec<PathBuf>> {
+    let mut xs: Vec<f64> = rows.iter().map(|r| r.switch).collect();
+    let mut ys: Vec<f64> = rows.iter().map(|r| r.error).collect();
+    for v in [&mut xs, &mut ys] {
+        v.sort_by(f64::total_cmp);
+        v.dedup();
+    }
+    let mut methods: Vec<String> = Vec::new();
+    for r in rows {
+        if !methods.contains(&r.method) {
+            methods.push(r.method.clone());
+        }
+    }
+    let first = &rows[0];
+    let setting = format!("T = {}, k = {}, {} per cell", first.length, first.budget, first.trials);
+    let grid = |method: &str, f: &dyn Fn(&SweepRow) -> f64| -> Vec<Vec<f64>> {
+        ys.iter()
+            .map(|&e| {
+                xs.iter()
+                    .map(|&s| {
+                        rows.iter()
+                            .find(|r| r.method == method && r.switch == s && r.error == e)
+                            .map_or(f64::NAN, f)
+                    })
+                    .collect()
+            })
+            .collect()
+    };
+    let x_label = "switch probability P(X_t ≠ X_t-1) (per image)".to_string();
+    let y_label = "classifier error probability P(Y_t ≠ X_t)".to_string();
+    let mut written = Vec::new();
+    for m in &MERITS {
+        for method in &methods {
+            let map = Heatmap {
+                title: format!("{} · {method} · {setting}", m.title),
+                x_label: x_label.clone(),
+                y_label: y_label.clone(),
+                colour_label: format!("{} ({})", m.what, m.unit),
+                xs: xs.clone(),
+                ys: ys.clone(),
+                values: grid(method, &|r| (m.get)(r)),
+                diverging_at: None,
+            };
+            let stem = format!("{}_{method}", m.key);
+            written.extend(write_pair(dir, &stem, heatmap_svg(&map)?, heatmap_png(&map)?)?);
+        }
+        let has = |name: &str| methods.iter().any(|x| x == name);
+        if m.ratio && has("optimal") && has("periodic") {
+            let opt = grid("optimal", &|r| (m.get)(r));
+            let per = grid("periodic", &|r| (m.get)(r));
+            // log2 of the ratio, so that "half" and "double" sit symmetrically about 0.
+            let values = opt
+                .iter()
+                .zip(&per)
+                .map(|(a, b)| {
+                    a.iter()
+                        .zip(b)
+                        .map(|(x, y)| if *x > 0.0 && *y > 0.0 { (x / y).log2() } else { f64::NAN })
+                        .collect()
+                })
+                .collect();
+            let map = Heatmap {
+                title: format!("{} · optimal / periodic · {setting}", m.title),
+                x_label: x_label.clone(),
+                y_label: y_label.clone(),
+                colour_label: "log2(optimal / periodic): 0 = equal, -1 = optimal halves it".into(),
+                xs: xs.clone(),
+                ys: ys.clone(),
+                values,
+                diverging_at: Some(0.0),
+            };
+            let stem = format!("{}_ratio_optimal_periodic", m.key);
+            written.extend(write_pair(dir, &stem, heatmap_svg(&map)?, heatmap_png(&map)?)?);
+        }
+    }
+    Ok(written)
+}

@@ -1,0 +1,120 @@
+//! Figures of a traverse and of parameter sweeps, as SVG text or PNG bytes (feature `plot`).
+//!
+//! Two figures, after the seed paper (Thompson, Smith and Wettergreen, ICRA 2008):
+//!
+//! * [`TraverseFigure`] (the paper's Fig. 3): along the traverse, the true unit of each image (if
+//!   known), the onboard classifications, the posterior marginals `P(X_t | all Y)` and the images
+//!   chosen for return, with an optional second selection (e.g. periodic sampling) to compare.
+//! * [`Heatmap`] (the paper's Fig. 5): a figure of merit over a grid of two parameters, e.g.
+//!   transition and error probability, with a colour bar; sequential (viridis) or diverging
+//!   (blue-white-red about a centre, for ratio maps).
+//!
+//! Nothing here reads files or the system: the caller gets a `String` (SVG) or `Vec<u8>` (PNG)
+//! and decides where it goes (e.g. [`crate::io::write_atomic`]). Text in PNGs is rasterised from
+//! the DejaVu Sans font compiled into the library, so no system fonts are needed; SVGs name the
+//! generic `sans-serif` family and leave the font to the viewer.
+//!
+//! Every input is checked first; bad input (empty data, NaN probabilities, lengths that do not
+//! match, indices out of range) gives a [`PlotError`], never a panic.
+//!
+//! ```
+//! use downlink::plot::{traverse_png, traverse_svg, TraverseFigure};
+//! use downlink::Matrix;
+//!
+//! let p1 = [0.1, 0.2, 0.6, 0.9, 0.95];
+//! let fig = TraverseFigure {
+//!     title: "Five-image traverse".into(),
+//!     state_names: vec!["basalt".into(), "sediment".into()],
+//!     truth: Some(vec![0, 0, 1, 1, 1]),
+//!     classification: vec![Some(0), Some(1), Some(1), Some(1), None],
+//!     posterior: Matrix::from_rows(&p1.map(|p| [1.0 - p, p])).unwrap(),
+//!     selected: vec![2],
+//!     selected_label: "optimal".into(),
+//!     comparison: Some(("periodic".into(), vec![0, 4])),
+//! };
+//! let svg = traverse_svg(&fig).unwrap();
+//! assert!(svg.starts_with("<svg") && svg.contains("Five-image traverse"));
+//! let png = traverse_png(&fig).unwrap();
+//! assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+//!
+//! // A selected image beyond the traverse is an error, not a panic.
+//! let bad = TraverseFigure { selected: vec![5], ..fig };
+//! assert!(traverse_svg(&bad).is_err());
+//! ```
+//!
+//! # Global state
+//! The bundled font is registered once per process with `plotters` under the family name
+//! `sans-serif` (normal, bold and oblique), replacing any font registered there before.
+
+mod colour;
+mod error;
+mod heatmap;
+mod text;
+mod traverse;
+
+pub use error::PlotError;
+pub use heatmap::{heatmap_png, heatmap_svg, Heatmap};
+pub use traverse::{traverse_png, traverse_svg, TraverseFigure};
+
+use error::draw_err;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::sync::OnceLock;
+
+/// Registers DejaVu Sans as `sans-serif` once; every figure calls this before drawing.
+fn ensure_fonts() -> Result<(), PlotError> {
+    static REGISTERED: OnceLock<bool> = OnceLock::new();
+    let ok = *REGISTERED.get_or_init(|| {
+        use plotters::style::{register_font, FontStyle};
+        let fonts: [(FontStyle, &'static [u8]); 4] = [
+            (FontStyle::Normal, dejavu::sans::regular()),
+            (FontStyle::Bold, dejavu::sans::bold()),
+            (FontStyle::Italic, dejavu::sans::oblique()),
+            (FontStyle::Oblique, dejavu::sans::oblique()),
+        ];
+        fonts.into_iter().all(|(style, bytes)| register_font("sans-serif", style, bytes).is_ok())
+    });
+    if ok {
+        Ok(())
+    } else {
+        Err(PlotError::Font)
+    }
+}
+
+/// Draws with `draw` on a white SVG canvas of `size` pixels and returns the document.
+fn render_svg(
+    size: (u32, u32),
+    draw: impl FnOnce(&DrawingArea<SVGBackend<'_>, Shift>) -> Result<(), PlotError>,
+) -> Result<String, PlotError> {
+    ensure_fonts()?;
+    let mut out = String::new();
+    {
+        let root = SVGBackend::with_string(&mut out, size).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_err)?;
+        draw(&root)?;
+        root.present().map_err(draw_err)?;
+    }
+    Ok(out)
+}
+
+/// Draws with `draw` on a white RGB bitmap of `size` pixels and returns it PNG-encoded.
+fn render_png(
+    size: (u32, u32),
+    draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> Result<(), PlotError>,
+) -> Result<Vec<u8>, PlotError> {
+    use image::ImageEncoder as _;
+    ensure_fonts()?;
+    let (w, h) = size;
+    let mut rgb = vec![0u8; w as usize * h as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_err)?;
+        draw(&root)?;
+        root.present().map_err(draw_err)?;
+    }
+    let mut png = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut png)
+        .write_image(&rgb, w, h, image::ColorType::Rgb8)
+        .map_err(|e| PlotError::Encode { message: e.to_string() })?;
+    Ok(png)
+}

@@ -1,0 +1,370 @@
+//! Figures: SVG and PNG output, input checking, and sample figures in `/tmp/plot-samples/`
+//! (written by `sample_figures` for a person to look at).
+#![cfg(feature = "plot")]
+
+use downlink::hmm::{posterior_chain, sample, Evidence, Hmm};
+use downlink::plot::{
+    heatmap_png, heatmap_svg, traverse_png, traverse_svg, Heatmap, PlotError, TraverseFigure,
+};
+use downlink::select::{self, Budget, Constraints, SegmentCosts};
+use downlink::Matrix;
+use rand::SeedableRng;
+
+const PNG_SIGNATURE: &[u8] = b"\x89PNG\r\n\x1a\n";
+
+/// A simulated traverse from the seed paper's symmetric model (`d` states, stay 0.9, classifier
+/// right 90%), with the optimal and periodic selections of `k` images.
+fn simulated(d: usize, t: usize, k: usize, seed: u64) -> TraverseFigure {
+    let hmm = Hmm::symmetric(d, 0.9, 0.9).unwrap();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let s = sample(&hmm, t, &mut rng).unwrap();
+    let ev = Evidence::from_symbols(&hmm, &s.symbols).unwrap();
+    let chain = posterior_chain(&hmm, &ev).unwrap();
+    let costs = SegmentCosts::compute(&chain);
+    let budget = Budget::Count(k);
+    let opt = select::optimal(&costs, &budget, &Constraints::default()).unwrap();
+    let per = select::periodic(&chain, &budget, &Constraints::default()).unwrap();
+    let names = ["bedrock", "sediment", "basalt", "dust", "evaporite", "regolith", "ice", "clay"];
+    TraverseFigure {
+        title: format!("Simulated traverse: {t} images, {k} returned"),
+        state_names: names[..d].iter().map(|s| s.to_string()).collect(),
+        truth: Some(s.states),
+        classification: s.symbols.into_iter().map(Some).collect(),
+        posterior: chain.marginals().clone(),
+        selected: opt.selected,
+        selected_label: "optimal".into(),
+        comparison: Some(("periodic".into(), per.selected)),
+    }
+}
+
+/// A smooth synthetic figure of merit over a (transition, error) probability grid.
+fn sweep_map() -> Heatmap {
+    let xs: Vec<f64> = (1..=10).map(|i| i as f64 * 0.05).collect();
+    let ys: Vec<f64> = (0..8).map(|i| i as f64 * 0.05).collect();
+    let values = ys
+        .iter()
+        .map(|&e| xs.iter().map(|&p| 20.0 * (1.0 + 4.0 * e) / (0.2 + 10.0 * p)).collect())
+        .collect();
+    Heatmap {
+        title: "Spread of returned samples over the parameter grid".into(),
+        x_label: "transition probability P(X_t != X_{t-1})".into(),
+        y_label: "classifier error probability P(Y_t != X_t)".into(),
+        colour_label: "variance of inter-sample distance (images^2)".into(),
+        xs,
+        ys,
+        values,
+        diverging_at: None,
+    }
+}
+
+/// Width and height from a PNG, decoded in full.
+fn png_size(bytes: &[u8]) -> (u32, u32) {
+    assert_eq!(&bytes[..8], PNG_SIGNATURE);
+    let img = image::load_from_memory_with_format(bytes, image::ImageFormat::Png).unwrap();
+    (img.width(), img.height())
+}
+
+#[test]
+fn traverse_svg_has_title_axes_and_legend() {
+    let fig = simulated(2, 30, 5, 1);
+    let svg = traverse_svg(&fig).unwrap();
+    assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+    assert!(svg.contains(r#"width="1000""#) && svg.contains(r#"height="500""#));
+    for text in [
+        "Simulated traverse: 30 images, 5 returned",
+        "image index along the traverse",
+        "posterior probability",
+        "P(sediment | all Y)",
+        "true unit",
+        "classified",
+        "optimal (5)",
+        "periodic (5)",
+        "bedrock",
+    ] {
+        assert!(svg.contains(text), "missing {text:?}");
+    }
+    // d = 2: only P(state 1) is drawn.
+    assert!(!svg.contains("P(bedrock | all Y)"));
+}
+
+#[test]
+fn traverse_png_has_the_size_and_renders_text() {
+    let fig = simulated(2, 30, 5, 1);
+    let a = traverse_png(&fig).unwrap();
+    assert_eq!(png_size(&a), (1000, 500));
+    let b = traverse_png(&TraverseFigure { title: "Another title".into(), ..fig.clone() }).unwrap();
+    assert_ne!(a, b, "the title must reach the pixels");
+    // The title band has many more dark pixels with a title than without one.
+    let dark = |bytes: &[u8]| {
+        let img = image::load_from_memory(bytes).unwrap().to_rgb8();
+        (0..1000)
+            .flat_map(|x| (0..36).map(move |y| (x, y)))
+            .filter(|&(x, y)| img.get_pixel(x, y).0.iter().all(|&c| c < 100))
+            .count()
+    };
+    let untitled = traverse_png(&TraverseFigure { title: String::new(), ..fig }).unwrap();
+    assert!(dark(&a) > dark(&untitled) + 300, "{} vs {}", dark(&a), dark(&untitled));
+}
+
+#[test]
+fn traverse_draws_many_images_and_states() {
+    let fig = simulated(6, 3000, 40, 3);
+    let svg = traverse_svg(&fig).unwrap();
+    for name in &fig.state_names {
+        assert!(svg.contains(&format!("P({name} | all Y)")));
+    }
+    assert_eq!(png_size(&traverse_png(&fig).unwrap()), (1000, 500));
+    // Soft evidence, no truth, no comparison, a single image.
+    let one = TraverseFigure {
+        title: "one image".into(),
+        state_names: vec!["a".into(), "b".into()],
+        truth: None,
+        classification: vec![None],
+        posterior: Matrix::from_rows(&[[0.5, 0.5]]).unwrap(),
+        selected: vec![0, 0],
+        selected_label: "optimal".into(),
+        comparison: None,
+    };
+    let svg = traverse_svg(&one).unwrap();
+    assert!(svg.contains("soft evidence") && !svg.contains("true unit"));
+    assert_eq!(png_size(&traverse_png(&one).unwrap()), (1000, 500));
+}
+
+#[test]
+fn long_traverses_stay_small() {
+    // Worst case for run merging: the true unit and the classification change at every image.
+    let t = 200_000;
+    let p: Vec<[f64; 2]> =
+        (0..t).map(|i| [0.5 + 0.5 * (i as f64).sin(), 0.5 - 0.5 * (i as f64).sin()]).collect();
+    let fig = TraverseFigure {
+        title: "long".into(),
+        state_names: vec!["a".into(), "b".into()],
+        truth: Some((0..t).map(|i| i % 2).collect()),
+        classification: (0..t).map(|i| if i % 7 == 0 { None } else { Some((i / 3) % 2) }).collect(),
+        posterior: Matrix::from_rows(&p).unwrap(),
+        selected: (0..t).step_by(3).collect(),
+        selected_label: "optimal".into(),
+        comparison: Some(("all".into(), (0..t).collect())),
+    };
+    let svg = traverse_svg(&fig).unwrap();
+    // About one mark per pixel column and state: a few thousand elements, not 200 000.
+    assert!(svg.len() < 2_000_000, "{} bytes", svg.len());
+    assert_eq!(png_size(&traverse_png(&fig).unwrap()), (1000, 500));
+}
+
+#[test]
+fn traverse_rejects_bad_input() {
+    let good = simulated(2, 10, 2, 5);
+    let check = |fig: TraverseFigure| {
+        let e = traverse_svg(&fig).unwrap_err();
+        assert_eq!(traverse_png(&fig).unwrap_err().to_string(), e.to_string());
+        e
+    };
+    let e = check(TraverseFigure { posterior: Matrix::zeros(0, 2), ..good.clone() });
+    assert!(matches!(e, PlotError::Empty { ref field } if field == "posterior"), "{e}");
+    let e = check(TraverseFigure { state_names: vec![], ..good.clone() });
+    assert!(matches!(e, PlotError::Empty { .. }), "{e}");
+    let e = check(TraverseFigure { classification: vec![Some(0); 9], ..good.clone() });
+    assert_eq!(
+        e,
+        PlotError::LengthMismatch { field: "classification".into(), expected: 10, got: 9 }
+    );
+    assert_eq!(e.to_string(), "classification: expected 10 entries (one per image), got 9");
+    let e = check(TraverseFigure { truth: Some(vec![0; 11]), ..good.clone() });
+    assert!(matches!(e, PlotError::LengthMismatch { expected: 10, got: 11, .. }), "{e}");
+    let e = check(TraverseFigure { truth: Some(vec![2; 10]), ..good.clone() });
+    assert!(matches!(e, PlotError::IndexOutOfRange { value: 2, limit: 2, .. }), "{e}");
+    let e = check(TraverseFigure { selected: vec![3, 10], ..good.clone() });
+    assert_eq!(
+        e,
+        PlotError::IndexOutOfRange { field: "selected".into(), position: 1, value: 10, limit: 10 }
+    );
+    let e = check(TraverseFigure { comparison: Some(("p".into(), vec![99])), ..good.clone() });
+    assert!(matches!(e, PlotError::IndexOutOfRange { ref field, .. } if field == "comparison"));
+    let mut classification = good.classification.clone();
+    classification[4] = Some(7);
+    let e = check(TraverseFigure { classification, ..good.clone() });
+    assert!(matches!(e, PlotError::IndexOutOfRange { position: 4, value: 7, .. }), "{e}");
+    let mut posterior = good.posterior.clone();
+    posterior.set(3, 1, f64::NAN);
+    let e = check(TraverseFigure { posterior, ..good.clone() });
+    assert!(matches!(e, PlotError::InvalidValue { ref field, .. } if field == "posterior[3][1]"));
+    let mut posterior = good.posterior.clone();
+    posterior.set(0, 0, 1.5);
+    assert!(matches!(
+        check(TraverseFigure { posterior, ..good.clone() }),
+        PlotError::InvalidValue { .. }
+    ));
+    let e = check(TraverseFigure { posterior: Matrix::zeros(10, 3), ..good.clone() });
+    assert!(matches!(e, PlotError::LengthMismatch { expected: 2, got: 3, .. }), "{e}");
+    let many: Vec<String> = (0..9).map(|i| i.to_string()).collect();
+    let e = check(TraverseFigure { state_names: many, ..good });
+    assert_eq!(e, PlotError::TooManyStates { states: 9, max: 8 });
+}
+
+#[test]
+fn heatmap_svg_and_png() {
+    let map = sweep_map();
+    let svg = heatmap_svg(&map).unwrap();
+    assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+    for text in [
+        map.title.as_str(),
+        "transition probability P(X_t != X_{t-1})",
+        "classifier error probability P(Y_t != X_t)",
+        "variance of inter-sample distance (images^2)",
+        "0.05",
+        "0.50",
+    ] {
+        assert!(svg.contains(text), "missing {text:?}");
+    }
+    assert!(!svg.contains("no data"), "no NaN, no note");
+    let png = heatmap_png(&map).unwrap();
+    assert_eq!(png_size(&png), (800, 600));
+    let other = heatmap_png(&Heatmap { title: "Other".into(), ..map }).unwrap();
+    assert_ne!(png, other);
+}
+
+#[test]
+fn heatmap_handles_missing_and_degenerate_data() {
+    let mut map = sweep_map();
+    map.values[2][3] = f64::NAN;
+    map.values[0][0] = f64::NAN;
+    let svg = heatmap_svg(&map).unwrap();
+    assert!(svg.contains("no data (2 of 80 cells)"), "note about NaN cells");
+    // One cell; constant values; a diverging scale whose data sit on one side of the centre.
+    let one = Heatmap { xs: vec![0.1], ys: vec![0.2], values: vec![vec![3.0]], ..sweep_map() };
+    assert_eq!(png_size(&heatmap_png(&one).unwrap()), (800, 600));
+    let flat = Heatmap { values: vec![vec![2.0; 10]; 8], ..sweep_map() };
+    heatmap_svg(&flat).unwrap();
+    let ratio = Heatmap { diverging_at: Some(1.0), values: vec![vec![1.0; 10]; 8], ..sweep_map() };
+    assert!(heatmap_svg(&ratio).unwrap().contains("white = 1"));
+    let nan = Heatmap { values: vec![vec![f64::NAN; 10]; 8], ..sweep_map() };
+    assert_eq!(
+        heatmap_png(&nan).unwrap_err(),
+        PlotError::NoData { field: "values".into(), cells: 80 }
+    );
+}
+
+#[test]
+fn heatmap_rejects_bad_input() {
+    let check = |map: Heatmap| {
+        let e = heatmap_svg(&map).unwrap_err();
+        assert_eq!(heatmap_png(&map).unwrap_err().to_string(), e.to_string());
+        e
+    };
+    let e = check(Heatmap { xs: vec![], values: vec![vec![]; 8], ..sweep_map() });
+    assert!(matches!(e, PlotError::Empty { ref field } if field == "xs"), "{e}");
+    let e = check(Heatmap { ys: vec![], values: vec![], ..sweep_map() });
+    assert!(matches!(e, PlotError::Empty { ref field } if field == "ys"), "{e}");
+    let mut map = sweep_map();
+    map.values.pop();
+    assert_eq!(
+        check(map),
+        PlotError::LengthMismatch { field: "values".into(), expected: 8, got: 7 }
+    );
+    let mut map = sweep_map();
+    map.values[5].push(1.0);
+    let e = check(map);
+    assert_eq!(e, PlotError::LengthMismatch { field: "values[5]".into(), expected: 10, got: 11 });
+    assert_eq!(e.to_string(), "values[5]: expected 10 entries (one per column of xs), got 11");
+    let mut map = sweep_map();
+    map.xs[4] = map.xs[3];
+    assert!(matches!(check(map), PlotError::NotAscending { index: 4, .. }));
+    let mut map = sweep_map();
+    map.ys[1] = f64::NAN;
+    assert!(matches!(check(map), PlotError::InvalidValue { .. }));
+    let mut map = sweep_map();
+    map.values[1][1] = f64::INFINITY;
+    let e = check(map);
+    assert!(matches!(e, PlotError::InvalidValue { ref field, .. } if field == "values[1][1]"));
+    let e = check(Heatmap { diverging_at: Some(f64::NAN), ..sweep_map() });
+    assert!(matches!(e, PlotError::InvalidValue { ref field, .. } if field == "diverging_at"));
+}
+
+#[test]
+fn hostile_text_is_escaped_and_kept_on_one_line() {
+    let mut fig = simulated(2, 12, 2, 9);
+    fig.title = "a <b> & \"c\"\nnext line".into();
+    fig.state_names = vec!["<x>".into(), "&y".into()];
+    let svg = traverse_svg(&fig).unwrap();
+    assert!(svg.contains("a &lt;b&gt; &amp;"));
+    assert!(!svg.contains("<b>") && !svg.contains("<x>"));
+    let long = "very long title ".repeat(30);
+    let svg = traverse_svg(&TraverseFigure { title: long, ..fig }).unwrap();
+    assert!(svg.contains('…'), "an over-long title is shortened");
+}
+
+/// Writes the sample figures to look at (not a check of their looks: see the crate's README).
+#[test]
+fn sample_figures() {
+    let dir = std::path::Path::new("/tmp/plot-samples");
+    std::fs::create_dir_all(dir).unwrap();
+    let write = |name: &str, bytes: &[u8]| std::fs::write(dir.join(name), bytes).unwrap();
+    let fig3 = simulated(2, 30, 5, 1);
+    write("traverse.png", &traverse_png(&fig3).unwrap());
+    write("traverse.svg", traverse_svg(&fig3).unwrap().as_bytes());
+    write("traverse-6-states-3000.png", &traverse_png(&simulated(6, 3000, 40, 3)).unwrap());
+    write("traverse-2-states-3000.png", &traverse_png(&simulated(2, 3000, 40, 3)).unwrap());
+    write("traverse-6-states-150.png", &traverse_png(&simulated(6, 150, 10, 3)).unwrap());
+    // Too long for the O(T^2) segment costs in a test: evenly spaced picks stand in.
+    let hmm = Hmm::symmetric(2, 0.99, 0.8).unwrap();
+    let s = sample(&hmm, 30_000, &mut rand_chacha::ChaCha8Rng::seed_from_u64(8)).unwrap();
+    let ev = Evidence::from_symbols(&hmm, &s.symbols).unwrap();
+    let long = TraverseFigure {
+        title: "30000 images (stay 0.99, classifier right 80%)".into(),
+        state_names: vec!["bedrock".into(), "sediment".into()],
+        classification: s.symbols.iter().copied().map(Some).collect(),
+        truth: Some(s.states),
+        posterior: posterior_chain(&hmm, &ev).unwrap().marginals().clone(),
+        selected: (0..60).map(|i| i * 500 + 250).collect(),
+        selected_label: "optimal".into(),
+        comparison: None,
+    };
+    write("traverse-30000.png", &traverse_png(&long).unwrap());
+    let mut soft = simulated(3, 200, 8, 4);
+    soft.truth = None;
+    soft.comparison = None;
+    for c in soft.classification.iter_mut().skip(50).take(30) {
+        *c = None;
+    }
+    write("traverse-soft-3-states.png", &traverse_png(&soft).unwrap());
+    let map = sweep_map();
+    write("heatmap.png", &heatmap_png(&map).unwrap());
+    write("heatmap.svg", heatmap_svg(&map).unwrap().as_bytes());
+    let mut ratio = sweep_map();
+    ratio.title = "Optimal / periodic variance ratio".into();
+    ratio.colour_label = "variance ratio, optimal / periodic (1)".into();
+    ratio.diverging_at = Some(1.0);
+    ratio.values = ratio
+        .ys
+        .iter()
+        .map(|&e| ratio.xs.iter().map(|&p| 0.4 + 2.0 * p + 1.5 * e).collect())
+        .collect();
+    ratio.values[7][9] = f64::NAN;
+    ratio.values[6][9] = f64::NAN;
+    write("heatmap-ratio.png", &heatmap_png(&ratio).unwrap());
+    let fine = Heatmap {
+        xs: (0..60).map(|i| 0.005 + i as f64 * 0.005).collect(),
+        ys: (0..45).map(|i| 0.01 * 1.08f64.powi(i)).collect(),
+        values: (0..45)
+            .map(|iy| {
+                (0..60).map(|ix| ((ix as f64 / 9.0).sin() + iy as f64 / 30.0).abs()).collect()
+            })
+            .collect(),
+        ..sweep_map()
+    };
+    write("heatmap-fine.png", &heatmap_png(&fine).unwrap());
+    let tiny = Heatmap { xs: vec![0.1], ys: vec![0.2], values: vec![vec![3.0]], ..sweep_map() };
+    write("heatmap-one-cell.png", &heatmap_png(&tiny).unwrap());
+    let one = TraverseFigure {
+        title: String::new(),
+        state_names: vec!["a".into(), "b".into()],
+        truth: Some(vec![1]),
+        classification: vec![None],
+        posterior: Matrix::from_rows(&[[0.3, 0.7]]).unwrap(),
+        selected: vec![0],
+        selected_label: "optimal".into(),
+        comparison: Some(("periodic".into(), vec![0])),
+    };
+    write("traverse-one-image.png", &traverse_png(&one).unwrap());
+}
