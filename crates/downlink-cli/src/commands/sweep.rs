@@ -133,9 +133,83 @@ pub fn run(a: SweepArgs) -> Result<()> {
         rayon::current_num_threads()
     );
     println!("wrote {}", csv_path.display());
+    print!("{}", summary(&rows));
     if !a.no_figures {
         let figs = draw_sweep(&rows, &a.out)?;
         println!("wrote {} figures in {}", figs.len(), a.out.display());
     }
     Ok(())
+}
+
+/// Means over all cells per method, the paper's two reference cells, and how often `optimal`
+/// beats each baseline cell by cell.
+pub fn summary(rows: &[downlink::sim::sweep::SweepRow]) -> String {
+    use std::fmt::Write;
+    let mut methods: Vec<&str> = Vec::new();
+    for r in rows {
+        if !methods.contains(&r.method.as_str()) {
+            methods.push(&r.method);
+        }
+    }
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "\n{:<26} {:>10} {:>12} {:>12} {:>11} {:>10}",
+        "cells / method", "gap var", "ER bits", "realised", "label err", "bdry dist"
+    );
+    let mut line = |label: String, sel: &dyn Fn(&downlink::sim::sweep::SweepRow) -> bool| {
+        for m in &methods {
+            let v: Vec<_> = rows.iter().filter(|r| r.method == *m && sel(r)).collect();
+            if v.is_empty() {
+                continue;
+            }
+            let mean = |f: fn(&downlink::sim::sweep::SweepRow) -> f64| {
+                let xs: Vec<f64> = v.iter().map(|r| f(r)).filter(|x| x.is_finite()).collect();
+                xs.iter().sum::<f64>() / xs.len().max(1) as f64
+            };
+            let _ = writeln!(
+                s,
+                "{:<26} {:>10.3} {:>12.4} {:>12.4} {:>11.4} {:>10.3}",
+                format!("{label} {m}"),
+                mean(|r| r.gap_variance_mean),
+                mean(|r| r.expected_residual_entropy_bits_mean),
+                mean(|r| r.realised_residual_entropy_bits_mean),
+                mean(|r| r.label_error_mean),
+                mean(|r| r.boundary_distance_mean),
+            );
+        }
+    };
+    line("all cells".into(), &|_| true);
+    for (sw, er) in [(0.1, 0.1), (0.33, 0.33)] {
+        let near = |x: f64, y: f64| (x - y).abs() < 0.011;
+        let found = rows.iter().find(|r| near(r.switch, sw) && near(r.error, er));
+        if let Some(c) = found {
+            let (cs, ce) = (c.switch, c.error);
+            line(format!("{cs}/{ce}"), &move |r| r.switch == cs && r.error == ce);
+        }
+    }
+    if methods.contains(&"optimal") {
+        for b in methods.iter().filter(|m| **m != "optimal") {
+            let mut cells = 0;
+            let (mut h, mut e) = (0, 0);
+            for o in rows.iter().filter(|r| r.method == "optimal") {
+                if let Some(r) = rows
+                    .iter()
+                    .find(|r| r.method == *b && r.switch == o.switch && r.error == o.error)
+                {
+                    cells += 1;
+                    h += usize::from(
+                        o.realised_residual_entropy_bits_mean
+                            < r.realised_residual_entropy_bits_mean,
+                    );
+                    e += usize::from(o.label_error_mean <= r.label_error_mean);
+                }
+            }
+            let _ = writeln!(
+                s,
+                "optimal vs {b}: lower realised entropy in {h} of {cells} cells, label error no higher in {e} of {cells}"
+            );
+        }
+    }
+    s
 }
