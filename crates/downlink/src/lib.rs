@@ -37,6 +37,7 @@
 // Index loops mirror the recurrences in the docs (alpha_t(v) = sum_u ...).
 #![allow(clippy::needless_range_loop)]
 
+pub mod classify;
 pub mod entropy;
 pub mod hmm;
 pub mod io;
@@ -45,5 +46,6 @@ pub mod matrix;
 pub mod plot;
 pub mod select;
 pub mod sim;
+pub mod texture;
 
 pub use matrix::Matrix;

@@ -1,0 +1,1 @@
+//! Classification (being written).

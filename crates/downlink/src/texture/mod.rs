@@ -1,0 +1,1 @@
+//! Texture features (being written).
