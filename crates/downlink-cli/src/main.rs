@@ -43,6 +43,8 @@ enum Command {
     Sweep(commands::sweep::SweepArgs),
     /// Redraw figures from a sweep.csv or a selection.json
     Plot(commands::plot::PlotArgs),
+    /// Texture classification of images: train, classify, split, manifest
+    Texture(commands::texture::TextureArgs),
     /// Time the core algorithms at the sizes the README quotes
     Bench(commands::bench::BenchArgs),
 }
@@ -69,6 +71,7 @@ fn main() -> ExitCode {
         Command::Simulate(a) => commands::simulate::run(a),
         Command::Sweep(a) => commands::sweep::run(a),
         Command::Plot(a) => commands::plot::run(a),
+        Command::Texture(a) => commands::texture::run(a),
         Command::Bench(a) => commands::bench::run(a),
     };
     match result {

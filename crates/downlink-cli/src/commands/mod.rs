@@ -9,3 +9,4 @@ pub mod posterior;
 pub mod select;
 pub mod simulate;
 pub mod sweep;
+pub mod texture;

@@ -1,1 +1,39 @@
-//! Texture features (being written).
+//! Texture features of rover images: greyscale rasters, the RFS filter bank and MR8 responses.
+//!
+//! * [`GreyImage`] and [`Crop`]: loading PNG/JPEG images as luminance, choosing rows (by default
+//!   the bottom half, the terrain in front of the rover) and intensity normalisation.
+//! * [`FilterBank`]: the 38 filters of the Root Filter Set, identical to the Oxford VGG
+//!   `makeRFSfilters.m`.
+//! * [`Mr8`]: the Maximum Response 8 features (maximum over orientations of edge and bar responses
+//!   at three scales, plus a Gaussian and a LoG, Weber-normalised), by cached FFT convolution.
+//!
+//! ```
+//! use downlink::texture::{Crop, GreyImage, Mr8, MR8_CHANNELS};
+//! let img = GreyImage::new(16, 12, (0..192).map(|i| ((i * 7) % 11) as f64).collect()).unwrap();
+//! let front = img.crop(Crop::default()).unwrap(); // bottom 6 rows
+//! let r = Mr8::rfs().responses(&front).unwrap();
+//! assert_eq!((r.width, r.height, r.data.len()), (16, 6, 16 * 6 * MR8_CHANNELS));
+//! // The six max-|response| channels are non-negative.
+//! assert!(r.pixels().all(|f| f[..6].iter().all(|&v| v >= 0.0)));
+//! ```
+//!
+//! # References
+//! * M. Varma and A. Zisserman, "A statistical approach to texture classification from single
+//!   images", IJCV 62(1-2), 2005.
+//! * J.-M. Geusebroek, A. W. M. Smeulders and J. van de Weijer, "Fast anisotropic Gauss
+//!   filtering", IEEE Trans. Image Processing 12(8), 2003.
+
+mod error;
+mod fft2;
+pub mod filters;
+pub mod image;
+pub mod mr8;
+// (textons, histogram, pipeline: added by the pipeline work)
+pub mod histogram;
+pub mod pipeline;
+pub mod textons;
+
+pub use error::TextureError;
+pub use filters::{FilterBank, FilterKind};
+pub use image::{Crop, GreyImage};
+pub use mr8::{contrast_normalise, convolve_direct, Mr8, Responses, MR8_CHANNELS};

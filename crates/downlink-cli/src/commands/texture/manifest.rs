@@ -1,0 +1,57 @@
+//! `downlink texture manifest`: a manifest from a folder with one sub-folder per class.
+
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use downlink::io::write_atomic;
+use std::path::{Path, PathBuf};
+
+#[derive(Args, Debug)]
+#[command(about = "Write a manifest (file,label) for a folder with one sub-folder of images per \
+                   class (e.g. KTH-TIPS)")]
+pub struct ManifestArgs {
+    /// The folder of class folders
+    #[arg(long)]
+    pub images: PathBuf,
+    /// Where to write the manifest
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+fn is_image(p: &Path) -> bool {
+    matches!(
+        p.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref(),
+        Some("png" | "jpg" | "jpeg")
+    )
+}
+
+pub fn run(a: ManifestArgs) -> Result<()> {
+    let read = |p: &Path| -> Result<Vec<PathBuf>> {
+        let mut v: Vec<PathBuf> = std::fs::read_dir(p)
+            .with_context(|| format!("{}: cannot read the folder", p.display()))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .collect();
+        v.sort();
+        Ok(v)
+    };
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(["file", "label"])?;
+    let mut n = 0;
+    let mut classes = 0;
+    for dir in read(&a.images)?.into_iter().filter(|p| p.is_dir()) {
+        let label = dir.file_name().and_then(|s| s.to_str()).unwrap_or_default().to_owned();
+        let mut any = false;
+        for f in read(&dir)?.into_iter().filter(|p| p.is_file() && is_image(p)) {
+            let rel = f.strip_prefix(&a.images).expect("listed inside the folder");
+            w.write_record([rel.to_string_lossy().as_ref(), label.as_str()])?;
+            n += 1;
+            any = true;
+        }
+        classes += usize::from(any);
+    }
+    if n == 0 {
+        bail!("{}: no class folders with .png or .jpg images", a.images.display());
+    }
+    write_atomic(&a.out, &w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?)?;
+    println!("{n} images in {classes} classes -> {}", a.out.display());
+    Ok(())
+}

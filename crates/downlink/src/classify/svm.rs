@@ -1,0 +1,659 @@
+//! The multi-class RBF SVM: parameters, training, the stored model and prediction.
+
+use super::kernel::{rbf, GramRows, KernelPlan, RbfRows};
+use super::probability::{couple, fit_sigmoid, sigmoid, MIN_PROB};
+use super::smo::solve;
+use super::ClassifyError;
+use rand::seq::SliceRandom;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Parameters of [`train`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct SvmParams {
+    /// Box constraint `C > 0` of the soft margin (weight of the hinge losses). Default `1.0`
+    /// (libsvm's default). Pick it by [`cross_validate`](super::cross_validate).
+    pub c: f64,
+    /// RBF width `gamma > 0` in `K(x, z) = exp(-gamma ||x - z||^2)`. Default `1.0`. For
+    /// L1-normalised 16-bin histograms squared distances are of order `0.01`, so useful values
+    /// are larger (tens to hundreds); pick it by [`cross_validate`](super::cross_validate).
+    pub gamma: f64,
+    /// SMO stopping tolerance on the maximal KKT violation `m(alpha) - M(alpha)`. Default
+    /// `1e-3` (libsvm's `-e`).
+    pub tolerance: f64,
+    /// Iteration limit of each binary SMO solve. Default `100_000`. A solve that reaches it keeps
+    /// its current (feasible, not optimal) solution and is reported by [`Svm::converged`].
+    pub max_iter: usize,
+    /// Memory budget for kernel values, in MiB. Default `256`. When the `n x n` Gram matrix of
+    /// the training set fits, it is computed once and shared by every binary problem; otherwise
+    /// kernel rows are computed on demand behind a least-recently-used cache of this size (split
+    /// between worker threads). Results do not depend on this setting.
+    pub cache_mb: usize,
+    /// Folds of the internal cross-validation that produces the decision values Platt's
+    /// sigmoids are fitted to. Default `5` (as libsvm). `0` fits them to the decision values of
+    /// the training points themselves: faster, but those are biased towards the margin, so the
+    /// probabilities come out overconfident.
+    pub probability_folds: usize,
+    /// Seed of the internal cross-validation split. Default `0`.
+    pub seed: u64,
+}
+
+impl Default for SvmParams {
+    fn default() -> Self {
+        Self {
+            c: 1.0,
+            gamma: 1.0,
+            tolerance: 1e-3,
+            max_iter: 100_000,
+            cache_mb: 256,
+            probability_folds: 5,
+            seed: 0,
+        }
+    }
+}
+
+impl SvmParams {
+    /// Checks that `c`, `gamma` and `tolerance` are finite and `> 0`, `max_iter` and `cache_mb`
+    /// are at least 1, and `probability_folds` is 0 or at least 2.
+    pub fn validate(&self) -> Result<(), ClassifyError> {
+        check_positive("c", self.c)?;
+        check_positive("gamma", self.gamma)?;
+        check_positive("tolerance", self.tolerance)?;
+        if self.max_iter == 0 {
+            return Err(invalid("max_iter", "must be at least 1".to_string()));
+        }
+        if self.cache_mb == 0 {
+            return Err(invalid("cache_mb", "must be at least 1".to_string()));
+        }
+        if self.probability_folds == 1 {
+            return Err(invalid(
+                "probability_folds",
+                "must be 0 (fit on training decision values) or at least 2, got 1".to_string(),
+            ));
+        }
+        Ok(())
+    }
+
+    pub(crate) fn cache_bytes(&self) -> usize {
+        self.cache_mb.saturating_mul(1 << 20)
+    }
+}
+
+pub(crate) fn invalid(name: &'static str, reason: String) -> ClassifyError {
+    ClassifyError::InvalidParameter { name, reason }
+}
+
+pub(crate) fn check_positive(name: &'static str, v: f64) -> Result<(), ClassifyError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(invalid(name, format!("must be finite and > 0, got {v}")))
+    }
+}
+
+/// One-vs-one binary machine between classes `positive` (`f > 0`) and `negative`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct PairModel {
+    positive: usize,
+    negative: usize,
+    /// Indices into [`Svm::support_vectors`].
+    support: Vec<usize>,
+    /// `alpha_i y_i` for each support vector.
+    coef: Vec<f64>,
+    rho: f64,
+    platt_a: f64,
+    platt_b: f64,
+    iterations: usize,
+    converged: bool,
+}
+
+/// A trained multi-class RBF SVM (one-vs-one C-SVC with Platt-scaled, pairwise-coupled
+/// probabilities). Built by [`train`]; serialisable with serde (every field is plain data: class
+/// names, parameters, support vectors, and per pair the coefficients `alpha_i y_i`, the offset
+/// `rho` and Platt's `(A, B)`). Deserialisation checks the model's consistency.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "SvmUnchecked")]
+pub struct Svm {
+    classes: Vec<String>,
+    params: SvmParams,
+    dim: usize,
+    support_vectors: Vec<Vec<f64>>,
+    pairs: Vec<PairModel>,
+}
+
+/// The serialised form, checked by `TryFrom` before it becomes an [`Svm`].
+#[derive(Deserialize)]
+struct SvmUnchecked {
+    classes: Vec<String>,
+    params: SvmParams,
+    dim: usize,
+    support_vectors: Vec<Vec<f64>>,
+    pairs: Vec<PairModel>,
+}
+
+impl TryFrom<SvmUnchecked> for Svm {
+    type Error = ClassifyError;
+
+    fn try_from(m: SvmUnchecked) -> Result<Self, ClassifyError> {
+        let bad = |reason: String| ClassifyError::InvalidModel { reason };
+        check_class_names(&m.classes)?;
+        m.params.validate()?;
+        if m.dim == 0 {
+            return Err(bad("feature dimension is 0".to_string()));
+        }
+        for (s, v) in m.support_vectors.iter().enumerate() {
+            if v.len() != m.dim {
+                return Err(bad(format!(
+                    "support vector {s} has {} entries, expected {}",
+                    v.len(),
+                    m.dim
+                )));
+            }
+            if let Some(f) = v.iter().position(|x| !x.is_finite()) {
+                return Err(bad(format!("support vector {s} entry {f} is {}", v[f])));
+            }
+        }
+        let k = m.classes.len();
+        let expected: Vec<(usize, usize)> =
+            (0..k).flat_map(|a| (a + 1..k).map(move |b| (a, b))).collect();
+        if m.pairs.len() != expected.len() {
+            return Err(bad(format!(
+                "{} binary machines for {k} classes, expected {}",
+                m.pairs.len(),
+                expected.len()
+            )));
+        }
+        for (p, (pair, &(a, b))) in m.pairs.iter().zip(&expected).enumerate() {
+            if (pair.positive, pair.negative) != (a, b) {
+                return Err(bad(format!(
+                    "binary machine {p} is ({}, {}), expected ({a}, {b})",
+                    pair.positive, pair.negative
+                )));
+            }
+            if pair.support.len() != pair.coef.len() {
+                return Err(bad(format!(
+                    "binary machine {p}: {} support indices but {} coefficients",
+                    pair.support.len(),
+                    pair.coef.len()
+                )));
+            }
+            if let Some(&s) = pair.support.iter().find(|&&s| s >= m.support_vectors.len()) {
+                return Err(bad(format!(
+                    "binary machine {p}: support index {s} out of range ({} support vectors)",
+                    m.support_vectors.len()
+                )));
+            }
+            let finite = pair.coef.iter().all(|c| c.is_finite())
+                && pair.rho.is_finite()
+                && pair.platt_a.is_finite()
+                && pair.platt_b.is_finite();
+            if !finite {
+                return Err(bad(format!("binary machine {p} has a non-finite coefficient")));
+            }
+        }
+        Ok(Svm {
+            classes: m.classes,
+            params: m.params,
+            dim: m.dim,
+            support_vectors: m.support_vectors,
+            pairs: m.pairs,
+        })
+    }
+}
+
+/// Checks class names: at least two, no duplicates.
+pub(crate) fn check_class_names(names: &[String]) -> Result<(), ClassifyError> {
+    if names.len() < 2 {
+        return Err(ClassifyError::TooFewClasses { classes: names.len() });
+    }
+    for (i, n) in names.iter().enumerate() {
+        if names[..i].contains(n) {
+            return Err(ClassifyError::DuplicateClassName { name: n.clone() });
+        }
+    }
+    Ok(())
+}
+
+/// Checks a single feature vector against the expected dimension.
+pub(crate) fn check_vector(x: &[f64], sample: usize, dim: usize) -> Result<(), ClassifyError> {
+    if x.len() != dim {
+        return Err(ClassifyError::RaggedFeatures { sample, expected: dim, got: x.len() });
+    }
+    if let Some(f) = x.iter().position(|v| !v.is_finite()) {
+        return Err(ClassifyError::NonFiniteFeature { sample, feature: f, value: x[f] });
+    }
+    Ok(())
+}
+
+/// Checks a training set; returns the number of samples of each class.
+pub(crate) fn check_data(
+    x: &[Vec<f64>],
+    y: &[usize],
+    class_names: &[String],
+) -> Result<Vec<usize>, ClassifyError> {
+    check_class_names(class_names)?;
+    if x.is_empty() {
+        return Err(ClassifyError::EmptyInput { what: "no samples" });
+    }
+    if y.len() != x.len() {
+        return Err(ClassifyError::LengthMismatch {
+            what: "labels (one per sample)",
+            expected: x.len(),
+            got: y.len(),
+        });
+    }
+    let dim = x[0].len();
+    if dim == 0 {
+        return Err(ClassifyError::EmptyInput { what: "feature vectors have length 0" });
+    }
+    for (i, v) in x.iter().enumerate() {
+        check_vector(v, i, dim)?;
+    }
+    let k = class_names.len();
+    let mut counts = vec![0; k];
+    for (i, &l) in y.iter().enumerate() {
+        if l >= k {
+            return Err(ClassifyError::LabelOutOfRange { sample: i, label: l, classes: k });
+        }
+        counts[l] += 1;
+    }
+    Ok(counts)
+}
+
+/// The one-vs-one pairs `(a, b)`, `a < b`, in libsvm's order.
+pub(crate) fn class_pairs(k: usize) -> Vec<(usize, usize)> {
+    (0..k).flat_map(|a| (a + 1..k).map(move |b| (a, b))).collect()
+}
+
+/// One-vs-one vote: pair `(a, b)` votes `a` when its decision value is `> 0`, else `b`; the
+/// class with most votes wins, ties to the smaller index (libsvm's `svm_predict`).
+pub(crate) fn vote(k: usize, dec: &[f64]) -> usize {
+    let mut votes = vec![0usize; k];
+    for (&(a, b), &d) in class_pairs(k).iter().zip(dec) {
+        votes[if d > 0.0 { a } else { b }] += 1;
+    }
+    let mut best = 0;
+    for c in 1..k {
+        if votes[c] > votes[best] {
+            best = c;
+        }
+    }
+    best
+}
+
+/// A fitted binary machine in global sample indices.
+pub(crate) struct PairFit {
+    pub sv: Vec<usize>,
+    pub coef: Vec<f64>,
+    pub rho: f64,
+    pub iterations: usize,
+    pub converged: bool,
+}
+
+impl PairFit {
+    /// Decision value at global sample `j`.
+    pub fn decision(&self, plan: &KernelPlan, j: usize) -> f64 {
+        let mut s = 0.0;
+        for (&i, &c) in self.sv.iter().zip(&self.coef) {
+            s += c * plan.k(i, j);
+        }
+        s - self.rho
+    }
+}
+
+/// Trains the binary machine `pos` (+1) against `neg` (-1), both lists of global indices in
+/// increasing order. With one side empty the machine is the constant `+1` (only positives),
+/// `-1` (only negatives) or `0`.
+pub(crate) fn fit_pair(
+    plan: &KernelPlan,
+    pos: &[usize],
+    neg: &[usize],
+    c: f64,
+    tolerance: f64,
+    max_iter: usize,
+) -> PairFit {
+    if pos.is_empty() || neg.is_empty() {
+        let rho = match (pos.is_empty(), neg.is_empty()) {
+            (false, true) => -1.0,
+            (true, false) => 1.0,
+            _ => 0.0,
+        };
+        return PairFit { sv: Vec::new(), coef: Vec::new(), rho, iterations: 0, converged: true };
+    }
+    // Merge the two sorted lists, so that kernel rows are read in increasing index order.
+    let mut idx = Vec::with_capacity(pos.len() + neg.len());
+    let mut y = Vec::with_capacity(pos.len() + neg.len());
+    let (mut p, mut n) = (0, 0);
+    while p < pos.len() || n < neg.len() {
+        if n == neg.len() || (p < pos.len() && pos[p] < neg[n]) {
+            idx.push(pos[p]);
+            y.push(1.0);
+            p += 1;
+        } else {
+            idx.push(neg[n]);
+            y.push(-1.0);
+            n += 1;
+        }
+    }
+    let sol = match plan {
+        KernelPlan::Full { gram, n } => {
+            solve(&mut GramRows { gram, n: *n, idx: &idx }, &y, c, tolerance, max_iter)
+        }
+        KernelPlan::OnDemand { x, gamma, cache_bytes } => {
+            let points = idx.iter().map(|&i| x[i].as_slice()).collect();
+            solve(&mut RbfRows::new(points, *gamma, *cache_bytes), &y, c, tolerance, max_iter)
+        }
+    };
+    let mut sv = Vec::new();
+    let mut coef = Vec::new();
+    for (t, &a) in sol.alpha.iter().enumerate() {
+        if a > 0.0 {
+            sv.push(idx[t]);
+            coef.push(a * y[t]);
+        }
+    }
+    PairFit { sv, coef, rho: sol.rho, iterations: sol.iterations, converged: sol.converged }
+}
+
+/// Splits `pos` and `neg` (global indices) into `folds` stratified folds with a seeded shuffle;
+/// returns the fold of each entry of `pos` and of `neg`.
+fn split_pair(
+    n_pos: usize,
+    n_neg: usize,
+    folds: usize,
+    rng: &mut ChaCha8Rng,
+) -> (Vec<usize>, Vec<usize>) {
+    let mut order_pos: Vec<usize> = (0..n_pos).collect();
+    let mut order_neg: Vec<usize> = (0..n_neg).collect();
+    order_pos.shuffle(rng);
+    order_neg.shuffle(rng);
+    let mut fold_pos = vec![0; n_pos];
+    let mut fold_neg = vec![0; n_neg];
+    // Deal positives then negatives round-robin, continuing the count, so folds stay balanced.
+    for (r, &i) in order_pos.iter().enumerate() {
+        fold_pos[i] = r % folds;
+    }
+    for (r, &i) in order_neg.iter().enumerate() {
+        fold_neg[i] = (n_pos + r) % folds;
+    }
+    (fold_pos, fold_neg)
+}
+
+/// Trains a multi-class RBF SVM with probability outputs on `x` (one feature vector per
+/// sample) with labels `y` (indices into `class_names`).
+///
+/// For every pair of classes `a < b` a binary C-SVC (`a` = `+1`) is solved by
+/// [SMO](super::smo); Platt's sigmoid is fitted to decision values from an internal
+/// `probability_folds`-fold cross-validation of that pair (stratified, seeded with
+/// `params.seed`). See the [module docs](super) for the math.
+///
+/// The binary problems (and their internal folds) run in parallel with rayon; the model does
+/// not depend on the number of threads.
+///
+/// # Errors
+/// [`ClassifyError::InvalidParameter`] from [`SvmParams::validate`];
+/// [`ClassifyError::TooFewClasses`], [`ClassifyError::DuplicateClassName`],
+/// [`ClassifyError::EmptyInput`], [`ClassifyError::LengthMismatch`],
+/// [`ClassifyError::RaggedFeatures`], [`ClassifyError::NonFiniteFeature`],
+/// [`ClassifyError::LabelOutOfRange`] for bad data; [`ClassifyError::ClassTooSmall`] when a
+/// class has fewer than 2 samples.
+///
+/// # Complexity
+/// `O(n^2 m)` for the Gram matrix of `n` samples with `m` features (when it fits in
+/// `cache_mb`), then for each of the `k (k - 1) / 2` pairs `1 + probability_folds` SMO solves of
+/// `O(l)` per iteration on the `l` samples of the two classes. Memory `O(n^2)` for the Gram
+/// matrix, or `cache_mb`.
+///
+/// # References
+/// See the [module docs](super).
+///
+/// ```
+/// use downlink::classify::{train, SvmParams};
+/// // Two classes on a line, far apart.
+/// let x: Vec<Vec<f64>> =
+///     [0.0, 0.1, 0.2, 0.3, 2.0, 2.1, 2.2, 2.3].iter().map(|&v| vec![v]).collect();
+/// let y = [0, 0, 0, 0, 1, 1, 1, 1];
+/// let names = ["left".to_string(), "right".to_string()];
+/// let params = SvmParams { c: 10.0, gamma: 1.0, probability_folds: 2, ..SvmParams::default() };
+/// let svm = train(&x, &y, &names, &params).unwrap();
+/// assert_eq!(svm.predict(&[0.05]).unwrap(), 0);
+/// assert_eq!(svm.predict(&[2.25]).unwrap(), 1);
+/// let p = svm.predict_proba(&[2.25]).unwrap();
+/// assert!((p[0] + p[1] - 1.0).abs() < 1e-12 && p[1] > 0.5);
+/// ```
+pub fn train(
+    x: &[Vec<f64>],
+    y: &[usize],
+    class_names: &[String],
+    params: &SvmParams,
+) -> Result<Svm, ClassifyError> {
+    params.validate()?;
+    let counts = check_data(x, y, class_names)?;
+    for (c, &n) in counts.iter().enumerate() {
+        if n < 2 {
+            return Err(ClassifyError::ClassTooSmall {
+                class: class_names[c].clone(),
+                count: n,
+                needed: 2,
+                reason: "training needs every class at least twice",
+            });
+        }
+    }
+    let k = class_names.len();
+    let by_class: Vec<Vec<usize>> =
+        (0..k).map(|c| (0..x.len()).filter(|&i| y[i] == c).collect()).collect();
+    let plan = KernelPlan::new(x, params.gamma, params.cache_bytes());
+    let pairs = class_pairs(k);
+    let folds = params.probability_folds;
+
+    // The fold of every sample of each pair for the internal cross-validation.
+    let splits: Vec<(Vec<usize>, Vec<usize>)> = pairs
+        .iter()
+        .enumerate()
+        .map(|(p, &(a, b))| {
+            let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
+            rng.set_stream(p as u64);
+            split_pair(by_class[a].len(), by_class[b].len(), folds.max(1), &mut rng)
+        })
+        .collect();
+
+    // Task (p, None) is the full fit of pair p; (p, Some(f)) the fit without fold f.
+    let tasks: Vec<(usize, Option<usize>)> = (0..pairs.len())
+        .flat_map(|p| std::iter::once((p, None)).chain((0..folds).map(move |f| (p, Some(f)))))
+        .collect();
+    let fits: Vec<(Vec<f64>, Vec<f64>, PairFit)> = tasks
+        .par_iter()
+        .map(|&(p, fold)| {
+            let (a, b) = pairs[p];
+            let (fold_pos, fold_neg) = &splits[p];
+            let keep = |list: &[usize], folds_of: &[usize], f: Option<usize>| -> Vec<usize> {
+                list.iter().zip(folds_of).filter(|&(_, &g)| Some(g) != f).map(|(&i, _)| i).collect()
+            };
+            let pos = keep(&by_class[a], fold_pos, fold);
+            let neg = keep(&by_class[b], fold_neg, fold);
+            let fit = fit_pair(&plan, &pos, &neg, params.c, params.tolerance, params.max_iter);
+            // Decision values of the held-out samples of the fold (or all, for folds = 0).
+            let held = |list: &[usize], folds_of: &[usize]| -> Vec<f64> {
+                list.iter()
+                    .zip(folds_of)
+                    .filter(|&(_, &g)| fold.is_none_or(|f| g == f))
+                    .map(|(&i, _)| fit.decision(&plan, i))
+                    .collect()
+            };
+            let (dp, dn) = match fold {
+                Some(_) => (held(&by_class[a], fold_pos), held(&by_class[b], fold_neg)),
+                None if folds == 0 => (held(&by_class[a], fold_pos), held(&by_class[b], fold_neg)),
+                None => (Vec::new(), Vec::new()),
+            };
+            (dp, dn, fit)
+        })
+        .collect();
+
+    // Gather per pair: the full fit and the decision values for Platt's sigmoid.
+    let mut sv_of_sample: Vec<Option<usize>> = vec![None; x.len()];
+    let mut support_vectors: Vec<Vec<f64>> = Vec::new();
+    let mut models = Vec::with_capacity(pairs.len());
+    let mut fits = fits.into_iter();
+    for (p, &(a, b)) in pairs.iter().enumerate() {
+        let (fold_pos, fold_neg) = &splits[p];
+        let mut dec_pos = vec![0.0; by_class[a].len()];
+        let mut dec_neg = vec![0.0; by_class[b].len()];
+        let (dp, dn, full) = fits.next().ok_or_else(internal)?;
+        if folds == 0 {
+            dec_pos = dp;
+            dec_neg = dn;
+        }
+        for f in 0..folds {
+            let (dp, dn, _) = fits.next().ok_or_else(internal)?;
+            let mut it = dp.into_iter();
+            for (d, _) in dec_pos.iter_mut().zip(fold_pos).filter(|&(_, &g)| g == f) {
+                *d = it.next().ok_or_else(internal)?;
+            }
+            let mut it = dn.into_iter();
+            for (d, _) in dec_neg.iter_mut().zip(fold_neg).filter(|&(_, &g)| g == f) {
+                *d = it.next().ok_or_else(internal)?;
+            }
+        }
+        let dec: Vec<f64> = dec_pos.iter().chain(&dec_neg).copied().collect();
+        let positive: Vec<bool> = (0..dec.len()).map(|i| i < dec_pos.len()).collect();
+        let (platt_a, platt_b) = fit_sigmoid(&dec, &positive);
+        let support = full
+            .sv
+            .iter()
+            .map(|&i| {
+                *sv_of_sample[i].get_or_insert_with(|| {
+                    support_vectors.push(x[i].clone());
+                    support_vectors.len() - 1
+                })
+            })
+            .collect();
+        models.push(PairModel {
+            positive: a,
+            negative: b,
+            support,
+            coef: full.coef,
+            rho: full.rho,
+            platt_a,
+            platt_b,
+            iterations: full.iterations,
+            converged: full.converged,
+        });
+    }
+    Ok(Svm {
+        classes: class_names.to_vec(),
+        params: params.clone(),
+        dim: x[0].len(),
+        support_vectors,
+        pairs: models,
+    })
+}
+
+fn internal() -> ClassifyError {
+    ClassifyError::InvalidModel { reason: "internal error: missing binary fit".to_string() }
+}
+
+impl Svm {
+    /// Class names, in label order.
+    pub fn classes(&self) -> &[String] {
+        &self.classes
+    }
+
+    /// The parameters the model was trained with.
+    pub fn params(&self) -> &SvmParams {
+        &self.params
+    }
+
+    /// Length of the feature vectors.
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+
+    /// Number of distinct support vectors over all binary machines.
+    pub fn n_support_vectors(&self) -> usize {
+        self.support_vectors.len()
+    }
+
+    /// `true` when every binary SMO solve met its stopping rule within
+    /// [`SvmParams::max_iter`].
+    pub fn converged(&self) -> bool {
+        self.pairs.iter().all(|p| p.converged)
+    }
+
+    /// Decision values `f_ab(x) = sum_i alpha_i y_i K(x_i, x) - rho_ab` of the one-vs-one
+    /// machines, in the order `(0, 1), (0, 2), .., (0, k-1), (1, 2), ..`; `f_ab > 0` favours
+    /// class `a`.
+    ///
+    /// # Errors
+    /// [`ClassifyError::RaggedFeatures`] for a vector of the wrong length,
+    /// [`ClassifyError::NonFiniteFeature`] for a NaN or infinite feature.
+    ///
+    /// # Complexity
+    /// `O(s m)` for `s` support vectors of `m` features, plus `O(sum of support set sizes)`.
+    pub fn decision_values(&self, x: &[f64]) -> Result<Vec<f64>, ClassifyError> {
+        check_vector(x, 0, self.dim)?;
+        let kv: Vec<f64> =
+            self.support_vectors.iter().map(|s| rbf(s, x, self.params.gamma)).collect();
+        Ok(self
+            .pairs
+            .iter()
+            .map(|p| {
+                let mut s = 0.0;
+                for (&i, &c) in p.support.iter().zip(&p.coef) {
+                    s += c * kv[i];
+                }
+                s - p.rho
+            })
+            .collect())
+    }
+
+    /// Class probabilities `P(class | x)`, in label order: each machine's decision value goes
+    /// through its Platt sigmoid, `r_ab = 1 / (1 + exp(A_ab f_ab + B_ab))` clipped to
+    /// `[1e-7, 1 - 1e-7]`, `r_ba = 1 - r_ab`, and the `r` are coupled by Wu, Lin and Weng's
+    /// method 2 (see the [module docs](super)). Entries are in `[0, 1]` and sum to 1.
+    ///
+    /// # Errors
+    /// As [`Svm::decision_values`].
+    ///
+    /// # Complexity
+    /// That of [`Svm::decision_values`] plus `O(k^2)` per coupling iteration (at most
+    /// `max(100, k)` iterations).
+    pub fn predict_proba(&self, x: &[f64]) -> Result<Vec<f64>, ClassifyError> {
+        let dec = self.decision_values(x)?;
+        let k = self.classes.len();
+        let mut r = vec![vec![0.0; k]; k];
+        for (p, &d) in self.pairs.iter().zip(&dec) {
+            let v = sigmoid(d, p.platt_a, p.platt_b).clamp(MIN_PROB, 1.0 - MIN_PROB);
+            r[p.positive][p.negative] = v;
+            r[p.negative][p.positive] = 1.0 - v;
+        }
+        let mut prob = couple(&r);
+        for v in &mut prob {
+            *v = v.clamp(0.0, 1.0);
+        }
+        let total: f64 = prob.iter().sum();
+        if total > 0.0 {
+            for v in &mut prob {
+                *v /= total;
+            }
+        }
+        Ok(prob)
+    }
+
+    /// Predicted class index by the one-vs-one vote (libsvm's `svm_predict`): machine `(a, b)`
+    /// votes `a` when `f_ab(x) > 0`, else `b`; most votes wins, ties to the smaller index. This
+    /// is the rule whose cross-validated confusion matrix [`cross_validate`](super::cross_validate)
+    /// reports. It usually, but not always, agrees with the argmax of
+    /// [`Svm::predict_proba`].
+    ///
+    /// # Errors
+    /// As [`Svm::decision_values`].
+    ///
+    /// # Complexity
+    /// That of [`Svm::decision_values`].
+    pub fn predict(&self, x: &[f64]) -> Result<usize, ClassifyError> {
+        Ok(vote(self.classes.len(), &self.decision_values(x)?))
+    }
+}

@@ -1,0 +1,232 @@
+//! Two-dimensional FFT convolution of one real image with a bank of real filters.
+//!
+//! Layout: a padded plane of `ph` rows by `pw` columns. Spectra are stored *column-major*
+//! (`[kx][ky]`, index `kx * ph + ky`), so that the transforms along `y` run over contiguous
+//! lines and a single transpose per inverse transform is needed.
+//!
+//! The image spectrum is computed once (real-to-complex transforms of the non-zero rows, then
+//! complex transforms of the `pw / 2 + 1` columns, the other half filled in by Hermitian
+//! symmetry `X(-k) = conj X(k)`). Two real filters `a` and `b` share one complex inverse
+//! transform: with the pair spectrum `G = A + i B` precomputed, `IFFT(X G) = (x * a) + i (x * b)`
+//! because both circular convolutions are real. Only the output rows that are kept are
+//! transposed and transformed along `x`.
+
+use super::filters::FilterBank;
+use realfft::{RealFftPlanner, RealToComplex};
+use rustfft::num_complex::Complex;
+use rustfft::{Fft, FftPlanner};
+use std::sync::{Arc, Mutex};
+
+type C = Complex<f64>;
+
+/// The smallest `m >= n` whose prime factors are all 2, 3 or 5 (fast for `rustfft`; lengths with factors 7, 11 or 13 are supported but measured slower per point), or
+/// `None` when it would overflow.
+pub(crate) fn good_size(n: usize) -> Option<usize> {
+    let mut m = n.max(1);
+    loop {
+        let mut r = m;
+        for p in [2, 3, 5] {
+            while r % p == 0 {
+                r /= p;
+            }
+        }
+        if r == 1 {
+            return Some(m);
+        }
+        m = m.checked_add(1)?;
+    }
+}
+
+/// FFT plans and the filter-pair spectra for one padded size.
+pub(crate) struct Plan {
+    ph: usize,
+    pw: usize,
+    r2c: Arc<dyn RealToComplex<f64>>,
+    col_fwd: Arc<dyn Fft<f64>>,
+    col_inv: Arc<dyn Fft<f64>>,
+    row_inv: Arc<dyn Fft<f64>>,
+    scratch_len: usize,
+    /// `G_p = F_{2p} + i F_{2p+1}`, full plane, column-major.
+    pairs: Vec<Vec<C>>,
+    /// Buffers returned by finished calls, reused by the next ones (at most one per thread that
+    /// ran concurrently), so that a call does not allocate and fault in fresh pages.
+    pool: Mutex<Vec<Work>>,
+}
+
+/// Per-call buffers (one set per thread of work).
+pub(crate) struct Work {
+    /// Free for the caller (the extended image, the MR8 planes).
+    pub(crate) ext: Vec<f64>,
+    /// Free for the caller.
+    pub(crate) planes: Vec<f64>,
+    spectrum: Vec<C>,
+    z: Vec<C>,
+    t: Vec<C>,
+    scratch: Vec<C>,
+    line: Vec<f64>,
+    half: Vec<C>,
+}
+
+impl Plan {
+    /// Plans for a `ph x pw` plane and the spectra of the bank's filters, paired `(0, 1)`,
+    /// `(2, 3)`, ... (the bank has an even number of filters).
+    pub(crate) fn new(ph: usize, pw: usize, bank: &FilterBank) -> Plan {
+        let mut planner = FftPlanner::<f64>::new();
+        let col_fwd = planner.plan_fft_forward(ph);
+        let col_inv = planner.plan_fft_inverse(ph);
+        let row_inv = planner.plan_fft_inverse(pw);
+        let r2c = RealFftPlanner::<f64>::new().plan_fft_forward(pw);
+        let scratch_len = col_fwd
+            .get_inplace_scratch_len()
+            .max(col_inv.get_inplace_scratch_len())
+            .max(row_inv.get_inplace_scratch_len())
+            .max(r2c.get_scratch_len());
+        let mut plan = Plan {
+            ph,
+            pw,
+            r2c,
+            col_fwd,
+            col_inv,
+            row_inv,
+            scratch_len,
+            pairs: vec![],
+            pool: Mutex::new(Vec::new()),
+        };
+        let s = bank.support();
+        let mut work = plan.work();
+        let mut fa = vec![C::default(); ph * pw];
+        let mut fb = vec![C::default(); ph * pw];
+        for p in 0..bank.len() / 2 {
+            plan.forward_into(bank.filter(2 * p), s, s, &mut fa, &mut work);
+            plan.forward_into(bank.filter(2 * p + 1), s, s, &mut fb, &mut work);
+            let g = fa.iter().zip(&fb).map(|(a, b)| C::new(a.re - b.im, a.im + b.re)).collect();
+            plan.pairs.push(g);
+        }
+        plan
+    }
+
+    /// Buffers for one call: reused from the pool, or fresh.
+    pub(crate) fn take_work(&self) -> Work {
+        let reused = self.pool.lock().unwrap_or_else(|e| e.into_inner()).pop();
+        reused.unwrap_or_else(|| self.work())
+    }
+
+    /// Returns buffers to the pool.
+    pub(crate) fn give_back(&self, work: Work) {
+        self.pool.lock().unwrap_or_else(|e| e.into_inner()).push(work);
+    }
+
+    /// Fresh buffers for this plan.
+    fn work(&self) -> Work {
+        let n = self.ph * self.pw;
+        Work {
+            ext: Vec::new(),
+            planes: Vec::new(),
+            spectrum: vec![C::default(); n],
+            z: vec![C::default(); n],
+            t: Vec::new(),
+            scratch: vec![C::default(); self.scratch_len],
+            line: vec![0.0; self.pw],
+            half: Vec::new(),
+        }
+    }
+
+    /// Number of filter pairs.
+    pub(crate) fn n_pairs(&self) -> usize {
+        self.pairs.len()
+    }
+
+    /// The full-plane spectrum of the real `nr x nc` array `rows` (row-major) placed at the top
+    /// left of the zero plane, into `work.spectrum`.
+    pub(crate) fn forward(&self, rows: &[f64], nr: usize, nc: usize, work: &mut Work) {
+        let mut out = std::mem::take(&mut work.spectrum);
+        self.forward_into(rows, nr, nc, &mut out, work);
+        work.spectrum = out;
+    }
+
+    fn forward_into(&self, rows: &[f64], nr: usize, nc: usize, out: &mut [C], work: &mut Work) {
+        let (ph, pw) = (self.ph, self.pw);
+        debug_assert!(nr <= ph && nc <= pw && rows.len() == nr * nc && out.len() == ph * pw);
+        let half = pw / 2 + 1;
+        work.half.resize(nr * half, C::default());
+        for r in 0..nr {
+            work.line[..nc].copy_from_slice(&rows[r * nc..(r + 1) * nc]);
+            work.line[nc..].fill(0.0);
+            self.r2c
+                .process_with_scratch(
+                    &mut work.line,
+                    &mut work.half[r * half..(r + 1) * half],
+                    &mut work.scratch,
+                )
+                .expect("buffer lengths match the plan");
+        }
+        for kx in 0..half {
+            let col = &mut out[kx * ph..(kx + 1) * ph];
+            for (r, v) in col[..nr].iter_mut().enumerate() {
+                *v = work.half[r * half + kx];
+            }
+            col[nr..].fill(C::default());
+        }
+        self.col_fwd.process_with_scratch(&mut out[..half * ph], &mut work.scratch);
+        let (lo, hi) = out.split_at_mut(half * ph);
+        for kx in half..pw {
+            let src = &lo[(pw - kx) * ph..(pw - kx + 1) * ph];
+            let dst = &mut hi[(kx - half) * ph..(kx - half + 1) * ph];
+            dst[0] = src[0].conj();
+            for ky in 1..ph {
+                dst[ky] = src[ph - ky].conj();
+            }
+        }
+    }
+
+    /// `1 / (ph pw)`: the inverse transforms are unnormalised, so every value handed to the sink
+    /// of [`Plan::inverse_pair`] must be multiplied by this.
+    pub(crate) fn scale(&self) -> f64 {
+        1.0 / (self.ph * self.pw) as f64
+    }
+
+    /// Convolves the plane whose spectrum is in `work.spectrum` with filter pair `pair` and hands
+    /// rows `y0..y0 + ny`, columns `x0..x0 + nx` of the result to `sink(&mut work.planes, r,
+    /// values)`, `r = 0..ny`: the real parts are the convolution with filter `2 pair`, the
+    /// imaginary parts with filter `2 pair + 1`, both still to be multiplied by [`Plan::scale`].
+    pub(crate) fn inverse_pair(
+        &self,
+        pair: usize,
+        (y0, ny): (usize, usize),
+        (x0, nx): (usize, usize),
+        work: &mut Work,
+        mut sink: impl FnMut(&mut Vec<f64>, usize, &[C]),
+    ) {
+        let (ph, pw) = (self.ph, self.pw);
+        debug_assert!(y0 + ny <= ph && x0 + nx <= pw);
+        let g = &self.pairs[pair];
+        // Multiply and transform along y, one column at a time (the column stays in L1).
+        for ((z, x), g) in
+            work.z.chunks_exact_mut(ph).zip(work.spectrum.chunks_exact(ph)).zip(g.chunks_exact(ph))
+        {
+            for ((z, x), g) in z.iter_mut().zip(x).zip(g) {
+                *z = x * g;
+            }
+            self.col_inv.process_with_scratch(z, &mut work.scratch);
+        }
+        // Transpose the kept rows, in tiles of TILE x TILE, then transform them along x.
+        work.t.resize(ny * pw, C::default());
+        const TILE: usize = 16;
+        for kx0 in (0..pw).step_by(TILE) {
+            let kx1 = (kx0 + TILE).min(pw);
+            for r0 in (0..ny).step_by(TILE) {
+                let r1 = (r0 + TILE).min(ny);
+                for kx in kx0..kx1 {
+                    let col = &work.z[kx * ph + y0 + r0..kx * ph + y0 + r1];
+                    for (t, v) in work.t[r0 * pw + kx..].iter_mut().step_by(pw).zip(col) {
+                        *t = *v;
+                    }
+                }
+            }
+        }
+        self.row_inv.process_with_scratch(&mut work.t, &mut work.scratch);
+        for (r, row) in work.t.chunks_exact(pw).enumerate() {
+            sink(&mut work.planes, r, &row[x0..x0 + nx]);
+        }
+    }
+}
