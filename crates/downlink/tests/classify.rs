@@ -425,18 +425,25 @@ fn reports_do_not_depend_on_the_thread_count() {
 }
 
 #[test]
-fn on_demand_kernel_rows_give_the_same_model() {
-    // cache_mb = 1 cannot hold the Gram matrix of 3000 samples (72 MB), so rows are computed on
-    // demand behind the LRU cache; the values are bit-identical, and so is the model.
+fn every_kernel_path_gives_the_same_model() {
+    // 3000 samples: the Gram matrix is 72 MB and each binary problem (all samples) 72 MB too.
+    // cache_mb = 1: rows on demand behind the LRU cache; 100 on 2 threads: the shared Gram
+    // matrix, rows gathered from it (50 MB per problem is too little for a copy); 256: the
+    // shared Gram matrix and a dense copy per problem. The kernel values are bit-identical, and
+    // so are the models.
     let (x, y) = blobs(&[[0.0, 0.0], [1.0, 0.0]], 1500, 0.6, 8);
-    let small =
-        SvmParams { c: 1.0, gamma: 1.0, cache_mb: 1, probability_folds: 0, ..SvmParams::default() };
-    let big = SvmParams { cache_mb: 256, ..small.clone() };
-    let a = train(&x, &y, &names(2), &small).unwrap();
-    let b = train(&x, &y, &names(2), &big).unwrap();
-    assert_eq!(a.n_support_vectors(), b.n_support_vectors());
-    for v in x.iter().step_by(97) {
-        assert_eq!(a.decision_values(v).unwrap(), b.decision_values(v).unwrap());
+    let base = SvmParams { c: 1.0, gamma: 1.0, probability_folds: 0, ..SvmParams::default() };
+    let fit = |cache_mb: usize| {
+        let p = SvmParams { cache_mb, ..base.clone() };
+        run_in_pool(2, || train(&x, &y, &names(2), &p).unwrap())
+    };
+    let dense = fit(256);
+    for other in [fit(1), fit(100)] {
+        assert_eq!(other.n_support_vectors(), dense.n_support_vectors());
+        for v in x.iter().step_by(7) {
+            assert!(other.decision_values(v).unwrap() == dense.decision_values(v).unwrap());
+            assert!(other.predict_proba(v).unwrap() == dense.predict_proba(v).unwrap());
+        }
     }
 }
 

@@ -2,7 +2,9 @@
 
 use super::confusion::ConfusionMatrix;
 use super::kernel::KernelPlan;
-use super::svm::{check_data, check_positive, class_pairs, fit_pair, invalid, vote, SvmParams};
+use super::svm::{
+    check_data, check_positive, class_pairs, fit_pair, invalid, vote, SolveSettings, SvmParams,
+};
 use super::ClassifyError;
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
@@ -258,44 +260,47 @@ pub fn cross_validate(
         })
         .collect();
     let nc = params.c_grid.len();
-    let n_pairs = pairs.len();
     let ng = params.gamma_grid.len();
-    let tasks: Vec<(usize, usize, usize)> = (0..nc)
-        .flat_map(|ci| (0..folds).flat_map(move |f| (0..n_pairs).map(move |p| (ci, f, p))))
-        .collect();
+    let n_pairs = pairs.len();
+    let settings = SolveSettings::new(&params.svm);
+    // One task per (fold, pair): its kernel block is set up once and solved for every C.
+    let tasks: Vec<(usize, usize)> =
+        (0..folds).flat_map(|f| (0..n_pairs).map(move |p| (f, p))).collect();
 
     // predictions[ci][gi][i]
     let mut predictions = vec![vec![Vec::new(); ng]; nc];
     let mut unconverged = 0;
     for (gi, &gamma) in params.gamma_grid.iter().enumerate() {
         let plan = KernelPlan::new(x, gamma, params.svm.cache_bytes());
-        let results: Vec<(Vec<f64>, bool)> = tasks
+        // results[task][ci] = (decision values of the fold's test samples, converged).
+        let results: Vec<Vec<(Vec<f64>, bool)>> = tasks
             .par_iter()
-            .map(|&(ci, f, p)| {
+            .map(|&(f, p)| {
                 let (a, b) = pairs[p];
-                let fit = fit_pair(
+                let fits = fit_pair(
                     &plan,
                     &train_by_class[f][a],
                     &train_by_class[f][b],
-                    params.c_grid[ci],
-                    params.svm.tolerance,
-                    params.svm.max_iter,
+                    &params.c_grid,
+                    settings,
                 );
-                let dec = test[f].iter().map(|&j| fit.decision(&plan, j)).collect();
-                (dec, fit.converged)
+                fits.iter()
+                    .map(|fit| {
+                        let dec = test[f].iter().map(|&j| fit.decision(&plan, j)).collect();
+                        (dec, fit.converged)
+                    })
+                    .collect()
             })
             .collect();
-        unconverged += results.iter().filter(|r| !r.1).count();
-        let per_cf = pairs.len();
+        unconverged += results.iter().flatten().filter(|r| !r.1).count();
         for ci in 0..nc {
             let mut pred = vec![0; n];
             for f in 0..folds {
-                let base = (ci * folds + f) * per_cf;
-                let block = &results[base..base + per_cf];
-                let mut dec = vec![0.0; per_cf];
+                let block = &results[f * n_pairs..(f + 1) * n_pairs];
+                let mut dec = vec![0.0; n_pairs];
                 for (t, &j) in test[f].iter().enumerate() {
                     for (d, r) in dec.iter_mut().zip(block) {
-                        *d = r.0[t];
+                        *d = r[ci].0[t];
                     }
                     pred[j] = vote(k, &dec);
                 }

@@ -28,18 +28,104 @@ pub(crate) fn rbf(a: &[f64], b: &[f64], gamma: f64) -> f64 {
 pub(crate) trait KernelRows {
     /// `K(i, i)`.
     fn diag(&self, i: usize) -> f64;
-    /// Writes `K(i, t)` for every local `t` into `out` (length = problem size).
-    fn fill_row(&mut self, i: usize, out: &mut [f64]);
+    /// Row `i`: `K(i, t)` for every local `t`.
+    fn row(&mut self, i: usize) -> &[f64];
+    /// Rows `i` and `j` at once.
+    fn two_rows(&mut self, i: usize, j: usize) -> (&[f64], &[f64]);
 }
 
-/// A precomputed `n x n` Gram matrix (row-major) and the global indices of the problem's points.
-pub(crate) struct GramRows<'a> {
+/// A dense `l x l` kernel matrix of the problem itself (row-major): rows are borrowed, not
+/// copied.
+pub(crate) struct DenseRows<'a> {
+    pub data: &'a [f64],
+    pub l: usize,
+}
+
+impl DenseRows<'_> {
+    /// Copies the problem's block `K(idx[a], idx[b])` out of an `n x n` Gram matrix.
+    pub fn block(gram: &[f64], n: usize, idx: &[usize]) -> Vec<f64> {
+        let mut data = Vec::with_capacity(idx.len() * idx.len());
+        for &g in idx {
+            let row = &gram[g * n..(g + 1) * n];
+            data.extend(idx.iter().map(|&t| row[t]));
+        }
+        data
+    }
+}
+
+impl KernelRows for DenseRows<'_> {
+    #[inline]
+    fn diag(&self, i: usize) -> f64 {
+        self.data[i * self.l + i]
+    }
+
+    #[inline]
+    fn row(&mut self, i: usize) -> &[f64] {
+        &self.data[i * self.l..(i + 1) * self.l]
+    }
+
+    #[inline]
+    fn two_rows(&mut self, i: usize, j: usize) -> (&[f64], &[f64]) {
+        let l = self.l;
+        (&self.data[i * l..(i + 1) * l], &self.data[j * l..(j + 1) * l])
+    }
+}
+
+/// Something that can write one kernel row into a buffer.
+pub(crate) trait RowFill {
+    /// `K(i, i)`.
+    fn diag(&self, i: usize) -> f64;
+    /// Writes `K(i, t)` for every local `t` into `out`.
+    fn fill(&mut self, i: usize, out: &mut [f64]);
+}
+
+/// Two row buffers in front of a [`RowFill`]; row `i` is kept between [`KernelRows::row`] and
+/// [`KernelRows::two_rows`].
+pub(crate) struct Buffered<S> {
+    src: S,
+    bi: Vec<f64>,
+    bi_of: usize,
+    bj: Vec<f64>,
+}
+
+impl<S: RowFill> Buffered<S> {
+    pub fn new(src: S, l: usize) -> Self {
+        Self { src, bi: vec![0.0; l], bi_of: usize::MAX, bj: vec![0.0; l] }
+    }
+}
+
+impl<S: RowFill> KernelRows for Buffered<S> {
+    #[inline]
+    fn diag(&self, i: usize) -> f64 {
+        self.src.diag(i)
+    }
+
+    fn row(&mut self, i: usize) -> &[f64] {
+        if self.bi_of != i {
+            self.src.fill(i, &mut self.bi);
+            self.bi_of = i;
+        }
+        &self.bi
+    }
+
+    fn two_rows(&mut self, i: usize, j: usize) -> (&[f64], &[f64]) {
+        if self.bi_of != i {
+            self.src.fill(i, &mut self.bi);
+            self.bi_of = i;
+        }
+        self.src.fill(j, &mut self.bj);
+        (&self.bi, &self.bj)
+    }
+}
+
+/// Rows gathered from an `n x n` Gram matrix (row-major) at the problem's global indices.
+pub(crate) struct GramGather<'a> {
     pub gram: &'a [f64],
     pub n: usize,
     pub idx: &'a [usize],
 }
 
-impl KernelRows for GramRows<'_> {
+impl RowFill for GramGather<'_> {
     #[inline]
     fn diag(&self, i: usize) -> f64 {
         let g = self.idx[i];
@@ -47,7 +133,7 @@ impl KernelRows for GramRows<'_> {
     }
 
     #[inline]
-    fn fill_row(&mut self, i: usize, out: &mut [f64]) {
+    fn fill(&mut self, i: usize, out: &mut [f64]) {
         let g = self.idx[i];
         let row = &self.gram[g * self.n..(g + 1) * self.n];
         for (o, &t) in out.iter_mut().zip(self.idx) {
@@ -57,7 +143,7 @@ impl KernelRows for GramRows<'_> {
 }
 
 /// Kernel rows computed from the feature vectors on demand, with an LRU cache of whole rows.
-pub(crate) struct RbfRows<'a> {
+pub(crate) struct RbfCache<'a> {
     points: Vec<&'a [f64]>,
     gamma: f64,
     rows: Vec<Option<Vec<f64>>>,
@@ -67,7 +153,7 @@ pub(crate) struct RbfRows<'a> {
     capacity: usize,
 }
 
-impl<'a> RbfRows<'a> {
+impl<'a> RbfCache<'a> {
     /// `cache_bytes` bounds the memory of the cached rows (at least two rows are kept).
     pub fn new(points: Vec<&'a [f64]>, gamma: f64, cache_bytes: usize) -> Self {
         let l = points.len();
@@ -85,13 +171,13 @@ impl<'a> RbfRows<'a> {
     }
 }
 
-impl KernelRows for RbfRows<'_> {
+impl RowFill for RbfCache<'_> {
     #[inline]
     fn diag(&self, i: usize) -> f64 {
         rbf(self.points[i], self.points[i], self.gamma)
     }
 
-    fn fill_row(&mut self, i: usize, out: &mut [f64]) {
+    fn fill(&mut self, i: usize, out: &mut [f64]) {
         self.clock += 1;
         self.last_used[i] = self.clock;
         if let Some(row) = &self.rows[i] {
@@ -124,13 +210,12 @@ impl KernelRows for RbfRows<'_> {
 pub(crate) enum KernelPlan<'a> {
     /// The full `n x n` Gram matrix, row-major.
     Full { gram: Vec<f64>, n: usize },
-    /// Computed on demand; each solve gets its own row cache of `cache_bytes`.
-    OnDemand { x: &'a [Vec<f64>], gamma: f64, cache_bytes: usize },
+    /// Computed on demand.
+    OnDemand { x: &'a [Vec<f64>], gamma: f64 },
 }
 
 impl<'a> KernelPlan<'a> {
-    /// The full Gram matrix when `n^2` values fit in `cache_bytes`, otherwise on demand with the
-    /// budget split between the worker threads.
+    /// The full Gram matrix when `n^2` values fit in `cache_bytes`, otherwise on demand.
     pub fn new(x: &'a [Vec<f64>], gamma: f64, cache_bytes: usize) -> Self {
         let n = x.len();
         let full_bytes = n.saturating_mul(n).saturating_mul(std::mem::size_of::<f64>());
@@ -143,8 +228,7 @@ impl<'a> KernelPlan<'a> {
             });
             KernelPlan::Full { gram, n }
         } else {
-            let threads = rayon::current_num_threads().max(1);
-            KernelPlan::OnDemand { x, gamma, cache_bytes: cache_bytes / threads }
+            KernelPlan::OnDemand { x, gamma }
         }
     }
 
@@ -153,7 +237,7 @@ impl<'a> KernelPlan<'a> {
     pub fn k(&self, i: usize, j: usize) -> f64 {
         match self {
             KernelPlan::Full { gram, n } => gram[i * n + j],
-            KernelPlan::OnDemand { x, gamma, .. } => rbf(&x[i], &x[j], *gamma),
+            KernelPlan::OnDemand { x, gamma } => rbf(&x[i], &x[j], *gamma),
         }
     }
 }

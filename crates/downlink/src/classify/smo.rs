@@ -51,7 +51,7 @@
 //! * C.-C. Chang, C.-J. Lin, "LIBSVM: a library for support vector machines", ACM TIST 2(3),
 //!   2011.
 
-use super::kernel::KernelRows;
+use super::kernel::{DenseRows, KernelRows};
 use super::ClassifyError;
 use crate::Matrix;
 
@@ -160,8 +160,7 @@ pub fn solve_binary(
             reason: "both labels +1 and -1 must occur".to_string(),
         });
     }
-    let idx: Vec<usize> = (0..l).collect();
-    let mut rows = super::kernel::GramRows { gram: kernel.as_slice(), n: l, idx: &idx };
+    let mut rows = DenseRows { data: kernel.as_slice(), l };
     Ok(solve(&mut rows, y, c, tolerance, max_iter))
 }
 
@@ -193,28 +192,18 @@ pub(crate) fn solve<K: KernelRows>(
     let mut alpha = vec![0.0; l];
     let mut g = vec![-1.0; l];
     let qd: Vec<f64> = (0..l).map(|i| k.diag(i)).collect();
-    let mut ki = vec![0.0; l];
-    let mut kj = vec![0.0; l];
     let mut iterations = 0;
+    // i = argmax_{t in I_up} -y_t G_t (the last of equal maxima), updated in the same pass as
+    // the gradient after every step.
+    let (mut gmax, mut i) = (f64::NEG_INFINITY, usize::MAX);
+    for t in 0..l {
+        select_up(y[t], alpha[t], g[t], c, t, &mut gmax, &mut i);
+    }
     let (converged, violation) = loop {
-        // i = argmax_{t in I_up} -y_t G_t.
-        let mut gmax = f64::NEG_INFINITY;
-        let mut i = usize::MAX;
-        for t in 0..l {
-            if y[t] > 0.0 {
-                if alpha[t] < c && -g[t] >= gmax {
-                    gmax = -g[t];
-                    i = t;
-                }
-            } else if alpha[t] > 0.0 && g[t] >= gmax {
-                gmax = g[t];
-                i = t;
-            }
-        }
         if i == usize::MAX {
             break (true, f64::NEG_INFINITY);
         }
-        k.fill_row(i, &mut ki);
+        let ki = k.row(i);
         // j by the second-order rule; gmax2 = -M(alpha) = max_{t in I_low} y_t G_t.
         let mut gmax2 = f64::NEG_INFINITY;
         let mut j = usize::MAX;
@@ -250,7 +239,7 @@ pub(crate) fn solve<K: KernelRows>(
             break (false, violation);
         }
         iterations += 1;
-        k.fill_row(j, &mut kj);
+        let (ki, kj) = k.two_rows(i, j);
 
         let (ai, aj) = (alpha[i], alpha[j]);
         let a = qd[i] + qd[j] - 2.0 * ki[j];
@@ -308,13 +297,36 @@ pub(crate) fn solve<K: KernelRows>(
         // G_t += Q_ti d_i + Q_tj d_j = y_t (y_i d_i K_it + y_j d_j K_jt).
         let si = y[i] * (ni - ai);
         let sj = y[j] * (nj - aj);
+        gmax = f64::NEG_INFINITY;
+        i = usize::MAX;
         for t in 0..l {
             g[t] += y[t] * (si * ki[t] + sj * kj[t]);
+            select_up(y[t], alpha[t], g[t], c, t, &mut gmax, &mut i);
         }
     };
     let rho = offset(&alpha, &g, y, c);
     let objective = 0.5 * alpha.iter().zip(&g).map(|(a, gt)| a * (gt - 1.0)).sum::<f64>();
     BinarySolution { alpha, rho, objective, iterations, converged, violation }
+}
+
+/// One step of `i = argmax_{t in I_up} -y_t G_t`, ties to the later index.
+#[inline(always)]
+fn select_up(y: f64, alpha: f64, g: f64, c: f64, t: usize, gmax: &mut f64, i: &mut usize) {
+    let v = if y > 0.0 {
+        if alpha >= c {
+            return;
+        }
+        -g
+    } else {
+        if alpha <= 0.0 {
+            return;
+        }
+        g
+    };
+    if v >= *gmax {
+        *gmax = v;
+        *i = t;
+    }
 }
 
 /// libsvm's `calculate_rho`.

@@ -1,8 +1,8 @@
 //! The multi-class RBF SVM: parameters, training, the stored model and prediction.
 
-use super::kernel::{rbf, GramRows, KernelPlan, RbfRows};
+use super::kernel::{rbf, Buffered, DenseRows, GramGather, KernelPlan, RbfCache};
 use super::probability::{couple, fit_sigmoid, sigmoid, MIN_PROB};
-use super::smo::solve;
+use super::smo::{solve, BinarySolution};
 use super::ClassifyError;
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
@@ -28,9 +28,12 @@ pub struct SvmParams {
     /// its current (feasible, not optimal) solution and is reported by [`Svm::converged`].
     pub max_iter: usize,
     /// Memory budget for kernel values, in MiB. Default `256`. When the `n x n` Gram matrix of
-    /// the training set fits, it is computed once and shared by every binary problem; otherwise
-    /// kernel rows are computed on demand behind a least-recently-used cache of this size (split
-    /// between worker threads). Results do not depend on this setting.
+    /// all samples fits, it is computed once; each binary problem then works on a dense copy of
+    /// its own block when that fits in `cache_mb / threads`, or reads its rows from the shared
+    /// matrix. When the Gram matrix does not fit, kernel rows are computed on demand behind a
+    /// least-recently-used cache of `cache_mb / threads` per problem. Peak memory is thus up to
+    /// about twice `cache_mb`. Results do not depend on this setting (every path computes the
+    /// same kernel values), only speed does.
     pub cache_mb: usize,
     /// Folds of the internal cross-validation that produces the decision values Platt's
     /// sigmoids are fitted to. Default `5` (as libsvm). `0` fits them to the decision values of
@@ -304,28 +307,53 @@ impl PairFit {
     }
 }
 
+/// Settings of the binary solves shared by [`train`] and the cross-validation.
+#[derive(Clone, Copy)]
+pub(crate) struct SolveSettings {
+    pub tolerance: f64,
+    pub max_iter: usize,
+    /// Memory for the kernel of one binary problem (a dense copy of its block of the Gram
+    /// matrix when it fits, else an LRU row cache).
+    pub problem_bytes: usize,
+}
+
+impl SolveSettings {
+    /// `cache_mb` split between the worker threads, each of which holds one problem at a time.
+    pub fn new(params: &SvmParams) -> Self {
+        let threads = rayon::current_num_threads().max(1);
+        Self {
+            tolerance: params.tolerance,
+            max_iter: params.max_iter,
+            problem_bytes: params.cache_bytes() / threads,
+        }
+    }
+}
+
 /// Trains the binary machine `pos` (+1) against `neg` (-1), both lists of global indices in
-/// increasing order. With one side empty the machine is the constant `+1` (only positives),
-/// `-1` (only negatives) or `0`.
+/// increasing order, once for every value in `cs` (the kernel block is set up once and shared).
+/// With one side empty the machine is the constant `+1` (only positives), `-1` (only
+/// negatives) or `0`.
 pub(crate) fn fit_pair(
     plan: &KernelPlan,
     pos: &[usize],
     neg: &[usize],
-    c: f64,
-    tolerance: f64,
-    max_iter: usize,
-) -> PairFit {
+    cs: &[f64],
+    settings: SolveSettings,
+) -> Vec<PairFit> {
     if pos.is_empty() || neg.is_empty() {
         let rho = match (pos.is_empty(), neg.is_empty()) {
             (false, true) => -1.0,
             (true, false) => 1.0,
             _ => 0.0,
         };
-        return PairFit { sv: Vec::new(), coef: Vec::new(), rho, iterations: 0, converged: true };
+        let constant =
+            || PairFit { sv: Vec::new(), coef: Vec::new(), rho, iterations: 0, converged: true };
+        return cs.iter().map(|_| constant()).collect();
     }
     // Merge the two sorted lists, so that kernel rows are read in increasing index order.
-    let mut idx = Vec::with_capacity(pos.len() + neg.len());
-    let mut y = Vec::with_capacity(pos.len() + neg.len());
+    let l = pos.len() + neg.len();
+    let mut idx = Vec::with_capacity(l);
+    let mut y = Vec::with_capacity(l);
     let (mut p, mut n) = (0, 0);
     while p < pos.len() || n < neg.len() {
         if n == neg.len() || (p < pos.len() && pos[p] < neg[n]) {
@@ -338,24 +366,39 @@ pub(crate) fn fit_pair(
             n += 1;
         }
     }
-    let sol = match plan {
-        KernelPlan::Full { gram, n } => {
-            solve(&mut GramRows { gram, n: *n, idx: &idx }, &y, c, tolerance, max_iter)
+    let (tol, max_iter) = (settings.tolerance, settings.max_iter);
+    let dense_bytes = l.saturating_mul(l).saturating_mul(std::mem::size_of::<f64>());
+    let solutions: Vec<BinarySolution> = match plan {
+        KernelPlan::Full { gram, n } if dense_bytes <= settings.problem_bytes => {
+            let block = DenseRows::block(gram, *n, &idx);
+            let mut rows = DenseRows { data: &block, l };
+            cs.iter().map(|&c| solve(&mut rows, &y, c, tol, max_iter)).collect()
         }
-        KernelPlan::OnDemand { x, gamma, cache_bytes } => {
+        KernelPlan::Full { gram, n } => {
+            let mut rows = Buffered::new(GramGather { gram, n: *n, idx: &idx }, l);
+            cs.iter().map(|&c| solve(&mut rows, &y, c, tol, max_iter)).collect()
+        }
+        KernelPlan::OnDemand { x, gamma } => {
             let points = idx.iter().map(|&i| x[i].as_slice()).collect();
-            solve(&mut RbfRows::new(points, *gamma, *cache_bytes), &y, c, tolerance, max_iter)
+            let cache = RbfCache::new(points, *gamma, settings.problem_bytes);
+            let mut rows = Buffered::new(cache, l);
+            cs.iter().map(|&c| solve(&mut rows, &y, c, tol, max_iter)).collect()
         }
     };
-    let mut sv = Vec::new();
-    let mut coef = Vec::new();
-    for (t, &a) in sol.alpha.iter().enumerate() {
-        if a > 0.0 {
-            sv.push(idx[t]);
-            coef.push(a * y[t]);
-        }
-    }
-    PairFit { sv, coef, rho: sol.rho, iterations: sol.iterations, converged: sol.converged }
+    solutions
+        .into_iter()
+        .map(|sol| {
+            let mut sv = Vec::new();
+            let mut coef = Vec::new();
+            for (t, &a) in sol.alpha.iter().enumerate() {
+                if a > 0.0 {
+                    sv.push(idx[t]);
+                    coef.push(a * y[t]);
+                }
+            }
+            PairFit { sv, coef, rho: sol.rho, iterations: sol.iterations, converged: sol.converged }
+        })
+        .collect()
 }
 
 /// Splits `pos` and `neg` (global indices) into `folds` stratified folds with a seeded shuffle;
@@ -446,6 +489,7 @@ pub fn train(
     let by_class: Vec<Vec<usize>> =
         (0..k).map(|c| (0..x.len()).filter(|&i| y[i] == c).collect()).collect();
     let plan = KernelPlan::new(x, params.gamma, params.cache_bytes());
+    let settings = SolveSettings::new(params);
     let pairs = class_pairs(k);
     let folds = params.probability_folds;
 
@@ -466,7 +510,7 @@ pub fn train(
         .collect();
     let fits: Vec<(Vec<f64>, Vec<f64>, PairFit)> = tasks
         .par_iter()
-        .map(|&(p, fold)| {
+        .map(|&(p, fold)| -> Result<_, ClassifyError> {
             let (a, b) = pairs[p];
             let (fold_pos, fold_neg) = &splits[p];
             let keep = |list: &[usize], folds_of: &[usize], f: Option<usize>| -> Vec<usize> {
@@ -474,7 +518,8 @@ pub fn train(
             };
             let pos = keep(&by_class[a], fold_pos, fold);
             let neg = keep(&by_class[b], fold_neg, fold);
-            let fit = fit_pair(&plan, &pos, &neg, params.c, params.tolerance, params.max_iter);
+            let fit =
+                fit_pair(&plan, &pos, &neg, &[params.c], settings).pop().ok_or_else(internal)?;
             // Decision values of the held-out samples of the fold (or all, for folds = 0).
             let held = |list: &[usize], folds_of: &[usize]| -> Vec<f64> {
                 list.iter()
@@ -488,9 +533,9 @@ pub fn train(
                 None if folds == 0 => (held(&by_class[a], fold_pos), held(&by_class[b], fold_neg)),
                 None => (Vec::new(), Vec::new()),
             };
-            (dp, dn, fit)
+            Ok((dp, dn, fit))
         })
-        .collect();
+        .collect::<Result<_, _>>()?;
 
     // Gather per pair: the full fit and the decision values for Platt's sigmoid.
     let mut sv_of_sample: Vec<Option<usize>> = vec![None; x.len()];

@@ -118,12 +118,11 @@ impl Plan {
 
     /// Fresh buffers for this plan.
     fn work(&self) -> Work {
-        let n = self.ph * self.pw;
         Work {
             ext: Vec::new(),
             planes: Vec::new(),
-            spectrum: vec![C::default(); n],
-            z: vec![C::default(); n],
+            spectrum: Vec::new(),
+            z: Vec::new(),
             t: Vec::new(),
             scratch: vec![C::default(); self.scratch_len],
             line: vec![0.0; self.pw],
@@ -136,17 +135,22 @@ impl Plan {
         self.pairs.len()
     }
 
-    /// The full-plane spectrum of the real `nr x nc` array `rows` (row-major) placed at the top
-    /// left of the zero plane, into `work.spectrum`.
+    /// The half-plane spectrum (`kx = 0..=pw / 2`, column-major) of the real `nr x nc` array
+    /// `rows` (row-major) placed at the top left of the zero plane, into `work.spectrum`.
     pub(crate) fn forward(&self, rows: &[f64], nr: usize, nc: usize, work: &mut Work) {
         let mut out = std::mem::take(&mut work.spectrum);
+        out.resize((self.pw / 2 + 1) * self.ph, C::default());
         self.forward_into(rows, nr, nc, &mut out, work);
         work.spectrum = out;
     }
 
+    /// The spectrum of `rows` as in [`Plan::forward`], into `out`: the half plane when
+    /// `out.len() == (pw / 2 + 1) ph`, the full plane (filled in by Hermitian symmetry) when
+    /// `out.len() == pw ph`.
     fn forward_into(&self, rows: &[f64], nr: usize, nc: usize, out: &mut [C], work: &mut Work) {
         let (ph, pw) = (self.ph, self.pw);
-        debug_assert!(nr <= ph && nc <= pw && rows.len() == nr * nc && out.len() == ph * pw);
+        debug_assert!(nr <= ph && nc <= pw && rows.len() == nr * nc);
+        debug_assert!(out.len() == ph * pw || out.len() == ph * (pw / 2 + 1));
         let half = pw / 2 + 1;
         work.half.resize(nr * half, C::default());
         for r in 0..nr {
@@ -168,8 +172,9 @@ impl Plan {
             col[nr..].fill(C::default());
         }
         self.col_fwd.process_with_scratch(&mut out[..half * ph], &mut work.scratch);
+        let ncols = out.len() / ph;
         let (lo, hi) = out.split_at_mut(half * ph);
-        for kx in half..pw {
+        for kx in half..ncols {
             let src = &lo[(pw - kx) * ph..(pw - kx + 1) * ph];
             let dst = &mut hi[(kx - half) * ph..(kx - half + 1) * ph];
             dst[0] = src[0].conj();
@@ -200,16 +205,27 @@ impl Plan {
         let (ph, pw) = (self.ph, self.pw);
         debug_assert!(y0 + ny <= ph && x0 + nx <= pw);
         let g = &self.pairs[pair];
-        // Multiply and transform along y, one column at a time (the column stays in L1).
-        for ((z, x), g) in
-            work.z.chunks_exact_mut(ph).zip(work.spectrum.chunks_exact(ph)).zip(g.chunks_exact(ph))
-        {
-            for ((z, x), g) in z.iter_mut().zip(x).zip(g) {
-                *z = x * g;
+        let half = pw / 2 + 1;
+        // Multiply by the pair spectrum and transform along y, column by column (the column
+        // stays in L1). Only the half plane kx <= pw / 2 of the image spectrum is stored; the
+        // other half is X(kx, ky) = conj X(pw - kx, -ky).
+        work.z.resize(ph * pw, C::default());
+        for (kx, (z, g)) in work.z.chunks_exact_mut(ph).zip(g.chunks_exact(ph)).enumerate() {
+            if kx < half {
+                let x = &work.spectrum[kx * ph..(kx + 1) * ph];
+                for ((z, x), g) in z.iter_mut().zip(x).zip(g) {
+                    *z = x * g;
+                }
+            } else {
+                let x = &work.spectrum[(pw - kx) * ph..(pw - kx + 1) * ph];
+                z[0] = x[0].conj() * g[0];
+                for ((z, x), g) in z[1..].iter_mut().zip(x[1..].iter().rev()).zip(&g[1..]) {
+                    *z = x.conj() * g;
+                }
             }
             self.col_inv.process_with_scratch(z, &mut work.scratch);
         }
-        // Transpose the kept rows, in tiles of TILE x TILE, then transform them along x.
+        // Transpose the kept rows, in tiles, then transform them along x.
         work.t.resize(ny * pw, C::default());
         const TILE: usize = 16;
         for kx0 in (0..pw).step_by(TILE) {

@@ -126,7 +126,9 @@ impl Responses {
 pub fn contrast_normalise(f: &mut [f64]) {
     let l = f.iter().map(|v| v * v).sum::<f64>().sqrt();
     if l > 0.0 {
-        let k = (l / WEBER_L0).ln_1p() / l;
+        let x = l / WEBER_L0;
+        // ln(1 + x) directly is accurate to 1e-14 relative for x >= 0.01 and faster than ln_1p.
+        let k = if x < 0.01 { x.ln_1p() } else { (1.0 + x).ln() } / l;
         f.iter_mut().for_each(|v| *v *= k);
     } else {
         f.fill(0.0);

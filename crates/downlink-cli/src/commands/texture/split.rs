@@ -62,7 +62,6 @@ fn downlink_csv_writer() -> csv::Writer<Vec<u8>> {
 
 pub fn run(a: SplitArgs) -> Result<()> {
     let table = read_table(&a.manifest)?;
-    let g = table.require(&a.group_column)?;
     let excluded: Vec<&str> =
         a.exclude_label.split(',').map(str::trim).filter(|s| !s.is_empty()).collect();
     let l = if excluded.is_empty() { None } else { Some(table.require(&a.label_column)?) };
@@ -72,6 +71,7 @@ pub fn run(a: SplitArgs) -> Result<()> {
     if let Some(n) = a.train_per_class {
         return per_class(&a, &table, &rows, n);
     }
+    let g = table.require(&a.group_column)?;
     // Groups in order of first appearance, with their rows.
     let mut groups: BTreeMap<String, Vec<usize>> = BTreeMap::new();
     let mut order: Vec<String> = Vec::new();

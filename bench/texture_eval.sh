@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# Reproduces the texture-classification figures of the README (Table I analogue and KTH-TIPS).
+# Usage: bash bench/texture_eval.sh [DATA_DIR] [WORK_DIR]
+# DATA_DIR defaults to $DOWNLINK_DATA or ../shared/data; WORK_DIR to a fresh temporary folder.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+DATA="${1:-${DOWNLINK_DATA:-../shared/data}}"
+WORK="${2:-$(mktemp -d)}"
+cargo build --release -q
+D="$PWD/target/release/downlink"
+A="$DATA/ai4mars"
+K="$DATA/kth-tips"
+mkdir -p "$WORK"
+echo "work folder: $WORK"
+
+echo "== AI4Mars (Curiosity Navcam), split by site, big_rock (2 images) excluded =="
+"$D" texture split --manifest "$A/manifest.csv" --group-column site --test-fraction 0.25 \
+  --exclude-label big_rock --seed 1 --train-out "$WORK/ai4mars_train.csv" --test-out "$WORK/ai4mars_test.csv"
+start=$(date +%s.%N)
+"$D" texture train --images "$A/images" --manifest "$WORK/ai4mars_train.csv" --group-column site \
+  --folds 10 --textons 16 --seed 1 --out "$WORK/ai4mars.json"
+end=$(date +%s.%N)
+echo "training wall time: $(echo "$end - $start" | bc) s"
+"$D" texture classify --classifier "$WORK/ai4mars.json" --images "$A/images" \
+  --manifest "$WORK/ai4mars_test.csv" --out "$WORK/ai4mars_pred.csv"
+
+echo "== KTH-TIPS, 40 training images per class, the rest for testing, 5 seeded splits =="
+"$D" texture manifest --images "$K" --out "$WORK/kth.csv"
+for seed in 1 2 3 4 5; do
+  "$D" texture split --manifest "$WORK/kth.csv" --train-per-class 40 --seed "$seed" \
+    --train-out "$WORK/kth_train_$seed.csv" --test-out "$WORK/kth_test_$seed.csv" > /dev/null
+  cv=$("$D" texture train --images "$K" --manifest "$WORK/kth_train_$seed.csv" --crop full \
+    --textons 16 --seed "$seed" --out "$WORK/kth_$seed.json" --json | grep '"cv_accuracy"')
+  acc=$("$D" texture classify --classifier "$WORK/kth_$seed.json" --images "$K" \
+    --manifest "$WORK/kth_test_$seed.csv" --out "$WORK/kth_pred_$seed.csv" --json | grep '"accuracy"')
+  echo "split $seed: $cv $acc"
+done
