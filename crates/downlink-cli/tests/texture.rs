@@ -15,13 +15,14 @@ fn make_images(dir: &Path, n: usize, seed: u64) {
     for (c, name) in ["stripes", "noise", "checks"].iter().enumerate() {
         std::fs::create_dir_all(dir.join(name)).unwrap();
         for i in 0..n {
-            let angle: f64 = rng.gen_range(0.0..3.14);
+            let angle: f64 = rng.gen_range(0.0..std::f64::consts::PI);
             let period = rng.gen_range(5.0..8.0);
             let sq = rng.gen_range(9..13u32);
             let img = image::GrayImage::from_fn(40, 32, |x, y| {
                 let (xf, yf) = (x as f64, y as f64);
                 let v = match c {
-                    0 => ((xf * angle.cos() + yf * angle.sin()) * 6.283 / period).sin(),
+                    0 => ((xf * angle.cos() + yf * angle.sin()) * std::f64::consts::TAU / period)
+                        .sin(),
                     1 => rng.gen_range(-1.0..1.0),
                     _ => {
                         if (x / sq + y / sq) % 2 == 0 {

@@ -20,12 +20,14 @@ fn synth(dir: &Path, class: usize, n: usize, rng: &mut ChaCha8Rng) -> Vec<PathBu
             let (w, h) = (48u32, 40u32);
             let period = rng.gen_range(5.0..8.0);
             let phase = rng.gen_range(0.0..6.3);
-            let angle: f64 = rng.gen_range(0.0..3.14);
+            let angle: f64 = rng.gen_range(0.0..std::f64::consts::PI);
             let square = rng.gen_range(10..14);
             let img = image::GrayImage::from_fn(w, h, |x, y| {
                 let (xf, yf) = (x as f64, y as f64);
                 let v = match class {
-                    0 => ((xf * angle.cos() + yf * angle.sin()) * 6.283 / period + phase).sin(),
+                    0 => ((xf * angle.cos() + yf * angle.sin()) * std::f64::consts::TAU / period
+                        + phase)
+                        .sin(),
                     1 => rng.gen_range(-1.0..1.0),
                     _ => {
                         if ((x + square / 2) / square + y / square) % 2 == 0 {
@@ -119,9 +121,14 @@ fn bad_images_are_errors_naming_the_file() {
         inertia: 0.0,
     };
     for p in [corrupt, missing] {
-        let e =
-            pipeline::histograms(&mr8, &t, downlink::texture::Crop::Full, &[p.clone()], &|_| {})
-                .unwrap_err();
+        let e = pipeline::histograms(
+            &mr8,
+            &t,
+            downlink::texture::Crop::Full,
+            std::slice::from_ref(&p),
+            &|_| {},
+        )
+        .unwrap_err();
         assert!(matches!(e, PipelineError::Texture(_)));
         assert!(e.to_string().contains(&p.display().to_string()), "{e}");
     }

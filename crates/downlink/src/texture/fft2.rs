@@ -5,11 +5,16 @@
 //! lines and a single transpose per inverse transform is needed.
 //!
 //! The image spectrum is computed once (real-to-complex transforms of the non-zero rows, then
-//! complex transforms of the `pw / 2 + 1` columns, the other half filled in by Hermitian
-//! symmetry `X(-k) = conj X(k)`). Two real filters `a` and `b` share one complex inverse
-//! transform: with the pair spectrum `G = A + i B` precomputed, `IFFT(X G) = (x * a) + i (x * b)`
-//! because both circular convolutions are real. Only the output rows that are kept are
-//! transposed and transformed along `x`.
+//! complex transforms of the `pw / 2 + 1` columns) and kept as a half plane; the other half is
+//! read through the Hermitian symmetry `X(-k) = conj X(k)`. Two real filters `a` and `b` share
+//! one complex inverse transform: with the full-plane pair spectrum `G = A + i B` precomputed,
+//! `IFFT(X G) = (x * a) + i (x * b)` because both circular convolutions are real, so the real and
+//! imaginary parts of the result separate the two responses. Only the output rows that are kept
+//! are transposed and transformed along `x`.
+//!
+//! Circular convolution of size `P >= n + s - 1` along an axis equals the linear convolution of an
+//! `n`-long signal with an `s`-long filter at the indices `s - 1 .. n` (the `'valid'` part), which
+//! is all that is kept.
 
 use super::filters::FilterBank;
 use realfft::{RealFftPlanner, RealToComplex};
@@ -19,8 +24,10 @@ use std::sync::{Arc, Mutex};
 
 type C = Complex<f64>;
 
-/// The smallest `m >= n` whose prime factors are all 2, 3 or 5 (fast for `rustfft`; lengths with factors 7, 11 or 13 are supported but measured slower per point), or
-/// `None` when it would overflow.
+/// The smallest `m >= n` whose prime factors are all 2, 3 or 5, or `None` on overflow.
+///
+/// `rustfft` also has fast kernels for factors 7, 11 and 13, but measured per point they were
+/// slower here (f64, AVX2): 2.3 ns for 315 = 3^2 5 7 against 1.7 ns for 320 = 2^6 5.
 pub(crate) fn good_size(n: usize) -> Option<usize> {
     let mut m = n.max(1);
     loop {

@@ -98,7 +98,7 @@ impl GreyImage {
         if width == 0 || height == 0 {
             return Err(TextureError::EmptyImage { width, height });
         }
-        let expected = width.checked_mul(height).unwrap_or(usize::MAX);
+        let expected = width.saturating_mul(height);
         if data.len() != expected {
             return Err(TextureError::DataLength { width, height, expected, got: data.len() });
         }

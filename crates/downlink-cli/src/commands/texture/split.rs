@@ -7,7 +7,7 @@ use downlink::io::{read_table, write_atomic, Table};
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use std::collections::BTreeMap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(Args, Debug)]
 #[command(about = "Split a manifest into train and test sets by whole groups (e.g. sites)")]
@@ -45,7 +45,7 @@ pub struct SplitArgs {
     pub test_out: PathBuf,
 }
 
-fn write_rows(path: &PathBuf, table: &Table, rows: &[usize]) -> Result<()> {
+fn write_rows(path: &Path, table: &Table, rows: &[usize]) -> Result<()> {
     let mut w = downlink_csv_writer();
     w.write_record(&table.header)?;
     for &i in rows {
