@@ -15,11 +15,14 @@ Two Python versions are timed:
 The bank is read from the reference file ``mr8/rfs_49x49x38.f64le`` (``--data`` or
 ``$DOWNLINK_DATA``, default ``../shared/data`` beside the checkout) when present, else built
 here the way ``makeRFSfilters.m`` builds it (the two are compared when both exist).
-Times are medians over ``--repeats`` runs, on one thread (the BLAS/FFT thread pools are
-limited to 1 through the environment before NumPy is imported).
+Single-image times are medians (and minima) over ``--repeats`` runs, on one thread (the
+BLAS/FFT thread pools are limited to 1 through the environment before NumPy is imported).
+Batch throughput runs ``--batch`` images through a ``multiprocessing`` pool of 1 and 2
+worker processes (``--processes``), median of ``--batch-repeats`` runs.
 """
 import argparse
 import math
+import multiprocessing
 import os
 import statistics
 import sys
@@ -128,14 +131,39 @@ class CachedNumpy:
         return mr8_from(resp)
 
 
-def median_time(fn, repeats):
+def times_of(fn, repeats):
     fn()  # warm-up
     times = []
     for _ in range(repeats):
         t0 = time.perf_counter()
         fn()
         times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+    return statistics.median(times), min(times)
+
+
+_WORKER = {}
+
+
+def _init_worker(bank, h, w):
+    _WORKER["bank"] = bank
+
+
+def _scipy_one(img):
+    return mr8_scipy(img, _WORKER["bank"]).shape
+
+
+def batch_throughput(bank, imgs, processes, repeats):
+    """Images per second of mr8_scipy over imgs on a pool of worker processes."""
+    h, w = imgs[0].shape
+    ctx = multiprocessing.get_context("fork")
+    with ctx.Pool(processes, initializer=_init_worker, initargs=(bank, h, w)) as pool:
+        pool.map(_scipy_one, imgs[:processes])  # warm-up
+        times = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            pool.map(_scipy_one, imgs, chunksize=1)
+            times.append(time.perf_counter() - t0)
+    return len(imgs) / statistics.median(times), len(imgs) / min(times)
 
 
 def main():
@@ -148,6 +176,9 @@ def main():
     ap.add_argument("--width", type=int, default=256)
     ap.add_argument("--height", type=int, default=128)
     ap.add_argument("--repeats", type=int, default=20)
+    ap.add_argument("--batch", type=int, default=64)
+    ap.add_argument("--processes", default="1,2", help="comma-separated pool sizes")
+    ap.add_argument("--batch-repeats", type=int, default=3)
     args = ap.parse_args()
 
     print(f"python {sys.version.split()[0]}, numpy {np.__version__}, scipy {scipy.__version__}")
@@ -165,9 +196,15 @@ def main():
     size = f"{args.width}x{args.height}"
     for name, fn in [("scipy fftconvolve x38", lambda: mr8_scipy(img, bank)),
                      ("numpy cached spectra", lambda: cached(img))]:
-        t = median_time(fn, args.repeats)
+        t, best = times_of(fn, args.repeats)
         print(f"{name:24s} {size}: {t * 1e3:8.2f} ms/image  {1 / t:8.1f} images/s "
-              f"(median of {args.repeats}, 1 thread)")
+              f"(median of {args.repeats}, 1 thread; best {best * 1e3:.2f} ms)")
+
+    imgs = [rng.random((args.height, args.width)) for _ in range(args.batch)]
+    for p in [int(p) for p in args.processes.split(",") if p]:
+        med, best = batch_throughput(bank, imgs, p, args.batch_repeats)
+        print(f"scipy fftconvolve x38    batch of {args.batch}, {p} process(es): {med:8.1f} "
+              f"images/s (median of {args.batch_repeats}; best {best:.1f})")
 
 
 if __name__ == "__main__":

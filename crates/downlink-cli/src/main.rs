@@ -45,6 +45,10 @@ enum Command {
     Plot(commands::plot::PlotArgs),
     /// Texture classification of images: train, classify, split, manifest
     Texture(commands::texture::TextureArgs),
+    /// From a folder of traverse images to a downlink plan and a report
+    Run(commands::run::RunArgs),
+    /// Score every method on windows of labelled held-out traverses (the seed paper's protocol)
+    EvaluateTraverses(commands::evaluate_traverses::EvaluateTraversesArgs),
     /// Time the core algorithms at the sizes the README quotes
     Bench(commands::bench::BenchArgs),
 }
@@ -72,6 +76,8 @@ fn main() -> ExitCode {
         Command::Sweep(a) => commands::sweep::run(a),
         Command::Plot(a) => commands::plot::run(a),
         Command::Texture(a) => commands::texture::run(a),
+        Command::Run(a) => commands::run::run(a),
+        Command::EvaluateTraverses(a) => commands::evaluate_traverses::run(a),
         Command::Bench(a) => commands::bench::run(a),
     };
     match result {

@@ -44,6 +44,7 @@ pub mod io;
 pub mod matrix;
 #[cfg(feature = "plot")]
 pub mod plot;
+pub mod report;
 pub mod select;
 pub mod sim;
 pub mod texture;

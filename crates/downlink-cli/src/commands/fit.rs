@@ -15,7 +15,7 @@ use std::path::PathBuf;
 #[derive(Args, Debug)]
 #[command(
     about = "Estimate a model (supervised counts or Baum-Welch) and write MODEL.toml",
-    group(ArgGroup::new("how").required(true).args(["supervised", "baum_welch"])),
+    group(ArgGroup::new("how").required(true).args(["supervised", "baum_welch", "from_classifier"])),
     after_help = "Input: one or more CSV files in traverse order with an `obs` column (the \
                   classification) and, for --supervised, a label column with the true state. \
                   Each file, and each run of equal values of --segment-column, is a separate \
@@ -28,6 +28,24 @@ pub struct FitArgs {
     /// Unsupervised: expectation-maximisation over the classifications only
     #[arg(long)]
     pub baum_welch: bool,
+    /// The HMM for real data: emission matrix from this classifier's cross-validated confusion
+    /// matrix, transitions from the label sequences of --labels
+    #[arg(long, value_name = "classifier.json")]
+    pub from_classifier: Option<PathBuf>,
+    /// With --from-classifier: the training manifest whose label sequence gives the transitions
+    #[arg(long, value_name = "TRAIN.csv", requires = "from_classifier")]
+    pub labels: Option<PathBuf>,
+    /// With --from-classifier: sort the rows by this numeric column first (e.g. `sclk`)
+    #[arg(long, requires = "from_classifier")]
+    pub order_column: Option<String>,
+    /// With --from-classifier: the seed paper's conservative symmetric transitions instead of
+    /// counts (probability of staying in a unit)
+    #[arg(long, value_name = "P", requires = "from_classifier")]
+    pub stay: Option<f64>,
+    /// With --from-classifier: symmetric emissions with this accuracy instead of the confusion
+    /// matrix
+    #[arg(long, value_name = "P", requires = "from_classifier")]
+    pub accuracy: Option<f64>,
     /// Baum-Welch: number of hidden states
     #[arg(long, value_name = "N", conflicts_with = "max_states")]
     pub states: Option<usize>,
@@ -68,7 +86,7 @@ pub struct FitArgs {
     #[arg(long)]
     pub json: bool,
     /// Input CSV files
-    #[arg(value_name = "TRAVERSE.csv", required = true)]
+    #[arg(value_name = "TRAVERSE.csv", required_unless_present = "from_classifier")]
     pub inputs: Vec<PathBuf>,
 }
 
@@ -115,6 +133,9 @@ fn distinct(tables: &[Table], column: &str) -> Result<Vec<String>> {
 }
 
 pub fn run(a: FitArgs) -> Result<()> {
+    if a.from_classifier.is_some() {
+        return super::fit_classifier::run(&a);
+    }
     let tables = a.inputs.iter().map(|p| read_table(p)).collect::<Result<Vec<_>, _>>()?;
     let symbols = distinct(&tables, &a.obs_column)?;
     let command: Vec<String> = std::env::args().collect();

@@ -3,10 +3,14 @@
 pub mod bench;
 pub mod demo;
 pub mod evaluate;
+pub mod evaluate_traverses;
 pub mod fit;
+pub mod fit_classifier;
 pub mod plot;
 pub mod posterior;
+pub mod run;
 pub mod select;
 pub mod simulate;
 pub mod sweep;
 pub mod texture;
+pub mod traverse_common;

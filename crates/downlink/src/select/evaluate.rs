@@ -63,13 +63,20 @@ pub(crate) fn sorted_subset(subset: &[usize], len: usize) -> Result<Vec<usize>, 
 /// # Complexity
 /// `O((b - a) d^3)`.
 pub fn segment_cost(chain: &PosteriorChain, a: Option<usize>, b: Option<usize>) -> f64 {
+    segment_entropies(chain, a, b).iter().sum::<f64>().max(0.0)
+}
+
+/// The terms of [`segment_cost`]: `H(X_t | X_a, X_b, C)` for every `a < t < b`, in order.
+///
+/// # Complexity
+/// `O((b - a) d^3)`.
+pub fn segment_entropies(chain: &PosteriorChain, a: Option<usize>, b: Option<usize>) -> Vec<f64> {
     let t_len = chain.len();
     let lo = a.map_or(0, |a| a + 1);
     let hi = b.unwrap_or(t_len);
     assert!(lo <= hi, "segment_cost needs a < b");
-    let n_inner = hi - lo;
-    if n_inner == 0 {
-        return 0.0;
+    if hi == lo {
+        return Vec::new();
     }
     // forward[t - lo] = G(a, t), or H(X_t | C) without a left end, for t = lo..hi; with a right
     // end b, one more step gives g_ab = G(a, b) (or H(X_b | C)).
@@ -79,14 +86,45 @@ pub fn segment_cost(chain: &PosteriorChain, a: Option<usize>, b: Option<usize>) 
         None => (lo..end).map(|t| entropy_bits(chain.marginals().row(t))).collect(),
     };
     let Some(b) = b else {
-        return forward.iter().sum::<f64>().max(0.0);
+        return forward.into_iter().map(|v| v.max(0.0)).collect();
     };
     let g_ab = forward.pop().expect("the segment has a right end");
     // backward[t - lo] = G(t, b).
     let backward = backward_conditional_entropies(chain, lo, b);
-    let total: f64 =
-        forward.iter().zip(&backward).map(|(f, g)| f + g).sum::<f64>() - n_inner as f64 * g_ab;
-    total.max(0.0)
+    forward.iter().zip(&backward).map(|(f, g)| (f + g - g_ab).max(0.0)).collect()
+}
+
+/// Expected entropy of every image after the return of `subset`:
+/// `E[H(X_t | X_S, C)]`, 0 for the returned images; the values sum to `ER(S)` (up to the
+/// clamping of rounding residue at 0).
+///
+/// # Complexity
+/// `O(T d^3)`.
+///
+/// ```
+/// use downlink::hmm::{posterior_chain, Evidence, Hmm};
+/// use downlink::select::{expected_residual_entropy, residual_entropies};
+/// let hmm = Hmm::symmetric(2, 0.9, 0.8).unwrap();
+/// let chain = posterior_chain(&hmm, &Evidence::from_symbols(&hmm, &[0, 1, 1, 0, 1]).unwrap()).unwrap();
+/// let per = residual_entropies(&chain, &[2]).unwrap();
+/// assert_eq!(per[2], 0.0);
+/// let er = expected_residual_entropy(&chain, &[2]).unwrap();
+/// approx::assert_abs_diff_eq!(per.iter().sum::<f64>(), er, epsilon = 1e-12);
+/// ```
+pub fn residual_entropies(
+    chain: &PosteriorChain,
+    subset: &[usize],
+) -> Result<Vec<f64>, SelectError> {
+    let sorted = sorted_subset(subset, chain.len())?;
+    let mut out = Vec::with_capacity(chain.len());
+    let mut prev = None;
+    for &s in &sorted {
+        out.extend(segment_entropies(chain, prev, Some(s)));
+        out.push(0.0);
+        prev = Some(s);
+    }
+    out.extend(segment_entropies(chain, prev, None));
+    Ok(out)
 }
 
 /// `H(X_t | X_a, C)` for `t = a+1..end`.

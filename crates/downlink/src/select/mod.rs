@@ -43,7 +43,9 @@ mod segment_costs;
 pub use baselines::{greedy, periodic, random, uncertainty};
 pub use dp::{optimal, optimal_reference};
 pub use error::SelectError;
-pub use evaluate::{expected_residual_entropy, segment_cost};
+pub use evaluate::{
+    expected_residual_entropy, residual_entropies, segment_cost, segment_entropies,
+};
 pub use segment_costs::SegmentCosts;
 
 use serde::{Deserialize, Serialize};

@@ -277,6 +277,19 @@ impl TextureClassifier {
         Ok(self.svm.predict_proba(h)?)
     }
 
+    /// The predicted class (the SVM's one-vs-one vote, the decision the cross-validated
+    /// confusion matrix scores) and the class probabilities of images (parallel, in input
+    /// order).
+    pub fn predict_images(
+        &self,
+        mr8: &Mr8,
+        images: &[PathBuf],
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<Vec<(usize, Vec<f64>)>, PipelineError> {
+        let h = histograms(mr8, &self.textons, self.crop()?, images, progress)?;
+        h.iter().map(|h| Ok((self.svm.predict(h)?, self.svm.predict_proba(h)?))).collect()
+    }
+
     /// Class probabilities of images (parallel, in input order).
     pub fn classify_images(
         &self,

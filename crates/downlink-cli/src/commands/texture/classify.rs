@@ -76,9 +76,9 @@ pub fn run(a: ClassifyArgs) -> Result<()> {
     };
     let mr8 = Mr8::rfs();
     let bar = progress_bar(paths.len() as u64, "images");
-    let probs = clf.classify_images(&mr8, &paths, &|n| bar.inc(n))?;
+    let out = clf.predict_images(&mr8, &paths, &|n| bar.inc(n))?;
     bar.finish_and_clear();
-    let predicted: Vec<usize> = probs.iter().map(|p| crate::render::argmax(p)).collect();
+    let (predicted, probs): (Vec<usize>, Vec<Vec<f64>>) = out.into_iter().unzip();
     let mut w = csv::Writer::from_writer(Vec::new());
     let f = table.require("file")?;
     let mut header = vec!["file".to_owned(), "predicted".to_owned()];

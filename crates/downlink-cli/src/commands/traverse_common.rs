@@ -1,0 +1,110 @@
+//! Shared by `run` and `evaluate-traverses`: classify a manifest's images in traverse order and
+//! turn them into evidence for a model whose states are the classifier's classes.
+
+use super::texture::classify::load_classifier;
+use super::texture::{image_paths, progress_bar};
+use anyhow::{bail, Result};
+use downlink::hmm::{Evidence, Hmm};
+use downlink::io::{read_model, read_table, Table};
+use downlink::texture::pipeline::TextureClassifier;
+use downlink::texture::Mr8;
+use std::path::{Path, PathBuf};
+
+/// A classified traverse.
+pub struct Classified {
+    pub table: Table,
+    pub paths: Vec<PathBuf>,
+    pub clf: TextureClassifier,
+    pub hmm: Hmm,
+    /// Predicted class per image, as a model symbol index.
+    pub obs: Vec<usize>,
+    /// Class probabilities per image (classifier order = model state order).
+    pub probs: Vec<Vec<f64>>,
+    /// True state per image, when the manifest has the label column.
+    pub truth: Option<Vec<usize>>,
+}
+
+/// Checks that the model's states and symbols are the classifier's classes, in the same order.
+pub fn check_match(
+    clf: &TextureClassifier,
+    hmm: &Hmm,
+    clf_path: &Path,
+    model_path: &Path,
+) -> Result<()> {
+    let classes = clf.classes();
+    if hmm.states() != classes || hmm.symbols() != classes {
+        bail!(
+            "{}: model states [{}] and symbols [{}] do not match the classes of {} [{}]; \
+             fit the model with `downlink fit --from-classifier`",
+            model_path.display(),
+            hmm.states().join(", "),
+            hmm.symbols().join(", "),
+            clf_path.display(),
+            classes.join(", ")
+        );
+    }
+    Ok(())
+}
+
+/// Reads everything and classifies every image of the manifest (rows in file order).
+pub fn classify_manifest(
+    classifier: &Path,
+    model: &Path,
+    images: &Path,
+    manifest: &Path,
+    label_column: &str,
+) -> Result<Classified> {
+    let clf = load_classifier(classifier)?;
+    let hmm = read_model(model)?;
+    check_match(&clf, &hmm, classifier, model)?;
+    let table = read_table(manifest)?;
+    let rows: Vec<usize> = (0..table.len()).collect();
+    let paths = image_paths(&table, images, &rows)?;
+    let truth = match table.column(label_column) {
+        Some(l) => Some(
+            rows.iter()
+                .map(|&i| {
+                    let v = &table.records[i][l];
+                    hmm.state_index(v).ok_or_else(|| {
+                        anyhow::Error::from(table.error_at(
+                            i,
+                            label_column,
+                            format!(
+                                "class {v:?} is not a state of the model ({})",
+                                hmm.states().join(", ")
+                            ),
+                        ))
+                    })
+                })
+                .collect::<Result<Vec<_>>>()?,
+        ),
+        None => None,
+    };
+    let mr8 = Mr8::rfs();
+    let bar = progress_bar(paths.len() as u64, "images");
+    let out = clf.predict_images(&mr8, &paths, &|n| bar.inc(n))?;
+    bar.finish_and_clear();
+    let (obs, probs): (Vec<usize>, Vec<Vec<f64>>) = out.into_iter().unzip();
+    Ok(Classified { table, paths, clf, hmm, obs, probs, truth })
+}
+
+impl Classified {
+    /// Evidence for rows `range` (a window), with `known` labels from the manifest's `known`
+    /// column when present.
+    pub fn evidence(&self, range: std::ops::Range<usize>) -> Result<Evidence> {
+        let mut ev = Evidence::from_symbols(&self.hmm, &self.obs[range.clone()])?;
+        if let Some(k) = self.table.column("known") {
+            for (t, i) in range.enumerate() {
+                let v = &self.table.records[i][k];
+                if v.is_empty() {
+                    continue;
+                }
+                let x = self.hmm.state_index(v).ok_or_else(|| {
+                    self.table.error_at(i, "known", format!("{v:?} is not a state of the model"))
+                })?;
+                ev.set_known(t, x)?;
+            }
+        }
+        Ok(ev)
+    }
+}
