@@ -52,7 +52,7 @@ h2 {{ font-size: 17px; margin: 0 0 4px; }}
 .card {{ background: #fff; border: 1px solid var(--line); border-radius: 10px; padding: 12px 14px; }}
 .card.key {{ border-left: 5px solid var(--ret); }}
 .card .k {{ color: var(--muted); font-size: 12px; text-transform: uppercase; letter-spacing: .05em; }}
-.card .v {{ font-size: 26px; font-weight: 650; line-height: 1.25; font-variant-numeric: tabular-nums; }}
+.card .v {{ font-size: 24px; font-weight: 650; line-height: 1.25; font-variant-numeric: tabular-nums; }}
 .card .v small {{ font-size: 14px; font-weight: 500; color: var(--muted); }}
 .card .d {{ color: var(--muted); font-size: 12.5px; }}
 .legend {{ list-style: none; display: flex; flex-wrap: wrap; gap: 6px 18px; padding: 0;
@@ -242,8 +242,8 @@ pub(crate) fn page(data: &ReportData, view: &View) -> String {
         &mut h,
         "key",
         "returned",
-        &format!("{k} <small>of {n} images</small>"),
-        &format!("by {method} · budget {}", esc(&data.budget)),
+        &format!("{k}<small> of {n}</small>"),
+        &format!("images, by {method} · budget {}", esc(&data.budget)),
     );
     if let Some(s) = chosen {
         let er = s.expected_residual_entropy_bits;

@@ -524,7 +524,8 @@ pub(crate) fn traverse(data: &ReportData, view: &View) -> String {
     // Returned images: a line across the tracks and a linked marker on top.
     row_label(&mut svg, &format!("returned by {}", data.method), 30.0);
     let label_every = view.selected.len() <= 60;
-    let mut last_label = f64::NEG_INFINITY;
+    // (centre, half width) of the last index label drawn; labels are about 6.2 px per digit.
+    let mut last_label = (f64::NEG_INFINITY, 0.0);
     for &idx in &view.selected {
         let x = scale.x(idx);
         let _ = write!(
@@ -544,13 +545,14 @@ pub(crate) fn traverse(data: &ReportData, view: &View) -> String {
             c(x),
             esc(file)
         );
-        if label_every && x - last_label >= 16.0 {
+        let half = 3.1 * idx.to_string().len() as f64 + 2.0;
+        if label_every && x - last_label.0 >= last_label.1 + half {
             let _ = write!(
                 svg,
                 r#"<text x="{}" y="19" text-anchor="middle" class="mk">{idx}</text>"#,
                 c(x)
             );
-            last_label = x;
+            last_label = (x, half);
         }
         svg.push_str("</a>");
     }
@@ -659,11 +661,11 @@ mod tests {
 
     #[test]
     fn nice_steps() {
-        assert_eq!(nice_step(60.0, 12.0), 5.0);
-        assert_eq!(nice_step(1000.0, 12.0), 100.0);
-        assert_eq!(nice_step(30.0, 5.0), 10.0);
-        assert_eq!(nice_step(12.0, 5.0), 2.5);
-        assert_eq!(nice_step(0.0, 5.0), 1.0);
+        approx::assert_abs_diff_eq!(nice_step(60.0, 12.0), 5.0, epsilon = 1e-12);
+        approx::assert_abs_diff_eq!(nice_step(1000.0, 12.0), 100.0, epsilon = 1e-12);
+        approx::assert_abs_diff_eq!(nice_step(30.0, 5.0), 10.0, epsilon = 1e-12);
+        approx::assert_abs_diff_eq!(nice_step(12.0, 5.0), 2.5, epsilon = 1e-12);
+        approx::assert_abs_diff_eq!(nice_step(0.0, 5.0), 1.0, epsilon = 1e-12);
         assert_eq!(trim_number(2.5), "2.5");
         assert_eq!(trim_number(10.0), "10");
     }
