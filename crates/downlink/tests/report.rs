@@ -197,7 +197,7 @@ fn page_is_self_contained_and_shows_the_numbers() {
     for hex in ["#0072b2", "#e69f00", "#009e73"] {
         assert!(html.contains(hex), "{hex}");
     }
-    // One state track per state, one hover column per image.
+    // One hover column (tool tip) per image.
     assert_eq!(html.matches(r#"class="hov""#).count(), 80);
 }
 
@@ -216,6 +216,47 @@ fn report_without_truth_or_scores_still_renders() {
     assert!(!html.contains("Viterbi ≠ truth"));
     assert!(!html.contains(">truth<"));
     assert!(html.contains("Returned images (3)"));
+}
+
+#[test]
+fn edge_cases_render() {
+    // One image, one state, nothing returned, no scores.
+    let one = ReportData {
+        title: String::new(),
+        states: vec!["regolith".into()],
+        images: vec![ReportImage {
+            index: 7,
+            file: "only.jpg".into(),
+            thumbnail: None,
+            classification: "regolith".into(),
+            class_probabilities: vec![],
+            posterior: vec![1.0],
+            viterbi: 0,
+            truth: None,
+            selected: false,
+            entropy_before_bits: 0.0,
+            entropy_after_bits: 0.0,
+        }],
+        method: "optimal".into(),
+        budget: "0 images".into(),
+        prior_residual_entropy_bits: 0.0,
+        scores: vec![],
+        classification_accuracy: None,
+        viterbi_accuracy: None,
+        inputs: vec![],
+    };
+    let html = render_html(&one).unwrap();
+    assert!(html.contains("only.jpg") && html.contains("No images are returned."));
+    // Gaps in the indices (a subset of a traverse) are drawn at their places.
+    let mut gappy = simulated(30, 3, 8);
+    for (k, img) in gappy.images.iter_mut().enumerate() {
+        img.index = 100 + 3 * k;
+    }
+    for s in &mut gappy.scores {
+        s.selected = s.selected.iter().map(|&t| 100 + 3 * t).collect();
+    }
+    let html = render_html(&gappy).unwrap();
+    assert!(html.contains("index 100–187"));
 }
 
 #[test]

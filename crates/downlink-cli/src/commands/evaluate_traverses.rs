@@ -73,7 +73,8 @@ pub fn run(a: EvaluateTraversesArgs) -> Result<()> {
     if stride == 0 {
         bail!("--stride must be positive");
     }
-    let c = classify_manifest(&a.classifier, &a.model, &a.images, &a.manifest, &a.label_column)?;
+    let c =
+        classify_manifest(&a.classifier, &a.model, &a.images, Some(&a.manifest), &a.label_column)?;
     let Some(truth) = c.truth.clone() else {
         bail!(
             "{}: no '{}' column: evaluation needs the true labels",

@@ -26,9 +26,10 @@ pub struct RunArgs {
     /// Folder the manifest's `file` column is relative to
     #[arg(long)]
     pub images: PathBuf,
-    /// Manifest in traverse order (`file`; optional `known`, the label column, a cost column)
+    /// Manifest in traverse order (`file`; optional `known`, the label column, a cost column);
+    /// without one, every image of --images in file-name order
     #[arg(long)]
-    pub manifest: PathBuf,
+    pub manifest: Option<PathBuf>,
     /// Number of images to return
     #[arg(
         long,
@@ -61,7 +62,13 @@ pub struct RunArgs {
 }
 
 pub fn run(a: RunArgs) -> Result<()> {
-    let c = classify_manifest(&a.classifier, &a.model, &a.images, &a.manifest, &a.label_column)?;
+    let c = classify_manifest(
+        &a.classifier,
+        &a.model,
+        &a.images,
+        a.manifest.as_deref(),
+        &a.label_column,
+    )?;
     let n = c.table.len();
     let method = Method::from_name(&a.method).expect("clap checked the name");
     let budget = match (a.budget, a.cost_budget) {
@@ -84,8 +91,8 @@ pub fn run(a: RunArgs) -> Result<()> {
         (None, None) => bail!("give --budget K or --cost-budget B with --cost-column"),
     };
     let ev = c.evidence(0..n)?;
-    let chain = posterior_chain(&c.hmm, &ev)
-        .map_err(|e| anyhow::anyhow!("{}: {e}", a.manifest.display()))?;
+    let chain =
+        posterior_chain(&c.hmm, &ev).map_err(|e| anyhow::anyhow!("{}: {e}", c.table.file))?;
     let vit = viterbi(&c.hmm, &ev)?;
     let none = Constraints::default();
     let chosen = select::run(method, &chain, &budget, &none, a.seed)?;
@@ -197,7 +204,7 @@ pub fn run(a: RunArgs) -> Result<()> {
             "classifier": a.classifier.display().to_string(),
             "model": a.model.display().to_string(),
             "images": a.images.display().to_string(),
-            "manifest": a.manifest.display().to_string(),
+            "manifest": c.table.file,
         },
         "versions": { "downlink": env!("CARGO_PKG_VERSION"), "classifier_format": c.clf.format },
     });
@@ -228,7 +235,7 @@ pub fn run(a: RunArgs) -> Result<()> {
             "Downlink plan: {} of {} images ({})",
             chosen.selected.len(),
             n,
-            a.manifest.display()
+            c.table.file
         ),
         states: states.clone(),
         images,
@@ -242,7 +249,7 @@ pub fn run(a: RunArgs) -> Result<()> {
             ("classifier".into(), a.classifier.display().to_string()),
             ("model".into(), a.model.display().to_string()),
             ("images".into(), a.images.display().to_string()),
-            ("manifest".into(), a.manifest.display().to_string()),
+            ("manifest".into(), c.table.file.clone()),
             ("downlink".into(), env!("CARGO_PKG_VERSION").into()),
         ],
     };

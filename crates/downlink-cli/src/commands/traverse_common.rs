@@ -51,13 +51,16 @@ pub fn classify_manifest(
     classifier: &Path,
     model: &Path,
     images: &Path,
-    manifest: &Path,
+    manifest: Option<&Path>,
     label_column: &str,
 ) -> Result<Classified> {
     let clf = load_classifier(classifier)?;
     let hmm = read_model(model)?;
     check_match(&clf, &hmm, classifier, model)?;
-    let table = read_table(manifest)?;
+    let table = match manifest {
+        Some(m) => read_table(m)?,
+        None => folder_table(images)?,
+    };
     let rows: Vec<usize> = (0..table.len()).collect();
     let paths = image_paths(&table, images, &rows)?;
     let truth = match table.column(label_column) {
@@ -107,4 +110,30 @@ impl Classified {
         }
         Ok(ev)
     }
+}
+
+/// Without a manifest: every .png/.jpg/.jpeg in `images`, in file-name order (the traverse
+/// order for names with a running number or a clock count).
+pub fn folder_table(images: &Path) -> Result<Table> {
+    let mut files: Vec<String> = std::fs::read_dir(images)
+        .map_err(|e| anyhow::anyhow!("{}: cannot read the folder: {e}", images.display()))?
+        .filter_map(|e| e.ok())
+        .filter(|e| e.path().is_file())
+        .filter_map(|e| e.file_name().to_str().map(str::to_owned))
+        .filter(|n| {
+            let l = n.to_ascii_lowercase();
+            l.ends_with(".png") || l.ends_with(".jpg") || l.ends_with(".jpeg")
+        })
+        .collect();
+    files.sort();
+    if files.is_empty() {
+        bail!("{}: no .png or .jpg images", images.display());
+    }
+    Ok(Table {
+        file: images.display().to_string(),
+        header_line: 1,
+        header: vec!["file".into()],
+        lines: (2..files.len() + 2).collect(),
+        records: files.into_iter().map(|f| vec![f]).collect(),
+    })
 }

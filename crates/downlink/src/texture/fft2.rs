@@ -7,14 +7,15 @@
 //! The image spectrum is computed once (real-to-complex transforms of the non-zero rows, then
 //! complex transforms of the `pw / 2 + 1` columns) and kept as a half plane; the other half is
 //! read through the Hermitian symmetry `X(-k) = conj X(k)`. Two real filters `a` and `b` share
-//! one complex inverse transform: with the full-plane pair spectrum `G = A + i B` precomputed,
+//! one complex inverse transform: with the pair spectrum `G = A + i B` precomputed,
 //! `IFFT(X G) = (x * a) + i (x * b)` because both circular convolutions are real, so the real and
-//! imaginary parts of the result separate the two responses. Only the output rows that are kept
-//! are transposed and transformed along `x`.
+//! imaginary parts of the result separate the two responses. The filters are centred at the
+//! origin (wrapped around the plane), so an even or odd pair has `G(-k) = +-G(k)` and `G` is
+//! stored as a half plane too. Only the output rows that are kept are transposed and
+//! transformed along `x`.
 //!
 //! Circular convolution of size `P >= n + s - 1` along an axis equals the linear convolution of an
-//! `n`-long signal with an `s`-long filter at the indices `s - 1 .. n` (the `'valid'` part), which
-//! is all that is kept.
+//! `n`-long signal with an `s`-long filter at the `'valid'` indices, which are all that is kept.
 
 use super::filters::FilterBank;
 use realfft::{RealFftPlanner, RealToComplex};
@@ -53,11 +54,32 @@ pub(crate) struct Plan {
     col_inv: Arc<dyn Fft<f64>>,
     row_inv: Arc<dyn Fft<f64>>,
     scratch_len: usize,
-    /// `G_p = F_{2p} + i F_{2p+1}`, full plane, column-major.
-    pairs: Vec<Vec<C>>,
+    /// `G_p = F_{2p} + i F_{2p+1}` of the centred filters, column-major.
+    pairs: Vec<PairSpectrum>,
     /// Buffers returned by finished calls, reused by the next ones (at most one per thread that
     /// ran concurrently), so that a call does not allocate and fault in fresh pages.
     pool: Mutex<Vec<Work>>,
+}
+
+/// The spectrum `G = A + i B` of a pair of centred filters.
+///
+/// When both filters have the same parity under the half turn `f(-p) = sign f(p)` (all pairs
+/// of the RFS bank: edge pairs are odd, bar and isotropic pairs even), so does `G`, and only
+/// the half plane `kx <= pw / 2` is stored: `G(-k) = sign G(k)`. This halves the memory that
+/// every image streams through.
+struct PairSpectrum {
+    g: Vec<C>,
+    /// `Some(+1.0)` or `Some(-1.0)` with the half plane stored; `None` with the full plane.
+    sign: Option<f64>,
+}
+
+/// `Some(1.0)` if the `s x s` filter is even under the half turn `f(-p) = f(p)`, `Some(-1.0)`
+/// if odd, `None` otherwise, within `1e-14` of its largest coefficient (the RFS filters are
+/// exactly even or odd: negating both coordinates is exact in floating point).
+fn parity(f: &[f64]) -> Option<f64> {
+    let tol = 1e-14 * f.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let n = f.len();
+    [1.0, -1.0].into_iter().find(|&sign| (0..n).all(|i| (f[n - 1 - i] - sign * f[i]).abs() <= tol))
 }
 
 /// Per-call buffers (one set per thread of work).
@@ -99,15 +121,37 @@ impl Plan {
             pairs: vec![],
             pool: Mutex::new(Vec::new()),
         };
+        // Each filter is centred at the origin of the plane (wrapped around), so that the
+        // circular output at (y, x) is the response centred on pixel (y, x) of the input plane
+        // and an even (odd) filter has a real (imaginary) spectrum with G(-k) = +G(k) (-G(k)).
         let s = bank.support();
+        let h = s / 2;
         let mut work = plan.work();
-        let mut fa = vec![C::default(); ph * pw];
-        let mut fb = vec![C::default(); ph * pw];
+        let mut centred = vec![0.0; ph * pw];
+        let mut spectra = [vec![C::default(); ph * pw], vec![C::default(); ph * pw]];
         for p in 0..bank.len() / 2 {
-            plan.forward_into(bank.filter(2 * p), s, s, &mut fa, &mut work);
-            plan.forward_into(bank.filter(2 * p + 1), s, s, &mut fb, &mut work);
-            let g = fa.iter().zip(&fb).map(|(a, b)| C::new(a.re - b.im, a.im + b.re)).collect();
-            plan.pairs.push(g);
+            let mut signs = [None; 2];
+            for (j, spectrum) in spectra.iter_mut().enumerate() {
+                let f = bank.filter(2 * p + j);
+                signs[j] = parity(f);
+                centred.fill(0.0);
+                for (a, row) in f.chunks_exact(s).enumerate() {
+                    let y = (a + ph - h) % ph;
+                    for (b, &v) in row.iter().enumerate() {
+                        centred[y * pw + (b + pw - h) % pw] = v;
+                    }
+                }
+                plan.forward_into(&centred, ph, pw, spectrum, &mut work);
+            }
+            let sign = if signs[0] == signs[1] { signs[0] } else { None };
+            let stored = if sign.is_some() { (pw / 2 + 1) * ph } else { pw * ph };
+            let [fa, fb] = &spectra;
+            let g = fa[..stored]
+                .iter()
+                .zip(&fb[..stored])
+                .map(|(a, b)| C::new(a.re - b.im, a.im + b.re))
+                .collect();
+            plan.pairs.push(PairSpectrum { g, sign });
         }
         plan
     }
@@ -201,6 +245,7 @@ impl Plan {
     /// rows `y0..y0 + ny`, columns `x0..x0 + nx` of the result to `sink(&mut work.planes, r,
     /// values)`, `r = 0..ny`: the real parts are the convolution with filter `2 pair`, the
     /// imaginary parts with filter `2 pair + 1`, both still to be multiplied by [`Plan::scale`].
+    /// The filters are centred, so output `(y, x)` is the response centred on input `(y, x)`.
     pub(crate) fn inverse_pair(
         &self,
         pair: usize,
@@ -211,23 +256,38 @@ impl Plan {
     ) {
         let (ph, pw) = (self.ph, self.pw);
         debug_assert!(y0 + ny <= ph && x0 + nx <= pw);
-        let g = &self.pairs[pair];
+        let PairSpectrum { g, sign } = &self.pairs[pair];
         let half = pw / 2 + 1;
         // Multiply by the pair spectrum and transform along y, column by column (the column
         // stays in L1). Only the half plane kx <= pw / 2 of the image spectrum is stored; the
-        // other half is X(kx, ky) = conj X(pw - kx, -ky).
+        // other half is X(kx, ky) = conj X(pw - kx, -ky), and likewise G(kx, ky) =
+        // sign G(pw - kx, -ky) when G is stored as a half plane.
         work.z.resize(ph * pw, C::default());
-        for (kx, (z, g)) in work.z.chunks_exact_mut(ph).zip(g.chunks_exact(ph)).enumerate() {
+        for (kx, z) in work.z.chunks_exact_mut(ph).enumerate() {
             if kx < half {
                 let x = &work.spectrum[kx * ph..(kx + 1) * ph];
-                for ((z, x), g) in z.iter_mut().zip(x).zip(g) {
+                for ((z, x), g) in z.iter_mut().zip(x).zip(&g[kx * ph..(kx + 1) * ph]) {
                     *z = x * g;
                 }
             } else {
-                let x = &work.spectrum[(pw - kx) * ph..(pw - kx + 1) * ph];
-                z[0] = x[0].conj() * g[0];
-                for ((z, x), g) in z[1..].iter_mut().zip(x[1..].iter().rev()).zip(&g[1..]) {
-                    *z = x.conj() * g;
+                let m = pw - kx;
+                let x = &work.spectrum[m * ph..(m + 1) * ph];
+                match sign {
+                    Some(sign) => {
+                        let g = &g[m * ph..(m + 1) * ph];
+                        z[0] = x[0].conj() * g[0] * sign;
+                        let xg = x[1..].iter().rev().zip(g[1..].iter().rev());
+                        for (z, (x, g)) in z[1..].iter_mut().zip(xg) {
+                            *z = x.conj() * g * sign;
+                        }
+                    }
+                    None => {
+                        let g = &g[kx * ph..(kx + 1) * ph];
+                        z[0] = x[0].conj() * g[0];
+                        for ((z, x), g) in z[1..].iter_mut().zip(x[1..].iter().rev()).zip(&g[1..]) {
+                            *z = x.conj() * g;
+                        }
+                    }
                 }
             }
             self.col_inv.process_with_scratch(z, &mut work.scratch);

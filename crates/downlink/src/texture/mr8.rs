@@ -34,8 +34,12 @@
 //! part of the circular convolution to equal the linear one); its spectrum is computed once;
 //! filters are paired so that two real outputs come from one complex inverse transform (real
 //! part = filter `2p`, imaginary part = filter `2p + 1`); only the kept rows are transformed
-//! along `x`. FFT plans and the 19 pair spectra are cached per padded size in the [`Mr8`], so
-//! they are computed once for a run of same-size images and shared by all threads.
+//! along `x`. The image spectrum is kept as a half plane (it is Hermitian), and so are the pair
+//! spectra, since the filters, centred at the origin, are exactly even (bars, Gaussian, LoG) or
+//! odd (edges). FFT plans and the 19 pair spectra are cached per padded size in the [`Mr8`], so
+//! they are computed once for a run of same-size images and shared by all threads, and each
+//! thread's work buffers are pooled and reused. All arithmetic is `f64`: the FFT path agrees
+//! with direct summation to about `2e-14` of the largest response.
 //!
 //! # References
 //! * M. Varma and A. Zisserman, "A statistical approach to texture classification from single
@@ -58,7 +62,8 @@ pub const MR8_CHANNELS: usize = 8;
 pub const WEBER_L0: f64 = 0.03;
 
 /// Default number of padded sizes whose FFT plans and filter spectra an [`Mr8`] keeps (each
-/// holds `19 * ph * pw` complex numbers, about 17 MB for a 256x128 image).
+/// holds `19 * (pw / 2 + 1) * ph` complex numbers, about 9 MB for a 256x128 image, plus about
+/// 4 MB of reusable work buffers per thread that used it).
 pub const DEFAULT_CACHE_CAPACITY: usize = 4;
 
 /// MR8 responses of one image: 8 values per pixel, pixel-major.
@@ -250,7 +255,9 @@ impl Mr8 {
     /// With `P = ph * pw` the padded size: `O(P log P)` for the image spectrum and 19 paired
     /// inverse transforms, `O(38 P)` multiplications, `O(N)` for the maxima; `O(P)` extra memory.
     /// Plans and filter spectra for a new size cost about 38 more forward transforms, once.
-    /// About 4 ms for a 256x128 image on one core of a 2020s x86 server.
+    /// Measured (`cargo bench -p downlink --bench mr8`, one core of an AMD EPYC with AVX2):
+    /// about 6 ms for a 256x128 image (padded to 180x320), about 25 ms for the first image of a
+    /// new size.
     pub fn responses(&self, img: &GreyImage) -> Result<Responses, TextureError> {
         let (w, h) = (img.width(), img.height());
         let n = w * h;
@@ -387,8 +394,8 @@ impl Mr8 {
         plan.forward(&ext, he, we, &mut work);
         work.ext = ext;
         for p in 0..plan.n_pairs() {
-            // Output pixel (r, c) is the full linear convolution at (r + 2 h', c + 2 h').
-            plan.inverse_pair(p, (pad, h), (pad, w), &mut work, |planes, r, row| {
+            // Output pixel (r, c) is the response centred on extended pixel (r + h', c + h').
+            plan.inverse_pair(p, (pad / 2, h), (pad / 2, w), &mut work, |planes, r, row| {
                 on_row(planes, p, r, row)
             });
         }
