@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# Reproduces the README's end-to-end figures on AI4Mars: for each split seed, train the texture
+# classifier on the training sites, fit the HMM from the classifier and the training label
+# sequences, and run the seed paper's field protocol on the held-out sites.
+# Usage: bash bench/traverse_eval.sh [DATA_DIR] [WORK_DIR] [SEEDS...]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+DATA="${1:-${DOWNLINK_DATA:-../shared/data}}"
+WORK="${2:-$(mktemp -d)}"
+shift 2 || true
+SEEDS=("${@:-1}")
+cargo build --release -q
+D="$PWD/target/release/downlink"
+A="$DATA/ai4mars"
+mkdir -p "$WORK"
+for seed in "${SEEDS[@]}"; do
+  W="$WORK/seed$seed"
+  mkdir -p "$W"
+  echo "== split seed $seed =="
+  "$D" texture split --manifest "$A/manifest.csv" --group-column site --test-fraction 0.25 \
+    --exclude-label big_rock --seed "$seed" --train-out "$W/train.csv" --test-out "$W/test.csv"
+  "$D" texture train --images "$A/images" --manifest "$W/train.csv" --group-column site \
+    --seed "$seed" --out "$W/classifier.json" | sed -n 2p
+  "$D" fit --from-classifier "$W/classifier.json" --labels "$W/train.csv" --order-column sclk \
+    --segment-column site --out "$W/model.toml" > /dev/null
+  for stride in 50 25; do
+    echo "-- windows of 50, stride $stride, 10 returned --"
+    "$D" evaluate-traverses --classifier "$W/classifier.json" --model "$W/model.toml" \
+      --images "$A/images" --manifest "$W/test.csv" --segment-column site --window 50 \
+      --stride "$stride" --budget 10 --seed "$seed" --out "$W/eval$stride"
+  done
+done
