@@ -412,19 +412,21 @@ fn contrast_normalise_zero_stays_zero() {
 
 #[test]
 fn batch_is_in_input_order_and_cache_evicts() {
-    // Three sizes through a one-entry cache: every call may rebuild, results stay the same.
-    let imgs: Vec<GreyImage> = [(30, 20), (12, 40), (30, 20), (7, 7), (12, 40)]
-        .iter()
-        .enumerate()
-        .map(|(s, &(w, h))| random_image(w, h, 100 + s as u64))
-        .collect();
+    // Four sizes through a one-entry cache: every call may rebuild the plan. (30, 20) and
+    // (29, 19) share the padded size 72x80, so their calls also reuse each other's buffers.
+    let sizes = [(30, 20), (12, 40), (29, 19), (30, 20), (7, 7), (12, 40), (29, 19)];
+    let imgs: Vec<GreyImage> =
+        sizes.iter().enumerate().map(|(s, &(w, h))| random_image(w, h, 100 + s as u64)).collect();
     let small = Mr8::with_cache_capacity(FilterBank::rfs(), 1);
-    let big = Mr8::rfs();
+    assert_eq!(small.fft_size(30, 20), small.fft_size(29, 19));
+    let shared = Mr8::rfs();
     let batch = small.responses_batch(&imgs).unwrap();
     assert_eq!(batch.len(), imgs.len());
     for (img, r) in imgs.iter().zip(&batch) {
         assert_eq!((r.width, r.height), (img.width(), img.height()));
-        assert_eq!(r, &big.responses(img).unwrap());
+        // Against a fresh Mr8 (fresh plan and buffers) and one reused across all the sizes.
+        assert_eq!(r, &Mr8::rfs().responses(img).unwrap());
+        assert_eq!(r, &shared.responses(img).unwrap());
     }
     assert!(format!("{small:?}").contains("support: 49"));
 }
