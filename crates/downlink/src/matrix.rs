@@ -18,6 +18,26 @@ impl Matrix {
         Self { rows, cols, data: vec![0.0; rows * cols] }
     }
 
+    /// The `d x d` symmetric stochastic matrix with `diag` on the diagonal and
+    /// `(1 - diag) / (d - 1)` elsewhere (the seed paper's symmetric transition and emission
+    /// models). `d` must be at least 2.
+    ///
+    /// ```
+    /// let m = downlink::Matrix::symmetric_stochastic(3, 0.8);
+    /// approx::assert_abs_diff_eq!(m.get(0, 2), 0.1, epsilon = 1e-15);
+    /// approx::assert_abs_diff_eq!(m.row(1).iter().sum::<f64>(), 1.0, epsilon = 1e-15);
+    /// ```
+    pub fn symmetric_stochastic(d: usize, diag: f64) -> Self {
+        let off = (1.0 - diag) / (d.max(2) - 1) as f64;
+        let mut m = Self::zeros(d, d);
+        for i in 0..d {
+            for j in 0..d {
+                m.set(i, j, if i == j { diag } else { off });
+            }
+        }
+        m
+    }
+
     /// Builds a matrix from row-major data. Returns `None` when `data.len() != rows * cols`.
     pub fn from_vec(rows: usize, cols: usize, data: Vec<f64>) -> Option<Self> {
         (data.len() == rows * cols).then_some(Self { rows, cols, data })

@@ -9,18 +9,6 @@ use downlink::io::{read_table, write_model_with_comment};
 use downlink::Matrix;
 use serde_json::json;
 
-/// A `d x d` symmetric stochastic matrix with `diag` on the diagonal.
-fn symmetric(d: usize, diag: f64) -> Matrix {
-    let off = (1.0 - diag) / (d - 1) as f64;
-    let mut m = Matrix::zeros(d, d);
-    for i in 0..d {
-        for j in 0..d {
-            m.set(i, j, if i == j { diag } else { off });
-        }
-    }
-    m
-}
-
 pub fn run(a: &FitArgs) -> Result<()> {
     let path = a.from_classifier.as_ref().expect("checked by the caller");
     let clf = load_classifier(path)?;
@@ -37,7 +25,7 @@ pub fn run(a: &FitArgs) -> Result<()> {
     let (initial, transition, how) = match (a.stay, &a.labels) {
         (Some(stay), _) => (
             vec![1.0 / d as f64; d],
-            symmetric(d, stay),
+            Matrix::symmetric_stochastic(d, stay),
             format!("symmetric transitions, stay {stay}"),
         ),
         (None, Some(labels)) => {
@@ -105,7 +93,7 @@ pub fn run(a: &FitArgs) -> Result<()> {
         ),
     };
     let (emission, ehow) = match a.accuracy {
-        Some(acc) => (symmetric(d, acc), format!("symmetric emissions, accuracy {acc}")),
+        Some(acc) => (Matrix::symmetric_stochastic(d, acc), format!("symmetric emissions, accuracy {acc}")),
         None => (
             Matrix::from_rows(&clf.emission).context("classifier emission matrix")?,
             format!(

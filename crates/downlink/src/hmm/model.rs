@@ -58,16 +58,7 @@ impl Hmm {
             }
         }
         let names: Vec<String> = (0..d).map(|i| i.to_string()).collect();
-        let sym = |diag: f64| {
-            let off = (1.0 - diag) / (d - 1) as f64;
-            let mut m = Matrix::zeros(d, d);
-            for i in 0..d {
-                for j in 0..d {
-                    m.set(i, j, if i == j { diag } else { off });
-                }
-            }
-            m
-        };
+        let sym = |diag: f64| Matrix::symmetric_stochastic(d, diag);
         Self::new(names.clone(), vec![1.0 / d as f64; d], sym(stay), Some((names, sym(accuracy))))
     }
 
