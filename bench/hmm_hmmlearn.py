@@ -1,0 +1,71 @@
+#!/usr/bin/env python3
+"""Forward-backward against hmmlearn: agreement and speed.
+
+Builds the seed paper's symmetric model (3 states, stay 0.95, classifier accuracy 0.8), draws a
+traverse with NumPy (seeded), and
+
+* agreement: runs `downlink posterior --json` on the same classifications (T = 20,000) and
+  compares the log-likelihood and every posterior marginal with hmmlearn's CategoricalHMM;
+* speed: times hmmlearn's `score_samples` (log-likelihood and posteriors) for T = 1,000,000,
+  median of --repeats runs; compare with `downlink bench` (case "posterior").
+
+Usage: python bench/hmm_hmmlearn.py [--downlink target/release/downlink]
+(venv: python3 -m venv /tmp/mr8-bench-venv && /tmp/mr8-bench-venv/bin/pip install numpy hmmlearn)
+"""
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import tempfile
+import time
+
+import numpy as np
+from hmmlearn.hmm import CategoricalHMM
+
+
+def model(d=3, stay=0.95, acc=0.8):
+    a = np.full((d, d), (1 - stay) / (d - 1))
+    np.fill_diagonal(a, stay)
+    b = np.full((d, d), (1 - acc) / (d - 1))
+    np.fill_diagonal(b, acc)
+    m = CategoricalHMM(n_components=d, init_params="", params="")
+    m.startprob_ = np.full(d, 1.0 / d)
+    m.transmat_ = a
+    m.emissionprob_ = b
+    m.n_features = d
+    return m
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--downlink", default="target/release/downlink")
+    ap.add_argument("--repeats", type=int, default=5)
+    args = ap.parse_args()
+    m = model()
+    obs, _ = m.sample(20_000, random_state=1)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "traverse.csv")
+        with open(path, "w") as f:
+            f.write("obs\n" + "".join(f"{int(y)}\n" for y in obs[:, 0]))
+        out = subprocess.run(
+            [args.downlink, "posterior", "--states", "3", "--stay", "0.95", "--accuracy", "0.8",
+             "--json", path],
+            check=True, capture_output=True, text=True).stdout
+    ours = json.loads(out)
+    ll, post = m.score_samples(obs)
+    diff = np.abs(np.array(ours["marginals"]) - post).max()
+    print(f"T = 20,000: ln P(Y) downlink {ours['log_likelihood']:.10f}, hmmlearn {ll:.10f}, "
+          f"difference {abs(ours['log_likelihood'] - ll):.2e}; max |marginal difference| {diff:.2e}")
+    big, _ = m.sample(1_000_000, random_state=2)
+    times = []
+    for _ in range(args.repeats):
+        t0 = time.perf_counter()
+        m.score_samples(big)
+        times.append(time.perf_counter() - t0)
+    print(f"hmmlearn score_samples, T = 1,000,000, 3 states: median {statistics.median(times):.3f} s "
+          f"(best {min(times):.3f} s, {args.repeats} runs)")
+
+
+if __name__ == "__main__":
+    main()
