@@ -1,6 +1,6 @@
 //! `downlink evaluate-traverses`: the seed paper's field protocol on labelled held-out data.
 
-use super::traverse_common::classify_manifest;
+use super::traverse_common::{classify_manifest, ClassifierInputs};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use downlink::hmm::viterbi;
@@ -17,15 +17,8 @@ use std::path::PathBuf;
                    every method, and score the returns against the true labels (the seed paper's \
                    Table I and field protocol)")]
 pub struct EvaluateTraversesArgs {
-    /// classifier.json written by `texture train`
-    #[arg(long)]
-    pub classifier: PathBuf,
-    /// MODEL.toml whose states are the classifier's classes (`fit --from-classifier`)
-    #[arg(long)]
-    pub model: PathBuf,
-    /// Folder the manifest's `file` column is relative to
-    #[arg(long)]
-    pub images: PathBuf,
+    #[command(flatten)]
+    pub inputs: ClassifierInputs,
     /// Held-out manifest in traverse order, with the true label column
     #[arg(long)]
     pub manifest: PathBuf,
@@ -73,8 +66,13 @@ pub fn run(a: EvaluateTraversesArgs) -> Result<()> {
     if stride == 0 {
         bail!("--stride must be positive");
     }
-    let c =
-        classify_manifest(&a.classifier, &a.model, &a.images, Some(&a.manifest), &a.label_column)?;
+    let c = classify_manifest(
+        &a.inputs.classifier,
+        &a.inputs.model,
+        &a.inputs.images,
+        Some(&a.manifest),
+        &a.label_column,
+    )?;
     let Some(truth) = c.truth.clone() else {
         bail!(
             "{}: no '{}' column: evaluation needs the true labels",
@@ -173,8 +171,8 @@ pub fn run(a: EvaluateTraversesArgs) -> Result<()> {
         "classification_accuracy": cls_acc / nw,
         "viterbi_accuracy": vit_acc / nw,
         "methods": per_method,
-        "classifier": a.classifier.display().to_string(),
-        "model": a.model.display().to_string(),
+        "classifier": a.inputs.classifier.display().to_string(),
+        "model": a.inputs.model.display().to_string(),
         "manifest": a.manifest.display().to_string(),
         "seed": a.seed,
     });

@@ -1,6 +1,6 @@
 //! `downlink run`: from a folder of traverse images to a downlink plan and a report.
 
-use super::traverse_common::classify_manifest;
+use super::traverse_common::{classify_manifest, ClassifierInputs};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use downlink::hmm::{posterior_chain, viterbi};
@@ -17,15 +17,8 @@ use std::path::PathBuf;
 #[command(about = "Classify a traverse's images, choose the downlink, and write plan.csv, \
                    plan.json and a self-contained report.html")]
 pub struct RunArgs {
-    /// classifier.json written by `texture train`
-    #[arg(long)]
-    pub classifier: PathBuf,
-    /// MODEL.toml whose states are the classifier's classes (`fit --from-classifier`)
-    #[arg(long)]
-    pub model: PathBuf,
-    /// Folder the manifest's `file` column is relative to
-    #[arg(long)]
-    pub images: PathBuf,
+    #[command(flatten)]
+    pub inputs: ClassifierInputs,
     /// Manifest in traverse order (`file`; optional `known`, the label column, a cost column);
     /// without one, every image of --images in file-name order
     #[arg(long)]
@@ -63,9 +56,9 @@ pub struct RunArgs {
 
 pub fn run(a: RunArgs) -> Result<()> {
     let c = classify_manifest(
-        &a.classifier,
-        &a.model,
-        &a.images,
+        &a.inputs.classifier,
+        &a.inputs.model,
+        &a.inputs.images,
         a.manifest.as_deref(),
         &a.label_column,
     )?;
@@ -201,9 +194,9 @@ pub fn run(a: RunArgs) -> Result<()> {
         "classification_accuracy": classification_accuracy,
         "viterbi_accuracy": viterbi_accuracy,
         "inputs": {
-            "classifier": a.classifier.display().to_string(),
-            "model": a.model.display().to_string(),
-            "images": a.images.display().to_string(),
+            "classifier": a.inputs.classifier.display().to_string(),
+            "model": a.inputs.model.display().to_string(),
+            "images": a.inputs.images.display().to_string(),
             "manifest": c.table.file,
         },
         "versions": { "downlink": env!("CARGO_PKG_VERSION"), "classifier_format": c.clf.format },
@@ -246,9 +239,9 @@ pub fn run(a: RunArgs) -> Result<()> {
         classification_accuracy,
         viterbi_accuracy,
         inputs: vec![
-            ("classifier".into(), a.classifier.display().to_string()),
-            ("model".into(), a.model.display().to_string()),
-            ("images".into(), a.images.display().to_string()),
+            ("classifier".into(), a.inputs.classifier.display().to_string()),
+            ("model".into(), a.inputs.model.display().to_string()),
+            ("images".into(), a.inputs.images.display().to_string()),
             ("manifest".into(), c.table.file.clone()),
             ("downlink".into(), env!("CARGO_PKG_VERSION").into()),
         ],

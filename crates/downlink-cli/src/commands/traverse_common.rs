@@ -10,6 +10,20 @@ use downlink::texture::pipeline::TextureClassifier;
 use downlink::texture::Mr8;
 use std::path::{Path, PathBuf};
 
+/// The classifier, the model and the image folder, shared by `run` and `evaluate-traverses`.
+#[derive(clap::Args, Debug)]
+pub struct ClassifierInputs {
+    /// classifier.json written by `texture train`
+    #[arg(long)]
+    pub classifier: PathBuf,
+    /// MODEL.toml whose states are the classifier's classes (`fit --from-classifier`)
+    #[arg(long)]
+    pub model: PathBuf,
+    /// Folder the manifest's `file` column is relative to
+    #[arg(long)]
+    pub images: PathBuf,
+}
+
 /// A classified traverse.
 pub struct Classified {
     pub table: Table,
