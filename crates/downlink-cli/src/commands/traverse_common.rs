@@ -132,12 +132,8 @@ pub fn folder_table(images: &Path) -> Result<Table> {
     let mut files: Vec<String> = std::fs::read_dir(images)
         .map_err(|e| anyhow::anyhow!("{}: cannot read the folder: {e}", images.display()))?
         .filter_map(|e| e.ok())
-        .filter(|e| e.path().is_file())
+        .filter(|e| e.path().is_file() && super::texture::manifest::is_image(&e.path()))
         .filter_map(|e| e.file_name().to_str().map(str::to_owned))
-        .filter(|n| {
-            let l = n.to_ascii_lowercase();
-            l.ends_with(".png") || l.ends_with(".jpg") || l.ends_with(".jpeg")
-        })
         .collect();
     files.sort();
     if files.is_empty() {

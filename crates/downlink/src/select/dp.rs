@@ -43,12 +43,7 @@ pub fn optimal(
     budget: &Budget,
     constraints: &Constraints,
 ) -> Result<Selection, SelectError> {
-    let prob = Problem::new(costs.known(), budget, constraints)?;
-    if prob.is_count {
-        Ok(count_dp(costs, &prob, Search::MongeDivideAndConquer))
-    } else {
-        cost_dp(costs, &prob)
-    }
+    solve(costs, budget, constraints, Search::MongeDivideAndConquer)
 }
 
 /// The same optimum by the plain `O(k T^2)` (count) DP, without relying on the Monge
@@ -58,9 +53,18 @@ pub fn optimal_reference(
     budget: &Budget,
     constraints: &Constraints,
 ) -> Result<Selection, SelectError> {
+    solve(costs, budget, constraints, Search::Exhaustive)
+}
+
+fn solve(
+    costs: &SegmentCosts,
+    budget: &Budget,
+    constraints: &Constraints,
+    search: Search,
+) -> Result<Selection, SelectError> {
     let prob = Problem::new(costs.known(), budget, constraints)?;
     if prob.is_count {
-        Ok(count_dp(costs, &prob, Search::Exhaustive))
+        Ok(count_dp(costs, &prob, search))
     } else {
         cost_dp(costs, &prob)
     }

@@ -17,7 +17,8 @@ pub struct ManifestArgs {
     pub out: PathBuf,
 }
 
-fn is_image(p: &Path) -> bool {
+/// Whether a path names a PNG or JPEG file (by extension, case-insensitive).
+pub fn is_image(p: &Path) -> bool {
     matches!(
         p.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref(),
         Some("png" | "jpg" | "jpeg")
