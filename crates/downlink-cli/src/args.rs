@@ -1,10 +1,61 @@
-//! Arguments shared by several subcommands, and their validation into library values.
+//! Arguments shared by several subcommands, typed by clap, and their validation into library
+//! values. The same concept has the same flag everywhere.
 
 use anyhow::{bail, Context, Result};
-use clap::Args;
+use clap::builder::PossibleValue;
+use clap::{Args, ValueEnum};
+use downlink::hmm::estimate::Criterion;
 use downlink::hmm::{posterior_chain, Hmm, PosteriorChain};
 use downlink::io::{locate_hmm_error, read_model, read_traverse, Traverse};
+use downlink::select::{Budget, Constraints, Method};
 use std::path::{Path, PathBuf};
+
+/// A selection method on the command line: the library's [`Method`], spelt as its
+/// [`Method::name`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct MethodName(pub Method);
+
+/// Every method, in [`Method::ALL`] order.
+static METHODS: [MethodName; 5] = [
+    MethodName(Method::ALL[0]),
+    MethodName(Method::ALL[1]),
+    MethodName(Method::ALL[2]),
+    MethodName(Method::ALL[3]),
+    MethodName(Method::ALL[4]),
+];
+
+impl ValueEnum for MethodName {
+    fn value_variants<'a>() -> &'a [Self] {
+        &METHODS
+    }
+
+    fn to_possible_value(&self) -> Option<PossibleValue> {
+        Some(PossibleValue::new(self.0.name()))
+    }
+}
+
+/// The library methods of a list of names.
+pub fn methods(names: &[MethodName]) -> Vec<Method> {
+    names.iter().map(|m| m.0).collect()
+}
+
+/// A model-order criterion on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum CriterionName {
+    /// Akaike's information criterion
+    Aic,
+    /// The Bayesian (Schwarz) information criterion
+    Bic,
+}
+
+impl From<CriterionName> for Criterion {
+    fn from(c: CriterionName) -> Self {
+        match c {
+            CriterionName::Aic => Criterion::Aic,
+            CriterionName::Bic => Criterion::Bic,
+        }
+    }
+}
 
 /// Where the model comes from: a MODEL.toml, or the seed paper's symmetric shorthand.
 #[derive(Args, Debug, Clone)]
@@ -16,10 +67,10 @@ pub struct ModelArgs {
     #[arg(long, value_name = "D", requires_all = ["stay", "accuracy"])]
     pub states: Option<usize>,
     /// Symmetric model: probability that the next image stays in the same unit
-    #[arg(long, value_name = "P")]
+    #[arg(long, value_name = "P", allow_negative_numbers = true)]
     pub stay: Option<f64>,
     /// Symmetric model: probability that the classifier is right
-    #[arg(long, value_name = "P")]
+    #[arg(long, value_name = "P", allow_negative_numbers = true)]
     pub accuracy: Option<f64>,
 }
 
@@ -36,7 +87,7 @@ impl ModelArgs {
         }
     }
 
-    /// A short description for reports.
+    /// A short description for outputs.
     pub fn describe(&self) -> String {
         match (&self.model, self.states, self.stay, self.accuracy) {
             (Some(p), ..) => p.display().to_string(),
@@ -45,6 +96,59 @@ impl ModelArgs {
             }
             _ => String::new(),
         }
+    }
+}
+
+/// How much may be returned: a number of images, or a total size from a cost column.
+#[derive(Args, Debug, Clone)]
+pub struct BudgetArgs {
+    /// Number of images to return
+    #[arg(
+        long,
+        value_name = "K",
+        required_unless_present = "cost_budget",
+        conflicts_with = "cost_budget"
+    )]
+    pub budget: Option<usize>,
+    /// Total size allowed, in the unit of --cost-column
+    #[arg(long, value_name = "B")]
+    pub cost_budget: Option<u64>,
+    /// Column with each image's size (positive integers), for --cost-budget
+    #[arg(long, value_name = "COLUMN", default_value = "cost")]
+    pub cost_column: String,
+}
+
+impl BudgetArgs {
+    /// The budget, reading the costs with `costs` (from the cost column) only for a cost budget.
+    pub fn budget(&self, costs: impl FnOnce(&str) -> Result<Vec<u64>>) -> Result<Budget> {
+        match (self.budget, self.cost_budget) {
+            (Some(k), _) => Ok(Budget::Count(k)),
+            (None, Some(b)) => Ok(Budget::Cost { costs: costs(&self.cost_column)?, budget: b }),
+            (None, None) => bail!("give --budget K or --cost-budget B"),
+        }
+    }
+
+    /// The cost column, for a cost budget.
+    pub fn cost_column(&self) -> Option<String> {
+        self.cost_budget.map(|_| self.cost_column.clone())
+    }
+}
+
+/// Images that must or must not be returned.
+#[derive(Args, Debug, Clone, Default)]
+pub struct ConstraintArgs {
+    /// Images that must be returned (comma-separated 0-based indices)
+    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    pub must: Vec<usize>,
+    /// Images that must not be returned (comma-separated 0-based indices)
+    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    pub must_not: Vec<usize>,
+}
+
+impl ConstraintArgs {
+    /// The library's constraints.
+    pub fn constraints(&self) -> Constraints {
+        Constraints { must: self.must.clone(), must_not: self.must_not.clone() }
     }
 }
 
@@ -65,18 +169,10 @@ pub fn load(model: &ModelArgs, traverse: &Path) -> Result<Loaded> {
     Ok(Loaded { hmm, traverse, chain })
 }
 
-/// Parses a comma-separated list of 0-based image indices.
-pub fn parse_indices(text: &str, what: &str) -> Result<Vec<usize>> {
-    let text = text.trim();
-    if text.is_empty() {
-        return Ok(Vec::new());
+/// A probability given on the command line, in `[0, 1]`.
+pub fn probability(name: &str, v: f64) -> Result<f64> {
+    if !(0.0..=1.0).contains(&v) {
+        bail!("{name}: expected a probability in [0, 1], got {v}");
     }
-    text.split(',')
-        .map(|s| {
-            let s = s.trim();
-            s.parse::<usize>().with_context(|| {
-                format!("{what}: expected comma-separated 0-based image indices, got {s:?}")
-            })
-        })
-        .collect()
+    Ok(v)
 }

@@ -2,11 +2,13 @@
 //! that `downlink plot FILE` redraws any of them.
 
 use anyhow::{Context, Result};
+use downlink::eval::MethodOutcome;
 use downlink::io::write_atomic;
 use downlink::plot::{
     heatmap_png, heatmap_svg, traverse_png, traverse_svg, Heatmap, TraverseFigure,
 };
-use downlink::sim::sweep::{SweepRow, TrialOutcome};
+use downlink::select::Method;
+use downlink::sim::sweep::SweepRow;
 use downlink::Matrix;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -15,7 +17,7 @@ use std::path::{Path, PathBuf};
 /// figure needs.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SimulationRecord {
-    pub method: String,
+    pub method: Method,
     pub budget: usize,
     pub selected: Vec<usize>,
     pub expected_residual_entropy_bits: f64,
@@ -32,8 +34,8 @@ pub struct SimulationRecord {
     pub obs: Vec<usize>,
     pub posterior: Vec<Vec<f64>>,
     pub viterbi: Vec<usize>,
-    pub comparison: Option<String>,
-    pub outcomes: Vec<TrialOutcome>,
+    pub comparison: Option<Method>,
+    pub outcomes: Vec<MethodOutcome>,
 }
 
 /// Writes `stem.svg` and `stem.png` in `dir`, each atomically.
@@ -48,8 +50,8 @@ pub fn write_pair(dir: &Path, stem: &str, svg: String, png: Vec<u8>) -> Result<V
 /// The Fig. 3-style figure of a simulation record.
 pub fn traverse_figure(r: &SimulationRecord) -> Result<TraverseFigure> {
     let posterior = Matrix::from_rows(&r.posterior).context("selection.json: ragged posterior")?;
-    let comparison = r.comparison.as_ref().and_then(|name| {
-        r.outcomes.iter().find(|o| &o.method == name).map(|o| (name.clone(), o.selected.clone()))
+    let comparison = r.comparison.and_then(|m| {
+        r.outcomes.iter().find(|o| o.method == m).map(|o| (m.name().to_owned(), o.selected.clone()))
     });
     let assumed = if r.assumed_switch != r.switch || r.assumed_error != r.error {
         format!(" (rover assumes {} and {})", r.assumed_switch, r.assumed_error)
@@ -59,14 +61,20 @@ pub fn traverse_figure(r: &SimulationRecord) -> Result<TraverseFigure> {
     Ok(TraverseFigure {
         title: format!(
             "Simulated traverse: {} images, switch {}, error {}{}; {} returned by {} (seed {})",
-            r.length, r.switch, r.error, assumed, r.budget, r.method, r.seed
+            r.length,
+            r.switch,
+            r.error,
+            assumed,
+            r.budget,
+            r.method.name(),
+            r.seed
         ),
         state_names: r.state_names.clone(),
         truth: Some(r.truth.clone()),
         classification: r.obs.iter().map(|&o| Some(o)).collect(),
         posterior,
         selected: r.selected.clone(),
-        selected_label: r.method.clone(),
+        selected_label: r.method.name().to_owned(),
         comparison,
     })
 }
@@ -131,78 +139,96 @@ const MERITS: [Merit; 5] = [
     },
 ];
 
-/// Heat maps of every figure of merit for every method, and the ratio optimal / periodic.
-pub fn draw_sweep(rows: &[SweepRow], dir: &Path) -> Result<Vec<PathBuf>> {
-    let mut xs: Vec<f64> = rows.iter().map(|r| r.switch).collect();
-    let mut ys: Vec<f64> = rows.iter().map(|r| r.error).collect();
-    for v in [&mut xs, &mut ys] {
-        v.sort_by(f64::total_cmp);
-        v.dedup();
+/// The grid of a sweep: its switch (x) and error (y) values, the methods, and a lookup.
+struct Grid<'a> {
+    rows: &'a [SweepRow],
+    xs: Vec<f64>,
+    ys: Vec<f64>,
+    methods: Vec<String>,
+}
+
+impl<'a> Grid<'a> {
+    fn new(rows: &'a [SweepRow]) -> Self {
+        let mut xs: Vec<f64> = rows.iter().map(|r| r.switch).collect();
+        let mut ys: Vec<f64> = rows.iter().map(|r| r.error).collect();
+        for v in [&mut xs, &mut ys] {
+            v.sort_by(f64::total_cmp);
+            v.dedup();
+        }
+        let mut methods: Vec<String> = Vec::new();
+        for r in rows {
+            if !methods.contains(&r.method) {
+                methods.push(r.method.clone());
+            }
+        }
+        Self { rows, xs, ys, methods }
     }
-    let mut methods: Vec<String> = Vec::new();
-    for r in rows {
-        if !methods.contains(&r.method) {
-            methods.push(r.method.clone());
+
+    /// `get` of `method` over the grid, rows = error values; NaN where a cell is missing.
+    fn values(&self, method: &str, get: fn(&SweepRow) -> f64) -> Vec<Vec<f64>> {
+        let cell = |s: f64, e: f64| {
+            self.rows
+                .iter()
+                .find(|r| r.method == method && r.switch == s && r.error == e)
+                .map_or(f64::NAN, get)
+        };
+        self.ys.iter().map(|&e| self.xs.iter().map(|&s| cell(s, e)).collect()).collect()
+    }
+
+    fn heatmap(
+        &self,
+        title: String,
+        colour_label: String,
+        values: Vec<Vec<f64>>,
+        diverging_at: Option<f64>,
+    ) -> Heatmap {
+        Heatmap {
+            title,
+            x_label: "switch probability P(X_t ≠ X_t-1) (per image)".into(),
+            y_label: "classifier error probability P(Y_t ≠ X_t)".into(),
+            colour_label,
+            xs: self.xs.clone(),
+            ys: self.ys.clone(),
+            values,
+            diverging_at,
         }
     }
-    let first = &rows[0];
-    let setting = format!("T = {}, k = {}, {} per cell", first.length, first.budget, first.trials);
-    let grid = |method: &str, f: &dyn Fn(&SweepRow) -> f64| -> Vec<Vec<f64>> {
-        ys.iter()
-            .map(|&e| {
-                xs.iter()
-                    .map(|&s| {
-                        rows.iter()
-                            .find(|r| r.method == method && r.switch == s && r.error == e)
-                            .map_or(f64::NAN, f)
-                    })
-                    .collect()
-            })
-            .collect()
+}
+
+/// log2 of the ratio, so that "half" and "double" sit symmetrically about 0; NaN unless both
+/// are positive.
+fn log2_ratio(a: &[Vec<f64>], b: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    let ratio = |x: &f64, y: &f64| if *x > 0.0 && *y > 0.0 { (x / y).log2() } else { f64::NAN };
+    a.iter().zip(b).map(|(p, q)| p.iter().zip(q).map(|(x, y)| ratio(x, y)).collect()).collect()
+}
+
+/// Heat maps of every figure of merit for every method, and the ratio optimal / periodic.
+pub fn draw_sweep(rows: &[SweepRow], dir: &Path) -> Result<Vec<PathBuf>> {
+    let Some(first) = rows.first() else {
+        anyhow::bail!("no sweep rows to draw");
     };
-    let x_label = "switch probability P(X_t ≠ X_t-1) (per image)".to_string();
-    let y_label = "classifier error probability P(Y_t ≠ X_t)".to_string();
+    let grid = Grid::new(rows);
+    let setting = format!("T = {}, k = {}, {} per cell", first.length, first.budget, first.trials);
+    let has = |name: &str| grid.methods.iter().any(|x| x == name);
     let mut written = Vec::new();
     for m in &MERITS {
-        for method in &methods {
-            let map = Heatmap {
-                title: format!("{} · {method} · {setting}", m.title),
-                x_label: x_label.clone(),
-                y_label: y_label.clone(),
-                colour_label: format!("{} ({})", m.what, m.unit),
-                xs: xs.clone(),
-                ys: ys.clone(),
-                values: grid(method, &|r| (m.get)(r)),
-                diverging_at: None,
-            };
+        for method in &grid.methods {
+            let title = format!("{} · {method} · {setting}", m.title);
+            let map = grid.heatmap(
+                title,
+                format!("{} ({})", m.what, m.unit),
+                grid.values(method, m.get),
+                None,
+            );
             let stem = format!("{}_{method}", m.key);
             written.extend(write_pair(dir, &stem, heatmap_svg(&map)?, heatmap_png(&map)?)?);
         }
-        let has = |name: &str| methods.iter().any(|x| x == name);
         if m.ratio && has("optimal") && has("periodic") {
-            let opt = grid("optimal", &|r| (m.get)(r));
-            let per = grid("periodic", &|r| (m.get)(r));
-            // log2 of the ratio, so that "half" and "double" sit symmetrically about 0.
-            let values = opt
-                .iter()
-                .zip(&per)
-                .map(|(a, b)| {
-                    a.iter()
-                        .zip(b)
-                        .map(|(x, y)| if *x > 0.0 && *y > 0.0 { (x / y).log2() } else { f64::NAN })
-                        .collect()
-                })
-                .collect();
-            let map = Heatmap {
-                title: format!("{} · optimal / periodic · {setting}", m.title),
-                x_label: x_label.clone(),
-                y_label: y_label.clone(),
-                colour_label: "log2(optimal / periodic): 0 = equal, -1 = optimal halves it".into(),
-                xs: xs.clone(),
-                ys: ys.clone(),
-                values,
-                diverging_at: Some(0.0),
-            };
+            let values =
+                log2_ratio(&grid.values("optimal", m.get), &grid.values("periodic", m.get));
+            let title = format!("{} · optimal / periodic · {setting}", m.title);
+            let label = "log2(optimal / periodic): 0 = equal, -1 = optimal halves it".to_owned();
+            let map = grid.heatmap(title, label, values, Some(0.0));
             let stem = format!("{}_ratio_optimal_periodic", m.key);
             written.extend(write_pair(dir, &stem, heatmap_svg(&map)?, heatmap_png(&map)?)?);
         }

@@ -6,6 +6,7 @@
 mod args;
 mod commands;
 mod figures;
+mod output;
 mod render;
 
 use clap::{Parser, Subcommand};
@@ -97,5 +98,39 @@ fn main() -> ExitCode {
             eprintln!("downlink: error: {msg}");
             ExitCode::from(2)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Cli;
+    use clap::CommandFactory;
+
+    #[test]
+    fn command_line_definition_is_consistent() {
+        Cli::command().debug_assert();
+    }
+
+    /// Every subcommand, at any depth, renders its help with a description of every argument.
+    #[test]
+    fn every_subcommand_has_help() {
+        fn walk(cmd: &mut clap::Command, path: &str, seen: &mut usize) {
+            let help = cmd.render_long_help().to_string();
+            assert!(help.contains("Usage:"), "{path}: no usage in --help");
+            for arg in cmd.get_arguments() {
+                let id = arg.get_id().as_str();
+                if id != "help" && id != "version" {
+                    assert!(arg.get_help().is_some(), "{path}: argument {id} has no help");
+                }
+            }
+            *seen += 1;
+            for sub in cmd.get_subcommands_mut() {
+                let name = format!("{path} {}", sub.get_name());
+                walk(sub, &name, seen);
+            }
+        }
+        let mut seen = 0;
+        walk(&mut Cli::command(), "downlink", &mut seen);
+        assert!(seen >= 17, "only {seen} commands walked");
     }
 }

@@ -1,79 +1,100 @@
 //! Text rendering: tables and the one-character-per-image traverse picture.
 
 use crate::args::Loaded;
+use serde::Serialize;
 use std::fmt::Write;
 
 /// What the traverse says about image `t`: its classification, or its most likely soft label.
-fn observation(l: &Loaded, t: usize) -> String {
+pub fn observation(l: &Loaded, t: usize) -> String {
     let tr = &l.traverse;
     match (&tr.obs, l.hmm.symbols()) {
         (Some(obs), symbols) if !symbols.is_empty() => symbols[obs[t]].clone(),
         _ => {
             let row = tr.evidence.likelihoods().row(t);
-            let best = argmax(row);
-            format!("~{}", l.hmm.states()[best])
+            format!("~{}", l.hmm.states()[argmax(row)])
         }
     }
 }
 
 pub fn argmax(row: &[f64]) -> usize {
-    let mut best = 0;
-    for (i, &v) in row.iter().enumerate() {
-        if v > row[best] {
-            best = i;
-        }
-    }
-    best
+    (0..row.len()).fold(0, |best, i| if row[i] > row[best] { i } else { best })
+}
+
+/// One returned image as `select` shows it.
+#[derive(Debug, Clone, Serialize)]
+pub struct ImageRow {
+    pub index: usize,
+    pub id: String,
+    pub observation: String,
+    /// The most probable state given all evidence, and its probability.
+    pub state: String,
+    pub probability: f64,
+    pub entropy_bits: f64,
+}
+
+/// The rows of the images `selected`.
+pub fn image_rows(l: &Loaded, selected: &[usize]) -> Vec<ImageRow> {
+    let m = l.chain.marginals();
+    selected
+        .iter()
+        .map(|&t| {
+            let row = m.row(t);
+            let best = argmax(row);
+            ImageRow {
+                index: t,
+                id: l.traverse.ids[t].clone(),
+                observation: observation(l, t),
+                state: l.hmm.states()[best].clone(),
+                probability: row[best],
+                entropy_bits: downlink::entropy::entropy_bits(row),
+            }
+        })
+        .collect()
 }
 
 /// The returned images with their classification and posterior.
-pub fn image_table(l: &Loaded, selected: &[usize]) -> String {
-    let tr = &l.traverse;
-    let m = l.chain.marginals();
+pub fn image_table(rows: &[ImageRow]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
         "{:>7}  {:<16} {:<10} {:<14} {:>8}",
         "index", "id", "obs", "P(X|all Y)", "H bits"
     );
-    for &t in selected {
-        let row = m.row(t);
-        let best = argmax(row);
+    for r in rows {
         let _ = writeln!(
             s,
             "{:>7}  {:<16} {:<10} {:<14} {:>8.4}",
-            t,
-            tr.ids[t],
-            observation(l, t),
-            format!("{} {:.3}", l.hmm.states()[best], row[best]),
-            downlink::entropy::entropy_bits(row)
+            r.index,
+            r.id,
+            r.observation,
+            format!("{} {:.3}", r.state, r.probability),
+            r.entropy_bits
         );
     }
     s
 }
 
 /// Every image: classification, posterior per state, entropy, Viterbi label.
-pub fn posterior_table(l: &Loaded, viterbi: &[usize]) -> String {
-    let tr = &l.traverse;
-    let m = l.chain.marginals();
-    let names = l.hmm.states();
+pub fn posterior_table(
+    states: &[String],
+    ids: &[String],
+    observations: &[String],
+    marginals: &[Vec<f64>],
+    entropies: &[f64],
+    viterbi: &[String],
+) -> String {
     let mut s = String::new();
     let _ = write!(s, "{:>7}  {:<16} {:<10}", "index", "id", "obs");
-    for n in names {
+    for n in states {
         let _ = write!(s, " {:>10}", format!("P({n})"));
     }
     let _ = writeln!(s, " {:>8}  viterbi", "H bits");
-    for t in 0..tr.len() {
-        let _ = write!(s, "{:>7}  {:<16} {:<10}", t, tr.ids[t], observation(l, t));
-        for &p in m.row(t) {
+    for t in 0..ids.len() {
+        let _ = write!(s, "{:>7}  {:<16} {:<10}", t, ids[t], observations[t]);
+        for &p in &marginals[t] {
             let _ = write!(s, " {:>10.4}", p);
         }
-        let _ = writeln!(
-            s,
-            " {:>8.4}  {}",
-            downlink::entropy::entropy_bits(m.row(t)),
-            names[viterbi[t]]
-        );
+        let _ = writeln!(s, " {:>8.4}  {}", entropies[t], viterbi[t]);
     }
     s
 }

@@ -39,9 +39,11 @@
 
 pub mod classify;
 pub mod entropy;
+pub mod eval;
 pub mod hmm;
 pub mod io;
 pub mod matrix;
+pub mod plan;
 #[cfg(feature = "plot")]
 pub mod plot;
 pub mod report;

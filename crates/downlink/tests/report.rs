@@ -4,12 +4,12 @@
 //! `ai4mars_sample_report` writes `<temp>/report-sample.html` (and, with Chromium,
 //! `<temp>/report-shot.png`) from real AI4Mars Navcam images for a person to look at.
 
+use downlink::eval::metrics::realised_outcome;
 use downlink::hmm::{posterior_chain, sample, viterbi, Evidence, Hmm};
 use downlink::report::{
     render_html, thumbnail, MethodScore, ReportData, ReportError, ReportImage, Thumbnail,
 };
 use downlink::select::{self, Budget, Constraints, Method};
-use downlink::sim::metrics::realised_outcome;
 use downlink::Matrix;
 use rand::{Rng, SeedableRng};
 use std::path::{Path, PathBuf};

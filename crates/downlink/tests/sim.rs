@@ -4,9 +4,9 @@ mod common;
 
 use approx::assert_abs_diff_eq;
 use common::*;
+use downlink::eval::metrics::{boundary_distance, gap_variance, realised_outcome};
 use downlink::hmm::Evidence;
 use downlink::select::Method;
-use downlink::sim::metrics::{boundary_distance, gap_variance, realised_outcome};
 use downlink::sim::sweep::{
     run_trial, sweep, sweep_cell, sweep_from_csv, sweep_to_csv, SweepParams,
 };
@@ -84,7 +84,7 @@ fn every_method_scored_on_the_same_traverse() {
         for o in &out {
             assert_eq!(o.selected.len(), 6);
             assert!(o.expected_residual_entropy_bits >= opt - 1e-9, "{} beat optimal", o.method);
-            assert!((0.0..=1.0).contains(&o.label_error));
+            assert!(o.label_error.is_some_and(|e| (0.0..=1.0).contains(&e)));
         }
     }
 }

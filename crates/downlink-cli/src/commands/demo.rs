@@ -1,13 +1,16 @@
 //! `downlink demo`: the built-in example, the seed paper's Fig. 3 situation.
 
-use crate::args::Loaded;
+use crate::args::probability;
+use crate::output::{emit, Output};
 use crate::render::Picture;
 use anyhow::{bail, Result};
 use clap::Args;
 use downlink::hmm::{posterior_chain, viterbi, Hmm};
 use downlink::io::{parse_traverse, write_atomic};
-use downlink::select::{self, Budget, Constraints, Method};
+use downlink::select::{Budget, Constraints, Method, Prepared};
+use downlink::Matrix;
 use rand::{Rng, SeedableRng};
+use serde::Serialize;
 use std::fmt::Write;
 use std::path::PathBuf;
 
@@ -23,11 +26,17 @@ pub struct DemoArgs {
     #[arg(long, default_value_t = 14)]
     pub boundary: usize,
     /// Probability that the unit label changes between images (the model's belief)
-    #[arg(long, default_value_t = 0.1)]
+    #[arg(long, default_value_t = 0.1, allow_negative_numbers = true)]
     pub switch: f64,
     /// Probability that the classifier errs (used both to draw the readings and in the model)
-    #[arg(long, default_value_t = 0.1)]
+    #[arg(long, default_value_t = 0.1, allow_negative_numbers = true)]
     pub error: f64,
+    /// The same model as 1 - --switch: probability that the next image stays in the unit
+    #[arg(long, value_name = "P", conflicts_with = "switch", allow_negative_numbers = true)]
+    pub stay: Option<f64>,
+    /// The same as 1 - --error: probability that the classifier is right
+    #[arg(long, value_name = "P", conflicts_with = "error", allow_negative_numbers = true)]
+    pub accuracy: Option<f64>,
     /// Images to return
     #[arg(long, default_value_t = 6)]
     pub budget: usize,
@@ -37,86 +46,148 @@ pub struct DemoArgs {
     /// Also write the traverse as TRAVERSE.csv (with a `truth` column) to this file
     #[arg(long, value_name = "FILE")]
     pub write_traverse: Option<PathBuf>,
+    /// Print JSON instead of the picture
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// The demo traverse as CSV: truth is unit 0 before `boundary` and 1 from it on; each
 /// classification is wrong with probability `error` (seeded).
-pub fn traverse_csv(a: &DemoArgs) -> String {
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(a.seed);
-    let mut csv = String::from("id,obs,truth\n");
-    for t in 0..a.length {
-        let truth = usize::from(t >= a.boundary);
-        let obs = if rng.gen_bool(a.error) { 1 - truth } else { truth };
-        let _ = writeln!(csv, "img{t:03},{obs},{truth}");
+fn traverse_csv(length: usize, boundary: usize, error: f64, seed: u64) -> Result<Vec<u8>> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(["id", "obs", "truth"])?;
+    for t in 0..length {
+        let truth = usize::from(t >= boundary);
+        let obs = if rng.gen_bool(error) { 1 - truth } else { truth };
+        w.write_record([format!("img{t:03}"), obs.to_string(), truth.to_string()])?;
     }
-    csv
+    Ok(w.into_inner()?)
+}
+
+/// One method's return.
+#[derive(Serialize)]
+struct DemoResult {
+    method: Method,
+    expected_residual_entropy_bits: f64,
+    selected: Vec<usize>,
+}
+
+/// What `demo` prints.
+#[derive(Serialize)]
+struct Demo {
+    length: usize,
+    boundary: usize,
+    switch: f64,
+    error: f64,
+    seed: u64,
+    budget: usize,
+    classification_errors: usize,
+    truth: Vec<usize>,
+    classification: Vec<usize>,
+    viterbi: Vec<usize>,
+    marginals: Vec<Vec<f64>>,
+    prior_residual_entropy_bits: f64,
+    results: Vec<DemoResult>,
+    wrote_traverse: bool,
+}
+
+impl Output for Demo {
+    fn text(&self) -> String {
+        let marginals = Matrix::from_rows(&self.marginals).unwrap_or_else(|| Matrix::zeros(0, 2));
+        let picture = Picture {
+            truth: Some(&self.truth),
+            obs: &self.classification,
+            viterbi: &self.viterbi,
+            marginals: &marginals,
+            rows: self.results.iter().map(|r| (r.method.name(), r.selected.as_slice())).collect(),
+        };
+        let mut s =
+            String::from("downlink demo: a synthetic traverse like the seed paper's Fig. 3\n");
+        let _ = writeln!(
+            s,
+            "{} images in two units (the second starts at image {}); the unit changes between \
+             images with probability {} and the classifier errs with probability {} ({} errors \
+             drawn, seed {}); {} images can be returned.\n",
+            self.length,
+            self.boundary,
+            self.switch,
+            self.error,
+            self.classification_errors,
+            self.seed,
+            self.budget
+        );
+        s += &picture.render();
+        let _ = writeln!(
+            s,
+            "\nexpected residual entropy ER (bits; nothing returned: {:.4}):",
+            self.prior_residual_entropy_bits
+        );
+        for r in &self.results {
+            let _ = writeln!(
+                s,
+                "  {:<12} {:>8.4}   returned {:?}",
+                r.method.name(),
+                r.expected_residual_entropy_bits,
+                r.selected
+            );
+        }
+        s += "\nThe optimal images gather where the unit boundary is likely; periodic sampling\n\
+              spends its budget where the labels are already nearly certain.\n\
+              Bars: P(unit 1 | all classifications) and the marginal entropy, 0 to 1 bit.\n";
+        if !self.wrote_traverse {
+            s += "\nRerun on a file: downlink demo --write-traverse demo.csv && \\\n  \
+                  downlink select --states 2 --stay 0.9 --accuracy 0.9 --budget 6 demo.csv\n";
+        }
+        s
+    }
 }
 
 pub fn run(a: DemoArgs) -> Result<()> {
+    let switch = probability("--switch", a.stay.map_or(a.switch, |s| 1.0 - s))?;
+    let error = probability("--error", a.accuracy.map_or(a.error, |q| 1.0 - q))?;
     if a.length == 0 || a.boundary > a.length || a.budget > a.length {
         bail!("--length must be positive, and --boundary and --budget at most --length");
     }
-    if !(0.0..=1.0).contains(&a.error) {
-        bail!("--error must be a probability in [0, 1], got {}", a.error);
-    }
-    let hmm = Hmm::symmetric(2, 1.0 - a.switch, 1.0 - a.error)?;
-    let csv = traverse_csv(&a);
+    let hmm = Hmm::symmetric(2, 1.0 - switch, 1.0 - error)?;
+    let csv = traverse_csv(a.length, a.boundary, error, a.seed)?;
     if let Some(path) = &a.write_traverse {
-        write_atomic(path, csv.as_bytes())?;
+        write_atomic(path, &csv)?;
     }
-    let traverse = parse_traverse(csv.as_bytes(), "demo traverse", &hmm)?;
+    let traverse = parse_traverse(csv.as_slice(), "demo traverse", &hmm)?;
     let chain = posterior_chain(&hmm, &traverse.evidence)?;
-    let t_len = traverse.len();
-    let loaded = Loaded { hmm, traverse, chain };
-    let budget = Budget::Count(a.budget);
-    let none = Constraints::default();
-    let mut results = Vec::new();
-    for m in
-        [Method::Optimal, Method::Greedy, Method::Periodic, Method::Uncertainty, Method::Random]
-    {
-        results.push((m, select::run(m, &loaded.chain, &budget, &none, a.seed)?));
-    }
-    let tr = &loaded.traverse;
-    let truth_col = tr.column("truth").expect("demo CSV has a truth column");
-    let truth: Vec<usize> = tr.records.iter().map(|r| usize::from(r[truth_col] == "1")).collect();
-    let obs = tr.obs.as_ref().expect("demo uses symbols");
-    let vit = viterbi(&loaded.hmm, &tr.evidence)?;
-    let errors = truth.iter().zip(obs).filter(|(x, y)| x != y).count();
-    let picture = Picture {
-        truth: Some(&truth),
-        obs,
-        viterbi: &vit.states,
-        marginals: loaded.chain.marginals(),
-        rows: results.iter().map(|(m, s)| (m.name(), s.selected.as_slice())).collect(),
+    let prepared = Prepared::new(&chain);
+    let (budget, none) = (Budget::Count(a.budget), Constraints::default());
+    let order =
+        [Method::Optimal, Method::Greedy, Method::Periodic, Method::Uncertainty, Method::Random];
+    let results = order
+        .into_iter()
+        .map(|method| {
+            let s = prepared.run(method, &budget, &none, a.seed)?;
+            Ok(DemoResult {
+                method,
+                expected_residual_entropy_bits: s.expected_residual_entropy_bits,
+                selected: s.selected,
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let truth: Vec<usize> = (0..a.length).map(|t| usize::from(t >= a.boundary)).collect();
+    let classification = traverse.obs.clone().unwrap_or_default();
+    let out = Demo {
+        length: a.length,
+        boundary: a.boundary,
+        switch,
+        error,
+        seed: a.seed,
+        budget: a.budget,
+        classification_errors: truth.iter().zip(&classification).filter(|(x, y)| x != y).count(),
+        viterbi: viterbi(&hmm, &traverse.evidence)?.states,
+        marginals: chain.marginals().to_rows(),
+        prior_residual_entropy_bits: prepared.prior_residual_entropy_bits(),
+        truth,
+        classification,
+        results,
+        wrote_traverse: a.write_traverse.is_some(),
     };
-    println!("downlink demo: a synthetic traverse like the seed paper's Fig. 3");
-    println!(
-        "{t_len} images in two units (the second starts at image {}); the unit changes between \
-         images with probability {} and the classifier errs with probability {} ({errors} errors \
-         drawn, seed {}); {} images can be returned.",
-        a.boundary, a.switch, a.error, a.seed, a.budget
-    );
-    println!();
-    print!("{}", picture.render());
-    println!();
-    let prior: f64 = loaded.chain.marginal_entropies().iter().sum();
-    println!("expected residual entropy ER (bits; nothing returned: {prior:.4}):");
-    for (m, s) in &results {
-        println!(
-            "  {:<12} {:>8.4}   returned {:?}",
-            m.name(),
-            s.expected_residual_entropy_bits,
-            s.selected
-        );
-    }
-    println!();
-    println!("The optimal images gather where the unit boundary is likely; periodic sampling");
-    println!("spends its budget where the labels are already nearly certain.");
-    println!("Bars: P(unit 1 | all classifications) and the marginal entropy, 0 to 1 bit.");
-    if a.write_traverse.is_none() {
-        println!();
-        println!("Rerun on a file: downlink demo --write-traverse demo.csv && \\");
-        println!("  downlink select --states 2 --stay 0.9 --accuracy 0.9 --budget 6 demo.csv");
-    }
-    Ok(())
+    emit(&out, a.json)
 }

@@ -1,10 +1,11 @@
 //! `downlink evaluate`: the expected residual entropy of a given subset.
 
-use crate::args::{load, parse_indices, ModelArgs};
+use crate::args::{load, ModelArgs};
+use crate::output::{emit, Output};
 use anyhow::Result;
 use clap::Args;
 use downlink::select::expected_residual_entropy;
-use serde_json::json;
+use serde::Serialize;
 use std::path::PathBuf;
 
 #[derive(Args, Debug)]
@@ -12,9 +13,9 @@ use std::path::PathBuf;
 pub struct EvaluateArgs {
     #[command(flatten)]
     pub model: ModelArgs,
-    /// The returned images (comma-separated 0-based indices; empty for none)
-    #[arg(long, value_name = "LIST", allow_hyphen_values = false)]
-    pub subset: String,
+    /// The returned images (comma-separated 0-based indices; `--subset=` for none)
+    #[arg(long, value_name = "LIST", value_delimiter = ',', num_args = 0..)]
+    pub subset: Vec<usize>,
     /// Print JSON instead of text
     #[arg(long)]
     pub json: bool,
@@ -23,26 +24,40 @@ pub struct EvaluateArgs {
     pub traverse: PathBuf,
 }
 
-pub fn run(args: EvaluateArgs) -> Result<()> {
-    let loaded = load(&args.model, &args.traverse)?;
-    let mut subset = parse_indices(&args.subset, "--subset")?;
+/// What `evaluate` prints.
+#[derive(Serialize)]
+struct Evaluated {
+    subset: Vec<usize>,
+    images: usize,
+    expected_residual_entropy_bits: f64,
+    prior_residual_entropy_bits: f64,
+    information_gain_bits: f64,
+}
+
+impl Output for Evaluated {
+    fn text(&self) -> String {
+        format!(
+            "subset        {:?}\nER(subset)    {:.6} bits\nER(nothing)   {:.6} bits\ngain          {:.6} bits\n",
+            self.subset,
+            self.expected_residual_entropy_bits,
+            self.prior_residual_entropy_bits,
+            self.information_gain_bits
+        )
+    }
+}
+
+pub fn run(a: EvaluateArgs) -> Result<()> {
+    let loaded = load(&a.model, &a.traverse)?;
+    let mut subset = a.subset.clone();
     let er = expected_residual_entropy(&loaded.chain, &subset)?;
     subset.sort_unstable();
     let prior: f64 = loaded.chain.marginal_entropies().iter().sum();
-    if args.json {
-        let out = json!({
-            "subset": subset,
-            "images": loaded.traverse.len(),
-            "expected_residual_entropy_bits": er,
-            "prior_residual_entropy_bits": prior,
-            "information_gain_bits": prior - er,
-        });
-        println!("{}", serde_json::to_string_pretty(&out)?);
-    } else {
-        println!("subset        {:?}", subset);
-        println!("ER(subset)    {er:.6} bits");
-        println!("ER(nothing)   {prior:.6} bits");
-        println!("gain          {:.6} bits", prior - er);
-    }
-    Ok(())
+    let out = Evaluated {
+        subset,
+        images: loaded.traverse.len(),
+        expected_residual_entropy_bits: er,
+        prior_residual_entropy_bits: prior,
+        information_gain_bits: prior - er,
+    };
+    emit(&out, a.json)
 }

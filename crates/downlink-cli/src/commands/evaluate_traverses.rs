@@ -1,14 +1,13 @@
 //! `downlink evaluate-traverses`: the seed paper's field protocol on labelled held-out data.
 
 use super::traverse_common::{classify_manifest, ClassifierInputs};
-use anyhow::{bail, Context, Result};
+use crate::args::{methods, MethodName};
+use crate::output::{create_dir, emit, shown, wrote, Output};
+use anyhow::{bail, Result};
 use clap::Args;
-use downlink::hmm::viterbi;
+use downlink::eval::{evaluate_field, FieldParams, FieldSummary, Segment};
 use downlink::io::write_atomic;
-use downlink::select::Method;
-use downlink::sim::sweep::run_trial;
-use downlink::sim::SimTraverse;
-use serde_json::json;
+use serde::Serialize;
 use std::fmt::Write;
 use std::path::PathBuf;
 
@@ -22,11 +21,8 @@ pub struct EvaluateTraversesArgs {
     /// Held-out manifest in traverse order, with the true label column
     #[arg(long)]
     pub manifest: PathBuf,
-    /// Column with the true class
-    #[arg(long, default_value = "label")]
-    pub label_column: String,
     /// Column whose runs are separate traverses (windows never cross them)
-    #[arg(long, default_value = "site")]
+    #[arg(long, alias = "group-column", default_value = "site")]
     pub segment_column: String,
     /// Images per window
     #[arg(long, default_value_t = 50)]
@@ -38,9 +34,14 @@ pub struct EvaluateTraversesArgs {
     #[arg(long, default_value_t = 10)]
     pub budget: usize,
     /// Methods to compare (comma-separated)
-    #[arg(long, default_value = "optimal,periodic,random,greedy,uncertainty")]
-    pub methods: String,
-    /// Seed of the random method
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "optimal,periodic,random,greedy,uncertainty"
+    )]
+    pub methods: Vec<MethodName>,
+    /// Seed of the random method (window w uses SEED xor w)
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Output folder (windows.csv, summary.json)
@@ -51,175 +52,85 @@ pub struct EvaluateTraversesArgs {
     pub json: bool,
 }
 
+/// What `evaluate-traverses` prints and writes as summary.json.
+#[derive(Serialize)]
+struct Evaluated {
+    #[serde(flatten)]
+    summary: FieldSummary,
+    #[serde(flatten)]
+    inputs: std::collections::BTreeMap<String, String>,
+    #[serde(skip)]
+    written: Vec<String>,
+}
+
+impl Output for Evaluated {
+    fn text(&self) -> String {
+        let s = &self.summary;
+        let mut t = format!(
+            "{} windows of {} images (stride {}) from {} of {} images; {} returned per window\n",
+            s.windows, s.window, s.stride, s.images_in_windows, s.images, s.budget
+        );
+        let _ = writeln!(
+            t,
+            "classification accuracy {:.2}%   Viterbi state-estimation accuracy {:.2}%",
+            100.0 * s.classification_accuracy,
+            100.0 * s.viterbi_accuracy
+        );
+        let _ = writeln!(
+            t,
+            "\n{:<12} {:>10} {:>10} {:>11} {:>10}",
+            "method", "ER bits", "realised", "label err", "bdry dist"
+        );
+        for (m, x) in &s.methods {
+            let bd = x.boundary_distance.map_or("-".into(), |b| format!("{b:.3}"));
+            let _ = writeln!(
+                t,
+                "{:<12} {:>10.4} {:>10.4} {:>11.4} {:>10}",
+                m.name(),
+                x.expected_residual_entropy_bits,
+                x.realised_residual_entropy_bits,
+                x.label_error,
+                bd
+            );
+        }
+        t + &wrote(&self.written)
+    }
+}
+
 pub fn run(a: EvaluateTraversesArgs) -> Result<()> {
-    let methods: Vec<Method> = a
-        .methods
-        .split(',')
-        .map(|m| {
-            Method::from_name(m.trim()).with_context(|| format!("--methods: unknown method {m:?}"))
-        })
-        .collect::<Result<_>>()?;
-    if a.window == 0 || a.budget > a.window {
-        bail!("--window must be positive and --budget at most --window");
-    }
-    let stride = a.stride.unwrap_or(a.window);
-    if stride == 0 {
-        bail!("--stride must be positive");
-    }
-    let c = classify_manifest(
-        &a.inputs.classifier,
-        &a.inputs.model,
-        &a.inputs.images,
-        Some(&a.manifest),
-        &a.label_column,
-    )?;
-    let Some(truth) = c.truth.clone() else {
+    let params = FieldParams {
+        window: a.window,
+        stride: a.stride,
+        budget: a.budget,
+        methods: methods(&a.methods),
+        seed: a.seed,
+    };
+    params.validate()?;
+    let c = classify_manifest(&a.inputs, Some(&a.manifest))?;
+    let Some(truth) = &c.truth else {
         bail!(
             "{}: no '{}' column: evaluation needs the true labels",
             a.manifest.display(),
-            a.label_column
+            a.inputs.label_column
         );
     };
-    let seg = c.table.require(&a.segment_column)?;
-    // Windows inside runs of equal segment values.
-    let mut windows = Vec::new();
-    let n = c.table.len();
-    let mut start = 0;
-    for i in 1..=n {
-        if i == n || c.table.records[i][seg] != c.table.records[start][seg] {
-            let mut w = start;
-            while w + a.window <= i {
-                windows.push(w..w + a.window);
-                w += stride;
-            }
-            start = i;
-        }
-    }
-    if windows.is_empty() {
-        bail!(
-            "{}: no segment has {} consecutive images; use a smaller --window",
-            a.manifest.display(),
-            a.window
-        );
-    }
-    let covered: std::collections::BTreeSet<usize> =
-        windows.iter().flat_map(|w| w.clone()).collect();
-    let mut csv = String::from(
-        "window,segment,first_row,method,selected,expected_residual_entropy_bits,\
-         realised_residual_entropy_bits,label_error,boundary_distance,classification_accuracy,viterbi_accuracy\n",
-    );
-    let mut sums = vec![[0.0f64; 4]; methods.len()];
-    let mut bd_counts = vec![0usize; methods.len()];
-    let (mut cls_acc, mut vit_acc) = (0.0, 0.0);
-    for (wi, w) in windows.iter().enumerate() {
-        let ev = c.evidence(w.clone())?;
-        let vit = viterbi(&c.hmm, &ev)?;
-        let tr = SimTraverse { truth: truth[w.clone()].to_vec(), obs: c.obs[w.clone()].to_vec() };
-        let ca =
-            tr.truth.iter().zip(&tr.obs).filter(|(x, y)| x == y).count() as f64 / a.window as f64;
-        let va = tr.truth.iter().zip(&vit.states).filter(|(x, y)| x == y).count() as f64
-            / a.window as f64;
-        cls_acc += ca;
-        vit_acc += va;
-        let outcomes = run_trial(&c.hmm, &tr, a.budget, &methods, a.seed ^ wi as u64)?;
-        for (j, o) in outcomes.iter().enumerate() {
-            sums[j][0] += o.expected_residual_entropy_bits;
-            sums[j][1] += o.realised_residual_entropy_bits;
-            sums[j][2] += o.label_error;
-            if let Some(b) = o.boundary_distance {
-                sums[j][3] += b;
-                bd_counts[j] += 1;
-            }
-            let sel: Vec<String> = o.selected.iter().map(|s| (s + w.start).to_string()).collect();
-            let _ = writeln!(
-                csv,
-                "{wi},{},{},{},{},{},{},{},{},{},{}",
-                c.table.records[w.start][seg],
-                w.start,
-                o.method,
-                sel.join(" "),
-                o.expected_residual_entropy_bits,
-                o.realised_residual_entropy_bits,
-                o.label_error,
-                o.boundary_distance.map_or(String::new(), |b| b.to_string()),
-                ca,
-                va
-            );
-        }
-    }
-    let nw = windows.len() as f64;
-    let mut per_method = serde_json::Map::new();
-    for (j, m) in methods.iter().enumerate() {
-        per_method.insert(
-            m.name().into(),
-            json!({
-                "expected_residual_entropy_bits": sums[j][0] / nw,
-                "realised_residual_entropy_bits": sums[j][1] / nw,
-                "label_error": sums[j][2] / nw,
-                "boundary_distance": if bd_counts[j] > 0 { json!(sums[j][3] / bd_counts[j] as f64) } else { json!(null) },
-                "windows_with_boundary": bd_counts[j],
-            }),
-        );
-    }
-    let summary = json!({
-        "windows": windows.len(),
-        "window": a.window,
-        "stride": stride,
-        "budget": a.budget,
-        "images": n,
-        "images_in_windows": covered.len(),
-        "classification_accuracy": cls_acc / nw,
-        "viterbi_accuracy": vit_acc / nw,
-        "methods": per_method,
-        "classifier": a.inputs.classifier.display().to_string(),
-        "model": a.inputs.model.display().to_string(),
-        "manifest": a.manifest.display().to_string(),
-        "seed": a.seed,
-    });
-    std::fs::create_dir_all(&a.out)
-        .with_context(|| format!("{}: cannot create", a.out.display()))?;
-    write_atomic(&a.out.join("windows.csv"), csv.as_bytes())?;
-    let text = serde_json::to_string_pretty(&summary)?;
-    write_atomic(&a.out.join("summary.json"), text.as_bytes())?;
-    if a.json {
-        println!("{text}");
-        return Ok(());
-    }
-    println!(
-        "{} windows of {} images (stride {stride}) from {} of {} images; {} returned per window",
-        windows.len(),
-        a.window,
-        covered.len(),
-        n,
-        a.budget
-    );
-    println!(
-        "classification accuracy {:.2}%   Viterbi state-estimation accuracy {:.2}%",
-        100.0 * cls_acc / nw,
-        100.0 * vit_acc / nw
-    );
-    println!(
-        "\n{:<12} {:>10} {:>10} {:>11} {:>10}",
-        "method", "ER bits", "realised", "label err", "bdry dist"
-    );
-    for (j, m) in methods.iter().enumerate() {
-        println!(
-            "{:<12} {:>10.4} {:>10.4} {:>11.4} {:>10}",
-            m.name(),
-            sums[j][0] / nw,
-            sums[j][1] / nw,
-            sums[j][2] / nw,
-            if bd_counts[j] > 0 {
-                format!("{:.3}", sums[j][3] / bd_counts[j] as f64)
-            } else {
-                "-".into()
-            }
-        );
-    }
-    println!(
-        "wrote {} and {}",
-        a.out.join("windows.csv").display(),
-        a.out.join("summary.json").display()
-    );
-    Ok(())
+    let segments: Vec<Segment> = c
+        .table
+        .segments(Some(&a.segment_column))?
+        .into_iter()
+        .map(|(name, rows)| Segment { name, rows })
+        .collect();
+    let report = evaluate_field(&c.hmm, &c.evidence()?, &c.obs, truth, &segments, &params)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", a.manifest.display()))?;
+    create_dir(&a.out)?;
+    let mut out = Evaluated {
+        summary: report.summary.clone(),
+        inputs: a.inputs.provenance(&a.manifest.display().to_string()).into_iter().collect(),
+        written: Vec::new(),
+    };
+    let (csv, json) = (a.out.join("windows.csv"), a.out.join("summary.json"));
+    write_atomic(&csv, &report.windows_csv())?;
+    write_atomic(&json, serde_json::to_string_pretty(&out)?.as_bytes())?;
+    out.written = shown(&[csv, json]);
+    emit(&out, a.json)
 }

@@ -1,20 +1,25 @@
 //! `downlink fit`: estimate a model and write MODEL.toml.
 
+use super::fit_classifier::{self, FromClassifier};
+use crate::args::CriterionName;
+use crate::output::{emit, Output};
 use anyhow::{bail, Result};
 use clap::{ArgGroup, Args};
 use downlink::hmm::estimate::{
-    baum_welch, fit_supervised, select_n_states, BaumWelchParams, Criterion, LabelledSequence,
+    baum_welch, fit_supervised, select_n_states, BaumWelchParams, LabelledSequence, ModelScore,
     SupervisedParams,
 };
+use downlink::hmm::Hmm;
 use downlink::io::{read_table, write_model_with_comment, Table};
 use rand::SeedableRng;
-use serde_json::json;
+use serde::Serialize;
 use std::collections::BTreeSet;
+use std::fmt::Write;
 use std::path::PathBuf;
 
 #[derive(Args, Debug)]
 #[command(
-    about = "Estimate a model (supervised counts or Baum-Welch) and write MODEL.toml",
+    about = "Estimate a model (supervised counts, Baum-Welch, or from a classifier) and write MODEL.toml",
     group(ArgGroup::new("how").required(true).args(["supervised", "baum_welch", "from_classifier"])),
     after_help = "Input: one or more CSV files in traverse order with an `obs` column (the \
                   classification) and, for --supervised, a label column with the true state. \
@@ -40,11 +45,11 @@ pub struct FitArgs {
     pub order_column: Option<String>,
     /// With --from-classifier: the seed paper's conservative symmetric transitions instead of
     /// counts (probability of staying in a unit)
-    #[arg(long, value_name = "P", requires = "from_classifier")]
+    #[arg(long, value_name = "P", requires = "from_classifier", allow_negative_numbers = true)]
     pub stay: Option<f64>,
     /// With --from-classifier: symmetric emissions with this accuracy instead of the confusion
     /// matrix
-    #[arg(long, value_name = "P", requires = "from_classifier")]
+    #[arg(long, value_name = "P", requires = "from_classifier", allow_negative_numbers = true)]
     pub accuracy: Option<f64>,
     /// Baum-Welch: number of hidden states
     #[arg(long, value_name = "N", conflicts_with = "max_states")]
@@ -53,8 +58,8 @@ pub struct FitArgs {
     #[arg(long, value_name = "N")]
     pub max_states: Option<usize>,
     /// Model-order criterion for --max-states
-    #[arg(long, default_value = "bic", value_parser = ["aic", "bic"])]
-    pub criterion: String,
+    #[arg(long, value_enum, default_value = "bic")]
+    pub criterion: CriterionName,
     /// Baum-Welch: random restarts (the best log-likelihood wins)
     #[arg(long, default_value_t = 5)]
     pub restarts: usize,
@@ -64,7 +69,8 @@ pub struct FitArgs {
     /// Baum-Welch: stop when the log-likelihood gains less than this (nats per iteration)
     #[arg(long, default_value_t = 1e-8)]
     pub tolerance: f64,
-    /// Pseudocount added to every count (default: 1 for --supervised, 0 for --baum-welch)
+    /// Pseudocount added to every count (default: 1 for --supervised and --from-classifier, 0
+    /// for --baum-welch)
     #[arg(long)]
     pub pseudocount: Option<f64>,
     /// Seed of the Baum-Welch starting points
@@ -73,11 +79,11 @@ pub struct FitArgs {
     /// Column with the classification
     #[arg(long, default_value = "obs")]
     pub obs_column: String,
-    /// Column with the true state (--supervised)
+    /// Column with the true state (--supervised, --from-classifier)
     #[arg(long, default_value = "label")]
     pub label_column: String,
-    /// Column whose changes start a new sequence (e.g. `site`)
-    #[arg(long)]
+    /// Column whose runs of equal values are separate sequences (e.g. `site`)
+    #[arg(long, alias = "group-column")]
     pub segment_column: Option<String>,
     /// Where to write the model
     #[arg(long, value_name = "MODEL.toml")]
@@ -90,163 +96,202 @@ pub struct FitArgs {
     pub inputs: Vec<PathBuf>,
 }
 
-/// Row ranges of the sequences of one table.
-fn segments(table: &Table, column: Option<&str>) -> Result<Vec<std::ops::Range<usize>>> {
-    let Some(name) = column else {
-        return Ok(std::iter::once(0..table.len()).collect());
-    };
-    let j = table.require(name)?;
-    let mut out = Vec::new();
-    let mut start = 0;
-    for i in 1..=table.len() {
-        if i == table.len() || table.records[i][j] != table.records[start][j] {
-            out.push(start..i);
-            start = i;
-        }
-    }
-    Ok(out)
+/// What `fit` prints: the estimate's provenance and the model written.
+#[derive(Serialize, Default)]
+pub struct Fitted {
+    pub method: &'static str,
+    pub out: String,
+    pub states: Vec<String>,
+    pub symbols: Vec<String>,
+    pub description: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sequences: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pseudocount: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub classifier: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub log_likelihood: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub iterations: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub converged: Option<bool>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub restart_log_likelihoods: Option<Vec<f64>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub criterion: Option<&'static str>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub scores: Option<Vec<ModelScore>>,
+    pub transition: Vec<Vec<f64>>,
+    pub emission: Option<Vec<Vec<f64>>>,
 }
 
-/// Column values as indices into `names`.
-fn indices(table: &Table, col: usize, names: &[String], field: &str) -> Result<Vec<usize>> {
-    table
-        .records
-        .iter()
-        .enumerate()
-        .map(|(i, r)| {
-            let v = &r[col];
-            if v.is_empty() {
-                return Err(table.error_at(i, field, "empty value: expected a name").into());
-            }
-            Ok(names.iter().position(|n| n == v).expect("names collected from the same column"))
-        })
-        .collect()
-}
-
-fn distinct(tables: &[Table], column: &str) -> Result<Vec<String>> {
-    let mut set = BTreeSet::new();
-    for t in tables {
-        let j = t.require(column)?;
-        set.extend(t.records.iter().map(|r| r[j].clone()).filter(|v| !v.is_empty()));
-    }
-    Ok(set.into_iter().collect())
-}
-
-pub fn run(a: FitArgs) -> Result<()> {
-    if a.from_classifier.is_some() {
-        return super::fit_classifier::run(&a);
-    }
-    let tables = a.inputs.iter().map(|p| read_table(p)).collect::<Result<Vec<_>, _>>()?;
-    let symbols = distinct(&tables, &a.obs_column)?;
-    let command: Vec<String> = std::env::args().collect();
-    let mut summary = json!({ "out": a.out.display().to_string(), "symbols": symbols });
-    let (hmm, comment) = if a.supervised {
-        let states = distinct(&tables, &a.label_column)?;
-        if states.len() < 2 {
-            bail!(
-                "{}: column '{}' has {} distinct label(s); a model needs at least 2",
-                a.inputs[0].display(),
-                a.label_column,
-                states.len()
-            );
-        }
-        let mut seqs = Vec::new();
-        for t in &tables {
-            let lab = indices(t, t.require(&a.label_column)?, &states, &a.label_column)?;
-            let obs = indices(t, t.require(&a.obs_column)?, &symbols, &a.obs_column)?;
-            for r in segments(t, a.segment_column.as_deref())? {
-                seqs.push(LabelledSequence {
-                    states: lab[r.clone()].to_vec(),
-                    symbols: Some(obs[r].to_vec()),
-                });
-            }
-        }
-        let params = SupervisedParams { pseudocount: a.pseudocount.unwrap_or(1.0) };
-        let hmm = fit_supervised(states, Some(symbols.clone()), &seqs, &params)?;
-        summary["method"] = json!("supervised");
-        summary["sequences"] = json!(seqs.len());
-        summary["pseudocount"] = json!(params.pseudocount);
-        let c = format!(
-            "Supervised counts (pseudocount {}) over {} sequences.",
-            params.pseudocount,
-            seqs.len()
-        );
-        (hmm, c)
-    } else {
-        let mut seqs = Vec::new();
-        for t in &tables {
-            let obs = indices(t, t.require(&a.obs_column)?, &symbols, &a.obs_column)?;
-            for r in segments(t, a.segment_column.as_deref())? {
-                seqs.push(obs[r].to_vec());
-            }
-        }
-        let params = BaumWelchParams {
-            n_states: a.states.unwrap_or(2),
-            restarts: a.restarts,
-            max_iter: a.max_iter,
-            tolerance: a.tolerance,
-            pseudocount: a.pseudocount.unwrap_or(0.0),
-        };
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(a.seed);
-        let (fit, scores) = match (a.states, a.max_states) {
-            (_, Some(max)) => {
-                let crit = if a.criterion == "aic" { Criterion::Aic } else { Criterion::Bic };
-                let (fit, scores) =
-                    select_n_states(symbols.clone(), &seqs, 1..=max, crit, &params, &mut rng)?;
-                (fit, Some(scores))
-            }
-            (Some(_), None) => (baum_welch(symbols.clone(), &seqs, &params, &mut rng)?, None),
-            (None, None) => bail!("--baum-welch needs --states N or --max-states N"),
-        };
-        summary["method"] = json!("baum-welch");
-        summary["sequences"] = json!(seqs.len());
-        summary["log_likelihood"] = json!(fit.log_likelihood);
-        summary["iterations"] = json!(fit.iterations);
-        summary["converged"] = json!(fit.converged);
-        summary["restart_log_likelihoods"] = json!(fit.restart_log_likelihoods);
-        summary["seed"] = json!(a.seed);
-        if let Some(s) = &scores {
-            summary["scores"] = serde_json::to_value(s)?;
-            summary["criterion"] = json!(a.criterion);
-        }
-        let c = format!(
-            "Baum-Welch: {} states, ln L = {:.6} nats after {} iterations (converged: {}), \
-             {} restarts, seed {}.",
-            fit.hmm.n_states(),
-            fit.log_likelihood,
-            fit.iterations,
-            fit.converged,
-            params.restarts,
-            a.seed
-        );
-        (fit.hmm, c)
-    };
-    let comment = format!("Written by: {}\n{comment}", command.join(" "));
-    write_model_with_comment(&a.out, &hmm, &comment)?;
-    summary["states"] = json!(hmm.states());
-    if a.json {
-        println!("{}", serde_json::to_string_pretty(&summary)?);
-    } else {
-        println!("{}", comment.lines().last().unwrap_or(""));
-        println!("states     {}", hmm.states().join(", "));
-        println!("symbols    {}", hmm.symbols().join(", "));
-        println!("wrote      {}", a.out.display());
-        if let Some(scores) = summary.get("scores").and_then(|s| s.as_array()) {
-            println!(
+impl Output for Fitted {
+    fn text(&self) -> String {
+        let mut s = format!("{}\n", self.description);
+        let _ = writeln!(s, "states     {}", self.states.join(", "));
+        let _ = writeln!(s, "symbols    {}", self.symbols.join(", "));
+        let _ = writeln!(s, "wrote      {}", self.out);
+        if let Some(scores) = &self.scores {
+            let _ = writeln!(
+                s,
                 "\n{:>6} {:>16} {:>6} {:>14} {:>14}",
                 "states", "ln L", "params", "AIC", "BIC"
             );
-            for s in scores {
-                println!(
+            for r in scores {
+                let _ = writeln!(
+                    s,
                     "{:>6} {:>16.4} {:>6} {:>14.4} {:>14.4}",
-                    s["n_states"],
-                    s["log_likelihood"].as_f64().unwrap_or(f64::NAN),
-                    s["n_parameters"],
-                    s["aic"].as_f64().unwrap_or(f64::NAN),
-                    s["bic"].as_f64().unwrap_or(f64::NAN)
+                    r.n_states, r.log_likelihood, r.n_parameters, r.aic, r.bic
                 );
             }
         }
+        s
     }
-    Ok(())
+}
+
+impl Fitted {
+    /// Writes the model with the command line and the description as its header comment, and
+    /// fills in the model's names and matrices.
+    pub fn write(mut self, hmm: &Hmm, out: &std::path::Path) -> Result<Self> {
+        let command: Vec<String> = std::env::args().collect();
+        let comment = format!("Written by: {}\n{}", command.join(" "), self.description);
+        write_model_with_comment(out, hmm, &comment)?;
+        self.out = out.display().to_string();
+        self.states = hmm.states().to_vec();
+        self.symbols = hmm.symbols().to_vec();
+        self.transition = hmm.transition().to_rows();
+        self.emission = hmm.emission().map(|e| e.to_rows());
+        Ok(self)
+    }
+}
+
+/// Column values as indices into the sorted distinct values of every table.
+fn coded(tables: &[Table], column: &str) -> Result<(Vec<String>, Vec<Vec<usize>>)> {
+    let mut names = BTreeSet::new();
+    for t in tables {
+        names.extend(t.values(column)?.into_iter().filter(|v| !v.is_empty()).map(str::to_owned));
+    }
+    let names: Vec<String> = names.into_iter().collect();
+    let codes = tables.iter().map(|t| t.indices_of(column, &names)).collect::<Result<_, _>>()?;
+    Ok((names, codes))
+}
+
+/// Per table, its segments (runs of --segment-column, or the whole table).
+fn segments(tables: &[Table], column: Option<&str>) -> Result<Vec<Vec<std::ops::Range<usize>>>> {
+    tables.iter().map(|t| Ok(t.segments(column)?.into_iter().map(|(_, r)| r).collect())).collect()
+}
+
+fn supervised(a: &FitArgs, tables: &[Table]) -> Result<Fitted> {
+    let (symbols, obs) = coded(tables, &a.obs_column)?;
+    let (states, labels) = coded(tables, &a.label_column)?;
+    if states.len() < 2 {
+        bail!(
+            "{}: column '{}' has {} distinct label(s); a model needs at least 2",
+            tables[0].file,
+            a.label_column,
+            states.len()
+        );
+    }
+    let mut seqs = Vec::new();
+    for (i, segs) in segments(tables, a.segment_column.as_deref())?.into_iter().enumerate() {
+        for r in segs {
+            let (states, symbols) = (labels[i][r.clone()].to_vec(), Some(obs[i][r].to_vec()));
+            seqs.push(LabelledSequence { states, symbols });
+        }
+    }
+    let params = SupervisedParams { pseudocount: a.pseudocount.unwrap_or(1.0) };
+    let hmm = fit_supervised(states, Some(symbols), &seqs, &params)?;
+    let description = format!(
+        "Supervised counts (pseudocount {}) over {} sequences.",
+        params.pseudocount,
+        seqs.len()
+    );
+    let fitted = Fitted {
+        method: "supervised",
+        description,
+        sequences: Some(seqs.len()),
+        pseudocount: Some(params.pseudocount),
+        ..Fitted::default()
+    };
+    fitted.write(&hmm, &a.out)
+}
+
+fn unsupervised(a: &FitArgs, tables: &[Table]) -> Result<Fitted> {
+    let (symbols, obs) = coded(tables, &a.obs_column)?;
+    let mut seqs = Vec::new();
+    for (i, segs) in segments(tables, a.segment_column.as_deref())?.into_iter().enumerate() {
+        seqs.extend(segs.into_iter().map(|r| obs[i][r].to_vec()));
+    }
+    let params = BaumWelchParams {
+        n_states: a.states.unwrap_or(2),
+        restarts: a.restarts,
+        max_iter: a.max_iter,
+        tolerance: a.tolerance,
+        pseudocount: a.pseudocount.unwrap_or(0.0),
+    };
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(a.seed);
+    let (fit, scores) = match (a.states, a.max_states) {
+        (_, Some(max)) => {
+            let crit = a.criterion.into();
+            let (fit, s) = select_n_states(symbols, &seqs, 1..=max, crit, &params, &mut rng)?;
+            (fit, Some(s))
+        }
+        (Some(_), None) => (baum_welch(symbols, &seqs, &params, &mut rng)?, None),
+        (None, None) => bail!("--baum-welch needs --states N or --max-states N"),
+    };
+    let description = format!(
+        "Baum-Welch: {} states, ln L = {:.6} nats after {} iterations (converged: {}), \
+         {} restarts, seed {}.",
+        fit.hmm.n_states(),
+        fit.log_likelihood,
+        fit.iterations,
+        fit.converged,
+        params.restarts,
+        a.seed
+    );
+    let fitted = Fitted {
+        method: "baum-welch",
+        description,
+        sequences: Some(seqs.len()),
+        log_likelihood: Some(fit.log_likelihood),
+        iterations: Some(fit.iterations),
+        converged: Some(fit.converged),
+        restart_log_likelihoods: Some(fit.restart_log_likelihoods.clone()),
+        seed: Some(a.seed),
+        criterion: scores.as_ref().map(|_| match a.criterion {
+            CriterionName::Aic => "aic",
+            CriterionName::Bic => "bic",
+        }),
+        scores,
+        ..Fitted::default()
+    };
+    fitted.write(&fit.hmm, &a.out)
+}
+
+pub fn run(a: FitArgs) -> Result<()> {
+    let fitted = match &a.from_classifier {
+        Some(path) => fit_classifier::run(&FromClassifier {
+            classifier: path,
+            labels: a.labels.as_deref(),
+            label_column: &a.label_column,
+            order_column: a.order_column.as_deref(),
+            segment_column: a.segment_column.as_deref(),
+            stay: a.stay,
+            accuracy: a.accuracy,
+            pseudocount: a.pseudocount.unwrap_or(1.0),
+            out: &a.out,
+        })?,
+        None => {
+            let tables = a.inputs.iter().map(|p| read_table(p)).collect::<Result<Vec<_>, _>>()?;
+            if a.supervised {
+                supervised(&a, &tables)?
+            } else {
+                unsupervised(&a, &tables)?
+            }
+        }
+    };
+    emit(&fitted, a.json)
 }

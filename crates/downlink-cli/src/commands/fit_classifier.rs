@@ -1,122 +1,105 @@
 //! `downlink fit --from-classifier`: the HMM for real data.
 
-use super::fit::FitArgs;
+use super::fit::Fitted;
 use super::texture::classify::load_classifier;
+use crate::args::probability;
 use anyhow::{bail, Context, Result};
 use downlink::hmm::estimate::{fit_supervised, LabelledSequence, SupervisedParams};
 use downlink::hmm::Hmm;
-use downlink::io::{read_table, write_model_with_comment};
+use downlink::io::{read_table, runs};
 use downlink::Matrix;
-use serde_json::json;
+use std::path::Path;
 
-pub fn run(a: &FitArgs) -> Result<()> {
-    let path = a.from_classifier.as_ref().expect("checked by the caller");
-    let clf = load_classifier(path)?;
+/// The options of `fit --from-classifier`.
+pub struct FromClassifier<'a> {
+    pub classifier: &'a Path,
+    pub labels: Option<&'a Path>,
+    pub label_column: &'a str,
+    pub order_column: Option<&'a str>,
+    pub segment_column: Option<&'a str>,
+    pub stay: Option<f64>,
+    pub accuracy: Option<f64>,
+    pub pseudocount: f64,
+    pub out: &'a Path,
+}
+
+/// The label sequences of a training manifest: rows in `--order-column` order, cut at every
+/// change of `--segment-column`, labels as indices of the classifier's classes.
+fn label_sequences(
+    o: &FromClassifier<'_>,
+    labels: &Path,
+    states: &[String],
+) -> Result<Vec<LabelledSequence>> {
+    let table = read_table(labels)?;
+    let codes = table.indices_of(o.label_column, states)?;
+    let rows = match o.order_column {
+        Some(col) => table.order_by(col)?,
+        None => (0..table.len()).collect(),
+    };
+    let keys: Vec<&str> = match o.segment_column {
+        Some(col) => {
+            let v = table.values(col)?;
+            rows.iter().map(|&i| v[i]).collect()
+        }
+        None => vec![""; rows.len()],
+    };
+    Ok(runs(&keys)
+        .into_iter()
+        .map(|r| LabelledSequence {
+            states: rows[r].iter().map(|&i| codes[i]).collect(),
+            symbols: None,
+        })
+        .collect())
+}
+
+pub fn run(o: &FromClassifier<'_>) -> Result<Fitted> {
+    let clf = load_classifier(o.classifier)?;
     let states: Vec<String> = clf.classes().to_vec();
     let d = states.len();
-    for (name, v) in [("--stay", a.stay), ("--accuracy", a.accuracy)] {
-        if let Some(v) = v {
-            if !(0.0..=1.0).contains(&v) {
-                bail!("{name} must be a probability in [0, 1], got {v}");
-            }
-        }
-    }
-    let mut summary = json!({ "classifier": path.display().to_string(), "states": states });
-    let (initial, transition, how) = match (a.stay, &a.labels) {
+    let stay = o.stay.map(|p| probability("--stay", p)).transpose()?;
+    let accuracy = o.accuracy.map(|p| probability("--accuracy", p)).transpose()?;
+    let mut fitted = Fitted {
+        method: "from-classifier",
+        classifier: Some(o.classifier.display().to_string()),
+        ..Fitted::default()
+    };
+    let (initial, transition, how) = match (stay, o.labels) {
         (Some(stay), _) => (
             vec![1.0 / d as f64; d],
             Matrix::symmetric_stochastic(d, stay),
             format!("symmetric transitions, stay {stay}"),
         ),
         (None, Some(labels)) => {
-            let table = read_table(labels)?;
-            let l = table.require(&a.label_column)?;
-            let mut rows: Vec<usize> = (0..table.len()).collect();
-            if let Some(col) = &a.order_column {
-                let j = table.require(col)?;
-                let mut keyed = Vec::with_capacity(rows.len());
-                for &i in &rows {
-                    let v: f64 = table.records[i][j].parse().map_err(|_| {
-                        table.error_at(
-                            i,
-                            col,
-                            format!("expected a number to order by, got {:?}", table.records[i][j]),
-                        )
-                    })?;
-                    keyed.push((v, i));
-                }
-                keyed.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
-                rows = keyed.into_iter().map(|(_, i)| i).collect();
-            }
-            let seg = match &a.segment_column {
-                Some(c) => Some(table.require(c)?),
-                None => None,
-            };
-            let mut seqs: Vec<LabelledSequence> = Vec::new();
-            let mut last_seg: Option<&str> = None;
-            for &i in &rows {
-                let v = &table.records[i][l];
-                let x = states.iter().position(|s| s == v).ok_or_else(|| {
-                    table.error_at(
-                        i,
-                        &a.label_column,
-                        format!(
-                            "class {v:?} is not one of the classifier's ({})",
-                            states.join(", ")
-                        ),
-                    )
-                })?;
-                let key = seg.map(|j| table.records[i][j].as_str());
-                if seqs.is_empty() || key != last_seg {
-                    seqs.push(LabelledSequence { states: Vec::new(), symbols: None });
-                    last_seg = key;
-                }
-                seqs.last_mut().expect("pushed").states.push(x);
-            }
-            let params = SupervisedParams { pseudocount: a.pseudocount.unwrap_or(1.0) };
+            let seqs = label_sequences(o, labels, &states)?;
+            let params = SupervisedParams { pseudocount: o.pseudocount };
             let counted = fit_supervised(states.clone(), None, &seqs, &params)?;
-            summary["sequences"] = json!(seqs.len());
-            summary["pseudocount"] = json!(params.pseudocount);
-            (
-                counted.initial().to_vec(),
-                counted.transition().clone(),
-                format!(
-                    "transitions counted over {} sequences of {} (pseudocount {})",
-                    seqs.len(),
-                    labels.display(),
-                    params.pseudocount
-                ),
-            )
+            fitted.sequences = Some(seqs.len());
+            fitted.pseudocount = Some(params.pseudocount);
+            let how = format!(
+                "transitions counted over {} sequences of {} (pseudocount {})",
+                seqs.len(),
+                labels.display(),
+                params.pseudocount
+            );
+            (counted.initial().to_vec(), counted.transition().clone(), how)
         }
         (None, None) => bail!(
             "--from-classifier needs --labels TRAIN.csv (or --stay P for symmetric transitions)"
         ),
     };
-    let (emission, ehow) = match a.accuracy {
+    let (emission, ehow) = match accuracy {
         Some(acc) => (Matrix::symmetric_stochastic(d, acc), format!("symmetric emissions, accuracy {acc}")),
         None => (
-            Matrix::from_rows(&clf.emission).context("classifier emission matrix")?,
+            Matrix::from_rows(&clf.emission).with_context(|| format!("{}: emission: rows of unequal lengths", o.classifier.display()))?,
             format!(
                 "emissions = cross-validated confusion P(predicted | true) of {} (CV accuracy {:.4})",
-                path.display(),
+                o.classifier.display(),
                 clf.cv.accuracy
             ),
         ),
     };
-    let hmm = Hmm::new(states.clone(), initial, transition, Some((states.clone(), emission)))
-        .with_context(|| format!("{}: the fitted model is invalid", path.display()))?;
-    let command: Vec<String> = std::env::args().collect();
-    let comment = format!("Written by: {}\n{how}; {ehow}.", command.join(" "));
-    write_model_with_comment(&a.out, &hmm, &comment)?;
-    summary["method"] = json!("from-classifier");
-    summary["transition"] = json!(hmm.transition().to_rows());
-    summary["emission"] = json!(hmm.emission().map(|e| e.to_rows()));
-    if a.json {
-        println!("{}", serde_json::to_string_pretty(&summary)?);
-    } else {
-        println!("{how}; {ehow}");
-        println!("states     {}", states.join(", "));
-        println!("wrote      {}", a.out.display());
-    }
-    Ok(())
+    let hmm = Hmm::new(states.clone(), initial, transition, Some((states, emission)))
+        .with_context(|| format!("{}: the fitted model is invalid", o.classifier.display()))?;
+    fitted.description = format!("{how}; {ehow}.");
+    fitted.write(&hmm, o.out)
 }

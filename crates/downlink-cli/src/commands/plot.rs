@@ -1,42 +1,97 @@
-//! `downlink plot`: redraw figures from the files a run wrote.
+//! `downlink plot`: redraw figures (and the report) from the files a run wrote.
 
-use crate::figures::{draw_simulation, draw_sweep, SimulationRecord};
+use crate::figures::{draw_simulation, draw_sweep, write_pair, SimulationRecord};
+use crate::output::{create_dir, emit, shown, wrote, Output};
 use anyhow::{bail, Context, Result};
 use clap::Args;
+use downlink::io::write_atomic;
+use downlink::plan::{Plan, PLAN_FORMAT};
+use downlink::plot::{traverse_png, traverse_svg};
 use downlink::sim::sweep::sweep_from_csv;
-use std::path::PathBuf;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
 
 #[derive(Args, Debug)]
-#[command(about = "Redraw figures from a sweep.csv (heat maps) or a selection.json written by \
-                   simulate (the traverse figure)")]
+#[command(
+    about = "Redraw figures from a sweep.csv (heat maps), a selection.json of simulate (the \
+                   traverse figure) or a plan.json of run (report.html and the traverse figure)"
+)]
 pub struct PlotArgs {
-    /// sweep.csv or selection.json
+    /// sweep.csv, selection.json or plan.json
     #[arg(value_name = "FILE")]
     pub input: PathBuf,
     /// Output folder (default: the input's folder)
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Print the files written as JSON
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// What `plot` prints.
+#[derive(Serialize)]
+struct Plotted {
+    input: String,
+    written: Vec<String>,
+}
+
+impl Output for Plotted {
+    fn text(&self) -> String {
+        wrote(&self.written)
+    }
+}
+
+/// What a file holds, read and checked before anything is written.
+enum Drawable {
+    Sweep(Vec<downlink::sim::sweep::SweepRow>),
+    Simulation(Box<SimulationRecord>),
+    Plan(Box<Plan>),
+}
+
+fn read(path: &Path) -> Result<Drawable> {
+    let name = path.display().to_string();
+    let text = std::fs::read_to_string(path).with_context(|| format!("{name}: cannot read"))?;
+    match path.extension().and_then(|e| e.to_str()) {
+        Some("csv") => Ok(Drawable::Sweep(sweep_from_csv(&text, &name)?)),
+        Some("json") => {
+            let value: serde_json::Value = serde_json::from_str(&text)
+                .map_err(|e| anyhow::anyhow!("{name}:{}: not JSON: {e}", e.line()))?;
+            if value.get("format").and_then(|f| f.as_str()) == Some(PLAN_FORMAT) {
+                return Ok(Drawable::Plan(Box::new(Plan::from_json(&text, &name)?)));
+            }
+            let record = serde_json::from_str(&text).map_err(|e| {
+                anyhow::anyhow!(
+                    "{name}:{}: neither a plan.json of run nor a selection.json of simulate: {e}",
+                    e.line()
+                )
+            })?;
+            Ok(Drawable::Simulation(Box::new(record)))
+        }
+        _ => bail!("{name}: expected a .csv (sweep) or .json (simulate, run) file"),
+    }
+}
+
+/// report.html and the traverse figure of a plan.
+pub fn draw_plan(plan: &Plan, dir: &Path) -> Result<Vec<PathBuf>> {
+    let html = plan.render_report()?;
+    let fig = plan.traverse_figure()?;
+    let report = dir.join("report.html");
+    write_atomic(&report, html.as_bytes())?;
+    let mut written = vec![report];
+    written.extend(write_pair(dir, "traverse", traverse_svg(&fig)?, traverse_png(&fig)?)?);
+    Ok(written)
 }
 
 pub fn run(a: PlotArgs) -> Result<()> {
-    let name = a.input.display().to_string();
-    let text = std::fs::read_to_string(&a.input).with_context(|| format!("{name}: cannot read"))?;
+    let drawable = read(&a.input)?;
     let dir = a.out.clone().unwrap_or_else(|| {
-        a.input.parent().map(|p| p.to_path_buf()).unwrap_or_else(|| PathBuf::from("."))
+        a.input.parent().map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("."))
     });
-    std::fs::create_dir_all(&dir).with_context(|| format!("{}: cannot create", dir.display()))?;
-    let written = match a.input.extension().and_then(|e| e.to_str()) {
-        Some("csv") => draw_sweep(&sweep_from_csv(&text, &name)?, &dir)?,
-        Some("json") => {
-            let record: SimulationRecord = serde_json::from_str(&text).map_err(|e| {
-                anyhow::anyhow!("{name}:{}: not a selection.json of simulate: {e}", e.line())
-            })?;
-            draw_simulation(&record, &dir)?
-        }
-        _ => bail!("{name}: expected a .csv (sweep) or .json (simulate) file"),
+    create_dir(&dir)?;
+    let written = match drawable {
+        Drawable::Sweep(rows) => draw_sweep(&rows, &dir)?,
+        Drawable::Simulation(record) => draw_simulation(&record, &dir)?,
+        Drawable::Plan(plan) => draw_plan(&plan, &dir)?,
     };
-    for p in written {
-        println!("wrote {}", p.display());
-    }
-    Ok(())
+    emit(&Plotted { input: a.input.display().to_string(), written: shown(&written) }, a.json)
 }

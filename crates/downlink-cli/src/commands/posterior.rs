@@ -1,12 +1,13 @@
 //! `downlink posterior`: marginals, Viterbi path, log-likelihood.
 
 use crate::args::{load, ModelArgs};
+use crate::output::{emit, Output};
 use crate::render;
 use anyhow::Result;
 use clap::Args;
 use downlink::hmm::viterbi;
 use downlink::io::locate_hmm_error;
-use serde_json::json;
+use serde::Serialize;
 use std::path::PathBuf;
 
 #[derive(Args, Debug)]
@@ -22,31 +23,56 @@ pub struct PosteriorArgs {
     pub traverse: PathBuf,
 }
 
-pub fn run(args: PosteriorArgs) -> Result<()> {
-    let loaded = load(&args.model, &args.traverse)?;
+/// What `posterior` prints.
+#[derive(Serialize)]
+struct Posterior {
+    states: Vec<String>,
+    images: usize,
+    ids: Vec<String>,
+    observations: Vec<String>,
+    log_likelihood: f64,
+    marginals: Vec<Vec<f64>>,
+    entropy_bits: Vec<f64>,
+    viterbi: Vec<String>,
+    viterbi_log_joint: f64,
+    prior_residual_entropy_bits: f64,
+}
+
+impl Output for Posterior {
+    fn text(&self) -> String {
+        format!(
+            "log-likelihood  {:.6} nats\nsum of H(X_t)   {:.6} bits\n\n{}",
+            self.log_likelihood,
+            self.prior_residual_entropy_bits,
+            render::posterior_table(
+                &self.states,
+                &self.ids,
+                &self.observations,
+                &self.marginals,
+                &self.entropy_bits,
+                &self.viterbi
+            )
+        )
+    }
+}
+
+pub fn run(a: PosteriorArgs) -> Result<()> {
+    let loaded = load(&a.model, &a.traverse)?;
     let tr = &loaded.traverse;
     let path = viterbi(&loaded.hmm, &tr.evidence).map_err(|e| locate_hmm_error(tr, &e))?;
     let names = loaded.hmm.states();
-    let entropies = loaded.chain.marginal_entropies();
-    if args.json {
-        let m = loaded.chain.marginals();
-        let out = json!({
-            "states": names,
-            "images": tr.len(),
-            "ids": tr.ids,
-            "log_likelihood": loaded.chain.log_likelihood(),
-            "marginals": m.to_rows(),
-            "entropy_bits": entropies,
-            "viterbi": path.states.iter().map(|&s| &names[s]).collect::<Vec<_>>(),
-            "viterbi_log_joint": path.log_joint,
-            "prior_residual_entropy_bits": entropies.iter().sum::<f64>(),
-        });
-        println!("{}", serde_json::to_string(&out)?);
-        return Ok(());
-    }
-    println!("log-likelihood  {:.6} nats", loaded.chain.log_likelihood());
-    println!("sum of H(X_t)   {:.6} bits", entropies.iter().sum::<f64>());
-    println!();
-    print!("{}", render::posterior_table(&loaded, &path.states));
-    Ok(())
+    let entropy_bits = loaded.chain.marginal_entropies();
+    let out = Posterior {
+        states: names.to_vec(),
+        images: tr.len(),
+        ids: tr.ids.clone(),
+        observations: (0..tr.len()).map(|t| render::observation(&loaded, t)).collect(),
+        log_likelihood: loaded.chain.log_likelihood(),
+        marginals: loaded.chain.marginals().to_rows(),
+        prior_residual_entropy_bits: entropy_bits.iter().sum(),
+        entropy_bits,
+        viterbi: path.states.iter().map(|&s| names[s].clone()).collect(),
+        viterbi_log_joint: path.log_joint,
+    };
+    emit(&out, a.json)
 }

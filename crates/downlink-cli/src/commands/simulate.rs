@@ -1,6 +1,8 @@
 //! `downlink simulate`: one simulated traverse, its downlink, and a Fig. 3-style figure.
 
+use crate::args::{probability, MethodName};
 use crate::figures::{draw_simulation, SimulationRecord};
+use crate::output::{create_dir, emit, shown, wrote, Output};
 use crate::render::Picture;
 use anyhow::{Context, Result};
 use clap::Args;
@@ -8,10 +10,12 @@ use downlink::hmm::{posterior_chain, viterbi, Evidence};
 use downlink::io::write_atomic;
 use downlink::select::Method;
 use downlink::sim::sweep::run_trial;
-use downlink::sim::{simulate, SimParams};
+use downlink::sim::{simulate, SimParams, SimTraverse};
+use downlink::Matrix;
 use rand::SeedableRng;
+use serde::Serialize;
 use std::fmt::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(Args, Debug)]
 #[command(about = "Draw a traverse from a symmetric model, choose its downlink, and write the \
@@ -24,16 +28,22 @@ pub struct SimulateArgs {
     #[arg(long, default_value_t = 30)]
     pub length: usize,
     /// True probability that the unit changes between images
-    #[arg(long, default_value_t = 0.1)]
+    #[arg(long, default_value_t = 0.1, allow_negative_numbers = true)]
     pub switch: f64,
     /// True probability that the classifier errs
-    #[arg(long, default_value_t = 0.1)]
+    #[arg(long, default_value_t = 0.1, allow_negative_numbers = true)]
     pub error: f64,
+    /// The same as 1 - --switch: probability that the next image stays in the unit
+    #[arg(long, value_name = "P", conflicts_with = "switch", allow_negative_numbers = true)]
+    pub stay: Option<f64>,
+    /// The same as 1 - --error: probability that the classifier is right
+    #[arg(long, value_name = "P", conflicts_with = "error", allow_negative_numbers = true)]
+    pub accuracy: Option<f64>,
     /// Switch probability the rover assumes (default: the true one)
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub assume_switch: Option<f64>,
     /// Error probability the rover assumes (default: the true one)
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub assume_error: Option<f64>,
     /// Images to return
     #[arg(long, default_value_t = 6)]
@@ -42,25 +52,102 @@ pub struct SimulateArgs {
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Method whose selection is written and drawn
-    #[arg(long, default_value = "optimal", value_parser = ["optimal", "periodic", "random", "uncertainty", "greedy"])]
-    pub method: String,
+    #[arg(long, value_enum, default_value = "optimal")]
+    pub method: MethodName,
     /// Method drawn for comparison in the figure
-    #[arg(long, default_value = "periodic", value_parser = ["optimal", "periodic", "random", "uncertainty", "greedy"])]
-    pub compare: String,
+    #[arg(long, value_enum, default_value = "periodic")]
+    pub compare: MethodName,
     /// Output folder for traverse.csv, selection.json, figure.svg and figure.png
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
-    /// Print selection.json to stdout instead of the picture
+    /// Print selection.json (and the files written) to stdout instead of the picture
     #[arg(long)]
     pub json: bool,
 }
 
+/// What `simulate` prints: the record of `selection.json` and the files written.
+#[derive(Serialize)]
+struct Simulated {
+    #[serde(flatten)]
+    record: SimulationRecord,
+    written: Vec<String>,
+}
+
+impl Output for Simulated {
+    fn text(&self) -> String {
+        let r = &self.record;
+        let marginals = Matrix::from_rows(&r.posterior).unwrap_or_else(|| Matrix::zeros(0, 2));
+        let rows = r.outcomes.iter().map(|o| (o.method.name(), o.selected.as_slice())).collect();
+        let picture = Picture {
+            truth: Some(&r.truth),
+            obs: &r.obs,
+            viterbi: &r.viterbi,
+            marginals: &marginals,
+            rows,
+        };
+        let mut s = format!(
+            "simulated traverse: {} images, {} units, switch {}, error {} (rover assumes {} and {}), seed {}\n\n",
+            r.length, r.states, r.switch, r.error, r.assumed_switch, r.assumed_error, r.seed
+        );
+        if r.length <= 200 {
+            s += &picture.render();
+            s.push('\n');
+        }
+        let _ = writeln!(
+            s,
+            "{:<12} {:>10} {:>10} {:>11} {:>9} {:>9}",
+            "method", "ER bits", "realised", "label err", "gap var", "bdry dist"
+        );
+        let opt = |v: Option<f64>, p: usize| v.map_or("-".into(), |d| format!("{d:.p$}"));
+        for o in &r.outcomes {
+            let _ = writeln!(
+                s,
+                "{:<12} {:>10.4} {:>10} {:>11} {:>9.3} {:>9}",
+                o.method.name(),
+                o.expected_residual_entropy_bits,
+                opt(o.realised_residual_entropy_bits, 4),
+                opt(o.label_error, 4),
+                o.gap_variance,
+                opt(o.boundary_distance, 3)
+            );
+        }
+        s + &wrote(&self.written)
+    }
+}
+
+/// traverse.csv: `id, obs, truth`.
+fn traverse_csv(t: &SimTraverse) -> Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(["id", "obs", "truth"])?;
+    for (i, (o, x)) in t.obs.iter().zip(&t.truth).enumerate() {
+        w.write_record([i.to_string(), o.to_string(), x.to_string()])?;
+    }
+    Ok(w.into_inner()?)
+}
+
+fn write_files(
+    dir: &Path,
+    traverse: &SimTraverse,
+    record: &SimulationRecord,
+) -> Result<Vec<PathBuf>> {
+    create_dir(dir)?;
+    let tpath = dir.join("traverse.csv");
+    write_atomic(&tpath, &traverse_csv(traverse)?)?;
+    let jpath = dir.join("selection.json");
+    write_atomic(&jpath, serde_json::to_string_pretty(record)?.as_bytes())?;
+    let mut written = vec![tpath, jpath];
+    written.extend(draw_simulation(record, dir)?);
+    Ok(written)
+}
+
 pub fn run(a: SimulateArgs) -> Result<()> {
-    let world = SimParams { states: a.states, length: a.length, switch: a.switch, error: a.error };
+    let switch = probability("--switch", a.stay.map_or(a.switch, |p| 1.0 - p))?;
+    let error = probability("--error", a.accuracy.map_or(a.error, |q| 1.0 - q))?;
+    let world = SimParams { states: a.states, length: a.length, switch, error };
     world.validate()?;
     let assumed_p = SimParams {
-        switch: a.assume_switch.unwrap_or(a.switch),
-        error: a.assume_error.unwrap_or(a.error),
+        switch: a.assume_switch.unwrap_or(switch),
+        error: a.assume_error.unwrap_or(error),
         ..world
     };
     let assumed = assumed_p.model().context("assumed model")?;
@@ -69,10 +156,9 @@ pub fn run(a: SimulateArgs) -> Result<()> {
     let outcomes = run_trial(&assumed, &traverse, a.budget, &Method::ALL, a.seed)?;
     let ev = Evidence::from_symbols(&assumed, &traverse.obs)?;
     let chain = posterior_chain(&assumed, &ev)?;
-    let vit = viterbi(&assumed, &ev)?;
-    let main = outcomes.iter().find(|o| o.method == a.method).expect("all methods ran").clone();
+    let main = outcomes.iter().find(|o| o.method == a.method.0).context("the method ran")?;
     let record = SimulationRecord {
-        method: a.method.clone(),
+        method: a.method.0,
         budget: a.budget,
         selected: main.selected.clone(),
         expected_residual_entropy_bits: main.expected_residual_entropy_bits,
@@ -80,74 +166,21 @@ pub fn run(a: SimulateArgs) -> Result<()> {
         seed: a.seed,
         states: a.states,
         length: a.length,
-        switch: a.switch,
-        error: a.error,
+        switch,
+        error,
         assumed_switch: assumed_p.switch,
         assumed_error: assumed_p.error,
         state_names: assumed.states().to_vec(),
         truth: traverse.truth.clone(),
         obs: traverse.obs.clone(),
         posterior: chain.marginals().to_rows(),
-        viterbi: vit.states.clone(),
-        comparison: (a.compare != a.method).then(|| a.compare.clone()),
-        outcomes: outcomes.clone(),
+        viterbi: viterbi(&assumed, &ev)?.states,
+        comparison: (a.compare != a.method).then_some(a.compare.0),
+        outcomes,
     };
-    let json = serde_json::to_string_pretty(&record)?;
-    let mut written = Vec::new();
-    if let Some(dir) = &a.out {
-        std::fs::create_dir_all(dir)
-            .with_context(|| format!("{}: cannot create", dir.display()))?;
-        let mut csv = String::from("id,obs,truth\n");
-        for t in 0..a.length {
-            let _ = writeln!(csv, "{t},{},{}", traverse.obs[t], traverse.truth[t]);
-        }
-        let tpath = dir.join("traverse.csv");
-        write_atomic(&tpath, csv.as_bytes())?;
-        let jpath = dir.join("selection.json");
-        write_atomic(&jpath, json.as_bytes())?;
-        written.push(tpath);
-        written.push(jpath);
-        written.extend(draw_simulation(&record, dir)?);
-    }
-    if a.json {
-        println!("{json}");
-        return Ok(());
-    }
-    let rows: Vec<(&str, &[usize])> =
-        outcomes.iter().map(|o| (o.method.as_str(), o.selected.as_slice())).collect();
-    let picture = Picture {
-        truth: Some(&traverse.truth),
-        obs: &traverse.obs,
-        viterbi: &vit.states,
-        marginals: chain.marginals(),
-        rows,
+    let written = match &a.out {
+        Some(dir) => write_files(dir, &traverse, &record)?,
+        None => Vec::new(),
     };
-    println!(
-        "simulated traverse: {} images, {} units, switch {}, error {} (rover assumes {} and {}), seed {}",
-        a.length, a.states, a.switch, a.error, assumed_p.switch, assumed_p.error, a.seed
-    );
-    println!();
-    if a.length <= 200 {
-        print!("{}", picture.render());
-        println!();
-    }
-    println!(
-        "{:<12} {:>10} {:>10} {:>11} {:>9} {:>9}",
-        "method", "ER bits", "realised", "label err", "gap var", "bdry dist"
-    );
-    for o in &outcomes {
-        println!(
-            "{:<12} {:>10.4} {:>10.4} {:>11.4} {:>9.3} {:>9}",
-            o.method,
-            o.expected_residual_entropy_bits,
-            o.realised_residual_entropy_bits,
-            o.label_error,
-            o.gap_variance,
-            o.boundary_distance.map_or("-".into(), |d| format!("{d:.3}"))
-        );
-    }
-    for p in written {
-        println!("wrote {}", p.display());
-    }
-    Ok(())
+    emit(&Simulated { record, written: shown(&written) }, a.json)
 }

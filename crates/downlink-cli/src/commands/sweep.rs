@@ -1,13 +1,18 @@
 //! `downlink sweep`: the seed paper's Fig. 5 experiment over a grid of switch and error
 //! probabilities.
 
+use super::texture::progress_bar;
+use crate::args::{methods, MethodName};
 use crate::figures::draw_sweep;
+use crate::output::{create_dir, emit, shown, Output};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use downlink::io::write_atomic;
 use downlink::select::Method;
+use downlink::sim::summary::{summarise, SweepSummary};
 use downlink::sim::sweep::{sweep, sweep_to_csv, SweepParams};
-use indicatif::{ProgressBar, ProgressStyle};
+use serde::Serialize;
+use std::fmt::Write;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -37,8 +42,13 @@ pub struct SweepArgs {
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Methods to compare (comma-separated)
-    #[arg(long, default_value = "optimal,periodic,random,greedy")]
-    pub methods: String,
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "optimal,periodic,random,greedy"
+    )]
+    pub methods: Vec<MethodName>,
     /// Switch probability the rover assumes in every cell (default: the cell's true one)
     #[arg(long)]
     pub assume_switch: Option<f64>,
@@ -51,6 +61,9 @@ pub struct SweepArgs {
     /// Write sweep.csv only
     #[arg(long)]
     pub no_figures: bool,
+    /// Print the summary as JSON instead of a table
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Parses `START:STOP:STEP` (inclusive of STOP up to rounding) or `a,b,c`.
@@ -83,16 +96,61 @@ pub fn parse_grid(text: &str, name: &str) -> Result<Vec<f64>> {
     Ok(values)
 }
 
+/// What `sweep` prints.
+#[derive(Serialize)]
+struct Swept {
+    cells: usize,
+    trials: usize,
+    methods: Vec<Method>,
+    seconds: f64,
+    threads: usize,
+    summary: SweepSummary,
+    written: Vec<String>,
+}
+
+impl Output for Swept {
+    fn text(&self) -> String {
+        let mut s = format!(
+            "{} cells x {} traverses x {} methods in {:.2} s on {} threads\n",
+            self.cells,
+            self.trials,
+            self.methods.len(),
+            self.seconds,
+            self.threads
+        );
+        let _ = writeln!(
+            s,
+            "\n{:<26} {:>10} {:>12} {:>12} {:>11} {:>10}",
+            "cells / method", "gap var", "ER bits", "realised", "label err", "bdry dist"
+        );
+        for l in &self.summary.lines {
+            let _ = writeln!(
+                s,
+                "{:<26} {:>10.3} {:>12.4} {:>12.4} {:>11.4} {:>10.3}",
+                format!("{} {}", l.cells, l.method),
+                l.gap_variance,
+                l.expected_residual_entropy_bits,
+                l.realised_residual_entropy_bits,
+                l.label_error,
+                l.boundary_distance
+            );
+        }
+        for v in &self.summary.versus {
+            let _ = writeln!(
+                s,
+                "optimal vs {}: lower realised entropy in {} of {} cells, label error no higher in {} of {}",
+                v.baseline, v.lower_realised_entropy, v.cells, v.label_error_no_higher, v.cells
+            );
+        }
+        let figures = self.written.len().saturating_sub(1);
+        s + &format!(
+            "wrote {} and {figures} figures\n",
+            self.written.first().map_or("", |p| p.as_str())
+        )
+    }
+}
+
 pub fn run(a: SweepArgs) -> Result<()> {
-    let methods = a
-        .methods
-        .split(',')
-        .map(|m| {
-            Method::from_name(m.trim()).with_context(|| {
-                format!("--methods: unknown method {m:?}; expected optimal, periodic, random, uncertainty or greedy")
-            })
-        })
-        .collect::<Result<Vec<_>>>()?;
     let params = SweepParams {
         states: a.states,
         length: a.length,
@@ -101,115 +159,32 @@ pub fn run(a: SweepArgs) -> Result<()> {
         error: parse_grid(&a.error, "error")?,
         trials: a.trials,
         seed: a.seed,
-        methods,
+        methods: methods(&a.methods),
         assume_switch: a.assume_switch,
         assume_error: a.assume_error,
     };
     params.validate()?;
-    std::fs::create_dir_all(&a.out)
-        .with_context(|| format!("{}: cannot create", a.out.display()))?;
     let total = (params.switch.len() * params.error.len() * params.trials) as u64;
-    // Drawn on stderr, and hidden when stderr is not a terminal.
-    let bar = ProgressBar::new(total);
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:40}] {pos}/{len} traverses ({eta} left)",
-        )
-        .expect("static template")
-        .progress_chars("=> "),
-    );
+    let bar = progress_bar(total, "traverses");
     let start = Instant::now();
     let rows = sweep(&params, &|n| bar.inc(n))?;
     bar.finish_and_clear();
     let seconds = start.elapsed().as_secs_f64();
+    create_dir(&a.out)?;
     let csv_path = a.out.join("sweep.csv");
     write_atomic(&csv_path, sweep_to_csv(&rows).as_bytes())?;
-    println!(
-        "{} cells x {} traverses x {} methods in {:.2} s on {} threads",
-        params.switch.len() * params.error.len(),
-        params.trials,
-        params.methods.len(),
-        seconds,
-        rayon::current_num_threads()
-    );
-    println!("wrote {}", csv_path.display());
-    print!("{}", summary(&rows));
+    let mut written = vec![csv_path];
     if !a.no_figures {
-        let figs = draw_sweep(&rows, &a.out)?;
-        println!("wrote {} figures in {}", figs.len(), a.out.display());
+        written.extend(draw_sweep(&rows, &a.out)?);
     }
-    Ok(())
-}
-
-/// Means over all cells per method, the paper's two reference cells, and how often `optimal`
-/// beats each baseline cell by cell.
-pub fn summary(rows: &[downlink::sim::sweep::SweepRow]) -> String {
-    use std::fmt::Write;
-    let mut methods: Vec<&str> = Vec::new();
-    for r in rows {
-        if !methods.contains(&r.method.as_str()) {
-            methods.push(&r.method);
-        }
-    }
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "\n{:<26} {:>10} {:>12} {:>12} {:>11} {:>10}",
-        "cells / method", "gap var", "ER bits", "realised", "label err", "bdry dist"
-    );
-    let mut line = |label: String, sel: &dyn Fn(&downlink::sim::sweep::SweepRow) -> bool| {
-        for m in &methods {
-            let v: Vec<_> = rows.iter().filter(|r| r.method == *m && sel(r)).collect();
-            if v.is_empty() {
-                continue;
-            }
-            let mean = |f: fn(&downlink::sim::sweep::SweepRow) -> f64| {
-                let xs: Vec<f64> = v.iter().map(|r| f(r)).filter(|x| x.is_finite()).collect();
-                xs.iter().sum::<f64>() / xs.len().max(1) as f64
-            };
-            let _ = writeln!(
-                s,
-                "{:<26} {:>10.3} {:>12.4} {:>12.4} {:>11.4} {:>10.3}",
-                format!("{label} {m}"),
-                mean(|r| r.gap_variance_mean),
-                mean(|r| r.expected_residual_entropy_bits_mean),
-                mean(|r| r.realised_residual_entropy_bits_mean),
-                mean(|r| r.label_error_mean),
-                mean(|r| r.boundary_distance_mean),
-            );
-        }
+    let out = Swept {
+        cells: params.switch.len() * params.error.len(),
+        trials: params.trials,
+        methods: params.methods.clone(),
+        seconds,
+        threads: rayon::current_num_threads(),
+        summary: summarise(&rows),
+        written: shown(&written),
     };
-    line("all cells".into(), &|_| true);
-    for (sw, er) in [(0.1, 0.1), (0.33, 0.33)] {
-        let near = |x: f64, y: f64| (x - y).abs() < 0.011;
-        let found = rows.iter().find(|r| near(r.switch, sw) && near(r.error, er));
-        if let Some(c) = found {
-            let (cs, ce) = (c.switch, c.error);
-            line(format!("{cs}/{ce}"), &move |r| r.switch == cs && r.error == ce);
-        }
-    }
-    if methods.contains(&"optimal") {
-        for b in methods.iter().filter(|m| **m != "optimal") {
-            let mut cells = 0;
-            let (mut h, mut e) = (0, 0);
-            for o in rows.iter().filter(|r| r.method == "optimal") {
-                if let Some(r) = rows
-                    .iter()
-                    .find(|r| r.method == *b && r.switch == o.switch && r.error == o.error)
-                {
-                    cells += 1;
-                    h += usize::from(
-                        o.realised_residual_entropy_bits_mean
-                            < r.realised_residual_entropy_bits_mean,
-                    );
-                    e += usize::from(o.label_error_mean <= r.label_error_mean);
-                }
-            }
-            let _ = writeln!(
-                s,
-                "optimal vs {b}: lower realised entropy in {h} of {cells} cells, label error no higher in {e} of {cells}"
-            );
-        }
-    }
-    s
+    emit(&out, a.json)
 }

@@ -22,15 +22,29 @@ pub struct ClassifierInputs {
     /// Folder the manifest's `file` column is relative to
     #[arg(long)]
     pub images: PathBuf,
+    /// Column with the true labels, if the manifest has them (for the realised errors)
+    #[arg(long, default_value = "label")]
+    pub label_column: String,
+}
+
+impl ClassifierInputs {
+    /// Inputs and their provenance, for plans and summaries.
+    pub fn provenance(&self, manifest: &str) -> Vec<(String, String)> {
+        vec![
+            ("classifier".into(), self.classifier.display().to_string()),
+            ("model".into(), self.model.display().to_string()),
+            ("images".into(), self.images.display().to_string()),
+            ("manifest".into(), manifest.to_owned()),
+        ]
+    }
 }
 
 /// A classified traverse.
 pub struct Classified {
     pub table: Table,
     pub paths: Vec<PathBuf>,
-    pub clf: TextureClassifier,
     pub hmm: Hmm,
-    /// Predicted class per image, as a model symbol index.
+    /// Predicted class per image, as a model state (and symbol) index.
     pub obs: Vec<usize>,
     /// Class probabilities per image (classifier order = model state order).
     pub probs: Vec<Vec<f64>>,
@@ -39,7 +53,7 @@ pub struct Classified {
 }
 
 /// Checks that the model's states and symbols are the classifier's classes, in the same order.
-pub fn check_match(
+fn check_match(
     clf: &TextureClassifier,
     hmm: &Hmm,
     clf_path: &Path,
@@ -60,69 +74,52 @@ pub fn check_match(
     Ok(())
 }
 
-/// Reads everything and classifies every image of the manifest (rows in file order).
-pub fn classify_manifest(
-    classifier: &Path,
-    model: &Path,
-    images: &Path,
-    manifest: Option<&Path>,
-    label_column: &str,
-) -> Result<Classified> {
-    let clf = load_classifier(classifier)?;
-    let hmm = read_model(model)?;
-    check_match(&clf, &hmm, classifier, model)?;
+/// Reads everything and classifies every image of the manifest (rows in file order), or of the
+/// folder in file-name order without a manifest.
+pub fn classify_manifest(inputs: &ClassifierInputs, manifest: Option<&Path>) -> Result<Classified> {
+    let clf = load_classifier(&inputs.classifier)?;
+    let hmm = read_model(&inputs.model)?;
+    check_match(&clf, &hmm, &inputs.classifier, &inputs.model)?;
     let table = match manifest {
         Some(m) => read_table(m)?,
-        None => folder_table(images)?,
+        None => folder_table(&inputs.images)?,
     };
     let rows: Vec<usize> = (0..table.len()).collect();
-    let paths = image_paths(&table, images, &rows)?;
-    let truth = match table.column(label_column) {
-        Some(l) => Some(
-            rows.iter()
-                .map(|&i| {
-                    let v = &table.records[i][l];
-                    hmm.state_index(v).ok_or_else(|| {
-                        anyhow::Error::from(table.error_at(
-                            i,
-                            label_column,
-                            format!(
-                                "class {v:?} is not a state of the model ({})",
-                                hmm.states().join(", ")
-                            ),
-                        ))
-                    })
-                })
-                .collect::<Result<Vec<_>>>()?,
-        ),
+    let paths = image_paths(&table, &inputs.images, &rows)?;
+    let truth = match table.column(&inputs.label_column) {
+        Some(_) => Some(table.indices_of(&inputs.label_column, hmm.states())?),
         None => None,
     };
-    let mr8 = Mr8::rfs();
     let bar = progress_bar(paths.len() as u64, "images");
-    let out = clf.predict_images(&mr8, &paths, &|n| bar.inc(n))?;
+    let out = clf.predict_images(&Mr8::rfs(), &paths, &|n| bar.inc(n))?;
     bar.finish_and_clear();
     let (obs, probs): (Vec<usize>, Vec<Vec<f64>>) = out.into_iter().unzip();
-    Ok(Classified { table, paths, clf, hmm, obs, probs, truth })
+    Ok(Classified { table, paths, hmm, obs, probs, truth })
 }
 
 impl Classified {
-    /// Evidence for rows `range` (a window), with `known` labels from the manifest's `known`
-    /// column when present.
-    pub fn evidence(&self, range: std::ops::Range<usize>) -> Result<Evidence> {
-        let mut ev = Evidence::from_symbols(&self.hmm, &self.obs[range.clone()])?;
+    /// Evidence of every image: the classifications through the model's emission matrix, with
+    /// the `known` labels of the manifest's `known` column when present.
+    pub fn evidence(&self) -> Result<Evidence> {
+        let mut ev = Evidence::from_symbols(&self.hmm, &self.obs)?;
         if let Some(k) = self.table.column("known") {
-            for (t, i) in range.enumerate() {
-                let v = &self.table.records[i][k];
+            for (i, r) in self.table.records.iter().enumerate() {
+                let v = &r[k];
                 if v.is_empty() {
                     continue;
                 }
                 let x = self.hmm.state_index(v).ok_or_else(|| {
                     self.table.error_at(i, "known", format!("{v:?} is not a state of the model"))
                 })?;
-                ev.set_known(t, x)?;
+                ev.set_known(i, x)?;
             }
         }
         Ok(ev)
+    }
+
+    /// The `file` column.
+    pub fn files(&self) -> Result<Vec<String>> {
+        Ok(self.table.values("file")?.into_iter().map(str::to_owned).collect())
     }
 }
 

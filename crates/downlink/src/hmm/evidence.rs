@@ -76,6 +76,28 @@ impl Evidence {
         Ok(())
     }
 
+    /// The evidence of images `range` alone (a window of the traverse), known labels
+    /// included, re-indexed from 0.
+    ///
+    /// # Errors
+    /// [`HmmError::EmptySequence`] for an empty range, [`HmmError::Shape`] for one past the end.
+    pub fn window(&self, range: std::ops::Range<usize>) -> Result<Self, HmmError> {
+        if range.start >= range.end {
+            return Err(HmmError::EmptySequence);
+        }
+        if range.end > self.len() {
+            return Err(HmmError::Shape {
+                what: "window",
+                expected: format!("images within 0..{}", self.len()),
+                got: format!("{}..{}", range.start, range.end),
+            });
+        }
+        let d = self.n_states();
+        let data = self.lik.as_slice()[range.start * d..range.end * d].to_vec();
+        let lik = Matrix::from_vec(range.len(), d, data).ok_or(HmmError::EmptySequence)?;
+        Ok(Self { lik, known: self.known[range].to_vec() })
+    }
+
     /// Builder form of [`Evidence::set_known`].
     pub fn with_known(mut self, t: usize, state: usize) -> Result<Self, HmmError> {
         self.set_known(t, state)?;

@@ -4,6 +4,7 @@
 
 use super::IoError;
 use std::io::Read;
+use std::ops::Range;
 use std::path::Path;
 
 /// A CSV file: header, rows of trimmed fields, and the 1-based file line of each row.
@@ -58,6 +59,76 @@ impl Table {
     /// An error at data row `i` (0-based) in column `field`.
     pub fn error_at(&self, i: usize, field: &str, message: impl Into<String>) -> IoError {
         IoError::parse(&self.file, self.lines.get(i).copied(), Some(field), message)
+    }
+
+    /// The values of column `name` for every row, in file order.
+    pub fn values(&self, name: &str) -> Result<Vec<&str>, IoError> {
+        let j = self.require(name)?;
+        Ok(self.records.iter().map(|r| r[j].as_str()).collect())
+    }
+
+    /// The runs of equal consecutive values of column `name` (the segments of a manifest that
+    /// spans several traverses), as row ranges with their value; without a column, one run over
+    /// every row with an empty name.
+    ///
+    /// # Complexity
+    /// `O(rows)`.
+    pub fn segments(&self, name: Option<&str>) -> Result<Vec<(String, Range<usize>)>, IoError> {
+        let Some(name) = name else {
+            return Ok(vec![(String::new(), 0..self.len())]);
+        };
+        let values = self.values(name)?;
+        Ok(runs(&values).into_iter().map(|r| (values[r.start].to_owned(), r)).collect())
+    }
+
+    /// Column `name` as positive integers (image sizes for a cost budget), with an error at the
+    /// first row that is not one.
+    pub fn costs(&self, name: &str) -> Result<Vec<u64>, IoError> {
+        let j = self.require(name)?;
+        self.records
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                positive_integer(&r[j]).ok_or_else(|| {
+                    self.error_at(i, name, format!("expected a positive integer, got {:?}", r[j]))
+                })
+            })
+            .collect()
+    }
+
+    /// The rows sorted by the numeric column `name` (stable: equal values keep file order),
+    /// e.g. a spacecraft clock, with an error at the first row that is not a finite number.
+    pub fn order_by(&self, name: &str) -> Result<Vec<usize>, IoError> {
+        let j = self.require(name)?;
+        let mut keyed = Vec::with_capacity(self.len());
+        for (i, r) in self.records.iter().enumerate() {
+            let v: f64 = r[j].parse().ok().filter(|v: &f64| v.is_finite()).ok_or_else(|| {
+                self.error_at(i, name, format!("expected a number to order by, got {:?}", r[j]))
+            })?;
+            keyed.push((v, i));
+        }
+        keyed.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+        Ok(keyed.into_iter().map(|(_, i)| i).collect())
+    }
+
+    /// Column `name` as indices into `names` (e.g. the true labels as state indices), with an
+    /// error at the first row whose value is not among them.
+    pub fn indices_of(&self, name: &str, names: &[String]) -> Result<Vec<usize>, IoError> {
+        let j = self.require(name)?;
+        self.records
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                let v = &r[j];
+                names.iter().position(|n| n == v).ok_or_else(|| {
+                    self.error_at(
+                        i,
+                        name,
+                        format!("{v:?} is not one of {}", super::error::quoted_list(names)),
+                    )
+                })
+            })
+            .collect()
     }
 }
 
@@ -199,4 +270,29 @@ fn csv_error(file: &str, line: Option<usize>, e: csv::Error) -> IoError {
         ),
         other => IoError::parse(file, line, None::<&str>, format!("unreadable CSV: {other:?}")),
     }
+}
+
+/// The maximal runs of equal consecutive values of `keys`, as index ranges covering
+/// `0..keys.len()` in order.
+///
+/// ```
+/// use downlink::io::runs;
+/// assert_eq!(runs(&["a", "a", "b", "a"]), vec![0..2, 2..3, 3..4]);
+/// assert!(runs::<u8>(&[]).is_empty());
+/// ```
+pub fn runs<K: PartialEq>(keys: &[K]) -> Vec<Range<usize>> {
+    let mut out = Vec::new();
+    let mut start = 0;
+    for i in 1..=keys.len() {
+        if i == keys.len() || keys[i] != keys[start] {
+            out.push(start..i);
+            start = i;
+        }
+    }
+    out
+}
+
+/// A positive integer written in decimal (surrounding whitespace allowed), e.g. an image size.
+pub(crate) fn positive_integer(text: &str) -> Option<u64> {
+    text.trim().parse::<u64>().ok().filter(|&c| c > 0)
 }

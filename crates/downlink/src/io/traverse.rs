@@ -56,6 +56,39 @@ impl Traverse {
         self.header.iter().position(|h| h == name)
     }
 
+    /// The column `name` as positive integer costs (image sizes for a cost budget): the `cost`
+    /// column or any other.
+    ///
+    /// # Errors
+    /// [`IoError::Parse`] at the header for a missing column, or at the first row whose value is
+    /// not a positive integer.
+    pub fn costs_in(&self, name: &str) -> Result<Vec<u64>, IoError> {
+        let j = self.column(name).ok_or_else(|| {
+            IoError::parse(
+                &self.file,
+                Some(self.lines.first().map_or(1, |l| l.saturating_sub(1).max(1))),
+                Some(name),
+                format!(
+                    "missing column; the header has {}",
+                    super::error::quoted_list(&self.header)
+                ),
+            )
+        })?;
+        (0..self.len())
+            .map(|t| {
+                let v = &self.records[t][j];
+                super::table::positive_integer(v).ok_or_else(|| {
+                    IoError::parse(
+                        &self.file,
+                        Some(self.line(t)),
+                        Some(name),
+                        format!("expected a positive integer, got {v:?}"),
+                    )
+                })
+            })
+            .collect()
+    }
+
     /// 1-based file line of image `t` (`t + 2` past the end).
     pub fn line(&self, t: usize) -> usize {
         self.lines.get(t).copied().unwrap_or(t + 2)

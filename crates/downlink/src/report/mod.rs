@@ -85,6 +85,7 @@ mod thumb;
 mod validate;
 
 pub use error::ReportError;
+pub(crate) use thumb::base64;
 pub use thumb::{thumbnail, Thumbnail};
 
 /// One image of the traverse, as the report shows it.

@@ -51,6 +51,9 @@ pub enum SelectError {
     /// Costs of the wrong length, or a zero cost.
     #[error("costs: {0}")]
     BadCosts(String),
+    /// A method name that is none of [`super::Method::ALL`].
+    #[error("unknown method {0:?}; expected optimal, periodic, random, uncertainty or greedy")]
+    UnknownMethod(String),
     /// A cost budget too large for the exact pseudo-polynomial DP.
     #[error(
         "cost budget {budget} needs a {cells}-cell table, above the limit of {limit}; \

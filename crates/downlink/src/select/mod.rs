@@ -37,6 +37,7 @@ mod baselines;
 mod dp;
 mod error;
 mod evaluate;
+mod prepared;
 mod problem;
 mod segment_costs;
 
@@ -46,6 +47,7 @@ pub use error::SelectError;
 pub use evaluate::{
     expected_residual_entropy, residual_entropies, segment_cost, segment_entropies,
 };
+pub use prepared::Prepared;
 pub use segment_costs::SegmentCosts;
 
 use serde::{Deserialize, Serialize};
@@ -130,8 +132,24 @@ impl Method {
     }
 }
 
-/// Runs `method` on `chain`. Builds the [`SegmentCosts`] only for the methods that need them
-/// (`optimal`, `greedy`); `seed` is used by `random` only.
+impl std::fmt::Display for Method {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Method {
+    type Err = SelectError;
+
+    /// Parses a lower-case name ([`Method::name`]).
+    fn from_str(s: &str) -> Result<Self, SelectError> {
+        Self::from_name(s).ok_or_else(|| SelectError::UnknownMethod(s.to_owned()))
+    }
+}
+
+/// Runs `method` on `chain`: [`Prepared::run`] on a freshly prepared chain. To run several
+/// methods on one traverse, make one [`Prepared`] and call it for each, so the segment costs
+/// are built once.
 pub fn run(
     method: Method,
     chain: &crate::hmm::PosteriorChain,
@@ -139,15 +157,5 @@ pub fn run(
     constraints: &Constraints,
     seed: u64,
 ) -> Result<Selection, SelectError> {
-    match method {
-        Method::Optimal => optimal(&SegmentCosts::compute(chain), budget, constraints),
-        Method::Greedy => greedy(&SegmentCosts::compute(chain), budget, constraints),
-        Method::Periodic => periodic(chain, budget, constraints),
-        Method::Random => {
-            use rand::SeedableRng;
-            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-            random(chain, budget, constraints, &mut rng)
-        }
-        Method::Uncertainty => uncertainty(chain, budget, constraints),
-    }
+    Prepared::new(chain).run(method, budget, constraints, seed)
 }

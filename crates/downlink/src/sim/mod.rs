@@ -8,11 +8,12 @@
 //! return departs from periodic (Fig. 5).
 //!
 //! * [`simulate`]: draw a traverse (hidden labels and classifications) from [`SimParams`].
-//! * [`metrics`]: figures of merit of a returned subset against the simulated truth.
+//! * Figures of merit against the simulated truth live in [`crate::eval`], shared with the
+//!   field protocol on real traverses.
 //! * [`sweep`](mod@sweep): many trials over a grid of `(P, Q)`, in parallel, reproducible for a
 //!   seed whatever the thread count.
 
-pub mod metrics;
+pub mod summary;
 pub mod sweep;
 
 use crate::hmm::{Hmm, HmmError};

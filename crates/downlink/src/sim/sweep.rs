@@ -7,10 +7,10 @@
 //! it, the order of evaluation or the number of threads. Cells run in parallel (rayon); results
 //! are collected in grid order.
 
-use super::metrics::{boundary_distance, gap_variance, realised_outcome};
 use super::{simulate, SimParams, SimTraverse};
+use crate::eval::{score_methods, EvalError, MethodOutcome};
 use crate::hmm::{posterior_chain, Evidence, Hmm, HmmError};
-use crate::select::{self, Budget, Constraints, Method, SegmentCosts, SelectError};
+use crate::select::{Budget, Constraints, Method, Prepared, SelectError};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -27,6 +27,9 @@ pub enum SimError {
     /// Invalid budget.
     #[error(transparent)]
     Select(#[from] SelectError),
+    /// Scoring against the truth.
+    #[error(transparent)]
+    Eval(#[from] EvalError),
     /// Invalid sweep parameters.
     #[error("invalid sweep parameter {name}: {reason}")]
     InvalidParameter {
@@ -37,27 +40,9 @@ pub enum SimError {
     },
 }
 
-/// One method's result on one simulated traverse.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct TrialOutcome {
-    /// Method name.
-    pub method: String,
-    /// Returned images, ascending.
-    pub selected: Vec<usize>,
-    /// Variance of the gaps between returned images (images^2).
-    pub gap_variance: f64,
-    /// ER under the assumed model (bits).
-    pub expected_residual_entropy_bits: f64,
-    /// Residual entropy once the true labels of the returned images are seen (bits).
-    pub realised_residual_entropy_bits: f64,
-    /// Fraction of images whose most probable label after the return is wrong.
-    pub label_error: f64,
-    /// Mean distance from each true boundary to the nearest returned image (images).
-    pub boundary_distance: Option<f64>,
-}
-
-/// Runs every method on one traverse with the rover's `assumed` model and scores each against
-/// the truth. `seed` feeds the random baseline. The segment costs are built once and shared.
+/// Runs every method on one simulated traverse with the rover's `assumed` model and scores
+/// each against the truth ([`score_methods`]). `seed` feeds the random baseline. The segment
+/// costs are built once and shared.
 ///
 /// # Complexity
 /// `O(T^2 d^3)` for the costs plus, per method, its selection and one forward-backward pass.
@@ -67,32 +52,22 @@ pub fn run_trial(
     budget: usize,
     methods: &[Method],
     seed: u64,
-) -> Result<Vec<TrialOutcome>, SimError> {
+) -> Result<Vec<MethodOutcome>, SimError> {
     let ev = Evidence::from_symbols(assumed, &traverse.obs)?;
     let chain = posterior_chain(assumed, &ev)?;
-    let needs_costs = methods.iter().any(|m| matches!(m, Method::Optimal | Method::Greedy));
-    let costs = needs_costs.then(|| SegmentCosts::compute(&chain));
+    let prepared = Prepared::new(&chain);
     let b = Budget::Count(budget);
-    let none = Constraints::default();
-    let mut out = Vec::with_capacity(methods.len());
-    for &m in methods {
-        let sel = match (m, &costs) {
-            (Method::Optimal, Some(c)) => select::optimal(c, &b, &none)?,
-            (Method::Greedy, Some(c)) => select::greedy(c, &b, &none)?,
-            (m, _) => select::run(m, &chain, &b, &none, seed)?,
-        };
-        let (h, err) = realised_outcome(assumed, &ev, &traverse.truth, &sel.selected)?;
-        out.push(TrialOutcome {
-            method: m.name().to_owned(),
-            gap_variance: gap_variance(&sel.selected),
-            expected_residual_entropy_bits: sel.expected_residual_entropy_bits,
-            realised_residual_entropy_bits: h,
-            label_error: err,
-            boundary_distance: boundary_distance(&traverse.truth, &sel.selected),
-            selected: sel.selected,
-        });
-    }
-    Ok(out)
+    score_methods(
+        assumed,
+        &ev,
+        &prepared,
+        Some(&traverse.truth),
+        &b,
+        &Constraints::default(),
+        methods,
+        seed,
+    )
+    .map_err(SimError::from)
 }
 
 /// What to sweep.
@@ -251,7 +226,7 @@ pub fn sweep_cell(p: &SweepParams, switch: f64, error: f64) -> Result<Vec<SweepR
     let assumed_switch = p.assume_switch.unwrap_or(switch);
     let assumed_error = p.assume_error.unwrap_or(error);
     let assumed = SimParams { switch: assumed_switch, error: assumed_error, ..world }.model()?;
-    let mut per_method: Vec<Vec<TrialOutcome>> =
+    let mut per_method: Vec<Vec<MethodOutcome>> =
         vec![Vec::with_capacity(p.trials); p.methods.len()];
     for i in 0..p.trials {
         let s = trial_seed(p.seed, switch, error, i);
@@ -267,9 +242,12 @@ pub fn sweep_cell(p: &SweepParams, switch: f64, error: f64) -> Result<Vec<SweepR
         .iter()
         .zip(per_method)
         .map(|(m, outs)| {
-            let col = |f: fn(&TrialOutcome) -> f64| outs.iter().map(f).collect::<Vec<_>>();
-            let (gv, gv_sd) = mean_sd(&col(|o| o.gap_variance));
-            let (er, er_sd) = mean_sd(&col(|o| o.expected_residual_entropy_bits));
+            // Every trial has the truth, so the realised figures are all present.
+            let col = |f: fn(&MethodOutcome) -> Option<f64>| {
+                outs.iter().filter_map(f).collect::<Vec<_>>()
+            };
+            let (gv, gv_sd) = mean_sd(&col(|o| Some(o.gap_variance)));
+            let (er, er_sd) = mean_sd(&col(|o| Some(o.expected_residual_entropy_bits)));
             let (rh, rh_sd) = mean_sd(&col(|o| o.realised_residual_entropy_bits));
             let (le, le_sd) = mean_sd(&col(|o| o.label_error));
             let bd: Vec<f64> = outs.iter().filter_map(|o| o.boundary_distance).collect();

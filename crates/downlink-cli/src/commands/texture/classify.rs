@@ -1,13 +1,14 @@
 //! `downlink texture classify`.
 
 use super::{image_paths, progress_bar};
+use crate::output::{emit, Output};
 use anyhow::{Context, Result};
 use clap::Args;
 use downlink::classify::ConfusionMatrix;
-use downlink::io::{read_table, write_atomic};
+use downlink::io::{read_table, write_atomic, Table};
 use downlink::texture::pipeline::{TextureClassifier, FORMAT};
 use downlink::texture::Mr8;
-use serde_json::json;
+use serde::Serialize;
 use std::path::{Path, PathBuf};
 
 #[derive(Args, Debug)]
@@ -47,38 +48,38 @@ pub fn load_classifier(path: &Path) -> Result<TextureClassifier> {
     Ok(clf)
 }
 
-pub fn run(a: ClassifyArgs) -> Result<()> {
-    let clf = load_classifier(&a.classifier)?;
-    let table = read_table(&a.manifest)?;
-    let rows: Vec<usize> = (0..table.len()).collect();
-    let paths = image_paths(&table, &a.images, &rows)?;
-    let classes = clf.classes().to_vec();
-    // True labels, when the manifest has them: every one must be a class of the classifier.
-    let truth: Option<Vec<usize>> = match table.column(&a.label_column) {
-        Some(l) => Some(
-            rows.iter()
-                .map(|&i| {
-                    let v = &table.records[i][l];
-                    classes.iter().position(|c| c == v).ok_or_else(|| {
-                        anyhow::Error::from(table.error_at(
-                            i,
-                            &a.label_column,
-                            format!(
-                                "class {v:?} is not one of the classifier's ({})",
-                                classes.join(", ")
-                            ),
-                        ))
-                    })
-                })
-                .collect::<Result<_>>()?,
-        ),
-        None => None,
-    };
-    let mr8 = Mr8::rfs();
-    let bar = progress_bar(paths.len() as u64, "images");
-    let out = clf.predict_images(&mr8, &paths, &|n| bar.inc(n))?;
-    bar.finish_and_clear();
-    let (predicted, probs): (Vec<usize>, Vec<Vec<f64>>) = out.into_iter().unzip();
+/// What `texture classify` prints.
+#[derive(Serialize)]
+struct Classified {
+    images: usize,
+    classes: Vec<String>,
+    predictions: String,
+    accuracy: Option<f64>,
+    confusion: Option<Vec<Vec<usize>>>,
+    #[serde(skip)]
+    table: Option<String>,
+}
+
+impl Output for Classified {
+    fn text(&self) -> String {
+        let mut s = format!("{} images classified -> {}\n", self.images, self.predictions);
+        if let (Some(acc), Some(table)) = (self.accuracy, &self.table) {
+            s += &format!(
+                "accuracy {:.2}%\n\nconfusion (rows = true, columns = predicted):\n{table}\n",
+                100.0 * acc
+            );
+        }
+        s
+    }
+}
+
+/// predictions.csv: `file, predicted, p_<class>...`, then the manifest's other columns.
+fn predictions_csv(
+    table: &Table,
+    classes: &[String],
+    predicted: &[usize],
+    probs: &[Vec<f64>],
+) -> Result<Vec<u8>> {
     let mut w = csv::Writer::from_writer(Vec::new());
     let f = table.require("file")?;
     let mut header = vec!["file".to_owned(), "predicted".to_owned()];
@@ -86,34 +87,42 @@ pub fn run(a: ClassifyArgs) -> Result<()> {
     let others: Vec<usize> = (0..table.header.len()).filter(|&j| j != f).collect();
     header.extend(others.iter().map(|&j| table.header[j].clone()));
     w.write_record(&header)?;
-    for (k, &i) in rows.iter().enumerate() {
-        let mut rec = vec![table.records[i][f].clone(), classes[predicted[k]].clone()];
-        rec.extend(probs[k].iter().map(|p| format!("{p:.6}")));
-        rec.extend(others.iter().map(|&j| table.records[i][j].clone()));
-        w.write_record(&rec)?;
+    for (i, rec) in table.records.iter().enumerate() {
+        let mut row = vec![rec[f].clone(), classes[predicted[i]].clone()];
+        row.extend(probs[i].iter().map(|p| format!("{p:.6}")));
+        row.extend(others.iter().map(|&j| rec[j].clone()));
+        w.write_record(&row)?;
     }
-    write_atomic(&a.out, &w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?)?;
+    Ok(w.into_inner()?)
+}
+
+pub fn run(a: ClassifyArgs) -> Result<()> {
+    let clf = load_classifier(&a.classifier)?;
+    let table = read_table(&a.manifest)?;
+    let rows: Vec<usize> = (0..table.len()).collect();
+    let paths = image_paths(&table, &a.images, &rows)?;
+    let classes = clf.classes().to_vec();
+    // True labels, when the manifest has them: every one must be a class of the classifier.
+    let truth = match table.column(&a.label_column) {
+        Some(_) => Some(table.indices_of(&a.label_column, &classes)?),
+        None => None,
+    };
+    let bar = progress_bar(paths.len() as u64, "images");
+    let out = clf.predict_images(&Mr8::rfs(), &paths, &|n| bar.inc(n))?;
+    bar.finish_and_clear();
+    let (predicted, probs): (Vec<usize>, Vec<Vec<f64>>) = out.into_iter().unzip();
+    write_atomic(&a.out, &predictions_csv(&table, &classes, &predicted, &probs)?)?;
     let confusion = match &truth {
         Some(t) => Some(ConfusionMatrix::from_predictions(classes.clone(), t, &predicted)?),
         None => None,
     };
-    if a.json {
-        let out = json!({
-            "images": paths.len(),
-            "classes": classes,
-            "predictions": a.out.display().to_string(),
-            "accuracy": confusion.as_ref().map(|c| c.accuracy()),
-            "confusion": confusion.as_ref().map(|c| c.counts.clone()),
-        });
-        println!("{}", serde_json::to_string_pretty(&out)?);
-        return Ok(());
-    }
-    println!("{} images classified -> {}", paths.len(), a.out.display());
-    if let Some(c) = confusion {
-        println!(
-            "accuracy {:.2}%\n\nconfusion (rows = true, columns = predicted):\n{c}",
-            100.0 * c.accuracy()
-        );
-    }
-    Ok(())
+    let out = Classified {
+        images: paths.len(),
+        classes,
+        predictions: a.out.display().to_string(),
+        accuracy: confusion.as_ref().map(|c| c.accuracy()),
+        table: confusion.as_ref().map(|c| c.to_string()),
+        confusion: confusion.map(|c| c.counts),
+    };
+    emit(&out, a.json)
 }

@@ -1,8 +1,10 @@
 //! `downlink texture manifest`: a manifest from a folder with one sub-folder per class.
 
+use crate::output::{emit, Output};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use downlink::io::write_atomic;
+use serde::Serialize;
 use std::path::{Path, PathBuf};
 
 #[derive(Args, Debug)]
@@ -15,6 +17,23 @@ pub struct ManifestArgs {
     /// Where to write the manifest
     #[arg(long)]
     pub out: PathBuf,
+    /// Print a JSON summary instead of text
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// What `texture manifest` prints.
+#[derive(Serialize)]
+struct Manifest {
+    images: usize,
+    classes: usize,
+    out: String,
+}
+
+impl Output for Manifest {
+    fn text(&self) -> String {
+        format!("{} images in {} classes -> {}\n", self.images, self.classes, self.out)
+    }
 }
 
 /// Whether a path names a PNG or JPEG file (by extension, case-insensitive).
@@ -53,6 +72,5 @@ pub fn run(a: ManifestArgs) -> Result<()> {
         bail!("{}: no class folders with .png or .jpg images", a.images.display());
     }
     write_atomic(&a.out, &w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?)?;
-    println!("{n} images in {classes} classes -> {}", a.out.display());
-    Ok(())
+    emit(&Manifest { images: n, classes, out: a.out.display().to_string() }, a.json)
 }

@@ -1,14 +1,15 @@
 //! `downlink texture train`.
 
 use super::{image_paths, progress_bar};
+use crate::output::{emit, Output};
 use anyhow::{bail, Result};
 use clap::Args;
 use downlink::classify::CvParams;
-use downlink::io::{read_table, write_atomic};
+use downlink::io::{read_table, write_atomic, Table};
 use downlink::texture::pipeline::{self, FeatureParams};
 use downlink::texture::textons::KMeansParams;
 use downlink::texture::Mr8;
-use serde_json::json;
+use serde::Serialize;
 use std::collections::BTreeSet;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -28,8 +29,8 @@ pub struct TrainArgs {
     #[arg(long, default_value = "label")]
     pub label_column: String,
     /// Column whose values must stay together in one fold (e.g. `site`)
-    #[arg(long)]
-    pub group_column: Option<String>,
+    #[arg(long, alias = "group-column")]
+    pub segment_column: Option<String>,
     /// Cross-validation folds
     #[arg(long, default_value_t = 10)]
     pub folds: usize,
@@ -43,14 +44,14 @@ pub struct TrainArgs {
     #[arg(long, default_value = "bottom:0.5")]
     pub crop: String,
     /// Only these classes (comma-separated); rows of other classes are left out
-    #[arg(long, value_name = "LIST")]
-    pub classes: Option<String>,
+    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    pub classes: Vec<String>,
     /// C values to try (comma-separated; default 0.5, 2, 8, ..., 512)
-    #[arg(long, value_name = "LIST")]
-    pub c_grid: Option<String>,
+    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    pub c_grid: Vec<f64>,
     /// gamma values to try (comma-separated)
-    #[arg(long, value_name = "LIST")]
-    pub gamma_grid: Option<String>,
+    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    pub gamma_grid: Vec<f64>,
     /// Seed of texton sampling, k-means++ and the folds
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -62,43 +63,64 @@ pub struct TrainArgs {
     pub json: bool,
 }
 
-fn parse_list(text: &str, what: &str) -> Result<Vec<f64>> {
-    text.split(',')
-        .map(|s| {
-            let v: f64 =
-                s.trim().parse().map_err(|_| anyhow::anyhow!("{what}: {s:?} is not a number"))?;
-            if !(v > 0.0 && v.is_finite()) {
-                bail!("{what}: values must be positive, got {v}");
-            }
-            Ok(v)
-        })
-        .collect()
+/// What `texture train` prints.
+#[derive(Serialize)]
+struct Trained {
+    classifier: String,
+    images: usize,
+    classes: Vec<String>,
+    textons: usize,
+    cv_accuracy: f64,
+    folds: usize,
+    grouped_by: Option<String>,
+    c: f64,
+    gamma: f64,
+    confusion: Vec<Vec<usize>>,
+    emission: Vec<Vec<f64>>,
+    seconds: f64,
+    #[serde(skip)]
+    confusion_table: String,
 }
 
-pub fn run(a: TrainArgs) -> Result<()> {
-    let start = Instant::now();
-    let table = read_table(&a.manifest)?;
-    let l = table.require(&a.label_column)?;
-    let wanted: Option<Vec<String>> =
-        a.classes.as_ref().map(|c| c.split(',').map(|s| s.trim().to_owned()).collect());
-    let rows: Vec<usize> = (0..table.len())
-        .filter(|&i| wanted.as_ref().is_none_or(|w| w.contains(&table.records[i][l])))
-        .collect();
-    for &i in &rows {
-        if table.records[i][l].is_empty() {
-            return Err(table
-                .error_at(i, &a.label_column, "empty label: expected a class name")
-                .into());
-        }
+impl Output for Trained {
+    fn text(&self) -> String {
+        let grouped =
+            self.grouped_by.as_ref().map_or(String::new(), |g| format!(" grouped by '{g}'"));
+        format!(
+            "{} images, {} classes, {} textons; {}-fold cross-validation{grouped}\n\
+             chosen C = {}, gamma = {}: cross-validated accuracy {:.2}%\n\n\
+             confusion (rows = true, columns = predicted), out-of-fold:\n{}\n\
+             wrote {} in {:.1} s\n",
+            self.images,
+            self.classes.len(),
+            self.textons,
+            self.folds,
+            self.c,
+            self.gamma,
+            100.0 * self.cv_accuracy,
+            self.confusion_table,
+            self.classifier,
+            self.seconds
+        )
     }
-    let classes: Vec<String> = match &wanted {
-        Some(w) => w.clone(),
-        None => rows
-            .iter()
-            .map(|&i| table.records[i][l].clone())
-            .collect::<BTreeSet<_>>()
-            .into_iter()
-            .collect(),
+}
+
+/// The labelled rows to train on: the rows of `classes` (all when none are given), their
+/// class indices and the class names (sorted when not given).
+fn labelled_rows(a: &TrainArgs, table: &Table) -> Result<(Vec<usize>, Vec<usize>, Vec<String>)> {
+    let labels = table.values(&a.label_column)?;
+    let rows: Vec<usize> = (0..table.len())
+        .filter(|&i| a.classes.is_empty() || a.classes.iter().any(|c| c == labels[i]))
+        .collect();
+    if let Some(&i) = rows.iter().find(|&&i| labels[i].is_empty()) {
+        return Err(table
+            .error_at(i, &a.label_column, "empty label: expected a class name")
+            .into());
+    }
+    let classes: Vec<String> = if a.classes.is_empty() {
+        rows.iter().map(|&i| labels[i].to_owned()).collect::<BTreeSet<_>>().into_iter().collect()
+    } else {
+        a.classes.clone()
     };
     if classes.len() < 2 {
         bail!(
@@ -108,14 +130,19 @@ pub fn run(a: TrainArgs) -> Result<()> {
             classes.len()
         );
     }
-    let labels: Vec<usize> = rows
-        .iter()
-        .map(|&i| classes.iter().position(|c| *c == table.records[i][l]).expect("filtered"))
-        .collect();
-    let groups: Option<Vec<String>> = match &a.group_column {
+    let codes =
+        rows.iter().map(|&i| classes.iter().position(|c| c == labels[i]).unwrap_or(0)).collect();
+    Ok((rows, codes, classes))
+}
+
+pub fn run(a: TrainArgs) -> Result<()> {
+    let start = Instant::now();
+    let table = read_table(&a.manifest)?;
+    let (rows, labels, classes) = labelled_rows(&a, &table)?;
+    let groups: Option<Vec<String>> = match &a.segment_column {
         Some(g) => {
-            let j = table.require(g)?;
-            Some(rows.iter().map(|&i| table.records[i][j].clone()).collect())
+            let v = table.values(g)?;
+            Some(rows.iter().map(|&i| v[i].to_owned()).collect())
         }
         None => None,
     };
@@ -128,61 +155,40 @@ pub fn run(a: TrainArgs) -> Result<()> {
         ..FeatureParams::default()
     };
     let mut cv = CvParams { folds: a.folds, seed: a.seed, ..CvParams::default() };
-    if let Some(c) = &a.c_grid {
-        cv.c_grid = parse_list(c, "--c-grid")?;
+    for (grid, given, name) in [
+        (&mut cv.c_grid, &a.c_grid, "--c-grid"),
+        (&mut cv.gamma_grid, &a.gamma_grid, "--gamma-grid"),
+    ] {
+        if let Some(&v) = given.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
+            bail!("{name}: values must be positive, got {v}");
+        }
+        if !given.is_empty() {
+            *grid = given.clone();
+        }
     }
-    if let Some(g) = &a.gamma_grid {
-        cv.gamma_grid = parse_list(g, "--gamma-grid")?;
-    }
-    let mr8 = Mr8::rfs();
     let passes = (a.texton_images.min(paths.len()) + paths.len()) as u64;
     let bar = progress_bar(passes, "images");
-    let (clf, report, _) = pipeline::train(
-        &mr8,
-        &paths,
-        &labels,
-        &classes,
-        a.group_column.as_deref().zip(groups.as_deref()),
-        &features,
-        &cv,
-        &|n| bar.inc(n),
-    )?;
+    let groups = a.segment_column.as_deref().zip(groups.as_deref());
+    let (clf, report, _) =
+        pipeline::train(&Mr8::rfs(), &paths, &labels, &classes, groups, &features, &cv, &|n| {
+            bar.inc(n)
+        })?;
     bar.finish_and_clear();
-    let text = serde_json::to_string(&clf)?;
-    write_atomic(&a.out, text.as_bytes())?;
-    let seconds = start.elapsed().as_secs_f64();
-    if a.json {
-        let out = json!({
-            "classifier": a.out.display().to_string(),
-            "images": paths.len(),
-            "classes": classes,
-            "cv_accuracy": report.accuracy,
-            "folds": clf.cv.folds,
-            "grouped_by": a.group_column,
-            "c": report.best.c,
-            "gamma": report.best.gamma,
-            "confusion": report.confusion.counts,
-            "emission": clf.emission,
-            "seconds": seconds,
-        });
-        println!("{}", serde_json::to_string_pretty(&out)?);
-        return Ok(());
-    }
-    println!(
-        "{} images, {} classes, {} textons; {}-fold cross-validation{}",
-        paths.len(),
-        classes.len(),
-        a.textons,
-        clf.cv.folds,
-        a.group_column.as_ref().map_or(String::new(), |g| format!(" grouped by '{g}'"))
-    );
-    println!(
-        "chosen C = {}, gamma = {}: cross-validated accuracy {:.2}%",
-        report.best.c,
-        report.best.gamma,
-        100.0 * report.accuracy
-    );
-    println!("\nconfusion (rows = true, columns = predicted), out-of-fold:\n{}", report.confusion);
-    println!("wrote {} in {:.1} s", a.out.display(), seconds);
-    Ok(())
+    write_atomic(&a.out, serde_json::to_string(&clf)?.as_bytes())?;
+    let out = Trained {
+        classifier: a.out.display().to_string(),
+        images: paths.len(),
+        classes,
+        textons: a.textons,
+        cv_accuracy: report.accuracy,
+        folds: clf.cv.folds,
+        grouped_by: a.segment_column.clone(),
+        c: report.best.c,
+        gamma: report.best.gamma,
+        confusion_table: report.confusion.to_string(),
+        confusion: report.confusion.counts,
+        emission: clf.emission.clone(),
+        seconds: start.elapsed().as_secs_f64(),
+    };
+    emit(&out, a.json)
 }

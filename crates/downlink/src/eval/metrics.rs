@@ -16,7 +16,7 @@ use crate::hmm::{forward_backward, Evidence, Hmm, HmmError};
 /// images squared). Fewer than two gaps give 0.
 ///
 /// ```
-/// use downlink::sim::metrics::gap_variance;
+/// use downlink::eval::metrics::gap_variance;
 /// assert_eq!(gap_variance(&[2, 7, 12, 17]), 0.0);      // periodic
 /// // Gaps 1, 1, 7: mean 3, variance ((4 + 4 + 16) / 3) = 8.
 /// approx::assert_abs_diff_eq!(gap_variance(&[10, 11, 12, 19]), 8.0, epsilon = 1e-12);
@@ -115,7 +115,7 @@ pub fn label_error(
 /// returned.
 ///
 /// ```
-/// use downlink::sim::metrics::boundary_distance;
+/// use downlink::eval::metrics::boundary_distance;
 /// let truth = [0, 0, 0, 1, 1, 1, 1, 0];        // boundaries before images 3 and 7
 /// // Image 3 touches the first boundary; image 4 is 2 away from the second (4 -> 6 | 7).
 /// assert_eq!(boundary_distance(&truth, &[3, 4]), Some(1.0));

@@ -1,0 +1,38 @@
+//! One output value per command, printed either as text or as JSON (`--json`).
+
+use anyhow::{Context, Result};
+use serde::Serialize;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// A command's result: serialised for `--json`, rendered as text otherwise.
+pub trait Output: Serialize {
+    /// The human-readable rendering (tables, the traverse picture).
+    fn text(&self) -> String;
+}
+
+/// Prints `out` on stdout, as pretty JSON or as text. A failed write (a full disk) is an
+/// error, not a panic.
+pub fn emit<T: Output>(out: &T, json: bool) -> Result<()> {
+    let mut text = if json { serde_json::to_string_pretty(out)? } else { out.text() };
+    if !text.ends_with('\n') {
+        text.push('\n');
+    }
+    let mut stdout = std::io::stdout().lock();
+    stdout.write_all(text.as_bytes()).and_then(|()| stdout.flush()).context("stdout: cannot write")
+}
+
+/// Paths as the strings outputs show.
+pub fn shown(paths: &[PathBuf]) -> Vec<String> {
+    paths.iter().map(|p| p.display().to_string()).collect()
+}
+
+/// `wrote PATH` lines.
+pub fn wrote(paths: &[String]) -> String {
+    paths.iter().map(|p| format!("wrote {p}\n")).collect()
+}
+
+/// Creates the output folder `dir` (and its parents).
+pub fn create_dir(dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create", dir.display()))
+}

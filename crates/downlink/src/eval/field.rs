@@ -1,0 +1,348 @@
+//! The seed paper's field protocol: windows of consecutive images within each traverse, a budget
+//! returned from each window by every method, every return scored against the true labels.
+
+use super::score::{agreement, check_truth, score_methods, MethodOutcome};
+use super::EvalError;
+use crate::hmm::{posterior_chain, viterbi, Evidence, Hmm};
+use crate::select::{Budget, Constraints, Method, Prepared};
+use rayon::prelude::*;
+use serde::ser::SerializeMap;
+use serde::{Serialize, Serializer};
+use std::ops::Range;
+
+/// Parameters of the field protocol.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FieldParams {
+    /// Images per window (default 50, as in the seed paper's traverses).
+    pub window: usize,
+    /// First images of consecutive windows are this far apart (default: `window`, no overlap).
+    pub stride: Option<usize>,
+    /// Images returned per window (default 10).
+    pub budget: usize,
+    /// Methods compared, in this order (default: all five).
+    pub methods: Vec<Method>,
+    /// Seed of the random method; window `w` uses `seed ^ w` (default 0).
+    pub seed: u64,
+}
+
+impl Default for FieldParams {
+    fn default() -> Self {
+        Self { window: 50, stride: None, budget: 10, methods: Method::ALL.to_vec(), seed: 0 }
+    }
+}
+
+impl FieldParams {
+    /// Checks `window >= 1`, `budget <= window`, `stride >= 1` and at least one method.
+    pub fn validate(&self) -> Result<(), EvalError> {
+        let bad = |name, reason: String| Err(EvalError::InvalidParameter { name, reason });
+        if self.window == 0 {
+            return bad("--window", "must be at least 1".into());
+        }
+        if self.budget > self.window {
+            return bad(
+                "--budget",
+                format!(
+                    "{} images cannot be returned from windows of {}",
+                    self.budget, self.window
+                ),
+            );
+        }
+        if self.stride == Some(0) {
+            return bad("--stride", "must be at least 1".into());
+        }
+        if self.methods.is_empty() {
+            return bad("--methods", "give at least one method".into());
+        }
+        Ok(())
+    }
+
+    /// The stride in effect.
+    pub fn stride(&self) -> usize {
+        self.stride.unwrap_or(self.window)
+    }
+}
+
+/// A traverse within the sequence: a name (e.g. the site) and its rows.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct Segment {
+    /// Name, e.g. the value of the manifest's segment column.
+    pub name: String,
+    /// Its rows of the whole sequence.
+    pub rows: Range<usize>,
+}
+
+/// The windows of `window` images, `stride` apart, that fit inside each segment (none ever
+/// crosses a segment boundary), in order, with the index of their segment.
+pub fn windows(segments: &[Segment], window: usize, stride: usize) -> Vec<(usize, Range<usize>)> {
+    let mut out = Vec::new();
+    for (s, seg) in segments.iter().enumerate() {
+        let mut w = seg.rows.start;
+        while window > 0 && stride > 0 && w + window <= seg.rows.end {
+            out.push((s, w..w + window));
+            w += stride;
+        }
+    }
+    out
+}
+
+/// One window's results.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct WindowResult {
+    /// 0-based window number.
+    pub window: usize,
+    /// Name of its segment.
+    pub segment: String,
+    /// Its first row of the whole sequence.
+    pub first_row: usize,
+    /// Fraction of its images whose classification is the truth.
+    pub classification_accuracy: f64,
+    /// Fraction of its images whose Viterbi state is the truth.
+    pub viterbi_accuracy: f64,
+    /// Every method's return, with `selected` as rows of the whole sequence.
+    pub outcomes: Vec<MethodOutcome>,
+}
+
+/// Means over the windows of one method's figures.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MethodSummary {
+    /// Mean `ER` (bits).
+    pub expected_residual_entropy_bits: f64,
+    /// Mean realised residual entropy (bits).
+    pub realised_residual_entropy_bits: f64,
+    /// Mean posterior label error after the return.
+    pub label_error: f64,
+    /// Mean boundary distance over the windows with a true boundary (images); `None` if none
+    /// had one.
+    pub boundary_distance: Option<f64>,
+    /// Windows with at least one true boundary.
+    pub windows_with_boundary: usize,
+}
+
+/// The protocol's summary: what `evaluate-traverses --json` prints and `summary.json` holds.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FieldSummary {
+    /// Number of windows.
+    pub windows: usize,
+    /// Images per window.
+    pub window: usize,
+    /// Stride between windows.
+    pub stride: usize,
+    /// Images returned per window.
+    pub budget: usize,
+    /// Images in the sequence.
+    pub images: usize,
+    /// Images inside at least one window.
+    pub images_in_windows: usize,
+    /// Mean over windows of the classification accuracy.
+    pub classification_accuracy: f64,
+    /// Mean over windows of the Viterbi state-estimation accuracy.
+    pub viterbi_accuracy: f64,
+    /// Per method, in the order of [`FieldParams::methods`], keyed by method name.
+    #[serde(serialize_with = "ordered_map")]
+    pub methods: Vec<(Method, MethodSummary)>,
+    /// Seed of the random method.
+    pub seed: u64,
+}
+
+fn ordered_map<S: Serializer>(v: &[(Method, MethodSummary)], s: S) -> Result<S::Ok, S::Error> {
+    let mut m = s.serialize_map(Some(v.len()))?;
+    for (k, x) in v {
+        m.serialize_entry(k.name(), x)?;
+    }
+    m.end()
+}
+
+/// The whole protocol's results.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FieldReport {
+    /// One entry per window.
+    pub windows: Vec<WindowResult>,
+    /// Means over the windows.
+    pub summary: FieldSummary,
+}
+
+/// Runs the field protocol on a classified, labelled sequence: `evidence` (from the
+/// classifications, soft or hard, with any known labels), `classification` (the classifier's
+/// label per image, a state index), `truth` (the true state per image), cut into `segments`.
+/// Windows are scored in parallel; the result does not depend on the thread count.
+///
+/// # Errors
+/// [`EvalError::InvalidParameter`] for bad parameters or when no segment holds a whole window;
+/// [`EvalError::Shape`] for inputs of different lengths; model and selection errors otherwise.
+///
+/// # Complexity
+/// Per window of `w` images: `O(w^2 d^3)` for the segment costs plus the methods' selections and
+/// one forward-backward pass each.
+pub fn evaluate_field(
+    hmm: &Hmm,
+    evidence: &Evidence,
+    classification: &[usize],
+    truth: &[usize],
+    segments: &[Segment],
+    params: &FieldParams,
+) -> Result<FieldReport, EvalError> {
+    params.validate()?;
+    let n = evidence.len();
+    check_truth(truth, n, hmm.n_states())?;
+    check_truth(classification, n, hmm.n_states()).map_err(|_| EvalError::Shape {
+        what: "classification",
+        expected: format!("one state index below {} per image ({n})", hmm.n_states()),
+        got: format!("{} labels", classification.len()),
+    })?;
+    if let Some(s) = segments.iter().find(|s| s.rows.end > n || s.rows.start > s.rows.end) {
+        return Err(EvalError::Shape {
+            what: "segment",
+            expected: format!("rows within 0..{n}"),
+            got: format!("{:?} for {:?}", s.rows, s.name),
+        });
+    }
+    let wins = windows(segments, params.window, params.stride());
+    if wins.is_empty() {
+        return Err(EvalError::InvalidParameter {
+            name: "--window",
+            reason: format!(
+                "no segment has {} consecutive images; use a smaller --window",
+                params.window
+            ),
+        });
+    }
+    let results = wins
+        .par_iter()
+        .enumerate()
+        .map(|(wi, (s, rows))| {
+            score_window(hmm, evidence, classification, truth, params, wi, &segments[*s], rows)
+        })
+        .collect::<Result<Vec<_>, EvalError>>()?;
+    let mut covered = vec![false; n];
+    wins.iter().for_each(|(_, r)| covered[r.clone()].iter_mut().for_each(|c| *c = true));
+    let summary = summarise(&results, params, n, covered.iter().filter(|&&c| c).count());
+    Ok(FieldReport { windows: results, summary })
+}
+
+#[allow(clippy::too_many_arguments)]
+fn score_window(
+    hmm: &Hmm,
+    evidence: &Evidence,
+    classification: &[usize],
+    truth: &[usize],
+    params: &FieldParams,
+    wi: usize,
+    segment: &Segment,
+    rows: &Range<usize>,
+) -> Result<WindowResult, EvalError> {
+    let ev = evidence.window(rows.clone())?;
+    let chain = posterior_chain(hmm, &ev)?;
+    let vit = viterbi(hmm, &ev)?;
+    let t = &truth[rows.clone()];
+    let mut outcomes = score_methods(
+        hmm,
+        &ev,
+        &Prepared::new(&chain),
+        Some(t),
+        &Budget::Count(params.budget),
+        &Constraints::default(),
+        &params.methods,
+        params.seed ^ wi as u64,
+    )?;
+    for o in &mut outcomes {
+        o.selected.iter_mut().for_each(|s| *s += rows.start);
+    }
+    Ok(WindowResult {
+        window: wi,
+        segment: segment.name.clone(),
+        first_row: rows.start,
+        classification_accuracy: agreement(&classification[rows.clone()], t),
+        viterbi_accuracy: agreement(&vit.states, t),
+        outcomes,
+    })
+}
+
+fn summarise(
+    results: &[WindowResult],
+    params: &FieldParams,
+    images: usize,
+    images_in_windows: usize,
+) -> FieldSummary {
+    let nw = results.len() as f64;
+    let mean = |f: &dyn Fn(&WindowResult) -> f64| results.iter().map(f).sum::<f64>() / nw;
+    let methods = params
+        .methods
+        .iter()
+        .enumerate()
+        .map(|(j, &m)| {
+            let of = |f: fn(&MethodOutcome) -> Option<f64>| {
+                results.iter().filter_map(|w| f(&w.outcomes[j])).collect::<Vec<_>>()
+            };
+            let avg = |v: Vec<f64>| v.iter().sum::<f64>() / v.len().max(1) as f64;
+            let bd = of(|o| o.boundary_distance);
+            let summary = MethodSummary {
+                expected_residual_entropy_bits: mean(&|w| {
+                    w.outcomes[j].expected_residual_entropy_bits
+                }),
+                realised_residual_entropy_bits: avg(of(|o| o.realised_residual_entropy_bits)),
+                label_error: avg(of(|o| o.label_error)),
+                windows_with_boundary: bd.len(),
+                boundary_distance: (!bd.is_empty()).then(|| avg(bd)),
+            };
+            (m, summary)
+        })
+        .collect();
+    FieldSummary {
+        windows: results.len(),
+        window: params.window,
+        stride: params.stride(),
+        budget: params.budget,
+        images,
+        images_in_windows,
+        classification_accuracy: mean(&|w| w.classification_accuracy),
+        viterbi_accuracy: mean(&|w| w.viterbi_accuracy),
+        methods,
+        seed: params.seed,
+    }
+}
+
+impl FieldReport {
+    /// `windows.csv`: one row per window and method (`window, segment, first_row, method,
+    /// selected` (space-separated rows), `expected_residual_entropy_bits,
+    /// realised_residual_entropy_bits, label_error, boundary_distance` (empty without a
+    /// boundary), `classification_accuracy, viterbi_accuracy`), quoted by the CSV rules, so
+    /// segment names with commas, quotes or any Unicode read back unchanged.
+    pub fn windows_csv(&self) -> Vec<u8> {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        let header = [
+            "window",
+            "segment",
+            "first_row",
+            "method",
+            "selected",
+            "expected_residual_entropy_bits",
+            "realised_residual_entropy_bits",
+            "label_error",
+            "boundary_distance",
+            "classification_accuracy",
+            "viterbi_accuracy",
+        ];
+        let opt = |v: Option<f64>| v.map_or(String::new(), |x| x.to_string());
+        // Writing to memory cannot fail: errors are I/O errors of the sink.
+        let _ = w.write_record(header);
+        for win in &self.windows {
+            for o in &win.outcomes {
+                let sel: Vec<String> = o.selected.iter().map(|s| s.to_string()).collect();
+                let _ = w.write_record([
+                    win.window.to_string(),
+                    win.segment.clone(),
+                    win.first_row.to_string(),
+                    o.method.name().to_owned(),
+                    sel.join(" "),
+                    o.expected_residual_entropy_bits.to_string(),
+                    opt(o.realised_residual_entropy_bits),
+                    opt(o.label_error),
+                    opt(o.boundary_distance),
+                    win.classification_accuracy.to_string(),
+                    win.viterbi_accuracy.to_string(),
+                ]);
+            }
+        }
+        w.into_inner().unwrap_or_default()
+    }
+}
