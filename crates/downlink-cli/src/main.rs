@@ -64,9 +64,44 @@ fn reset_sigpipe() {
     }
 }
 
+/// Longest error line printed; longer messages (a huge bad value quoted back) are cut in the
+/// middle.
+const MAX_ERROR: usize = 1000;
+
+/// Prints `downlink: error: MSG` on one line (capped at [`MAX_ERROR`] characters) and returns
+/// exit code 2.
+fn fail(msg: &str) -> ExitCode {
+    let mut msg = msg.replace(['\n', '\r'], " ");
+    if msg.chars().count() > MAX_ERROR {
+        let head: String = msg.chars().take(MAX_ERROR / 2).collect();
+        let tail: String = msg.chars().skip(msg.chars().count() - MAX_ERROR / 2).collect();
+        msg = format!("{head} … {tail}");
+    }
+    eprintln!("downlink: error: {msg}");
+    ExitCode::from(2)
+}
+
+/// A clap error on one line: the message and its hints, without the usage block.
+fn argument_error(e: &clap::Error) -> String {
+    let text = e.render().to_string();
+    let parts: Vec<&str> = text
+        .lines()
+        .map(str::trim)
+        .filter(|l| {
+            !l.is_empty() && !l.starts_with("Usage:") && !l.starts_with("For more information")
+        })
+        .collect();
+    let joined = parts.join("; ");
+    format!("{} (see --help)", joined.strip_prefix("error: ").unwrap_or(&joined))
+}
+
 fn main() -> ExitCode {
     reset_sigpipe();
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if !e.use_stderr() => e.exit(), // --help, --version: print and exit 0
+        Err(e) => return fail(&argument_error(&e)),
+    };
     let result = match cli.command {
         Command::Demo(a) => commands::demo::run(a),
         Command::Select(a) => commands::select::run(a),
@@ -87,7 +122,7 @@ fn main() -> ExitCode {
             // Contexts and causes on one line; a cause already quoted by its parent is skipped.
             let mut msg = String::new();
             for cause in e.chain() {
-                let text = cause.to_string().replace('\n', " ");
+                let text = cause.to_string();
                 if !msg.contains(&text) {
                     if !msg.is_empty() {
                         msg.push_str(": ");
@@ -95,8 +130,7 @@ fn main() -> ExitCode {
                     msg.push_str(&text);
                 }
             }
-            eprintln!("downlink: error: {msg}");
-            ExitCode::from(2)
+            fail(&msg)
         }
     }
 }

@@ -216,3 +216,112 @@ fn bad_end_to_end_inputs() {
         }
     }
 }
+
+/// Runs the binary, asserting success, and returns stdout.
+fn ok(cmd: &mut Command) -> Vec<u8> {
+    let out = cmd.output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    out.stdout
+}
+
+/// One line on stderr and exit code 2; returns the line.
+fn fails(cmd: &mut Command) -> String {
+    let out = cmd.output().unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stdout));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    err
+}
+
+fn run_cmd(s: &Setup, manifest: &Path, out: &Path) -> Command {
+    let mut c = downlink();
+    c.args(["run", "--budget", "6", "--json", "--classifier"]).arg(&s.clf);
+    c.arg("--model").arg(&s.model).arg("--images").arg(&s.images);
+    c.arg("--manifest").arg(manifest).arg("--out").arg(out);
+    c
+}
+
+/// `plot plan.json` redraws the report byte for byte from the plan alone (thumbnails
+/// included), and the traverse figure beside it; a corrupt plan is one error line, and nothing
+/// is created.
+#[test]
+fn report_redraws_from_plan_json() {
+    let s = setup();
+    let a = s.root.join("A");
+    let v: serde_json::Value = serde_json::from_slice(&ok(&mut run_cmd(&s, &s.test, &a))).unwrap();
+    assert_eq!(v["selected"].as_array().unwrap().len(), 6);
+    let b = s.root.join("B");
+    ok(downlink().arg("plot").arg(a.join("plan.json")).arg("--out").arg(&b));
+    let (ra, rb) = (
+        std::fs::read(a.join("report.html")).unwrap(),
+        std::fs::read(b.join("report.html")).unwrap(),
+    );
+    assert!(ra.len() > 10_000 && ra == rb, "report.html differs after the redraw");
+    for f in ["traverse.svg", "traverse.png"] {
+        assert!(std::fs::metadata(b.join(f)).unwrap().len() > 1000, "{f}");
+    }
+    // The plan reads back to the same value in the library too.
+    let text = std::fs::read_to_string(a.join("plan.json")).unwrap();
+    let plan = downlink::plan::Plan::from_json(&text, "plan.json").unwrap();
+    assert_eq!(plan.images.len(), 80);
+    assert!(plan.images.iter().all(|im| im.thumbnail.is_some()));
+    let corrupt = [
+        ("\"posterior\": [", "\"posterior\": [-0.5, "),
+        ("\"viterbi\": 0", "\"viterbi\": 99"),
+        ("\"states\": [", "\"states\": [], \"x\": ["),
+        ("\"images\": [", "\"images\": [], \"y\": ["),
+        ("\"expected_residual_entropy_bits\": ", "\"expected_residual_entropy_bits\": -"),
+        ("\"base64\": \"", "\"base64\": \"!"),
+    ];
+    for (i, (from, to)) in corrupt.iter().enumerate() {
+        assert!(text.contains(from), "{from}");
+        let bad = s.root.join(format!("bad{i}.json"));
+        std::fs::write(&bad, text.replacen(from, to, 1)).unwrap();
+        let dir = s.root.join(format!("redraw{i}"));
+        let err = fails(downlink().arg("plot").arg(&bad).arg("--out").arg(&dir));
+        assert!(err.starts_with("downlink: error: ") && err.contains("bad"), "{err}");
+        assert!(!dir.exists(), "{to}: output folder created for a corrupt plan");
+    }
+}
+
+/// A multi-site manifest whose site names hold commas, quotes and non-ASCII letters: windows
+/// never cross sites, and windows.csv reads back to the same names.
+#[test]
+fn windows_csv_keeps_awkward_segment_names() {
+    let s = setup();
+    let names = ["Gale \"crater\", rim", "Aeolis Mons — ü,ß"];
+    let mut rdr = csv::Reader::from_path(&s.test).unwrap();
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(rdr.headers().unwrap()).unwrap();
+    for rec in rdr.records() {
+        let rec = rec.unwrap();
+        let site: usize = rec[2].parse().unwrap();
+        w.write_record([&rec[0], &rec[1], names[site]]).unwrap();
+    }
+    let manifest = s.root.join("awkward.csv");
+    std::fs::write(&manifest, w.into_inner().unwrap()).unwrap();
+    let out = s.root.join("eval");
+    let mut cmd = downlink();
+    cmd.args(["evaluate-traverses", "--window", "20", "--budget", "3", "--json"]);
+    cmd.args(["--methods", "optimal,periodic", "--seed", "5", "--classifier"]).arg(&s.clf);
+    cmd.arg("--model").arg(&s.model).arg("--images").arg(&s.images);
+    cmd.arg("--manifest").arg(&manifest).arg("--out").arg(&out);
+    let v: serde_json::Value = serde_json::from_slice(&ok(&mut cmd)).unwrap();
+    assert_eq!(v["windows"], 4);
+    let mut rdr = csv::Reader::from_path(out.join("windows.csv")).unwrap();
+    let rows: Vec<csv::StringRecord> = rdr.records().map(Result::unwrap).collect();
+    assert_eq!(rows.len(), 8); // 4 windows x 2 methods
+    for r in &rows {
+        let window: usize = r[0].parse().unwrap();
+        let first: usize = r[2].parse().unwrap();
+        assert_eq!(&r[1], names[window / 2], "window {window}");
+        assert_eq!(first, window * 20);
+        let selected: Vec<usize> = r[4].split(' ').map(|x| x.parse().unwrap()).collect();
+        assert_eq!(selected.len(), 3);
+        assert!(selected.iter().all(|&t| (first..first + 20).contains(&t)));
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["seed"], 5);
+    assert_eq!(summary["methods"].as_object().unwrap().len(), 2);
+}

@@ -24,6 +24,10 @@ pub struct RunArgs {
     /// without one, every image of --images in file-name order
     #[arg(long)]
     pub manifest: Option<PathBuf>,
+    /// Column whose runs of equal values are separate traverses (e.g. `site`): each is its own
+    /// chain, and one budget is shared by all
+    #[arg(long, alias = "group-column", requires = "manifest")]
+    pub segment_column: Option<String>,
     #[command(flatten)]
     pub budget: BudgetArgs,
     /// Selection method
@@ -106,6 +110,10 @@ fn plan(a: &RunArgs) -> Result<(Plan, Vec<PathBuf>)> {
         seed: a.seed,
         title: String::new(),
         inputs: a.inputs.provenance(&c.table.file),
+        segments: match &a.segment_column {
+            Some(col) => c.table.values(col)?.into_iter().map(str::to_owned).collect(),
+            None => Vec::new(),
+        },
         ..PlanInput::new(&c.hmm, c.evidence()?)
     };
     let mut plan = make_plan(&input).map_err(|e| anyhow::anyhow!("{}: {e}", c.table.file))?;

@@ -39,7 +39,7 @@ impl PosteriorChain {
     pub fn from_forward_backward(hmm: &Hmm, ev: &Evidence, fb: &ForwardBackward) -> Self {
         let d = hmm.n_states();
         let t_len = ev.len();
-        let a = hmm.transition();
+        let reset = hmm.reset_transition();
         let mut kernels = vec![0.0; t_len.saturating_sub(1) * d * d];
         let mut w = vec![0.0; d];
         for t in 1..t_len {
@@ -47,6 +47,7 @@ impl PosteriorChain {
             for v in 0..d {
                 w[v] = ev.at(t, v) * beta[v];
             }
+            let a = if ev.starts_segment(t) { &reset } else { hmm.transition() };
             let k = &mut kernels[(t - 1) * d * d..t * d * d];
             for u in 0..d {
                 let row = &mut k[u * d..(u + 1) * d];

@@ -15,6 +15,9 @@ use crate::Matrix;
 pub struct Evidence {
     lik: Matrix,
     known: Vec<Option<usize>>,
+    /// Images (ascending, none 0) that start a new traverse: the transition into them is
+    /// replaced by the initial distribution, so nothing carries across.
+    starts: Vec<usize>,
 }
 
 impl Evidence {
@@ -34,7 +37,7 @@ impl Evidence {
                 lik.set(t, x, b.get(x, y));
             }
         }
-        Ok(Self { lik, known: vec![None; obs.len()] })
+        Ok(Self { lik, known: vec![None; obs.len()], starts: Vec::new() })
     }
 
     /// Soft evidence: row `t` of `lik` is `e_t`, one column per state of `hmm`.
@@ -56,7 +59,7 @@ impl Evidence {
             }
         }
         let known = vec![None; lik.rows()];
-        Ok(Self { lik, known })
+        Ok(Self { lik, known, starts: Vec::new() })
     }
 
     /// Marks the true label of image `t` as known to be `state`.
@@ -95,7 +98,47 @@ impl Evidence {
         let d = self.n_states();
         let data = self.lik.as_slice()[range.start * d..range.end * d].to_vec();
         let lik = Matrix::from_vec(range.len(), d, data).ok_or(HmmError::EmptySequence)?;
-        Ok(Self { lik, known: self.known[range].to_vec() })
+        let starts = self
+            .starts
+            .iter()
+            .filter(|&&s| s > range.start && s < range.end)
+            .map(|&s| s - range.start)
+            .collect();
+        Ok(Self { lik, known: self.known[range].to_vec(), starts })
+    }
+
+    /// Declares that each image of `starts` begins a new, independent traverse (a new site of
+    /// a manifest that spans several): the model's transition into it is replaced by the
+    /// initial distribution `pi`, `P(X_s = v | X_{s-1} = u) = pi(v)`, so forward-backward,
+    /// Viterbi and the selection treat the pieces as separate chains that share one budget.
+    /// Image 0 always starts one; listing it is allowed and has no effect.
+    ///
+    /// # Errors
+    /// [`HmmError::Shape`] for an index past the end.
+    pub fn set_segment_starts(&mut self, starts: &[usize]) -> Result<(), HmmError> {
+        if let Some(&s) = starts.iter().find(|&&s| s >= self.len()) {
+            return Err(HmmError::Shape {
+                what: "segment start",
+                expected: format!("an image index < {}", self.len()),
+                got: s.to_string(),
+            });
+        }
+        let mut v: Vec<usize> = starts.iter().copied().filter(|&s| s > 0).collect();
+        v.sort_unstable();
+        v.dedup();
+        self.starts = v;
+        Ok(())
+    }
+
+    /// The images that start a new traverse, ascending (image 0 not listed).
+    pub fn segment_starts(&self) -> &[usize] {
+        &self.starts
+    }
+
+    /// Whether image `t > 0` starts a new traverse ([`Evidence::set_segment_starts`]).
+    #[inline]
+    pub fn starts_segment(&self, t: usize) -> bool {
+        !self.starts.is_empty() && self.starts.binary_search(&t).is_ok()
     }
 
     /// Builder form of [`Evidence::set_known`].

@@ -81,6 +81,8 @@ pub fn forward_backward(hmm: &Hmm, ev: &Evidence) -> Result<ForwardBackward, Hmm
         });
     }
     let a = hmm.transition();
+    let reset = hmm.reset_transition();
+    let a_at = |t: usize| if ev.starts_segment(t) { &reset } else { a };
     let mut alpha = Matrix::zeros(t_len, d);
     let mut scale = vec![0.0; t_len];
     let mut e = vec![0.0; d];
@@ -96,6 +98,7 @@ pub fn forward_backward(hmm: &Hmm, ev: &Evidence) -> Result<ForwardBackward, Hmm
             }
         } else {
             let (prev, cur) = split_rows(&mut alpha, t);
+            let a = a_at(t);
             for v in 0..d {
                 let mut s = 0.0;
                 for u in 0..d {
@@ -126,6 +129,7 @@ pub fn forward_backward(hmm: &Hmm, ev: &Evidence) -> Result<ForwardBackward, Hmm
             }
         }
         let cur = beta.row_mut(t);
+        let a = a_at(t + 1);
         let mut z = 0.0;
         for u in 0..d {
             let mut s = 0.0;

@@ -100,6 +100,14 @@ impl Hmm {
         Ok(())
     }
 
+    /// The transition into an image that starts a new traverse: every row is the initial
+    /// distribution `pi` (see [`super::Evidence::set_segment_starts`]).
+    pub fn reset_transition(&self) -> Matrix {
+        let d = self.n_states();
+        let data = (0..d).flat_map(|_| self.initial().iter().copied()).collect();
+        Matrix::from_vec(d, d, data).unwrap_or_else(|| self.transition().clone())
+    }
+
     /// Number of states `d`.
     pub fn n_states(&self) -> usize {
         self.states.len()

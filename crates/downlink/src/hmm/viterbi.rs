@@ -41,11 +41,14 @@ pub fn viterbi(hmm: &Hmm, ev: &Evidence) -> Result<ViterbiPath, HmmError> {
     }
     let ln = |p: f64| if p > 0.0 { p.ln() } else { f64::NEG_INFINITY };
     let log_a: Vec<f64> = (0..d * d).map(|i| ln(hmm.transition().get(i / d, i % d))).collect();
+    // Into an image that starts a new traverse: ln pi(v) from every u.
+    let log_reset: Vec<f64> = (0..d * d).map(|i| ln(hmm.initial()[i % d])).collect();
     let mut delta: Vec<f64> = (0..d).map(|x| ln(hmm.initial()[x]) + ln(ev.at(0, x))).collect();
     let mut next = vec![0.0; d];
     let mut back = vec![0u32; t_len * d];
     check(&delta, 0)?;
     for t in 1..t_len {
+        let log_a = if ev.starts_segment(t) { &log_reset } else { &log_a };
         for v in 0..d {
             let mut best = f64::NEG_INFINITY;
             let mut arg = 0;

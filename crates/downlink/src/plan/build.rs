@@ -37,6 +37,10 @@ pub struct PlanInput<'a> {
     pub title: String,
     /// Inputs and their provenance, in order (default none).
     pub inputs: Vec<(String, String)>,
+    /// The traverse (e.g. the site) of each image, or empty for one traverse (default). Each
+    /// run of equal names is an independent chain ([`Evidence::set_segment_starts`]); one
+    /// budget is shared by all.
+    pub segments: Vec<String>,
 }
 
 impl<'a> PlanInput<'a> {
@@ -63,6 +67,7 @@ impl<'a> PlanInput<'a> {
             seed: 0,
             title: String::new(),
             inputs: Vec::new(),
+            segments: Vec::new(),
             evidence,
         }
     }
@@ -84,6 +89,9 @@ impl<'a> PlanInput<'a> {
         len("classification", self.classification.len())?;
         if let Some(t) = &self.truth {
             len("truth", t.len())?;
+        }
+        if !self.segments.is_empty() {
+            len("segments", self.segments.len())?;
         }
         if !self.class_probabilities.is_empty() {
             len("class_probabilities", self.class_probabilities.len())?;
@@ -120,7 +128,11 @@ impl<'a> PlanInput<'a> {
 /// selection and, with the truth, one `O(T d^2)` pass per method.
 pub fn make_plan(input: &PlanInput<'_>) -> Result<Plan, PlanError> {
     input.check()?;
-    let (hmm, ev) = (input.hmm, &input.evidence);
+    let hmm = input.hmm;
+    let mut ev = input.evidence.clone();
+    let starts: Vec<usize> = crate::io::runs(&input.segments).iter().map(|r| r.start).collect();
+    ev.set_segment_starts(&starts)?;
+    let ev = &ev;
     let chain = posterior_chain(hmm, ev)?;
     let vit = viterbi(hmm, ev)?;
     let mut methods = vec![input.method];
@@ -159,6 +171,7 @@ pub fn make_plan(input: &PlanInput<'_>) -> Result<Plan, PlanError> {
             viterbi: vit.states[t],
             truth: truth.map(|x| x[t]),
             known: ev.known()[t],
+            segment: input.segments.get(t).cloned(),
             cost: costs.and_then(|c| c.get(t).copied()),
             selected: selected[t],
             entropy_before_bits: before[t],

@@ -6,13 +6,14 @@ use std::path::Path;
 impl Plan {
     /// `plan.csv`: one row per image with `index, file, classification, p_<state>...,
     /// posterior_<state>..., viterbi, selected` (`yes`/`no`), `entropy_before_bits,
-    /// entropy_after_bits`, then `truth`, `known` and `cost` when the plan has them. Written by
+    /// entropy_after_bits`, then `truth`, `known`, `cost` and `segment` when the plan has them. Written by
     /// `csv::Writer`, so file names with commas or quotes read back unchanged; probabilities
     /// and entropies with 6 decimals (the exact values are in `plan.json`).
     pub fn to_csv(&self) -> Vec<u8> {
         let has = |f: fn(&super::PlanImage) -> bool| self.images.iter().any(f);
         let (truth, known, cost) =
             (has(|i| i.truth.is_some()), has(|i| i.known.is_some()), has(|i| i.cost.is_some()));
+        let segment = has(|i| i.segment.is_some());
         let probs = has(|i| !i.class_probabilities.is_empty());
         let mut header = vec!["index".to_owned(), "file".into(), "classification".into()];
         if probs {
@@ -22,7 +23,8 @@ impl Plan {
         header.extend(
             ["viterbi", "selected", "entropy_before_bits", "entropy_after_bits"].map(String::from),
         );
-        for (on, name) in [(truth, "truth"), (known, "known"), (cost, "cost")] {
+        for (on, name) in [(truth, "truth"), (known, "known"), (cost, "cost"), (segment, "segment")]
+        {
             if on {
                 header.push(name.into());
             }
@@ -53,6 +55,9 @@ impl Plan {
             }
             if cost {
                 rec.push(im.cost.map_or(String::new(), |c| c.to_string()));
+            }
+            if segment {
+                rec.push(im.segment.clone().unwrap_or_default());
             }
             let _ = w.write_record(&rec);
         }

@@ -78,6 +78,8 @@ pub struct PlanImage {
     pub truth: Option<usize>,
     /// The state already known (from an earlier downlink), used as evidence.
     pub known: Option<usize>,
+    /// The traverse (e.g. site) the image belongs to, when the plan spans several.
+    pub segment: Option<String>,
     /// The image's size in the unit of the cost budget, for a cost budget.
     pub cost: Option<u64>,
     /// Whether the chosen method returns this image.
