@@ -38,8 +38,8 @@ fn pieces_are_independent_chains() {
         let (mw, ma, mb) = (whole.marginals(), a.marginals(), b.marginals());
         for t in 0..t_len {
             let piece = if t < cut { ma.row(t) } else { mb.row(t - cut) };
-            for x in 0..d {
-                assert_abs_diff_eq!(mw.get(t, x), piece[x], epsilon = 1e-9);
+            for (x, &p) in piece.iter().enumerate() {
+                assert_abs_diff_eq!(mw.get(t, x), p, epsilon = 1e-9);
             }
         }
         // The Viterbi path is the two paths joined, up to ties (compare the joint).
