@@ -37,6 +37,7 @@
 // Index loops mirror the recurrences in the docs (alpha_t(v) = sum_u ...).
 #![allow(clippy::needless_range_loop)]
 
+pub mod chart;
 pub mod classify;
 pub mod entropy;
 pub mod hmm;

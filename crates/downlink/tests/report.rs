@@ -1,9 +1,16 @@
-//! The HTML report: content, escaping, input checking, thumbnails, and the page as a browser
-//! draws it (headless Chromium, when installed).
+//! The HTML report: content, escaping, input checking, thumbnails, determinism, and the page
+//! as a browser draws it.
 //!
-//! `ai4mars_sample_report` writes `<temp>/report-sample.html` (and, with Chromium,
-//! `<temp>/report-shot.png`) from real AI4Mars Navcam images for a person to look at.
+//! Two tests need resources and are ignored by default; run with `--ignored` they fail when
+//! the resource is missing:
+//! * `browser_*` need headless Chromium at `/usr/bin/chromium`
+//!   (`cargo test --release -p downlink --test report -- --ignored browser_`);
+//! * `data_*` need `DOWNLINK_DATA`, the shared data folder holding `ai4mars/`
+//!   (`DOWNLINK_DATA=/work/shared/data cargo test ... -- --ignored data_`).
+//!   `data_ai4mars_sample_report` writes `<temp>/report-sample.html` from real AI4Mars Navcam
+//!   images for a person to look at.
 
+use downlink::chart::ChartError;
 use downlink::hmm::{posterior_chain, sample, viterbi, Evidence, Hmm};
 use downlink::report::{
     render_html, thumbnail, MethodScore, ReportData, ReportError, ReportImage, Thumbnail,
@@ -193,7 +200,7 @@ fn page_is_self_contained_and_shows_the_numbers() {
     for s in STATES {
         assert!(html.contains(s));
     }
-    // Okabe-Ito colours, as in the figures (plot/colour.rs).
+    // Okabe-Ito colours, as in the figures (chart::palette::STATES).
     for hex in ["#0072b2", "#e69f00", "#009e73"] {
         assert!(html.contains(hex), "{hex}");
     }
@@ -260,6 +267,23 @@ fn edge_cases_render() {
 }
 
 #[test]
+fn same_data_gives_the_same_bytes() {
+    // Two reports built independently from the same seed, rendered twice each: the page holds
+    // no time stamps and no hash-map order, so a saved plan redraws to identical bytes.
+    let a = simulated(300, 12, 21);
+    let b = simulated(300, 12, 21);
+    assert_eq!(a, b);
+    let first = render_html(&a).unwrap();
+    assert_eq!(render_html(&a).unwrap(), first);
+    assert_eq!(render_html(&b).unwrap(), first);
+    assert_eq!(render_html(&a.clone()).unwrap().into_bytes(), first.clone().into_bytes());
+    // And a change in the data changes the page.
+    let mut c = a.clone();
+    c.title.push('!');
+    assert_ne!(render_html(&c).unwrap(), first);
+}
+
+#[test]
 fn text_is_escaped() {
     let mut data = simulated(12, 2, 9);
     let pos = data.images.iter().position(|i| i.selected).unwrap();
@@ -290,27 +314,58 @@ fn inconsistent_data_is_an_error() {
         assert!(!e.to_string().is_empty() && !e.to_string().contains('\n'), "{what}: {e}");
         e
     };
-    let e = check(&|d| d.images[4].posterior = vec![0.5, 0.5], "short posterior");
+    // The checks of the chart core, wrapped.
+    let chart = |f: &dyn Fn(&mut ReportData), what: &str| match check(f, what) {
+        ReportError::Chart(e) => e,
+        other => panic!("{what}: not a chart error: {other}"),
+    };
+    let e = chart(&|d| d.images[4].posterior = vec![0.5, 0.5], "short posterior");
+    assert_eq!(
+        e,
+        ChartError::LengthMismatch {
+            field: "images[4].posterior".into(),
+            expected: 3,
+            got: 2,
+            per: "state"
+        }
+    );
+    assert_eq!(e.to_string(), "images[4].posterior: expected 3 entries (one per state), got 2");
+    let e = chart(&|d| d.images[2].class_probabilities = vec![1.0], "short class probabilities");
     assert!(
-        matches!(&e, ReportError::LengthMismatch { field, expected: 3, got: 2 } if field == "images[4].posterior"),
+        matches!(&e, ChartError::LengthMismatch { field, .. } if field == "images[2].class_probabilities"),
         "{e}"
     );
-    let e = check(&|d| d.images[2].class_probabilities = vec![1.0], "short class probabilities");
-    assert!(matches!(e, ReportError::LengthMismatch { .. }), "{e}");
-    let e = check(&|d| d.images[0].posterior = vec![f64::NAN, 0.5, 0.5], "NaN");
-    assert!(matches!(e, ReportError::InvalidValue { .. }), "{e}");
-    let e = check(&|d| d.images[0].posterior = vec![0.5, 0.5, 0.5], "sum 1.5");
-    assert!(matches!(e, ReportError::NotNormalised { .. }), "{e}");
-    let e = check(&|d| d.images[3].viterbi = 3, "viterbi out of range");
-    assert!(matches!(e, ReportError::StateOutOfRange { value: 3, limit: 3, .. }), "{e}");
-    let e = check(&|d| d.images[3].truth = Some(7), "truth out of range");
-    assert!(matches!(e, ReportError::StateOutOfRange { value: 7, .. }), "{e}");
-    let e = check(&|d| d.images[5].index = 2, "out of order");
-    assert!(matches!(e, ReportError::NotInTraverseOrder { position: 5, index: 2, previous: 4 }));
-    let e = check(&|d| d.images[1].entropy_before_bits = 2.0, "entropy above log2 3");
-    assert!(matches!(e, ReportError::InvalidValue { .. }), "{e}");
-    let e = check(&|d| d.scores[1].selected.push(99), "unknown image");
-    assert!(matches!(e, ReportError::UnknownImage { score: 1, index: 99, .. }), "{e}");
+    let e = chart(&|d| d.images[0].posterior = vec![f64::NAN, 0.5, 0.5], "NaN");
+    assert!(
+        matches!(&e, ChartError::InvalidValue { field, .. } if field == "images[0].posterior[0]"),
+        "{e}"
+    );
+    let e = chart(&|d| d.images[0].posterior = vec![0.5, 0.5, 0.5], "sum 1.5");
+    assert!(matches!(e, ChartError::NotNormalised { .. }), "{e}");
+    let e = chart(&|d| d.images[3].viterbi = 3, "viterbi out of range");
+    assert_eq!(
+        e,
+        ChartError::IndexOutOfRange {
+            field: "images[3].viterbi".into(),
+            position: 3,
+            value: 3,
+            limit: 3
+        }
+    );
+    let e = chart(&|d| d.images[3].truth = Some(7), "truth out of range");
+    assert!(matches!(e, ChartError::IndexOutOfRange { value: 7, .. }), "{e}");
+    let e = chart(&|d| d.images[5].index = 2, "out of order");
+    assert_eq!(e, ChartError::NotInTraverseOrder { position: 5, index: 2, previous: 4 });
+    let e = chart(&|d| d.images[1].entropy_before_bits = 2.0, "entropy above log2 3");
+    assert!(
+        matches!(&e, ChartError::InvalidValue { field, .. } if field == "images[1].entropy_before_bits"),
+        "{e}"
+    );
+    let e = chart(&|d| d.scores[1].selected.push(99), "unknown image");
+    assert!(
+        matches!(&e, ChartError::UnknownImage { field, index: 99, .. } if field == "scores[1].selected"),
+        "{e}"
+    );
     let e = check(
         &|d| {
             let i = d.images.iter().position(|i| !i.selected).unwrap();
@@ -319,10 +374,10 @@ fn inconsistent_data_is_an_error() {
         "flags differ from the score",
     );
     assert!(matches!(e, ReportError::SelectionMismatch { in_scores: 2, in_images: 3, .. }));
-    let e = check(&|d| d.images.clear(), "no images");
-    assert!(matches!(e, ReportError::Empty { .. }), "{e}");
-    let e = check(&|d| d.states = (0..9).map(|s| s.to_string()).collect(), "nine states");
-    assert!(matches!(e, ReportError::TooManyStates { states: 9, max: 8 }), "{e}");
+    let e = chart(&|d| d.images.clear(), "no images");
+    assert_eq!(e, ChartError::Empty { field: "images".into() });
+    let e = chart(&|d| d.states = (0..9).map(|s| s.to_string()).collect(), "nine states");
+    assert_eq!(e, ChartError::TooManyStates { states: 9, max: 8 });
     let e = check(
         &|d| {
             d.images[0].thumbnail =
@@ -331,8 +386,8 @@ fn inconsistent_data_is_an_error() {
         "bad mime",
     );
     assert!(matches!(e, ReportError::InvalidThumbnail { image: 0, .. }), "{e}");
-    let e = check(&|d| d.scores[2].label_error = Some(1.5), "label error above 1");
-    assert!(matches!(e, ReportError::InvalidValue { .. }), "{e}");
+    let e = chart(&|d| d.scores[2].label_error = Some(1.5), "label error above 1");
+    assert!(matches!(e, ChartError::InvalidValue { .. }), "{e}");
 }
 
 #[test]
@@ -410,11 +465,9 @@ fn long_traverses_are_binned_to_the_chart_width() {
     assert!(html.len() < 8_000_000, "{} bytes", html.len());
 }
 
-/// Renders `html_path` with headless Chromium to `png_path`; `false` when Chromium is absent.
-fn screenshot(html_path: &Path, png_path: &Path, height: u32) -> bool {
-    if !Path::new(CHROMIUM).exists() {
-        return false;
-    }
+/// Renders `html_path` with headless Chromium to `png_path`; panics when Chromium is absent.
+fn screenshot(html_path: &Path, png_path: &Path, height: u32) {
+    assert!(Path::new(CHROMIUM).exists(), "{CHROMIUM} is not installed");
     let profile = html_path.with_extension("chromium-profile");
     let _ = std::fs::remove_file(png_path);
     let mut child = Command::new(CHROMIUM)
@@ -451,11 +504,11 @@ fn screenshot(html_path: &Path, png_path: &Path, height: u32) -> bool {
         std::thread::sleep(Duration::from_millis(100));
     }
     let _ = std::fs::remove_dir_all(&profile);
-    true
 }
 
 #[test]
-fn headless_browser_draws_the_page() {
+#[ignore = "needs chromium (/usr/bin/chromium)"]
+fn browser_headless_chromium_draws_the_page() {
     let dir = scratch("browser");
     // Synthetic thumbnails, so that the test needs no data set.
     let mut data = simulated(60, 10, 4);
@@ -470,10 +523,7 @@ fn headless_browser_draws_the_page() {
     let html_path = dir.join("report.html");
     std::fs::write(&html_path, render_html(&data).unwrap()).unwrap();
     let png_path = dir.join("shot.png");
-    if !screenshot(&html_path, &png_path, 2000) {
-        println!("skipped: chromium not installed");
-        return;
-    }
+    screenshot(&html_path, &png_path, 2000);
     let png = std::fs::read(&png_path).expect("chromium wrote the screenshot");
     assert_eq!(&png[..8], PNG_SIGNATURE);
     assert!(png.len() > 10_000, "screenshot of {} bytes looks empty", png.len());
@@ -490,14 +540,15 @@ fn headless_browser_draws_the_page() {
 
 /// Sixty consecutive AI4Mars Navcam images (the window of the manifest, in spacecraft-clock
 /// order, where all three states are most common) with simulated classifications; writes
-/// `<temp>/report-sample.html` and, with Chromium, `<temp>/report-shot.png`.
+/// `<temp>/report-sample.html`.
 #[test]
-fn ai4mars_sample_report() {
-    let root = Path::new("/work/shared/data/ai4mars");
-    let Ok(manifest) = std::fs::read_to_string(root.join("manifest.csv")) else {
-        println!("skipped: AI4Mars data not present");
-        return;
-    };
+#[ignore = "needs DOWNLINK_DATA (the shared data folder)"]
+fn data_ai4mars_sample_report() {
+    let data_dir = std::env::var_os("DOWNLINK_DATA")
+        .expect("DOWNLINK_DATA must name the shared data folder (the one holding ai4mars/)");
+    let root = PathBuf::from(data_dir).join("ai4mars");
+    let manifest = std::fs::read_to_string(root.join("manifest.csv"))
+        .unwrap_or_else(|e| panic!("{}: {e}", root.join("manifest.csv").display()));
     // (file, state, 1-based data row of the manifest); rows of other labels are left out.
     let rows: Vec<(String, usize, usize)> = manifest
         .lines()
@@ -545,15 +596,12 @@ fn ai4mars_sample_report() {
     ];
     let html = render_html(&data).unwrap();
     assert!(!html.contains("http://") && !html.contains("https://"));
+    // Every thumbnail is embedded (once in the strip, the 10 returned ones again in the table).
+    assert_eq!(data_urls(&html).len(), T + 10);
+    for file in &data.images.iter().map(|i| i.file.clone()).collect::<Vec<_>>() {
+        assert!(html.contains(file.as_str()), "{file}");
+    }
     let html_path = std::env::temp_dir().join("report-sample.html");
     std::fs::write(&html_path, &html).unwrap();
     println!("wrote {} ({} bytes)", html_path.display(), html.len());
-    let png_path = std::env::temp_dir().join("report-shot.png");
-    if screenshot(&html_path, &png_path, 2000) {
-        let png = std::fs::read(&png_path).unwrap();
-        assert_eq!(&png[..8], PNG_SIGNATURE);
-        println!("wrote {}", png_path.display());
-    } else {
-        println!("skipped screenshot: chromium not installed");
-    }
 }

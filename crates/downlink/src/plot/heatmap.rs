@@ -1,9 +1,11 @@
 //! The heat map of a figure of merit over a two-parameter grid, with a colour bar.
 
-use super::colour::{self, Scale};
 use super::error::{draw_err, PlotError};
 use super::text::{self, Axis, INK};
-use super::{render_png, render_svg};
+use super::{render_png, render_svg, rgb};
+use crate::chart::palette::{self, ColourScale as Scale};
+use crate::chart::ticks;
+use crate::chart::ChartError;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, VPos};
@@ -46,12 +48,14 @@ pub struct Heatmap {
 /// Draws `map` as an SVG document of 800 x 600 pixels.
 ///
 /// # Errors
-/// [`PlotError::Empty`] for no columns or rows, [`PlotError::LengthMismatch`] when `values` is not
-/// `ys.len() x xs.len()`, [`PlotError::NotAscending`] or [`PlotError::InvalidValue`] for bad grid
-/// coordinates, [`PlotError::InvalidValue`] for an infinite value or centre, and
-/// [`PlotError::NoData`] when every value is `NaN`.
+/// [`PlotError::Chart`] with [`ChartError::Empty`] for no columns or rows,
+/// [`ChartError::LengthMismatch`] when `values` is not `ys.len() x xs.len()`,
+/// [`ChartError::NotAscending`] or [`ChartError::InvalidValue`] for bad grid coordinates,
+/// [`ChartError::InvalidValue`] for an infinite value or centre, and [`ChartError::NoData`]
+/// when every value is `NaN`.
 ///
 /// ```
+/// use downlink::chart::ChartError;
 /// use downlink::plot::{heatmap_svg, Heatmap, PlotError};
 /// let map = Heatmap {
 ///     title: "Ratio to periodic".into(),
@@ -67,7 +71,7 @@ pub struct Heatmap {
 /// assert!(svg.contains("Ratio to periodic") && svg.contains("no data"));
 ///
 /// let empty = Heatmap { values: vec![vec![f64::NAN; 3]; 2], ..map };
-/// assert!(matches!(heatmap_svg(&empty), Err(PlotError::NoData { cells: 6, .. })));
+/// assert!(matches!(heatmap_svg(&empty), Err(PlotError::Chart(ChartError::NoData { cells: 6, .. }))));
 /// ```
 pub fn heatmap_svg(map: &Heatmap) -> Result<String, PlotError> {
     let scale = validate(map)?;
@@ -84,21 +88,21 @@ pub fn heatmap_png(map: &Heatmap) -> Result<Vec<u8>, PlotError> {
 }
 
 /// Checks the grid and returns the colour scale of its finite values.
-fn validate(map: &Heatmap) -> Result<Scale, PlotError> {
+fn validate(map: &Heatmap) -> Result<Scale, ChartError> {
     for (field, axis) in [("xs", &map.xs), ("ys", &map.ys)] {
         if axis.is_empty() {
-            return Err(PlotError::Empty { field: field.into() });
+            return Err(ChartError::Empty { field: field.into() });
         }
         for (i, &v) in axis.iter().enumerate() {
             if !v.is_finite() {
-                return Err(PlotError::InvalidValue {
+                return Err(ChartError::InvalidValue {
                     field: format!("{field}[{i}]"),
                     value: v,
-                    expected: "a finite number",
+                    expected: "a finite number".into(),
                 });
             }
             if i > 0 && v <= axis[i - 1] {
-                return Err(PlotError::NotAscending {
+                return Err(ChartError::NotAscending {
                     field: field.into(),
                     index: i,
                     previous: axis[i - 1],
@@ -108,27 +112,29 @@ fn validate(map: &Heatmap) -> Result<Scale, PlotError> {
         }
     }
     if map.values.len() != map.ys.len() {
-        return Err(PlotError::LengthMismatch {
+        return Err(ChartError::LengthMismatch {
             field: "values".into(),
             expected: map.ys.len(),
             got: map.values.len(),
+            per: "row of ys",
         });
     }
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for (iy, row) in map.values.iter().enumerate() {
         if row.len() != map.xs.len() {
-            return Err(PlotError::LengthMismatch {
+            return Err(ChartError::LengthMismatch {
                 field: format!("values[{iy}]"),
                 expected: map.xs.len(),
                 got: row.len(),
+                per: "column of xs",
             });
         }
         for (ix, &v) in row.iter().enumerate() {
             if v.is_infinite() {
-                return Err(PlotError::InvalidValue {
+                return Err(ChartError::InvalidValue {
                     field: format!("values[{iy}][{ix}]"),
                     value: v,
-                    expected: "a finite number or NaN (no data)",
+                    expected: "a finite number or NaN (no data)".into(),
                 });
             }
             if !v.is_nan() {
@@ -138,17 +144,17 @@ fn validate(map: &Heatmap) -> Result<Scale, PlotError> {
         }
     }
     if lo > hi {
-        return Err(PlotError::NoData {
+        return Err(ChartError::NoData {
             field: "values".into(),
             cells: map.xs.len() * map.ys.len(),
         });
     }
     Ok(match map.diverging_at {
         Some(centre) if !centre.is_finite() => {
-            return Err(PlotError::InvalidValue {
+            return Err(ChartError::InvalidValue {
                 field: "diverging_at".into(),
                 value: centre,
-                expected: "a finite number",
+                expected: "a finite number".into(),
             })
         }
         Some(centre) => {
@@ -188,44 +194,44 @@ where
     let missing = map.values.iter().flatten().filter(|v| v.is_nan()).count();
 
     let title_style = text::title_style();
-    let title = text::fit(root, &map.title, &title_style, w - 20)?;
+    let title = text::fit(&map.title, &title_style, w - 20)?;
     let title_h = if title.is_empty() { 14 } else { 44 };
     root.draw_text(&title, &title_style, (w as i32 / 2, 12)).map_err(draw_err)?;
 
     // Under the map: what grey cells and the diverging centre mean.
     let mut notes = Vec::new();
     if let Scale::Diverging { centre, .. } = scale {
-        notes.push(format!("white = {} (blue below, red above)", text::number(centre)));
+        notes.push(format!("white = {} (blue below, red above)", ticks::number(centre)));
     }
     if missing > 0 {
         notes.push(format!("grey cells with a cross: no data ({missing} of {} cells)", nx * ny));
     }
     let note_style = text::style(text::NOTE, HPos::Left, VPos::Center);
-    let note = text::fit(root, &notes.join("; "), &note_style, w - 30)?;
+    let note = text::fit(&notes.join("; "), &note_style, w - 30)?;
     let note_h = if note.is_empty() { 6 } else { 26 };
 
     // Colour bar ticks, to size its column.
     let (v_lo, v_hi) = scale.range();
-    let ticks = text::nice_ticks(v_lo, v_hi, 6);
-    let tick_labels = text::labels(&ticks);
+    let ticks = ticks::nice_ticks(v_lo, v_hi, 6);
+    let tick_labels = ticks::labels(&ticks);
     let tick_style = text::style(text::TICK, HPos::Left, VPos::Center);
     let mut tick_w = 0;
     for l in &tick_labels {
-        tick_w = tick_w.max(text::width(root, l, &tick_style)?);
+        tick_w = tick_w.max(text::width(l, &tick_style)?);
     }
     let bar_w = 22;
     let bar_col_w = 20 + bar_w + 6 + tick_w + 12 + 24 + 8;
 
     // Axis tick labels: cell centres, precision enough to tell them apart.
-    let x_names = text::labels(&map.xs);
-    let y_names = text::labels(&map.ys);
+    let x_names = ticks::labels(&map.xs);
+    let y_names = ticks::labels(&map.ys);
     let axis_tick_style = text::style(text::TICK, HPos::Center, VPos::Center);
     let (mut x_name_w, mut y_name_w) = (0, 0);
     for n in &x_names {
-        x_name_w = x_name_w.max(text::width(root, n, &axis_tick_style)?);
+        x_name_w = x_name_w.max(text::width(n, &axis_tick_style)?);
     }
     for n in &y_names {
-        y_name_w = y_name_w.max(text::width(root, n, &axis_tick_style)?);
+        y_name_w = y_name_w.max(text::width(n, &axis_tick_style)?);
     }
     let left_w = y_name_w + 16 + 30;
     let bottom_h = 58;
@@ -260,8 +266,8 @@ where
         .configure_mesh()
         .disable_mesh()
         .axis_style(INK)
-        .x_desc(text::fit(root, &map.x_label, &axis_tick_style, mw - left_w)?)
-        .y_desc(text::fit(root, &map.y_label, &axis_tick_style, mh - bottom_h)?)
+        .x_desc(text::fit(&map.x_label, &axis_tick_style, mw - left_w)?)
+        .y_desc(text::fit(&map.y_label, &axis_tick_style, mh - bottom_h)?)
         .x_label_formatter(&|v| name_at(&x_names, *v))
         .y_label_formatter(&|v| name_at(&y_names, *v))
         .label_style(axis_tick_style.clone())
@@ -276,12 +282,12 @@ where
     chart
         .draw_series(map.values.iter().enumerate().flat_map(|(iy, row)| {
             row.iter().enumerate().map(move |(ix, &v)| {
-                let c = if v.is_nan() { colour::NO_DATA } else { scale.colour(v) };
+                let c = if v.is_nan() { rgb(palette::NO_DATA) } else { rgb(scale.colour(v)) };
                 Rectangle::new(cell(ix, iy), c.filled())
             })
         }))
         .map_err(draw_err)?;
-    let cross = colour::NO_DATA_MARK.stroke_width(1);
+    let cross = rgb(palette::NO_DATA_MARK).stroke_width(1);
     for (iy, row) in map.values.iter().enumerate() {
         for (ix, v) in row.iter().enumerate() {
             if v.is_nan() {
@@ -302,17 +308,17 @@ where
         map.values.iter().flatten().copied().filter(|v| !v.is_nan()).collect();
     distinct.sort_unstable_by(f64::total_cmp);
     distinct.dedup();
-    let cell_text = match text::decimals(&distinct) {
+    let cell_text = match ticks::decimals(&distinct) {
         Some(p) if p <= 3 => {
-            Box::new(move |v: f64| text::fixed(v, p)) as Box<dyn Fn(f64) -> String>
+            Box::new(move |v: f64| ticks::fixed(v, p)) as Box<dyn Fn(f64) -> String>
         }
-        _ => Box::new(text::short),
+        _ => Box::new(ticks::short),
     };
     let value_names: Vec<Vec<String>> =
         map.values.iter().map(|row| row.iter().map(|&v| cell_text(v)).collect()).collect();
     let mut widest = 0;
     for n in value_names.iter().flatten() {
-        widest = widest.max(text::width(root, n, &axis_tick_style)?);
+        widest = widest.max(text::width(n, &axis_tick_style)?);
     }
     if cell_w >= f64::from(widest) + 10.0 && cell_h >= 22.0 {
         for (iy, row) in map.values.iter().enumerate() {
@@ -321,7 +327,7 @@ where
                     continue;
                 }
                 let fill = scale.colour(v);
-                let ink = if colour::luminance(fill) > 0.3 { INK } else { WHITE };
+                let ink = if fill.luminance() > 0.3 { INK } else { WHITE };
                 let (cx, cy) = chart.backend_coord(&(ix as f64, iy as f64));
                 let style = text::style(text::TICK, HPos::Center, VPos::Center).color(&ink);
                 root.draw_text(&value_names[iy][ix], &style, (cx, cy)).map_err(draw_err)?;
@@ -341,7 +347,7 @@ where
     while y < by1 {
         let y_end = (y + band).min(by1);
         let u = 1.0 - f64::from(y - by0 + (y_end - y) / 2) / f64::from(bar_h);
-        let c = scale.colour(v_lo + u * (v_hi - v_lo));
+        let c = rgb(scale.colour(v_lo + u * (v_hi - v_lo)));
         root.draw(&Rectangle::new([(bx0, y), (bx1, y_end)], c.filled())).map_err(draw_err)?;
         y = y_end;
     }
@@ -355,7 +361,7 @@ where
     }
     let label_style =
         text::style(text::AXIS, HPos::Center, VPos::Center).transform(FontTransform::Rotate270);
-    let colour_label = text::fit(root, &map.colour_label, &label_style, bar_h as u32)?;
+    let colour_label = text::fit(&map.colour_label, &label_style, bar_h as u32)?;
     let lx = bx1 + 8 + tick_w as i32 + 12 + 10;
     root.draw_text(&colour_label, &label_style, (lx, (by0 + by1) / 2)).map_err(draw_err)?;
 

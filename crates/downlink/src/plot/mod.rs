@@ -2,12 +2,28 @@
 //!
 //! Two figures, after the seed paper (Thompson, Smith and Wettergreen, ICRA 2008):
 //!
-//! * [`TraverseFigure`] (the paper's Fig. 3): along the traverse, the true unit of each image (if
-//!   known), the onboard classifications, the posterior marginals `P(X_t | all Y)` and the images
-//!   chosen for return, with an optional second selection (e.g. periodic sampling) to compare.
+//! * [`TraverseFigure`] (the paper's Fig. 3 content): along the traverse, the posterior
+//!   marginals `P(X_t | all Y)` (one track per state), the onboard classifications, the true
+//!   unit of each image (if known) and the images chosen for return, with an optional second
+//!   selection (e.g. periodic sampling) to compare. It is the report's traverse chart under a
+//!   title: both are the [`crate::chart::TraverseChart`] scene, so an image sits at the same x
+//!   and a track at the same rectangle in the figure and in `report.html`.
 //! * [`Heatmap`] (the paper's Fig. 5): a figure of merit over a grid of two parameters, e.g.
 //!   transition and error probability, with a colour bar; sequential (viridis) or diverging
 //!   (blue-white-red about a centre, for ratio maps).
+//!
+//! Layout of the module:
+//!
+//! | file | what |
+//! | --- | --- |
+//! | `mod.rs` | font registration, SVG/PNG canvases, painting a [`crate::chart::Scene`] with plotters |
+//! | `traverse.rs` | [`TraverseFigure`] → [`crate::chart::TraverseChart`], title band |
+//! | `heatmap.rs` | [`Heatmap`], drawn with plotters' chart builder |
+//! | `text.rs` | text styles and measurement, the heat map's axis type |
+//! | `error.rs` | [`PlotError`], wrapping [`crate::chart::ChartError`] |
+//!
+//! Colours, ticks, number labels, binning, escaping and input checks come from
+//! [`crate::chart`], shared with the report.
 //!
 //! Nothing here reads files or the system: the caller gets a `String` (SVG) or `Vec<u8>` (PNG)
 //! and decides where it goes (e.g. [`crate::io::write_atomic`]). Text in PNGs is rasterised from
@@ -46,7 +62,6 @@
 //! The bundled font is registered once per process with `plotters` under the family name
 //! `sans-serif` (normal, bold and oblique), replacing any font registered there before.
 
-mod colour;
 mod error;
 mod heatmap;
 mod text;
@@ -56,10 +71,80 @@ pub use error::PlotError;
 pub use heatmap::{heatmap_png, heatmap_svg, Heatmap};
 pub use traverse::{traverse_png, traverse_svg, TraverseFigure};
 
+use crate::chart::escape::one_line;
+use crate::chart::palette::Rgb;
+use crate::chart::scene::{Anchor, Baseline, Item};
 use error::draw_err;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::sync::OnceLock;
+
+/// A palette colour for plotters.
+const fn rgb(c: Rgb) -> RGBColor {
+    RGBColor(c.0, c.1, c.2)
+}
+
+/// Paints the shapes of a [`crate::chart::Scene`] on `area`, moved down by `dy` pixels.
+/// Hover areas are left out and links are painted as their shapes; lines are solid.
+fn paint<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    items: &[Item],
+    dy: f64,
+) -> Result<(), PlotError>
+where
+    DB::ErrorType: 'static,
+{
+    let p = |(x, y): (f64, f64)| (x.round() as i32, (y + dy).round() as i32);
+    for item in items {
+        match item {
+            Item::Rect { x, y, w, h, fill, opacity } => area.draw(&Rectangle::new(
+                [p((*x, *y)), p((x + w, y + h))],
+                rgb(*fill).mix(*opacity).filled(),
+            )),
+            Item::Polygon { points, fill, opacity, .. } => area.draw(&Polygon::new(
+                points.iter().map(|&q| p(q)).collect::<Vec<_>>(),
+                rgb(*fill).mix(*opacity).filled(),
+            )),
+            Item::Line { from, to, stroke, width, opacity, .. } => area.draw(&PathElement::new(
+                vec![p(*from), p(*to)],
+                rgb(*stroke).mix(*opacity).stroke_width(width.round().max(1.0) as u32),
+            )),
+            Item::Text(t) => {
+                let weight = if t.bold { FontStyle::Bold } else { FontStyle::Normal };
+                let h = match t.anchor {
+                    Anchor::Start => HPos::Left,
+                    Anchor::Middle => HPos::Center,
+                    Anchor::End => HPos::Right,
+                };
+                let v = match t.baseline {
+                    Baseline::Alphabetic => VPos::Bottom,
+                    Baseline::Middle => VPos::Center,
+                    Baseline::Hanging => VPos::Top,
+                };
+                let colour = rgb(t.fill);
+                let mut style = TextStyle::from(("sans-serif", t.size, weight).into_font())
+                    .color(&colour)
+                    .pos(Pos::new(h, v));
+                if t.vertical {
+                    style = style.transform(FontTransform::Rotate270);
+                }
+                area.draw_text(&one_line(&t.text), &style, p((t.x, t.y)))
+            }
+            Item::Hover { .. } => Ok(()),
+            Item::Link { items, .. } => {
+                paint(area, items, dy)?;
+                Ok(())
+            }
+            Item::Shifted { dy: more, items } => {
+                paint(area, items, dy + more)?;
+                Ok(())
+            }
+        }
+        .map_err(draw_err)?;
+    }
+    Ok(())
+}
 
 /// Registers DejaVu Sans as `sans-serif` once; every figure calls this before drawing.
 fn ensure_fonts() -> Result<(), PlotError> {

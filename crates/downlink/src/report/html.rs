@@ -1,26 +1,13 @@
-//! The page: escaping, style sheet and sections.
+//! The page: style sheet and sections; the charts come from [`crate::chart`] and
+//! [`super::bars`].
 
-use super::palette::{self, INK, MUTED, RETURNED, UNKNOWN};
-use super::svg;
+use super::bars;
 use super::validate::View;
-use super::{ReportData, ReportImage};
+use super::{ReportData, ReportError, ReportImage};
+use crate::chart::escape::xml as esc;
+use crate::chart::palette::{self, BEFORE, INK, MUTED, RETURNED, UNKNOWN};
+use crate::chart::WIDTH;
 use std::fmt::Write;
-
-/// Escapes text for HTML content and (double- or single-quoted) attribute values.
-pub(crate) fn esc(s: &str) -> String {
-    let mut out = String::with_capacity(s.len());
-    for ch in s.chars() {
-        match ch {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&#39;"),
-            _ => out.push(ch),
-        }
-    }
-    out
-}
 
 /// A fraction as a percentage with one decimal.
 fn pct(v: f64) -> String {
@@ -85,17 +72,8 @@ h2 {{ font-size: 17px; margin: 0 0 4px; }}
 svg {{ display: block; }}
 svg.chart {{ width: 100%; height: auto; min-width: 760px; }}
 svg.bars {{ width: 100%; max-width: 540px; height: auto; }}
-svg text {{ font-family: var(--font); fill: var(--ink); }}
-svg .lbl {{ font-size: 11px; fill: var(--muted); }}
-svg .lbl.bold, svg .val.bold {{ font-weight: 700; fill: var(--ink); }}
-svg .trk {{ font-size: 12px; font-weight: 600; }}
-svg .tick {{ font-size: 10px; fill: var(--muted); font-variant-numeric: tabular-nums; }}
-svg .axt {{ font-size: 11.5px; fill: var(--muted); }}
-svg .mk {{ font-size: 10px; font-weight: 700; }}
-svg .val {{ font-size: 11.5px; font-variant-numeric: tabular-nums; }}
-svg .val.small {{ font-size: 10px; fill: var(--muted); }}
-svg .grid {{ stroke: #d8dee4; stroke-width: 0.7; stroke-dasharray: 3 3; }}
-svg .hov {{ fill: #000; fill-opacity: 0; }}
+svg text {{ font-family: var(--font); font-variant-numeric: tabular-nums; }}
+svg .hov {{ fill: #000; }}
 svg .hov:hover {{ fill-opacity: .08; }}
 .cmp {{ display: flex; flex-wrap: wrap; gap: 18px 28px; align-items: flex-start; }}
 .cmp > div:first-child {{ flex: 0 1 480px; }}
@@ -137,26 +115,6 @@ fn chip(state: Option<usize>, title: &str) -> String {
         state.map_or(UNKNOWN, palette::state),
         esc(title)
     )
-}
-
-/// Tool tip of a thumbnail.
-fn tile_title(data: &ReportData, view: &View, pos: usize) -> String {
-    let img = &data.images[pos];
-    let mut t = format!("image {} — {}\nclassified: {}", img.index, img.file, img.classification);
-    if let Some(p) = view.class_prob[pos] {
-        let _ = write!(t, " (p = {p:.2})");
-    }
-    let _ = write!(t, "\nViterbi: {}", data.states[img.viterbi]);
-    if let Some(tr) = img.truth {
-        let _ = write!(t, " · truth: {}", data.states[tr]);
-    }
-    let post: Vec<String> =
-        data.states.iter().zip(&img.posterior).map(|(s, p)| format!("{s} {p:.2}")).collect();
-    let _ = write!(t, "\nposterior: {}", post.join(" · "));
-    if img.selected {
-        let _ = write!(t, "\nRETURNED by {}", data.method);
-    }
-    t
 }
 
 /// An `<img>` of the thumbnail, or a placeholder.
@@ -201,7 +159,7 @@ fn card(out: &mut String, class: &str, key: &str, value: &str, detail: &str) {
 }
 
 /// The whole page. `data` has been checked; `view` is derived from it.
-pub(crate) fn page(data: &ReportData, view: &View) -> String {
+pub(crate) fn page(data: &ReportData, view: &View) -> Result<String, ReportError> {
     let n = data.images.len();
     let k = view.selected.len();
     let method = esc(&data.method);
@@ -314,7 +272,7 @@ pub(crate) fn page(data: &ReportData, view: &View) -> String {
             legend(data, &format!(r#"<li><span class="sw ret"></span>returned by {method}</li>"#))
     );
     for (pos, img) in data.images.iter().enumerate() {
-        let title = esc(&tile_title(data, view, pos));
+        let title = esc(view.chart.hover.as_ref().map_or("", |h| h[pos].as_str()));
         let colour = palette::state(img.viterbi);
         let mut chips = chip(view.class_state[pos], &format!("classified {}", img.classification));
         if let Some(t) = img.truth {
@@ -350,7 +308,7 @@ pub(crate) fn page(data: &ReportData, view: &View) -> String {
         } else {
             ""
         },
-        binned = if last - first + 1 > 966 {
+        binned = if view.chart.layout(WIDTH).bins.count() < last - first + 1 {
             " With more images than pixels, neighbouring images share a column: probabilities and entropies are averaged, marks and bands show the majority."
         } else {
             ""
@@ -358,10 +316,10 @@ pub(crate) fn page(data: &ReportData, view: &View) -> String {
         legend = legend(
             data,
             &format!(
-                r#"<li><span class="sw tri"></span>returned by {method}</li><li><span class="sw" style="background:#c5ccd3"></span>entropy before return</li><li><span class="sw" style="background:{MUTED}"></span>expected entropy after return</li>"#
+                r#"<li><span class="sw tri"></span>returned by {method}</li><li><span class="sw" style="background:{BEFORE}"></span>entropy before return</li><li><span class="sw" style="background:{MUTED}"></span>expected entropy after return</li>"#
             )
         ),
-        chart = svg::traverse(data, view)
+        chart = view.chart.scene(WIDTH)?.inline_svg("chart")
     );
 
     // Comparison.
@@ -387,7 +345,7 @@ pub(crate) fn page(data: &ReportData, view: &View) -> String {
 "#,
         env!("CARGO_PKG_VERSION")
     );
-    h
+    Ok(h)
 }
 
 /// The residual entropy bar chart and table.
@@ -407,7 +365,7 @@ fn comparison(h: &mut String, data: &ReportData) {
         } else {
             ""
         },
-        bars = svg::er_bars(data),
+        bars = bars::er_bars(data).inline_svg("bars"),
         vs_head = if chosen.is_some() {
             format!(r#"<th class="n">vs {method}</th>"#)
         } else {
@@ -536,18 +494,4 @@ fn returned_table(h: &mut String, data: &ReportData, view: &View) {
         );
     }
     h.push_str("</tbody></table></div></section>\n");
-}
-
-#[cfg(test)]
-mod tests {
-    use super::esc;
-
-    #[test]
-    fn escapes_markup_and_quotes() {
-        assert_eq!(
-            esc(r#"<a href="x">&'</a>"#),
-            "&lt;a href=&quot;x&quot;&gt;&amp;&#39;&lt;/a&gt;"
-        );
-        assert_eq!(esc("plain ünïcode"), "plain ünïcode");
-    }
 }

@@ -29,10 +29,28 @@
 //! Tool tips (image, file, classification, posterior) use the HTML `title` attribute and SVG
 //! `<title>`, so the page needs no JavaScript.
 //!
+//! The page is deterministic: the same [`ReportData`] gives the same bytes (no time stamps, no
+//! hash-map order), so a saved plan redraws to an identical `report.html`.
+//!
 //! This module reads nothing but the image files given to [`thumbnail()`]; the caller decides
 //! where the page goes (e.g. [`crate::io::write_atomic`]).
 //!
+//! Layout of the module:
+//!
+//! | file | what |
+//! | --- | --- |
+//! | `mod.rs` | [`ReportData`] and its parts, [`render_html`] |
+//! | `validate.rs` | the report's checks; builds the [`crate::chart::TraverseChart`] (checked there) |
+//! | `html.rs` | the page: style sheet, header, thumbnails, tables; the charts as inline SVG |
+//! | `bars.rs` | the bar chart of residual entropies, as a [`crate::chart::Scene`] |
+//! | `thumb.rs` | [`thumbnail()`], [`Thumbnail`], base64 `data:` URLs |
+//! | `error.rs` | [`ReportError`], wrapping [`crate::chart::ChartError`] |
+//!
+//! The traverse chart, its colours, ticks, binning and escaping live in [`crate::chart`] and
+//! are the same as in the figures of [`crate::plot`] (feature `plot`).
+//!
 //! ```
+//! use downlink::chart::ChartError;
 //! use downlink::report::{render_html, MethodScore, ReportData, ReportImage, ReportError};
 //!
 //! let image = |index: usize, p_sand: f64, selected: bool| ReportImage {
@@ -74,13 +92,15 @@
 //! // A posterior with the wrong number of states is an error, not a panic.
 //! let mut bad = data.clone();
 //! bad.images[2].posterior = vec![1.0];
-//! assert!(matches!(render_html(&bad), Err(ReportError::LengthMismatch { .. })));
+//! assert!(matches!(
+//!     render_html(&bad),
+//!     Err(ReportError::Chart(ChartError::LengthMismatch { expected: 2, got: 1, .. }))
+//! ));
 //! ```
 
+mod bars;
 mod error;
 mod html;
-mod palette;
-mod svg;
 mod thumb;
 mod validate;
 
@@ -178,5 +198,5 @@ pub struct ReportData {
 /// `O(T d + size of the thumbnails)` time and output.
 pub fn render_html(data: &ReportData) -> Result<String, ReportError> {
     let view = validate::check(data)?;
-    Ok(html::page(data, &view))
+    html::page(data, &view)
 }

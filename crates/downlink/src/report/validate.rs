@@ -1,15 +1,15 @@
-//! Checks a [`ReportData`] and derives what the drawing code needs.
+//! Checks a [`ReportData`] and derives what the page needs, the traverse chart above all.
 
-use super::palette::MAX_STATES;
 use super::{ReportData, ReportError, ReportImage};
+use crate::chart::traverse::{among, probabilities, SLACK};
+use crate::chart::{ChartError, FieldNames, TraverseChart};
 use std::collections::BTreeSet;
+use std::fmt::Write;
 
-/// Probabilities may sum to 1 within this (rounded inputs, e.g. three decimals, pass).
-const SUM_TOLERANCE: f64 = 1e-3;
-/// Single probabilities and entropies may leave their range by this much (rounding).
-const SLACK: f64 = 1e-6;
+/// At most this many other methods get a row of their picks in the chart.
+const MAX_COMPARISON_ROWS: usize = 4;
 
-/// What the drawing code derives from valid data.
+/// What the page derives from valid data.
 #[derive(Debug, Clone)]
 pub(crate) struct View {
     /// Colour state of each image's classification, `None` when it cannot be told.
@@ -20,119 +20,72 @@ pub(crate) struct View {
     pub has_truth: bool,
     /// Image indices flagged `selected`, ascending.
     pub selected: Vec<usize>,
+    /// The traverse chart, checked; its `hover` holds the tool tip of every image.
+    pub chart: TraverseChart,
 }
 
 /// Checks `data` (see [`ReportData`]) and returns the derived [`View`].
 pub(crate) fn check(data: &ReportData) -> Result<View, ReportError> {
+    let (class_state, class_prob): (Vec<_>, Vec<_>) =
+        data.images.iter().map(|img| classified(img, &data.states)).unzip();
+    let selected: Vec<usize> = data.images.iter().filter(|i| i.selected).map(|i| i.index).collect();
+    let mut chart = TraverseChart {
+        states: data.states.clone(),
+        index: data.images.iter().map(|i| i.index).collect(),
+        posterior: data.images.iter().map(|i| i.posterior.clone()).collect(),
+        classification: class_state.clone(),
+        viterbi: Some(data.images.iter().map(|i| i.viterbi).collect()),
+        truth: Some(data.images.iter().map(|i| i.truth).collect()),
+        entropy: Some(
+            data.images.iter().map(|i| (i.entropy_before_bits, i.entropy_after_bits)).collect(),
+        ),
+        selected: selected.clone(),
+        selected_label: data.method.clone(),
+        // Set once every score is checked, so that errors name the score.
+        comparisons: Vec::new(),
+        hover: None,
+        link_rows: true,
+        names: FieldNames::Records,
+    };
+    chart.check()?;
     let d = data.states.len();
-    if d == 0 {
-        return Err(ReportError::Empty { field: "states".into() });
-    }
-    if d > MAX_STATES {
-        return Err(ReportError::TooManyStates { states: d, max: MAX_STATES });
-    }
-    if data.images.is_empty() {
-        return Err(ReportError::Empty { field: "images".into() });
-    }
-    let max_entropy = (d as f64).log2();
-    let mut class_state = Vec::with_capacity(data.images.len());
-    let mut class_prob = Vec::with_capacity(data.images.len());
     for (pos, img) in data.images.iter().enumerate() {
-        if pos > 0 {
-            let previous = data.images[pos - 1].index;
-            if img.index <= previous {
-                return Err(ReportError::NotInTraverseOrder {
-                    position: pos,
-                    index: img.index,
-                    previous,
-                });
-            }
-        }
-        let field = |name: &str| format!("images[{pos}].{name}");
-        check_distribution(&field("posterior"), &img.posterior, d, false)?;
-        check_distribution(&field("class_probabilities"), &img.class_probabilities, d, true)?;
-        if img.viterbi >= d {
-            return Err(ReportError::StateOutOfRange {
-                field: field("viterbi"),
-                value: img.viterbi,
-                limit: d,
-            });
-        }
-        if let Some(t) = img.truth {
-            if t >= d {
-                return Err(ReportError::StateOutOfRange {
-                    field: field("truth"),
-                    value: t,
-                    limit: d,
-                });
-            }
-        }
-        for (name, v) in [
-            ("entropy_before_bits", img.entropy_before_bits),
-            ("entropy_after_bits", img.entropy_after_bits),
-        ] {
-            if !(v.is_finite() && v >= -SLACK && v <= max_entropy + SLACK) {
-                return Err(ReportError::InvalidValue {
-                    field: field(name),
-                    value: v,
-                    expected: format!("an entropy in [0, log2({d})] bits"),
-                });
-            }
+        if !img.class_probabilities.is_empty() {
+            let field = format!("images[{pos}].class_probabilities");
+            probabilities(&field, &img.class_probabilities, d)?;
         }
         if let Some(t) = &img.thumbnail {
-            if t.mime != "image/jpeg" && t.mime != "image/png" {
-                return Err(ReportError::InvalidThumbnail {
-                    image: pos,
-                    reason: format!("mime type {:?}, expected image/jpeg or image/png", t.mime),
-                });
-            }
-            if t.width == 0 || t.height == 0 || t.bytes.is_empty() {
-                return Err(ReportError::InvalidThumbnail {
-                    image: pos,
-                    reason: format!("{} x {} pixels, {} bytes", t.width, t.height, t.bytes.len()),
-                });
-            }
+            let reason = if t.mime != "image/jpeg" && t.mime != "image/png" {
+                format!("mime type {:?}, expected image/jpeg or image/png", t.mime)
+            } else if t.width == 0 || t.height == 0 || t.bytes.is_empty() {
+                format!("{} x {} pixels, {} bytes", t.width, t.height, t.bytes.len())
+            } else {
+                continue;
+            };
+            return Err(ReportError::InvalidThumbnail { image: pos, reason });
         }
-        let (s, p) = classified(img, &data.states);
-        class_state.push(s);
-        class_prob.push(p);
     }
-    non_negative("prior_residual_entropy_bits", data.prior_residual_entropy_bits)?;
+    bits("prior_residual_entropy_bits", data.prior_residual_entropy_bits)?;
     for (name, v) in [
         ("classification_accuracy", data.classification_accuracy),
         ("viterbi_accuracy", data.viterbi_accuracy),
     ] {
-        if let Some(v) = v {
-            fraction(name, v)?;
-        }
+        v.map_or(Ok(()), |v| fraction(name, v))?;
     }
-    let indices: BTreeSet<usize> = data.images.iter().map(|i| i.index).collect();
-    let selected: Vec<usize> = data.images.iter().filter(|i| i.selected).map(|i| i.index).collect();
     for (k, score) in data.scores.iter().enumerate() {
         let field = |name: &str| format!("scores[{k}].{name}");
-        non_negative(
-            &field("expected_residual_entropy_bits"),
-            score.expected_residual_entropy_bits,
-        )?;
+        bits(&field("expected_residual_entropy_bits"), score.expected_residual_entropy_bits)?;
         if let Some(v) = score.realised_residual_entropy_bits {
-            non_negative(&field("realised_residual_entropy_bits"), v)?;
+            bits(&field("realised_residual_entropy_bits"), v)?;
         }
         if let Some(v) = score.label_error {
             fraction(&field("label_error"), v)?;
         }
-        if let Some(&index) = score.selected.iter().find(|i| !indices.contains(i)) {
-            return Err(ReportError::UnknownImage {
-                score: k,
-                method: score.method.clone(),
-                index,
-            });
-        }
+        among(&field("selected"), &score.selected, &chart.index)?;
         if score.method == data.method {
             let in_scores: BTreeSet<usize> = score.selected.iter().copied().collect();
             let in_images: BTreeSet<usize> = selected.iter().copied().collect();
-            if in_scores != in_images {
-                let first_difference =
-                    *in_scores.symmetric_difference(&in_images).next().expect("sets differ");
+            if let Some(&first_difference) = in_scores.symmetric_difference(&in_images).next() {
                 return Err(ReportError::SelectionMismatch {
                     method: data.method.clone(),
                     in_scores: in_scores.len(),
@@ -142,66 +95,39 @@ pub(crate) fn check(data: &ReportData) -> Result<View, ReportError> {
             }
         }
     }
+    chart.comparisons = data
+        .scores
+        .iter()
+        .filter(|s| s.method != data.method)
+        .take(MAX_COMPARISON_ROWS)
+        .map(|s| (s.method.clone(), s.selected.clone()))
+        .collect();
+    chart.hover = Some((0..data.images.len()).map(|pos| title(data, &class_prob, pos)).collect());
     let has_truth = data.images.iter().any(|i| i.truth.is_some());
-    Ok(View { class_state, class_prob, has_truth, selected })
+    Ok(View { class_state, class_prob, has_truth, selected, chart })
 }
 
-/// A probability vector of `d` entries summing to 1 (or empty, when `may_be_empty`).
-fn check_distribution(
-    field: &str,
-    p: &[f64],
-    d: usize,
-    may_be_empty: bool,
-) -> Result<(), ReportError> {
-    if p.is_empty() && may_be_empty {
-        return Ok(());
-    }
-    if p.len() != d {
-        return Err(ReportError::LengthMismatch { field: field.into(), expected: d, got: p.len() });
-    }
-    for (s, &v) in p.iter().enumerate() {
-        if !(v.is_finite() && (-SLACK..=1.0 + SLACK).contains(&v)) {
-            return Err(ReportError::InvalidValue {
-                field: format!("{field}[{s}]"),
-                value: v,
-                expected: "a probability in [0, 1]".into(),
-            });
-        }
-    }
-    let sum: f64 = p.iter().sum();
-    if (sum - 1.0).abs() > SUM_TOLERANCE {
-        return Err(ReportError::NotNormalised {
-            field: field.into(),
-            sum,
-            tolerance: SUM_TOLERANCE,
-        });
-    }
-    Ok(())
+/// `v` is a finite number of bits `>= 0`.
+fn bits(field: &str, v: f64) -> Result<(), ChartError> {
+    check_value(field, v, v.is_finite() && v >= -SLACK, "a finite number of bits >= 0")
 }
 
-/// A finite value `>= 0`.
-fn non_negative(field: &str, v: f64) -> Result<(), ReportError> {
-    if v.is_finite() && v >= -SLACK {
+/// `v` is a fraction in `[0, 1]`.
+fn fraction(field: &str, v: f64) -> Result<(), ChartError> {
+    check_value(
+        field,
+        v,
+        v.is_finite() && (-SLACK..=1.0 + SLACK).contains(&v),
+        "a fraction in [0, 1]",
+    )
+}
+
+/// [`ChartError::InvalidValue`] unless `ok`.
+fn check_value(field: &str, value: f64, ok: bool, expected: &str) -> Result<(), ChartError> {
+    if ok {
         Ok(())
     } else {
-        Err(ReportError::InvalidValue {
-            field: field.into(),
-            value: v,
-            expected: "a finite number of bits >= 0".into(),
-        })
-    }
-}
-
-/// A fraction in `[0, 1]`.
-fn fraction(field: &str, v: f64) -> Result<(), ReportError> {
-    if v.is_finite() && (-SLACK..=1.0 + SLACK).contains(&v) {
-        Ok(())
-    } else {
-        Err(ReportError::InvalidValue {
-            field: field.into(),
-            value: v,
-            expected: "a fraction in [0, 1]".into(),
-        })
+        Err(ChartError::InvalidValue { field: field.into(), value, expected: expected.into() })
     }
 }
 
@@ -210,18 +136,40 @@ fn fraction(field: &str, v: f64) -> Result<(), ReportError> {
 /// `class_probabilities` (ties to the lowest index), else none.
 fn classified(img: &ReportImage, states: &[String]) -> (Option<usize>, Option<f64>) {
     let name = img.classification.strip_prefix('~').unwrap_or(&img.classification);
-    let probs = &img.class_probabilities;
+    // Probabilities of the wrong length are reported by `check`, after the chart's checks.
+    let probs: &[f64] =
+        if img.class_probabilities.len() == states.len() { &img.class_probabilities } else { &[] };
     if let Some(s) = states.iter().position(|s| s == name) {
         return (Some(s), probs.get(s).copied());
     }
-    if probs.is_empty() {
-        return (None, None);
-    }
-    let mut best = 0;
+    let mut best = None;
     for (s, &p) in probs.iter().enumerate() {
-        if p > probs[best] {
-            best = s;
+        if best.is_none_or(|(_, q)| p > q) {
+            best = Some((s, p));
         }
     }
-    (Some(best), Some(probs[best]))
+    (best.map(|b| b.0), best.map(|b| b.1))
+}
+
+/// The tool tip of an image (thumbnail and chart column): file, classification, posterior,
+/// Viterbi state, truth, entropy, and whether it is returned. For checked data.
+fn title(data: &ReportData, class_prob: &[Option<f64>], pos: usize) -> String {
+    let img = &data.images[pos];
+    let name = |s: usize| data.states.get(s).map_or("?", String::as_str);
+    let mut t = format!("image {} — {}\nclassified: {}", img.index, img.file, img.classification);
+    if let Some(p) = class_prob[pos] {
+        let _ = write!(t, " (p = {p:.2})");
+    }
+    let post: Vec<String> =
+        data.states.iter().zip(&img.posterior).map(|(s, p)| format!("{s} {p:.2}")).collect();
+    let _ = write!(t, "\nposterior: {}\nViterbi: {}", post.join(" · "), name(img.viterbi));
+    if let Some(tr) = img.truth {
+        let _ = write!(t, " · truth: {}", name(tr));
+    }
+    let _ =
+        write!(t, "\nentropy: {:.3} → {:.3} bits", img.entropy_before_bits, img.entropy_after_bits);
+    if img.selected {
+        let _ = write!(t, "\nRETURNED by {}", data.method);
+    }
+    t
 }
