@@ -1,5 +1,5 @@
 //! Figures: SVG and PNG output, input checking, the traverse geometry shared with the report,
-//! and sample figures in `<temp>/plot-samples/` (written by `sample_figures`).
+//! and sample figures in `target/tmp/plot-samples/` (written by `sample_figures`).
 #![cfg(feature = "plot")]
 
 use downlink::chart::ChartError;
@@ -365,11 +365,12 @@ fn hostile_text_is_escaped_and_kept_on_one_line() {
     assert!(svg.contains('…'), "an over-long title is shortened");
 }
 
-/// The sample figures of the README and the docs, written to `<temp>/plot-samples/` for a
+/// The sample figures of the README and the docs, written to `target/tmp/plot-samples/` for a
 /// person to look at; checked here to decode at their sizes and to differ from each other.
 #[test]
 fn sample_figures() {
-    let dir = std::env::temp_dir().join("plot-samples");
+    // Cargo's scratch folder of this build, so that no other checkout writes there meanwhile.
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("plot-samples");
     std::fs::create_dir_all(&dir).unwrap();
     let mut written: Vec<(String, Vec<u8>)> = Vec::new();
     let mut write = |name: &str, bytes: Vec<u8>| {

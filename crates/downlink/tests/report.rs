@@ -7,7 +7,7 @@
 //!   (`cargo test --release -p downlink --test report -- --ignored browser_`);
 //! * `data_*` need `DOWNLINK_DATA`, the shared data folder holding `ai4mars/`
 //!   (`DOWNLINK_DATA=/work/shared/data cargo test ... -- --ignored data_`).
-//!   `data_ai4mars_sample_report` writes `<temp>/report-sample.html` from real AI4Mars Navcam
+//!   `data_ai4mars_sample_report` writes `target/tmp/report-sample.html` from real AI4Mars Navcam
 //!   images for a person to look at.
 
 use downlink::chart::ChartError;
@@ -457,7 +457,7 @@ fn long_traverses_are_binned_to_the_chart_width() {
     let columns = html.matches(r#"class="hov""#).count();
     assert!(columns > 900 && columns <= 960, "{columns} columns");
     assert!(html.contains("neighbouring images share a column"));
-    let path = std::env::temp_dir().join("report-long-sample.html");
+    let path = Path::new(env!("CARGO_TARGET_TMPDIR")).join("report-long-sample.html");
     std::fs::write(&path, &html).unwrap();
     println!("wrote {}", path.display());
     assert_eq!(html.matches(r#"class="tile sel""#).count(), 40);
@@ -540,7 +540,7 @@ fn browser_headless_chromium_draws_the_page() {
 
 /// Sixty consecutive AI4Mars Navcam images (the window of the manifest, in spacecraft-clock
 /// order, where all three states are most common) with simulated classifications; writes
-/// `<temp>/report-sample.html`.
+/// `target/tmp/report-sample.html`.
 #[test]
 #[ignore = "needs DOWNLINK_DATA (the shared data folder)"]
 fn data_ai4mars_sample_report() {
@@ -601,7 +601,7 @@ fn data_ai4mars_sample_report() {
     for file in &data.images.iter().map(|i| i.file.clone()).collect::<Vec<_>>() {
         assert!(html.contains(file.as_str()), "{file}");
     }
-    let html_path = std::env::temp_dir().join("report-sample.html");
+    let html_path = Path::new(env!("CARGO_TARGET_TMPDIR")).join("report-sample.html");
     std::fs::write(&html_path, &html).unwrap();
     println!("wrote {} ({} bytes)", html_path.display(), html.len());
 }

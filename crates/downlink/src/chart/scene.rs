@@ -27,7 +27,18 @@ pub enum Baseline {
     Hanging,
 }
 
-/// A text: position, size and look.
+/// Size, weight and colour of a text.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Font {
+    /// Size in pixels.
+    pub size: f64,
+    /// Bold.
+    pub bold: bool,
+    /// Colour.
+    pub fill: Rgb,
+}
+
+/// A text: position, font and alignment.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Text {
     /// Anchor point, x.
@@ -36,12 +47,8 @@ pub struct Text {
     pub y: f64,
     /// The text (escaped when written).
     pub text: String,
-    /// Font size in pixels.
-    pub size: f64,
-    /// Bold.
-    pub bold: bool,
-    /// Colour.
-    pub fill: Rgb,
+    /// Size, weight and colour.
+    pub font: Font,
     /// Horizontal alignment.
     pub anchor: Anchor,
     /// Vertical alignment.
@@ -126,6 +133,14 @@ pub enum Item {
     },
 }
 
+impl Item {
+    /// A text item: `s` in `font` at `(x, y)`, aligned by `(anchor, baseline)`, horizontal.
+    pub fn text(font: Font, (x, y): (f64, f64), s: &str, align: (Anchor, Baseline)) -> Item {
+        let (anchor, baseline) = align;
+        Item::Text(Text { x, y, text: s.into(), font, anchor, baseline, vertical: false })
+    }
+}
+
 /// A drawing of `width x height` pixels.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scene {
@@ -148,29 +163,27 @@ impl Scene {
     /// The scene as an `<svg>` element to put inline in HTML (no XML namespace, no
     /// background), with CSS class `class`. `O(items)`.
     pub fn inline_svg(&self, class: &str) -> String {
-        let mut out = format!(
-            r#"<svg class="{}" viewBox="0 0 {w} {h}" width="{w}" height="{h}" role="img" aria-label="{}">"#,
-            xml(class),
-            xml(&self.label),
-            w = c(self.width),
-            h = c(self.height),
-        );
-        write_items(&mut out, &self.items);
-        out.push_str("</svg>");
-        out
+        self.svg(&format!(r#"class="{}""#, xml(class)), "", "")
     }
 
     /// The scene as a stand-alone SVG document on white, text in the viewer's `sans-serif`.
     /// `O(items)`.
     pub fn svg_document(&self) -> String {
+        let (w, h) = (c(self.width), c(self.height));
+        let background = format!(r##"<rect width="{w}" height="{h}" fill="#ffffff"/>"##);
+        let attributes = r#"xmlns="http://www.w3.org/2000/svg""#;
+        self.svg(attributes, r#" font-family="sans-serif""#, &background) + "\n"
+    }
+
+    /// `<svg {first} viewBox width height{more} role aria-label>{background}items</svg>`.
+    fn svg(&self, first: &str, more: &str, background: &str) -> String {
+        let (w, h) = (c(self.width), c(self.height));
         let mut out = format!(
-            r##"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {w} {h}" width="{w}" height="{h}" font-family="sans-serif" role="img" aria-label="{}"><rect width="{w}" height="{h}" fill="#ffffff"/>"##,
+            r#"<svg {first} viewBox="0 0 {w} {h}" width="{w}" height="{h}"{more} role="img" aria-label="{}">{background}"#,
             xml(&self.label),
-            w = c(self.width),
-            h = c(self.height),
         );
         write_items(&mut out, &self.items);
-        out.push_str("</svg>\n");
+        out.push_str("</svg>");
         out
     }
 }
@@ -275,9 +288,9 @@ fn write_text(out: &mut String, t: &Text) {
     let _ = write!(
         out,
         r#"<text {position}{anchor}{baseline} font-size="{}"{} fill="{}">{}</text>"#,
-        t.size,
-        if t.bold { r#" font-weight="bold""# } else { "" },
-        t.fill,
+        t.font.size,
+        if t.font.bold { r#" font-weight="bold""# } else { "" },
+        t.font.fill,
         xml(&t.text)
     );
 }
@@ -288,17 +301,8 @@ mod tests {
 
     #[test]
     fn svg_of_each_item() {
-        let text = Text {
-            x: 1.0,
-            y: 2.0,
-            text: "a<b".into(),
-            size: 10.0,
-            bold: true,
-            fill: Rgb(0, 0, 0),
-            anchor: Anchor::End,
-            baseline: Baseline::Middle,
-            vertical: false,
-        };
+        let font = Font { size: 10.0, bold: true, fill: Rgb(0, 0, 0) };
+        let text = Item::text(font, (1.0, 2.0), "a<b", (Anchor::End, Baseline::Middle));
         let scene = Scene {
             width: 10.0,
             height: 20.0,
@@ -317,7 +321,7 @@ mod tests {
                         }],
                     }],
                 },
-                Item::Text(text),
+                text,
             ],
         };
         assert_eq!(

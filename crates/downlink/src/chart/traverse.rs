@@ -4,7 +4,7 @@
 use super::bin::{majority, mean, runs};
 use super::geometry::{Band, Parts, Row, TraverseLayout};
 use super::palette::{self, Rgb, BEFORE, GRID, INK, MUTED, RETURNED, TRACK, UNKNOWN};
-use super::scene::{Anchor, Baseline, Item, Scene, Text};
+use super::scene::{Anchor, Baseline, Font, Item, Scene, Text};
 use super::ticks::index_ticks;
 use super::ChartError;
 use std::fmt::Write;
@@ -332,27 +332,30 @@ fn thin(picks: &[usize], layout: &TraverseLayout) -> Vec<usize> {
     v
 }
 
-/// A text.
-fn words(
-    x: f64,
-    y: f64,
-    s: &str,
-    size: f64,
-    fill: Rgb,
-    anchor: Anchor,
-    baseline: Baseline,
-) -> Text {
-    Text { x, y, text: s.into(), size, bold: false, fill, anchor, baseline, vertical: false }
-}
+/// Track and row names on the left.
+const LABEL: Font = Font { size: 11.0, bold: false, fill: MUTED };
+/// Tick labels.
+const TICK: Font = Font { size: 10.0, bold: false, fill: MUTED };
+/// Axis captions.
+const CAPTION: Font = Font { size: 11.5, bold: false, fill: MUTED };
+/// Track names.
+const NAME: Font = Font { size: 12.0, bold: true, fill: INK };
+/// Index labels of returned images.
+const MARK: Font = Font { size: 10.0, bold: true, fill: INK };
+/// Right-aligned, vertically centred.
+const END_MIDDLE: (Anchor, Baseline) = (Anchor::End, Baseline::Middle);
+/// Right-aligned, on the baseline.
+const END: (Anchor, Baseline) = (Anchor::End, Baseline::Alphabetic);
+/// Centred, on the baseline.
+const MIDDLE: (Anchor, Baseline) = (Anchor::Middle, Baseline::Alphabetic);
 
-/// A text item.
-fn text(x: f64, y: f64, s: &str, size: f64, fill: Rgb, anchor: Anchor, baseline: Baseline) -> Item {
-    Item::Text(words(x, y, s, size, fill, anchor, baseline))
-}
-
-/// A bold text item in ink.
-fn bold(x: f64, y: f64, s: &str, size: f64, anchor: Anchor, baseline: Baseline) -> Item {
-    Item::Text(Text { bold: true, ..words(x, y, s, size, INK, anchor, baseline) })
+/// The top and bottom tick labels of a track.
+fn track_ticks(layout: &TraverseLayout, b: Band, top: &str) -> [Item; 2] {
+    let x = layout.left - 5.0;
+    [
+        Item::text(TICK, (x, b.top), top, (Anchor::End, Baseline::Hanging)),
+        Item::text(TICK, (x, b.bottom()), "0", END),
+    ]
 }
 
 /// A rectangle item.
@@ -367,7 +370,7 @@ fn line(from: (f64, f64), to: (f64, f64), stroke: Rgb, width: f64, opacity: f64)
 
 /// A right-aligned row label in the left margin.
 fn row_label(layout: &TraverseLayout, s: &str, y_mid: f64) -> Item {
-    text(layout.left - 8.0, y_mid, s, 11.0, MUTED, Anchor::End, Baseline::Middle)
+    Item::text(LABEL, (layout.left - 8.0, y_mid), s, END_MIDDLE)
 }
 
 /// Step-shaped areas over the columns, `value / max` of the band's height; one polygon per run
@@ -466,8 +469,9 @@ fn compose(chart: &TraverseChart, layout: &TraverseLayout) -> Scene {
     // Posterior tracks.
     let post_mid = (top + layout.tracks[d - 1].bottom()) / 2.0;
     for (dx, caption) in [(14.0, "P(state |"), (28.0, "all classifications)")] {
-        let t = words(dx, post_mid, caption, 11.5, MUTED, Anchor::Middle, Baseline::Alphabetic);
-        items.push(Item::Text(Text { vertical: true, ..t }));
+        if let Item::Text(t) = Item::text(CAPTION, (dx, post_mid), caption, MIDDLE) {
+            items.push(Item::Text(Text { vertical: true, ..t }));
+        }
     }
     for (s, b) in layout.tracks.iter().enumerate() {
         let colour = palette::state(s);
@@ -483,24 +487,8 @@ fn compose(chart: &TraverseChart, layout: &TraverseLayout) -> Scene {
         items.extend(step_areas(&cols, *b, 1.0, colour, 0.85, |c| c.posterior[s]));
         items.push(line((left, b.bottom()), (right, b.bottom()), MUTED, 0.6, 1.0));
         items.push(rect(left - 40.0, b.mid() - 5.0, 10.0, 10.0, colour, 1.0));
-        items.push(bold(
-            left - 46.0,
-            b.mid(),
-            &chart.states[s],
-            12.0,
-            Anchor::End,
-            Baseline::Middle,
-        ));
-        items.push(text(left - 5.0, b.top, "1", 10.0, MUTED, Anchor::End, Baseline::Hanging));
-        items.push(text(
-            left - 5.0,
-            b.bottom(),
-            "0",
-            10.0,
-            MUTED,
-            Anchor::End,
-            Baseline::Alphabetic,
-        ));
+        items.push(Item::text(NAME, (left - 46.0, b.mid()), &chart.states[s], END_MIDDLE));
+        items.extend(track_ticks(layout, *b, "1"));
     }
 
     // Entropy track.
@@ -511,29 +499,12 @@ fn compose(chart: &TraverseChart, layout: &TraverseLayout) -> Scene {
         items.extend(step_areas(&cols, b, h_max, MUTED, 0.9, |c| c.entropy.1));
         items.push(line((left, b.bottom()), (right, b.bottom()), MUTED, 0.6, 1.0));
         let (lx, ly) = (left - 30.0, b.top + 34.0);
-        items.push(bold(
-            lx,
-            b.top + 17.0,
-            "entropy (bits)",
-            12.0,
-            Anchor::End,
-            Baseline::Alphabetic,
-        ));
+        items.push(Item::text(NAME, (lx, b.top + 17.0), "entropy (bits)", END));
         items.push(rect(left - 136.0, b.top + 26.0, 9.0, 9.0, BEFORE, 1.0));
-        items.push(text(left - 86.0, ly, "before", 11.0, MUTED, Anchor::End, Baseline::Alphabetic));
+        items.push(Item::text(LABEL, (left - 86.0, ly), "before", END));
         items.push(rect(left - 78.0, b.top + 26.0, 9.0, 9.0, MUTED, 1.0));
-        items.push(text(lx, ly, "after", 11.0, MUTED, Anchor::End, Baseline::Alphabetic));
-        let hm = format!("{h_max:.2}");
-        items.push(text(left - 5.0, b.top, &hm, 10.0, MUTED, Anchor::End, Baseline::Hanging));
-        items.push(text(
-            left - 5.0,
-            b.bottom(),
-            "0",
-            10.0,
-            MUTED,
-            Anchor::End,
-            Baseline::Alphabetic,
-        ));
+        items.push(Item::text(LABEL, (lx, ly), "after", END));
+        items.extend(track_ticks(layout, b, &format!("{h_max:.2}")));
     }
 
     // Rows.
@@ -585,28 +556,11 @@ fn compose(chart: &TraverseChart, layout: &TraverseLayout) -> Scene {
     for tick in index_ticks(layout.first, layout.last, 12) {
         let x = layout.x(tick);
         items.push(line((x, axis_y), (x, axis_y + 4.0), MUTED, 1.0, 1.0));
-        let label = tick.to_string();
-        items.push(text(
-            x,
-            axis_y + 15.0,
-            &label,
-            10.0,
-            MUTED,
-            Anchor::Middle,
-            Baseline::Alphabetic,
-        ));
+        items.push(Item::text(TICK, (x, axis_y + 15.0), &tick.to_string(), MIDDLE));
     }
     let caption = "image index along the traverse";
     let mid = left + layout.plot_width / 2.0;
-    items.push(text(
-        mid,
-        axis_y + 34.0,
-        caption,
-        11.5,
-        MUTED,
-        Anchor::Middle,
-        Baseline::Alphabetic,
-    ));
+    items.push(Item::text(CAPTION, (mid, axis_y + 34.0), caption, MIDDLE));
 
     // Hover areas: the tool tip of each column.
     if let Some(hover) = chart.hover.as_deref().filter(|_| cols.len() <= MAX_HOVER_COLUMNS) {
@@ -645,14 +599,7 @@ fn compose(chart: &TraverseChart, layout: &TraverseLayout) -> Scene {
         }];
         let half = 3.1 * i.to_string().len() as f64 + 2.0;
         if label_every && x - last_label.0 >= last_label.1 + half {
-            marker.push(bold(
-                x,
-                m.top - 5.0,
-                &i.to_string(),
-                10.0,
-                Anchor::Middle,
-                Baseline::Alphabetic,
-            ));
+            marker.push(Item::text(MARK, (x, m.top - 5.0), &i.to_string(), MIDDLE));
             last_label = (x, half);
         }
         if chart.link_rows {

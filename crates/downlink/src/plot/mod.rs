@@ -111,7 +111,7 @@ where
                 rgb(*stroke).mix(*opacity).stroke_width(width.round().max(1.0) as u32),
             )),
             Item::Text(t) => {
-                let weight = if t.bold { FontStyle::Bold } else { FontStyle::Normal };
+                let weight = if t.font.bold { FontStyle::Bold } else { FontStyle::Normal };
                 let h = match t.anchor {
                     Anchor::Start => HPos::Left,
                     Anchor::Middle => HPos::Center,
@@ -122,8 +122,8 @@ where
                     Baseline::Middle => VPos::Center,
                     Baseline::Hanging => VPos::Top,
                 };
-                let colour = rgb(t.fill);
-                let mut style = TextStyle::from(("sans-serif", t.size, weight).into_font())
+                let colour = rgb(t.font.fill);
+                let mut style = TextStyle::from(("sans-serif", t.font.size, weight).into_font())
                     .color(&colour)
                     .pos(Pos::new(h, v));
                 if t.vertical {

@@ -4,7 +4,7 @@
 use super::error::PlotError;
 use super::{paint, render_png, text};
 use crate::chart::palette::INK;
-use crate::chart::scene::{Anchor, Baseline, Item, Scene, Text};
+use crate::chart::scene::{Anchor, Baseline, Font, Item, Scene};
 use crate::chart::{FieldNames, TraverseChart, WIDTH};
 use crate::Matrix;
 use plotters::style::{FontStyle, IntoFont, TextStyle};
@@ -73,17 +73,13 @@ impl TraverseFigure {
         let chart = self.chart().scene(WIDTH)?;
         let style = TextStyle::from(("sans-serif", TITLE_SIZE, FontStyle::Bold).into_font());
         let title = text::fit(&self.title, &style, (WIDTH - 20.0) as u32)?;
-        let title = Item::Text(Text {
-            x: WIDTH / 2.0,
-            y: TITLE_H / 2.0,
-            text: title,
-            size: TITLE_SIZE,
-            bold: true,
-            fill: INK,
-            anchor: Anchor::Middle,
-            baseline: Baseline::Middle,
-            vertical: false,
-        });
+        let font = Font { size: TITLE_SIZE, bold: true, fill: INK };
+        let title = Item::text(
+            font,
+            (WIDTH / 2.0, TITLE_H / 2.0),
+            &title,
+            (Anchor::Middle, Baseline::Middle),
+        );
         Ok(Scene {
             width: chart.width,
             height: (chart.height + TITLE_H).ceil(),

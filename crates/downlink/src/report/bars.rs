@@ -2,7 +2,7 @@
 
 use super::ReportData;
 use crate::chart::palette::{Rgb, GRID, INK, MUTED};
-use crate::chart::scene::{Anchor, Baseline, Item, Scene, Text};
+use crate::chart::scene::{Anchor, Baseline, Font, Item, Scene};
 use crate::chart::ticks::{nice_step, number};
 
 /// Canvas width.
@@ -20,11 +20,10 @@ const PRIOR: Rgb = Rgb(0xd0, 0xd7, 0xde);
 /// Bars of the other methods.
 const OTHER: Rgb = Rgb(0x8c, 0x95, 0x9f);
 
-/// A text in the chart.
+/// A text in the chart, vertically centred on `y`; bold in ink for the reported method.
 fn text(x: f64, y: f64, s: String, size: f64, bold: bool, anchor: Anchor) -> Item {
-    let fill = if bold { INK } else { MUTED };
-    let baseline = Baseline::Middle;
-    Item::Text(Text { x, y, text: s, size, bold, fill, anchor, baseline, vertical: false })
+    let font = Font { size, bold, fill: if bold { INK } else { MUTED } };
+    Item::text(font, (x, y), &s, (anchor, Baseline::Middle))
 }
 
 /// A titled bar from `L` to `x1`.
