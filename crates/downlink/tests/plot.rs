@@ -66,6 +66,17 @@ fn png_size(bytes: &[u8]) -> (u32, u32) {
     (img.width(), img.height())
 }
 
+/// The input error of drawing as SVG and as PNG, which must be the same.
+fn input_error<A, B>(svg: Result<A, PlotError>, png: Result<B, PlotError>) -> ChartError {
+    let (Err(svg), Err(png)) = (svg, png) else { panic!("bad input was drawn") };
+    // As text: a NaN value in the error is not equal to itself.
+    assert_eq!(svg.to_string(), png.to_string());
+    match svg {
+        PlotError::Chart(e) => e,
+        other => panic!("not an input error: {other}"),
+    }
+}
+
 /// The `height` attribute of an SVG document.
 fn svg_height(svg: &str) -> u32 {
     let rest = &svg[svg.find(r#"height=""#).unwrap() + 8..];
@@ -192,14 +203,7 @@ fn long_traverses_stay_small() {
 #[test]
 fn traverse_rejects_bad_input() {
     let good = simulated(2, 10, 2, 5);
-    let check = |fig: TraverseFigure| {
-        let e = traverse_svg(&fig).unwrap_err();
-        assert_eq!(traverse_png(&fig).unwrap_err().to_string(), e.to_string());
-        match e {
-            PlotError::Chart(e) => e,
-            other => panic!("not an input error: {other}"),
-        }
-    };
+    let check = |fig: TraverseFigure| input_error(traverse_svg(&fig), traverse_png(&fig));
     let e = check(TraverseFigure { posterior: Matrix::zeros(0, 2), ..good.clone() });
     assert!(matches!(e, ChartError::Empty { ref field } if field == "posterior"), "{e}");
     let e = check(TraverseFigure { state_names: vec![], ..good.clone() });
@@ -302,14 +306,7 @@ fn heatmap_handles_missing_and_degenerate_data() {
 
 #[test]
 fn heatmap_rejects_bad_input() {
-    let check = |map: Heatmap| {
-        let e = heatmap_svg(&map).unwrap_err();
-        assert_eq!(heatmap_png(&map).unwrap_err().to_string(), e.to_string());
-        match e {
-            PlotError::Chart(e) => e,
-            other => panic!("not an input error: {other}"),
-        }
-    };
+    let check = |map: Heatmap| input_error(heatmap_svg(&map), heatmap_png(&map));
     let e = check(Heatmap { xs: vec![], values: vec![vec![]; 8], ..sweep_map() });
     assert!(matches!(e, ChartError::Empty { ref field } if field == "xs"), "{e}");
     let e = check(Heatmap { ys: vec![], values: vec![], ..sweep_map() });

@@ -63,7 +63,10 @@ pub fn index_ticks(first: usize, last: usize, max_ticks: usize) -> Vec<usize> {
     }
     let step = step_from((last - first) as f64, max_ticks, &[1.0, 2.0, 5.0]).round().max(1.0);
     let step = step as usize;
-    (first.div_ceil(step) * step..=last).step_by(step).collect()
+    match first.div_ceil(step).checked_mul(step) {
+        Some(start) => (start..=last).step_by(step).collect(),
+        None => vec![first],
+    }
 }
 
 /// The fewest decimals (at most 6) that write every value of `values` exactly, to within a

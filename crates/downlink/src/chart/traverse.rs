@@ -422,8 +422,14 @@ fn diamond(x: f64, y: f64, r: f64, fill: Rgb) -> Item {
     }
 }
 
-/// Tool tip of a column: the image's own, or a summary of the images binned into it.
-fn column_title(chart: &TraverseChart, hover: &[String], col: &Column) -> String {
+/// Tool tip of a column: the image's own, or a summary of the images binned into it
+/// (`selected`: the returned images, ascending).
+fn column_title(
+    chart: &TraverseChart,
+    hover: &[String],
+    selected: &[usize],
+    col: &Column,
+) -> String {
     if col.hi - col.lo == 1 {
         return hover[col.lo].clone();
     }
@@ -438,11 +444,9 @@ fn column_title(chart: &TraverseChart, hover: &[String], col: &Column) -> String
     if chart.entropy.is_some() {
         let _ = write!(t, "\nmean entropy: {:.3} → {:.3} bits", col.entropy.0, col.entropy.1);
     }
-    let mut selected = chart.selected.clone();
-    selected.sort_unstable();
-    selected.dedup();
-    let returned: Vec<String> =
-        selected.iter().filter(|i| (first..=last).contains(*i)).map(|i| i.to_string()).collect();
+    let from = selected.partition_point(|&i| i < first);
+    let to = selected.partition_point(|&i| i <= last);
+    let returned: Vec<String> = selected[from..to].iter().map(|i| i.to_string()).collect();
     if !returned.is_empty() {
         let _ = write!(t, "\nRETURNED: {}", returned.join(", "));
     }
@@ -453,7 +457,10 @@ fn column_title(chart: &TraverseChart, hover: &[String], col: &Column) -> String
 fn compose(chart: &TraverseChart, layout: &TraverseLayout) -> Scene {
     let d = chart.states.len();
     let cols = columns(chart, layout);
-    let selected = thin(&chart.selected, layout);
+    let mut returned = chart.selected.clone();
+    returned.sort_unstable();
+    returned.dedup();
+    let selected = thin(&returned, layout);
     let (left, right) = (layout.left, layout.right());
     let top = layout.tracks[0].top;
     let method = if chart.selected_label.is_empty() { "returned" } else { &chart.selected_label };
@@ -570,7 +577,7 @@ fn compose(chart: &TraverseChart, layout: &TraverseLayout) -> Scene {
                 y: top,
                 w: col.x1 - col.x0,
                 h: layout.rows_bottom - top,
-                title: column_title(chart, hover, col),
+                title: column_title(chart, hover, &returned, col),
             });
         }
     }
