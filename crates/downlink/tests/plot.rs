@@ -548,6 +548,8 @@ fn report_chart_and_figure_share_the_traverse_geometry() {
     let tracks = elements_with_fill(figure, "#f6f8fa");
     assert_eq!(tracks.len(), 2);
     assert_eq!(elements_with_fill(report, "#f6f8fa")[..2], tracks[..]);
+    // chart::geometry: 172 px left margin, first track 46 px from the top and 46 px tall,
+    // 956 = 1140 - 172 - 12 px wide.
     assert!(tracks[0].starts_with(r#"<rect x="172.0" y="46.0" width="956.0" height="46.0""#));
     // ... the same posterior areas in them, column for column ...
     for colour in ["#0072b2", "#e69f00"] {

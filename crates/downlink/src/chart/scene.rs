@@ -139,6 +139,17 @@ impl Item {
         let (anchor, baseline) = align;
         Item::Text(Text { x, y, text: s.into(), font, anchor, baseline, vertical: false })
     }
+
+    /// As [`Item::text`], rotated by -90 degrees about `(x, y)` (reads bottom to top).
+    pub fn vertical_text(
+        font: Font,
+        (x, y): (f64, f64),
+        s: &str,
+        align: (Anchor, Baseline),
+    ) -> Item {
+        let (anchor, baseline) = align;
+        Item::Text(Text { x, y, text: s.into(), font, anchor, baseline, vertical: true })
+    }
 }
 
 /// A drawing of `width x height` pixels.
@@ -324,6 +335,7 @@ mod tests {
                 text,
             ],
         };
+        // Written by hand from the SVG 1.1 elements each item stands for.
         assert_eq!(
             scene.inline_svg("chart"),
             concat!(

@@ -53,6 +53,7 @@ pub fn nice_ticks(lo: f64, hi: f64, max_ticks: usize) -> Vec<f64> {
 ///
 /// ```
 /// use downlink::chart::ticks::index_ticks;
+/// // 29 / 5 < 10 steps; 84 / 5 > 10, so the next step, 10.
 /// assert_eq!(index_ticks(0, 29, 10), vec![0, 5, 10, 15, 20, 25]);
 /// assert_eq!(index_ticks(103, 187, 10), vec![110, 120, 130, 140, 150, 160, 170, 180]);
 /// assert_eq!(index_ticks(7, 7, 10), vec![7]);
@@ -160,6 +161,7 @@ mod tests {
 
     #[test]
     fn steps_and_labels() {
+        // Cases of the former plot/text.rs and report/svg.rs tests, worked out by hand.
         approx::assert_abs_diff_eq!(nice_step(30.0, 5), 10.0, epsilon = 1e-12);
         approx::assert_abs_diff_eq!(nice_step(f64::NAN, 5), 1.0, epsilon = 1e-12);
         assert_eq!(index_ticks(0, 2999, 10).len(), 6);

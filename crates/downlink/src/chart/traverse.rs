@@ -4,7 +4,7 @@
 use super::bin::{majority, mean, runs};
 use super::geometry::{Band, Parts, Row, TraverseLayout};
 use super::palette::{self, Rgb, BEFORE, GRID, INK, MUTED, RETURNED, TRACK, UNKNOWN};
-use super::scene::{Anchor, Baseline, Font, Item, Scene, Text};
+use super::scene::{Anchor, Baseline, Font, Item, Scene};
 use super::ticks::index_ticks;
 use super::ChartError;
 use std::fmt::Write;
@@ -476,9 +476,7 @@ fn compose(chart: &TraverseChart, layout: &TraverseLayout) -> Scene {
     // Posterior tracks.
     let post_mid = (top + layout.tracks[d - 1].bottom()) / 2.0;
     for (dx, caption) in [(14.0, "P(state |"), (28.0, "all classifications)")] {
-        if let Item::Text(t) = Item::text(CAPTION, (dx, post_mid), caption, MIDDLE) {
-            items.push(Item::Text(Text { vertical: true, ..t }));
-        }
+        items.push(Item::vertical_text(CAPTION, (dx, post_mid), caption, MIDDLE));
     }
     for (s, b) in layout.tracks.iter().enumerate() {
         let colour = palette::state(s);
