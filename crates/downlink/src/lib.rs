@@ -39,6 +39,7 @@
 
 pub mod classify;
 pub mod entropy;
+pub mod field;
 pub mod hmm;
 pub mod io;
 pub mod matrix;
@@ -49,4 +50,5 @@ pub mod select;
 pub mod sim;
 pub mod texture;
 
+pub use field::FieldError;
 pub use matrix::Matrix;

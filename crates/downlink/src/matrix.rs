@@ -2,17 +2,70 @@
 //! likelihood tables. No linear-algebra crate is pulled in for this: every operation the HMM
 //! needs is a row access or a `d x d` product with `d` in the single digits.
 
+use crate::field::{all_finite, FieldError};
 use serde::{Deserialize, Serialize};
 
 /// Dense row-major matrix.
+///
+/// Deserialisation (`{"rows": R, "cols": C, "data": [...]}`) goes through [`Matrix::new`], so a
+/// matrix read from a file is rectangular and finite.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "MatrixRaw")]
 pub struct Matrix {
     rows: usize,
     cols: usize,
     data: Vec<f64>,
 }
 
+/// The serialised form of a [`Matrix`], checked by [`Matrix::new`].
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MatrixRaw {
+    rows: usize,
+    cols: usize,
+    data: Vec<f64>,
+}
+
+impl TryFrom<MatrixRaw> for Matrix {
+    type Error = FieldError;
+
+    fn try_from(m: MatrixRaw) -> Result<Self, FieldError> {
+        Matrix::new(m.rows, m.cols, m.data)
+    }
+}
+
 impl Matrix {
+    /// A checked `rows x cols` matrix from row-major `data`: `data` must hold exactly
+    /// `rows * cols` entries, all finite.
+    ///
+    /// ```
+    /// use downlink::Matrix;
+    /// let m = Matrix::new(2, 1, vec![0.5, 2.0]).unwrap();
+    /// approx::assert_abs_diff_eq!(m.get(1, 0), 2.0, epsilon = 0.0);
+    /// let e = Matrix::new(2, 2, vec![0.5, 2.0]).unwrap_err();
+    /// assert_eq!(e.to_string(), "data: expected 4 entries (2 x 2), got 2");
+    /// let e = Matrix::new(1, 2, vec![0.5, f64::NAN]).unwrap_err();
+    /// assert_eq!(e.to_string(), "data[1]: expected a finite number, got NaN");
+    /// ```
+    pub fn new(rows: usize, cols: usize, data: Vec<f64>) -> Result<Self, FieldError> {
+        let expected = rows.checked_mul(cols).ok_or_else(|| {
+            FieldError::expected(
+                "rows",
+                format!("a size whose product with cols = {cols} fits in memory"),
+                rows,
+            )
+        })?;
+        if data.len() != expected {
+            return Err(FieldError::expected(
+                "data",
+                format!("{expected} entries ({rows} x {cols})"),
+                data.len(),
+            ));
+        }
+        all_finite("data", &data)?;
+        Ok(Self { rows, cols, data })
+    }
+
     /// A `rows x cols` matrix of zeros.
     pub fn zeros(rows: usize, cols: usize) -> Self {
         Self { rows, cols, data: vec![0.0; rows * cols] }

@@ -453,10 +453,8 @@ fn every_kernel_path_gives_the_same_model() {
 
 #[test]
 fn confusion_rows_are_emission_probabilities() {
-    let cm = ConfusionMatrix {
-        classes: names(3),
-        counts: vec![vec![7, 3, 0], vec![0, 10, 0], vec![0, 0, 0]],
-    };
+    let cm =
+        ConfusionMatrix::new(names(3), vec![vec![7, 3, 0], vec![0, 10, 0], vec![0, 0, 0]]).unwrap();
     assert_abs_diff_eq!(cm.accuracy(), 17.0 / 20.0, epsilon = 1e-15);
     let b = cm.row_normalised(0.5).unwrap();
     for row in &b {
@@ -471,10 +469,9 @@ fn confusion_rows_are_emission_probabilities() {
     assert_abs_diff_eq!(b0[2][2], 1.0 / 3.0, epsilon = 1e-15);
     assert!(cm.row_normalised(-1.0).is_err());
     assert!(cm.row_normalised(f64::NAN).is_err());
-    let ragged = ConfusionMatrix { classes: names(2), counts: vec![vec![1, 2]] };
-    assert!(matches!(ragged.row_normalised(1.0), Err(ClassifyError::LengthMismatch { .. })));
-    // Display does not panic on a ragged table either.
-    let _ = ragged.to_string();
+    // A ragged table is not a confusion matrix.
+    let ragged = ConfusionMatrix::new(names(2), vec![vec![1, 2]]).unwrap_err();
+    assert_eq!(ragged.to_string(), "counts: expected 2 rows (one per class), got 1");
     let table = cm.to_string();
     assert_eq!(table.lines().count(), 4);
     assert!(table.lines().nth(1).unwrap().ends_with("10"));

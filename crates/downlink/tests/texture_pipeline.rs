@@ -86,7 +86,7 @@ fn synthetic_textures_are_told_apart() {
         assert_abs_diff_eq!(h.iter().sum::<f64>(), 1.0, epsilon = 1e-12);
     }
     // The emission matrix: rows sum to 1, no zero entry, diagonal dominant.
-    for (i, row) in clf.emission.iter().enumerate() {
+    for (i, row) in clf.emission().iter().enumerate() {
         assert_abs_diff_eq!(row.iter().sum::<f64>(), 1.0, epsilon = 1e-12);
         assert!(row.iter().all(|&p| p > 0.0));
         assert!(row[i] > 0.5);
@@ -114,12 +114,7 @@ fn bad_images_are_errors_naming_the_file() {
     std::fs::write(&corrupt, b"\x89PNG\r\n\x1a\nnot really").unwrap();
     let missing = dir.join("missing.png");
     let mr8 = Mr8::rfs();
-    let t = downlink::texture::textons::Textons {
-        dim: 8,
-        centres: vec![0.0; 16],
-        iterations: 0,
-        inertia: 0.0,
-    };
+    let t = downlink::texture::textons::Textons::new(8, vec![0.0; 16], 0, 0.0).unwrap();
     for p in [corrupt, missing] {
         let e = pipeline::histograms(
             &mr8,

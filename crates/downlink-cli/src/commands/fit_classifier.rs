@@ -95,11 +95,11 @@ pub fn run(a: &FitArgs) -> Result<()> {
     let (emission, ehow) = match a.accuracy {
         Some(acc) => (Matrix::symmetric_stochastic(d, acc), format!("symmetric emissions, accuracy {acc}")),
         None => (
-            Matrix::from_rows(&clf.emission).context("classifier emission matrix")?,
+            Matrix::from_rows(clf.emission()).context("classifier emission matrix")?,
             format!(
                 "emissions = cross-validated confusion P(predicted | true) of {} (CV accuracy {:.4})",
                 path.display(),
-                clf.cv.accuracy
+                clf.cv().accuracy()
             ),
         ),
     };

@@ -199,7 +199,7 @@ pub fn run(a: RunArgs) -> Result<()> {
             "images": a.inputs.images.display().to_string(),
             "manifest": c.table.file,
         },
-        "versions": { "downlink": env!("CARGO_PKG_VERSION"), "classifier_format": c.clf.format },
+        "versions": { "downlink": env!("CARGO_PKG_VERSION"), "classifier_format": c.clf.format() },
     });
 
     // report.html

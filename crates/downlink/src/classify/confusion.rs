@@ -2,19 +2,74 @@
 //! `P(predicted | true)`, the seed paper's emission matrix.
 
 use super::ClassifyError;
+use crate::field::{count, unique_names, FieldError};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
-/// Counts of (true class, predicted class) pairs.
+/// Counts of (true class, predicted class) pairs: `k` different class names and a `k x k` table
+/// whose total fits in a `usize`. Built by [`ConfusionMatrix::new`] or
+/// [`ConfusionMatrix::from_predictions`]; deserialisation goes through [`ConfusionMatrix::new`].
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(try_from = "ConfusionRaw")]
 pub struct ConfusionMatrix {
-    /// Class names, in label order.
-    pub classes: Vec<String>,
-    /// `counts[t][p]` = number of samples of true class `t` predicted as `p`; `k x k`.
-    pub counts: Vec<Vec<usize>>,
+    classes: Vec<String>,
+    counts: Vec<Vec<usize>>,
+}
+
+/// The serialised form of a [`ConfusionMatrix`], checked by [`ConfusionMatrix::new`].
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct ConfusionRaw {
+    classes: Vec<String>,
+    counts: Vec<Vec<usize>>,
+}
+
+impl TryFrom<ConfusionRaw> for ConfusionMatrix {
+    type Error = FieldError;
+
+    fn try_from(c: ConfusionRaw) -> Result<Self, FieldError> {
+        ConfusionMatrix::new(c.classes, c.counts)
+    }
 }
 
 impl ConfusionMatrix {
+    /// A checked confusion matrix: at least one class, names all different, `counts` `k x k`
+    /// (`counts[t][p]` = samples of true class `t` predicted as `p`) with a total that fits in a
+    /// `usize`.
+    ///
+    /// ```
+    /// use downlink::classify::ConfusionMatrix;
+    /// let names = vec!["rock".to_string(), "sand".to_string()];
+    /// let cm = ConfusionMatrix::new(names.clone(), vec![vec![8, 2], vec![0, 10]]).unwrap();
+    /// assert_eq!(cm.total(), 20);
+    /// let e = ConfusionMatrix::new(names, vec![vec![8, 2]]).unwrap_err();
+    /// assert_eq!(e.to_string(), "counts: expected 2 rows (one per class), got 1");
+    /// ```
+    pub fn new(classes: Vec<String>, counts: Vec<Vec<usize>>) -> Result<Self, FieldError> {
+        unique_names("classes", &classes, 1)?;
+        let k = classes.len();
+        count("counts", k, counts.len(), "rows (one per class)")?;
+        let mut total = 0usize;
+        for (t, row) in counts.iter().enumerate() {
+            count("", k, row.len(), "entries (one per class)")
+                .map_err(|e| e.within_index(t).within("counts"))?;
+            total = row.iter().try_fold(total, |a, &n| a.checked_add(n)).ok_or_else(|| {
+                FieldError::expected("counts", "a total that fits in 64 bits", "more")
+            })?;
+        }
+        Ok(Self { classes, counts })
+    }
+
+    /// Class names, in label order.
+    pub fn classes(&self) -> &[String] {
+        &self.classes
+    }
+
+    /// `counts[t][p]` = number of samples of true class `t` predicted as `p`; `k x k`.
+    pub fn counts(&self) -> &[Vec<usize>] {
+        &self.counts
+    }
+
     /// Tallies `truth[i]` against `predicted[i]`.
     ///
     /// # Errors
@@ -29,7 +84,7 @@ impl ConfusionMatrix {
     /// use approx::assert_abs_diff_eq;
     /// let names = vec!["rock".to_string(), "sand".to_string()];
     /// let cm = ConfusionMatrix::from_predictions(names, &[0, 0, 0, 1], &[0, 0, 1, 1]).unwrap();
-    /// assert_eq!(cm.counts, vec![vec![2, 1], vec![0, 1]]);
+    /// assert_eq!(cm.counts(), [vec![2, 1], vec![0, 1]]);
     /// assert_abs_diff_eq!(cm.accuracy(), 0.75, epsilon = 1e-15); // 3 of 4 on the diagonal
     /// ```
     pub fn from_predictions(
@@ -79,7 +134,6 @@ impl ConfusionMatrix {
     ///
     /// # Errors
     /// [`ClassifyError::InvalidParameter`] for a pseudocount that is negative or not finite;
-    /// [`ClassifyError::LengthMismatch`] when `counts` is not `k x k`.
     ///
     /// # Complexity
     /// `O(k^2)`.
@@ -87,10 +141,9 @@ impl ConfusionMatrix {
     /// ```
     /// use downlink::classify::ConfusionMatrix;
     /// use approx::assert_abs_diff_eq;
-    /// let cm = ConfusionMatrix {
-    ///     classes: vec!["rock".into(), "sand".into()],
-    ///     counts: vec![vec![8, 2], vec![0, 10]],
-    /// };
+    /// let cm =
+    ///     ConfusionMatrix::new(vec!["rock".into(), "sand".into()], vec![vec![8, 2], vec![0, 10]])
+    ///         .unwrap();
     /// let b = cm.row_normalised(1.0).unwrap();
     /// // Row 0: (8 + 1, 2 + 1) / (10 + 2); row 1: (0 + 1, 10 + 1) / (10 + 2).
     /// assert_abs_diff_eq!(b[0][0], 0.75, epsilon = 1e-15);
@@ -104,20 +157,6 @@ impl ConfusionMatrix {
             });
         }
         let k = self.classes.len();
-        if self.counts.len() != k {
-            return Err(ClassifyError::LengthMismatch {
-                what: "confusion matrix rows",
-                expected: k,
-                got: self.counts.len(),
-            });
-        }
-        if let Some(r) = self.counts.iter().find(|r| r.len() != k) {
-            return Err(ClassifyError::LengthMismatch {
-                what: "confusion matrix columns",
-                expected: k,
-                got: r.len(),
-            });
-        }
         Ok(self
             .counts
             .iter()
@@ -138,10 +177,9 @@ impl ConfusionMatrix {
 ///
 /// ```
 /// use downlink::classify::ConfusionMatrix;
-/// let cm = ConfusionMatrix {
-///     classes: vec!["rock".into(), "sand".into()],
-///     counts: vec![vec![8, 2], vec![0, 10]],
-/// };
+/// let cm =
+///     ConfusionMatrix::new(vec!["rock".into(), "sand".into()], vec![vec![8, 2], vec![0, 10]])
+///         .unwrap();
 /// let expected = "\
 /// true \\ predicted  rock  sand  total
 /// rock                 8     2     10

@@ -232,7 +232,7 @@ fn assign_folds(
 /// let names = ["rock".to_string(), "sand".to_string()];
 /// let params = CvParams { c_grid: vec![1.0, 10.0], gamma_grid: vec![0.5], ..CvParams::default() };
 /// let report = cross_validate(&x, &y, &names, Some(&groups), &params).unwrap();
-/// assert_eq!(report.confusion.counts, vec![vec![6, 0], vec![0, 6]]);
+/// assert_eq!(report.confusion.counts(), [vec![6, 0], vec![0, 6]]);
 /// assert_abs_diff_eq!(report.best.c, 1.0, epsilon = 0.0); // both C perfect: tie to the smaller
 /// assert_eq!(report.grid.len(), 2);
 /// assert_eq!(report.folds.iter().max(), Some(&2)); // 3 groups -> 3 folds

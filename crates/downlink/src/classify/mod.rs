@@ -126,6 +126,8 @@ pub mod smo;
 mod svm;
 
 pub use confusion::ConfusionMatrix;
+pub(crate) use confusion::ConfusionRaw;
 pub use cv::{cross_validate, CvParams, CvReport};
 pub use error::ClassifyError;
+pub(crate) use svm::SvmRaw;
 pub use svm::{train, Svm, SvmParams};

@@ -4,6 +4,7 @@ use super::kernel::{rbf, Buffered, DenseRows, GramGather, KernelPlan, RbfCache};
 use super::probability::{couple, fit_sigmoid, sigmoid, MIN_PROB};
 use super::smo::{solve, BinarySolution};
 use super::ClassifyError;
+use crate::field::{all_finite, count, finite, unique_names, FieldError};
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -118,7 +119,7 @@ struct PairModel {
 /// names, parameters, support vectors, and per pair the coefficients `alpha_i y_i`, the offset
 /// `rho` and Platt's `(A, B)`). Deserialisation checks the model's consistency.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "SvmUnchecked")]
+#[serde(try_from = "SvmRaw")]
 pub struct Svm {
     classes: Vec<String>,
     params: SvmParams,
@@ -127,9 +128,10 @@ pub struct Svm {
     pairs: Vec<PairModel>,
 }
 
-/// The serialised form, checked by `TryFrom` before it becomes an [`Svm`].
+/// The serialised form of an [`Svm`], checked by [`Svm::check`] before it becomes one.
 #[derive(Deserialize)]
-struct SvmUnchecked {
+#[serde(deny_unknown_fields)]
+pub(crate) struct SvmRaw {
     classes: Vec<String>,
     params: SvmParams,
     dim: usize,
@@ -137,73 +139,86 @@ struct SvmUnchecked {
     pairs: Vec<PairModel>,
 }
 
-impl TryFrom<SvmUnchecked> for Svm {
-    type Error = ClassifyError;
+impl TryFrom<SvmRaw> for Svm {
+    type Error = FieldError;
 
-    fn try_from(m: SvmUnchecked) -> Result<Self, ClassifyError> {
-        let bad = |reason: String| ClassifyError::InvalidModel { reason };
-        check_class_names(&m.classes)?;
-        m.params.validate()?;
-        if m.dim == 0 {
-            return Err(bad("feature dimension is 0".to_string()));
-        }
-        for (s, v) in m.support_vectors.iter().enumerate() {
-            if v.len() != m.dim {
-                return Err(bad(format!(
-                    "support vector {s} has {} entries, expected {}",
-                    v.len(),
-                    m.dim
-                )));
-            }
-            if let Some(f) = v.iter().position(|x| !x.is_finite()) {
-                return Err(bad(format!("support vector {s} entry {f} is {}", v[f])));
-            }
-        }
-        let k = m.classes.len();
-        let expected: Vec<(usize, usize)> =
-            (0..k).flat_map(|a| (a + 1..k).map(move |b| (a, b))).collect();
-        if m.pairs.len() != expected.len() {
-            return Err(bad(format!(
-                "{} binary machines for {k} classes, expected {}",
-                m.pairs.len(),
-                expected.len()
-            )));
-        }
-        for (p, (pair, &(a, b))) in m.pairs.iter().zip(&expected).enumerate() {
-            if (pair.positive, pair.negative) != (a, b) {
-                return Err(bad(format!(
-                    "binary machine {p} is ({}, {}), expected ({a}, {b})",
-                    pair.positive, pair.negative
-                )));
-            }
-            if pair.support.len() != pair.coef.len() {
-                return Err(bad(format!(
-                    "binary machine {p}: {} support indices but {} coefficients",
-                    pair.support.len(),
-                    pair.coef.len()
-                )));
-            }
-            if let Some(&s) = pair.support.iter().find(|&&s| s >= m.support_vectors.len()) {
-                return Err(bad(format!(
-                    "binary machine {p}: support index {s} out of range ({} support vectors)",
-                    m.support_vectors.len()
-                )));
-            }
-            let finite = pair.coef.iter().all(|c| c.is_finite())
-                && pair.rho.is_finite()
-                && pair.platt_a.is_finite()
-                && pair.platt_b.is_finite();
-            if !finite {
-                return Err(bad(format!("binary machine {p} has a non-finite coefficient")));
-            }
-        }
-        Ok(Svm {
+    fn try_from(m: SvmRaw) -> Result<Self, FieldError> {
+        let svm = Svm {
             classes: m.classes,
             params: m.params,
             dim: m.dim,
             support_vectors: m.support_vectors,
             pairs: m.pairs,
-        })
+        };
+        svm.check()?;
+        Ok(svm)
+    }
+}
+
+impl Svm {
+    /// The consistency of a model, checked after [`train`] and on deserialisation: at least two
+    /// classes, all different; valid [`SvmParams`] (so `gamma > 0`); `dim >= 1`; every support
+    /// vector of `dim` finite entries; one binary machine per pair of classes, in order, each with
+    /// as many coefficients as support indices, indices in range, and finite coefficients,
+    /// offset `rho` and Platt parameters.
+    fn check(&self) -> Result<(), FieldError> {
+        unique_names("classes", &self.classes, 2)?;
+        self.params
+            .validate()
+            .map_err(|e| match e {
+                ClassifyError::InvalidParameter { name, reason } => FieldError::new(name, reason),
+                other => FieldError::new("", other.to_string()),
+            })
+            .map_err(|e| e.within("params"))?;
+        if self.dim == 0 {
+            return Err(FieldError::expected("dim", "at least 1", 0));
+        }
+        for (s, v) in self.support_vectors.iter().enumerate() {
+            let at = |e: FieldError| e.within_index(s).within("support_vectors");
+            count("", self.dim, v.len(), "entries (dim)").map_err(at)?;
+            all_finite("", v).map_err(at)?;
+        }
+        let expected = class_pairs(self.classes.len());
+        count(
+            "pairs",
+            expected.len(),
+            self.pairs.len(),
+            "binary machines (one per pair of classes)",
+        )?;
+        let n_sv = self.support_vectors.len();
+        for (p, (pair, &(a, b))) in self.pairs.iter().zip(&expected).enumerate() {
+            let at = |e: FieldError| e.within_index(p).within("pairs");
+            if (pair.positive, pair.negative) != (a, b) {
+                return Err(at(FieldError::expected(
+                    "",
+                    format!("the machine of classes ({a}, {b})"),
+                    format!("({}, {})", pair.positive, pair.negative),
+                )));
+            }
+            count(
+                "coef",
+                pair.support.len(),
+                pair.coef.len(),
+                "coefficients (one per support index)",
+            )
+            .map_err(at)?;
+            if let Some(i) = pair.support.iter().position(|&s| s >= n_sv) {
+                return Err(at(FieldError::expected(
+                    "",
+                    format!("an index < {n_sv} (the number of support vectors)"),
+                    pair.support[i],
+                )
+                .within_index(i)
+                .within("support")));
+            }
+            all_finite("coef", &pair.coef).map_err(at)?;
+            for (name, v) in
+                [("rho", pair.rho), ("platt_a", pair.platt_a), ("platt_b", pair.platt_b)]
+            {
+                finite(name, v).map_err(at)?;
+            }
+        }
+        Ok(())
     }
 }
 
@@ -587,13 +602,15 @@ pub fn train(
             converged: full.converged,
         });
     }
-    Ok(Svm {
+    let svm = Svm {
         classes: class_names.to_vec(),
         params: params.clone(),
         dim: x[0].len(),
         support_vectors,
         pairs: models,
-    })
+    };
+    svm.check().map_err(|e| ClassifyError::InvalidModel { reason: e.to_string() })?;
+    Ok(svm)
 }
 
 fn internal() -> ClassifyError {

@@ -32,7 +32,7 @@ pub enum HmmError {
         value: f64,
     },
     /// A row of a stochastic matrix (or the initial distribution) does not sum to 1.
-    #[error("{matrix} row {row} sums to {sum}, expected 1 (within 1e-6)")]
+    #[error("{matrix} row {row} sums to {}, expected 1 (within 1e-6)", crate::field::sum_text(*.sum))]
     RowNotStochastic {
         /// Which table.
         matrix: &'static str,

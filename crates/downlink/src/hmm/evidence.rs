@@ -10,11 +10,53 @@ use crate::Matrix;
 /// conditioned on like any other evidence and splits the chain for free.
 ///
 /// Likelihoods need not be normalised; only ratios within a row matter for the posterior (the
-/// log-likelihood is that of the given numbers).
+/// log-likelihood is that of the given numbers). A row is impossible evidence only when it is all
+/// zero: a row of tiny likelihoods (its largest entry below `2^-500`, e.g. `[5e-324, 5e-324]`)
+/// is stored scaled up by a power of two, which is exact and keeps its ratios, so that the
+/// recursions do not underflow; [`Evidence::log_scale`] carries the factor back into the
+/// log-likelihood.
+///
+/// ```
+/// use downlink::hmm::{posterior, Evidence, Hmm};
+/// use downlink::Matrix;
+/// let hmm = Hmm::symmetric(2, 0.9, 0.8).unwrap();
+/// let tiny = Matrix::from_rows(&[[5e-324, 5e-324], [1.0, 1.0]]).unwrap();
+/// let post = posterior(&hmm, &Evidence::from_likelihoods(&hmm, tiny).unwrap()).unwrap();
+/// // Equal likelihoods say nothing: the posterior stays uniform.
+/// approx::assert_abs_diff_eq!(post.marginals.get(0, 0), 0.5, epsilon = 1e-12);
+/// // ln P(Y) = ln(5e-324) (the smallest positive f64 is 2^-1074).
+/// approx::assert_abs_diff_eq!(post.log_likelihood, -1074.0 * 2f64.ln(), epsilon = 1e-9);
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct Evidence {
     lik: Matrix,
     known: Vec<Option<usize>>,
+    log_scale: f64,
+}
+
+/// Rows whose largest entry is below `2^TINY_EXPONENT` are scaled up by `2^RESCALE_STEP` until
+/// it is not.
+const TINY_EXPONENT: i32 = -500;
+/// Exponent of one rescaling step (exact: a multiplication by a power of two).
+const RESCALE_STEP: i32 = 512;
+
+/// Scales every row of `lik` whose largest entry is below `2^TINY_EXPONENT` by powers of two (exactly)
+/// until it is not; returns `ln` of the product of the factors removed (`<= 0`), which is to be
+/// added to log-likelihoods computed from the scaled table. All-zero rows are left alone.
+fn rescale_tiny_rows(lik: &mut Matrix) -> f64 {
+    let step = 2f64.powi(RESCALE_STEP);
+    let tiny = 2f64.powi(TINY_EXPONENT);
+    let mut steps = 0u64;
+    for t in 0..lik.rows() {
+        let row = lik.row_mut(t);
+        let mut max = row.iter().fold(0.0f64, |m, &v| m.max(v));
+        while max > 0.0 && max < tiny {
+            row.iter_mut().for_each(|v| *v *= step);
+            max *= step;
+            steps += 1;
+        }
+    }
+    -(steps as f64) * f64::from(RESCALE_STEP) * std::f64::consts::LN_2
 }
 
 impl Evidence {
@@ -34,11 +76,12 @@ impl Evidence {
                 lik.set(t, x, b.get(x, y));
             }
         }
-        Ok(Self { lik, known: vec![None; obs.len()] })
+        let log_scale = rescale_tiny_rows(&mut lik);
+        Ok(Self { lik, known: vec![None; obs.len()], log_scale })
     }
 
     /// Soft evidence: row `t` of `lik` is `e_t`, one column per state of `hmm`.
-    pub fn from_likelihoods(hmm: &Hmm, lik: Matrix) -> Result<Self, HmmError> {
+    pub fn from_likelihoods(hmm: &Hmm, mut lik: Matrix) -> Result<Self, HmmError> {
         if lik.rows() == 0 {
             return Err(HmmError::EmptySequence);
         }
@@ -56,7 +99,8 @@ impl Evidence {
             }
         }
         let known = vec![None; lik.rows()];
-        Ok(Self { lik, known })
+        let log_scale = rescale_tiny_rows(&mut lik);
+        Ok(Self { lik, known, log_scale })
     }
 
     /// Marks the true label of image `t` as known to be `state`.
@@ -97,9 +141,17 @@ impl Evidence {
         self.lik.cols()
     }
 
-    /// The raw likelihood table (without the known-label indicators).
+    /// The likelihood table as stored (without the known-label indicators): the given numbers,
+    /// except that rows of tiny likelihoods are scaled up (see the type's docs).
     pub fn likelihoods(&self) -> &Matrix {
         &self.lik
+    }
+
+    /// `ln` of the factor by which the stored likelihoods ([`Evidence::likelihoods`]) must be
+    /// multiplied to give the ones given: `0.0` unless some row was scaled up. Add it to a
+    /// log-likelihood computed from the stored table.
+    pub fn log_scale(&self) -> f64 {
+        self.log_scale
     }
 
     /// Known labels, one entry per image.

@@ -84,7 +84,7 @@ pub fn forward_backward(hmm: &Hmm, ev: &Evidence) -> Result<ForwardBackward, Hmm
     let mut alpha = Matrix::zeros(t_len, d);
     let mut scale = vec![0.0; t_len];
     let mut e = vec![0.0; d];
-    let mut log_likelihood = 0.0;
+    let mut log_likelihood = ev.log_scale();
     for t in 0..t_len {
         ev.row_into(t, &mut e);
         let mut z = 0.0;

@@ -6,8 +6,9 @@ use serde::{Deserialize, Serialize};
 /// (rows = from state, each summing to 1) and, optionally, an emission matrix `B`
 /// (rows = state, columns = symbol, each row summing to 1).
 ///
-/// Every constructor validates the model in one place ([`Hmm::validate`]); a value of this type
-/// is always a proper model.
+/// Every constructor validates the model in one place ([`Hmm::validate`]), and so does
+/// deserialisation (serde goes through [`Hmm::new`]); a value of this type is always a proper
+/// model. Model files are read by [`crate::io::read_model`].
 ///
 /// ```
 /// use downlink::hmm::Hmm;
@@ -16,12 +17,43 @@ use serde::{Deserialize, Serialize};
 /// assert!(Hmm::symmetric(2, 1.2, 0.8).is_err());
 /// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "HmmRaw")]
 pub struct Hmm {
     states: Vec<String>,
     symbols: Vec<String>,
     initial: Vec<f64>,
     transition: Matrix,
     emission: Option<Matrix>,
+}
+
+/// The serialised form of an [`Hmm`], checked by [`Hmm::new`].
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct HmmRaw {
+    states: Vec<String>,
+    symbols: Vec<String>,
+    initial: Vec<f64>,
+    transition: Matrix,
+    emission: Option<Matrix>,
+}
+
+impl TryFrom<HmmRaw> for Hmm {
+    type Error = HmmError;
+
+    fn try_from(m: HmmRaw) -> Result<Self, HmmError> {
+        let emission = match m.emission {
+            Some(b) => Some((m.symbols, b)),
+            None if m.symbols.is_empty() => None,
+            None => {
+                return Err(HmmError::Shape {
+                    what: "emission",
+                    expected: format!("a matrix for the {} symbols", m.symbols.len()),
+                    got: "none".into(),
+                })
+            }
+        };
+        Hmm::new(m.states, m.initial, m.transition, emission)
+    }
 }
 
 impl Hmm {

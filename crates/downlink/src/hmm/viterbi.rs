@@ -68,7 +68,7 @@ pub fn viterbi(hmm: &Hmm, ev: &Evidence) -> Result<ViterbiPath, HmmError> {
             last = x;
         }
     }
-    let log_joint = delta[last];
+    let log_joint = delta[last] + ev.log_scale();
     let mut states = vec![0; t_len];
     states[t_len - 1] = last;
     for t in (1..t_len).rev() {

@@ -25,6 +25,7 @@ mod traverse;
 
 pub use atomic::write_atomic;
 pub use error::IoError;
+pub(crate) use error::{one_line, quoted_list};
 pub use model_file::{
     model_to_toml, model_to_toml_with_comment, parse_model, read_model, write_model,
     write_model_with_comment,

@@ -1,4 +1,5 @@
 use super::{write_atomic, IoError};
+use crate::field::sum_text;
 use crate::hmm::{Hmm, HmmError, STOCHASTIC_TOLERANCE};
 use crate::Matrix;
 use serde::Deserialize;
@@ -230,6 +231,7 @@ fn locate(ctx: &Ctx<'_>, raw: &RawModel, e: &HmmError) -> IoError {
         }
         HmmError::RowNotStochastic { matrix, row, sum } => {
             let tail = format!("expected 1 (within {STOCHASTIC_TOLERANCE:e})");
+            let sum = sum_text(*sum);
             let message = if *matrix == "initial" {
                 format!("entries sum to {sum}, {tail}")
             } else {

@@ -10,7 +10,7 @@ use super::textons::Textons;
 
 /// The nearest texton of every pixel (`data` holds `dim` values per pixel, pixel-major).
 pub fn texton_map(data: &[f64], textons: &Textons) -> Vec<u16> {
-    data.chunks_exact(textons.dim).map(|x| textons.nearest(x).0 as u16).collect()
+    data.chunks_exact(textons.dim()).map(|x| textons.nearest(x).0 as u16).collect()
 }
 
 /// Normalised texton histogram (sums to 1; all zeros for an empty image).
@@ -18,14 +18,14 @@ pub fn texton_map(data: &[f64], textons: &Textons) -> Vec<u16> {
 /// ```
 /// use downlink::texture::histogram::histogram;
 /// use downlink::texture::textons::Textons;
-/// let t = Textons { dim: 1, centres: vec![0.0, 1.0], iterations: 0, inertia: 0.0 };
+/// let t = Textons::new(1, vec![0.0, 1.0], 0, 0.0).unwrap();
 /// // Three pixels near 0, one near 1.
 /// assert_eq!(histogram(&[0.1, -0.2, 0.3, 0.9], &t), vec![0.75, 0.25]);
 /// ```
 pub fn histogram(data: &[f64], textons: &Textons) -> Vec<f64> {
     let mut h = vec![0.0; textons.k()];
     let mut n = 0usize;
-    for x in data.chunks_exact(textons.dim) {
+    for x in data.chunks_exact(textons.dim()) {
         h[textons.nearest(x).0] += 1.0;
         n += 1;
     }

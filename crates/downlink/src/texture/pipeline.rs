@@ -21,9 +21,13 @@
 //!   16 textons, RBF SVM; the confusion matrix as the emission model).
 
 use super::histogram::histogram;
-use super::textons::{kmeans, KMeansError, KMeansParams, Textons};
-use super::{Crop, GreyImage, Mr8, TextureError};
-use crate::classify::{self, ClassifyError, ConfusionMatrix, CvParams, CvReport, Svm};
+use super::textons::{kmeans, KMeansError, KMeansParams, Textons, TextonsRaw};
+use super::{Crop, GreyImage, Mr8, TextureError, MR8_CHANNELS};
+use crate::classify::{self, ClassifyError, ConfusionMatrix, ConfusionRaw, CvParams, CvReport};
+use crate::classify::{Svm, SvmRaw};
+use crate::field::{positive, stochastic_rows, unit_interval, FieldError};
+use crate::hmm::STOCHASTIC_TOLERANCE;
+use crate::io::{one_line, quoted_list};
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -60,10 +64,41 @@ pub enum PipelineError {
         /// What was wrong.
         reason: String,
     },
+    /// An invalid field of a parameter struct ([`FeatureParams`]), with its path.
+    #[error("invalid parameter {0}")]
+    Invalid(#[source] FieldError),
+    /// A classifier file that the operating system cannot read.
+    #[error("{file}: cannot read: {source}")]
+    ClassifierRead {
+        /// The file, as given by the caller.
+        file: String,
+        /// The underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A classifier file that is not JSON of the classifier's layout (a syntax error, a missing
+    /// or unknown field, a value of the wrong type): the field path and the line and column.
+    #[error("{file}: {message}")]
+    ClassifierSyntax {
+        /// The file, as given by the caller.
+        file: String,
+        /// `path: what serde_json said, at line L column C`.
+        message: String,
+    },
+    /// A classifier file whose values break an invariant of the classifier (see
+    /// [`TextureClassifier`]), with the field path.
+    #[error("{file}: {source}")]
+    ClassifierInvalid {
+        /// The file, as given by the caller.
+        file: String,
+        /// The field at fault and what was expected.
+        #[source]
+        source: FieldError,
+    },
 }
 
 /// The foreground crop as stored in a classifier file: `"full"`, `"bottom:F"` (the bottom
-/// fraction `F` of the rows) or `"rows:TOP:BOTTOM"`.
+/// fraction `F` of the rows, `0 < F <= 1`) or `"rows:TOP:BOTTOM"` (`TOP < BOTTOM`).
 ///
 /// ```
 /// use downlink::texture::pipeline::{crop_from_spec, crop_to_spec};
@@ -71,6 +106,7 @@ pub enum PipelineError {
 /// assert_eq!(crop_from_spec("bottom:0.5").unwrap(), Crop::BottomFraction(0.5));
 /// assert_eq!(crop_to_spec(&Crop::Rows { top: 3, bottom: 9 }), "rows:3:9");
 /// assert!(crop_from_spec("middle").is_err());
+/// assert!(crop_from_spec("rows:9:3").is_err());
 /// ```
 pub fn crop_from_spec(spec: &str) -> Result<Crop, PipelineError> {
     let bad = || PipelineError::InvalidParameter {
@@ -86,12 +122,11 @@ pub fn crop_from_spec(spec: &str) -> Result<Crop, PipelineError> {
         }
         _ => return Err(bad()),
     };
-    if let Crop::BottomFraction(f) = crop {
-        if !(f > 0.0 && f <= 1.0) {
-            return Err(bad());
-        }
+    match crop {
+        Crop::BottomFraction(f) if !(f > 0.0 && f <= 1.0) => Err(bad()),
+        Crop::Rows { top, bottom } if top >= bottom => Err(bad()),
+        _ => Ok(crop),
     }
-    Ok(crop)
 }
 
 /// The inverse of [`crop_from_spec`].
@@ -131,16 +166,40 @@ impl Default for FeatureParams {
 }
 
 impl FeatureParams {
-    /// Checks every field.
+    /// Checks every field (the one place where they are checked, for training and for a
+    /// classifier file alike): 2 to 65535 textons, at least one texton image and one sample per
+    /// image, and a crop that [`crop_from_spec`] accepts. Returns the crop.
+    ///
+    /// ```
+    /// use downlink::texture::pipeline::FeatureParams;
+    /// let mut p = FeatureParams::default();
+    /// assert!(p.validate().is_ok());
+    /// p.kmeans.k = 1;
+    /// let e = p.validate().unwrap_err();
+    /// assert_eq!(e.to_string(), "invalid parameter kmeans.k: expected 2 to 65535 textons, got 1");
+    /// ```
     pub fn validate(&self) -> Result<Crop, PipelineError> {
-        let bad = |name, reason: String| Err(PipelineError::InvalidParameter { name, reason });
+        self.check().map_err(PipelineError::Invalid)
+    }
+
+    fn check(&self) -> Result<Crop, FieldError> {
         if self.kmeans.k < 2 || self.kmeans.k > u16::MAX as usize {
-            return bad("textons", format!("need 2 to 65535 textons, got {}", self.kmeans.k));
+            return Err(FieldError::expected("kmeans.k", "2 to 65535 textons", self.kmeans.k));
         }
-        if self.texton_images == 0 || self.samples_per_image == 0 {
-            return bad("texton_images", "need at least one image and one pixel".into());
+        for (name, v) in
+            [("texton_images", self.texton_images), ("samples_per_image", self.samples_per_image)]
+        {
+            if v == 0 {
+                return Err(FieldError::expected(name, "at least 1", 0));
+            }
         }
-        crop_from_spec(&self.crop)
+        crop_from_spec(&self.crop).map_err(|_| {
+            FieldError::expected(
+                "crop",
+                "full, bottom:FRACTION (0 < FRACTION <= 1) or rows:TOP:BOTTOM (TOP < BOTTOM)",
+                format!("{:?}", self.crop),
+            )
+        })
     }
 }
 
@@ -217,42 +276,161 @@ pub fn histograms(
         .collect()
 }
 
-/// Summary of the cross-validation stored with a classifier.
+/// Summary of the cross-validation stored with a classifier: at least 2 folds, accuracies in
+/// `[0, 1]`, `C` and `gamma` finite and `> 0` (at the chosen point and over the grid), and a
+/// valid [`ConfusionMatrix`]. Deserialisation checks all of it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "CvSummaryRaw")]
 pub struct CvSummary {
+    folds: usize,
+    grouped_by: Option<String>,
+    accuracy: f64,
+    c: f64,
+    gamma: f64,
+    grid: Vec<(f64, f64, f64)>,
+    confusion: ConfusionMatrix,
+}
+
+/// The serialised form of a [`CvSummary`].
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CvSummaryRaw {
+    folds: usize,
+    grouped_by: Option<String>,
+    accuracy: f64,
+    c: f64,
+    gamma: f64,
+    grid: Vec<(f64, f64, f64)>,
+    confusion: ConfusionRaw,
+}
+
+impl TryFrom<CvSummaryRaw> for CvSummary {
+    type Error = FieldError;
+
+    fn try_from(r: CvSummaryRaw) -> Result<Self, FieldError> {
+        let cv = CvSummary {
+            folds: r.folds,
+            grouped_by: r.grouped_by,
+            accuracy: r.accuracy,
+            c: r.c,
+            gamma: r.gamma,
+            grid: r.grid,
+            confusion: ConfusionMatrix::try_from(r.confusion).map_err(|e| e.within("confusion"))?,
+        };
+        cv.check()?;
+        Ok(cv)
+    }
+}
+
+impl CvSummary {
+    /// The checks of the type's docs (the confusion matrix is valid by its type).
+    fn check(&self) -> Result<(), FieldError> {
+        if self.folds < 2 {
+            return Err(FieldError::expected("folds", "at least 2", self.folds));
+        }
+        unit_interval("accuracy", self.accuracy)?;
+        positive("c", self.c)?;
+        positive("gamma", self.gamma)?;
+        for (i, &(c, gamma, accuracy)) in self.grid.iter().enumerate() {
+            let at = |e: FieldError| e.within_index(i).within("grid");
+            positive("[0]", c).map_err(at)?;
+            positive("[1]", gamma).map_err(at)?;
+            unit_interval("[2]", accuracy).map_err(at)?;
+        }
+        Ok(())
+    }
+
     /// Folds used.
-    pub folds: usize,
+    pub fn folds(&self) -> usize {
+        self.folds
+    }
+
     /// Column the folds were grouped by, if any.
-    pub grouped_by: Option<String>,
+    pub fn grouped_by(&self) -> Option<&str> {
+        self.grouped_by.as_deref()
+    }
+
     /// Cross-validated accuracy at the chosen parameters.
-    pub accuracy: f64,
+    pub fn accuracy(&self) -> f64 {
+        self.accuracy
+    }
+
     /// Chosen `C`.
-    pub c: f64,
+    pub fn c(&self) -> f64 {
+        self.c
+    }
+
     /// Chosen `gamma`.
-    pub gamma: f64,
+    pub fn gamma(&self) -> f64 {
+        self.gamma
+    }
+
     /// `(C, gamma, accuracy)` over the grid.
-    pub grid: Vec<(f64, f64, f64)>,
+    pub fn grid(&self) -> &[(f64, f64, f64)] {
+        &self.grid
+    }
+
     /// Out-of-fold confusion counts `[true][predicted]`.
-    pub confusion: ConfusionMatrix,
+    pub fn confusion(&self) -> &ConfusionMatrix {
+        &self.confusion
+    }
 }
 
 /// A trained texture classifier: crop, textons, SVM, and the cross-validated confusion
 /// matrix as the HMM emission matrix `emission[true][predicted] = P(predicted | true)`.
+///
+/// Built by [`train`]; read by [`TextureClassifier::from_json`] and [`TextureClassifier::load`]
+/// (or any serde deserialiser), which check what [`train`] guarantees, so that no file content
+/// can make classification panic or fail late:
+///
+/// * `format` is [`FORMAT`]; `features` pass [`FeatureParams::validate`];
+/// * the [`Textons`] are valid, of dimension [`MR8_CHANNELS`] (the responses they are applied
+///   to), and as many as `features.kmeans.k`;
+/// * the [`Svm`] is valid and takes histograms of one bin per texton;
+/// * the [`CvSummary`] is valid and its confusion matrix has the SVM's classes;
+/// * `emission` has one row per class, each of one probability per class (finite, `>= 0`),
+///   summing to 1 within [`STOCHASTIC_TOLERANCE`].
+///
+/// Every error names the field, e.g. `textons.dim: expected at least 1, got 0`.
 #[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(try_from = "TextureClassifierRaw")]
 pub struct TextureClassifier {
-    /// File format tag.
-    pub format: String,
-    /// Feature parameters used in training.
-    pub features: FeatureParams,
-    /// The textons.
-    pub textons: Textons,
-    /// The SVM trained on every training image at the chosen parameters.
-    pub svm: Svm,
-    /// Cross-validation summary.
-    pub cv: CvSummary,
-    /// `P(predicted | true)` from the out-of-fold predictions, with a pseudocount of 0.5 per
-    /// cell so that no confusion is impossible; rows = true class, columns = predicted.
-    pub emission: Vec<Vec<f64>>,
+    format: String,
+    features: FeatureParams,
+    textons: Textons,
+    svm: Svm,
+    cv: CvSummary,
+    emission: Vec<Vec<f64>>,
+}
+
+/// The serialised form of a [`TextureClassifier`]; its parts are in their serialised forms too,
+/// so that the checks of each part report the full path of the field at fault.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TextureClassifierRaw {
+    format: String,
+    features: FeatureParams,
+    textons: TextonsRaw,
+    svm: SvmRaw,
+    cv: CvSummaryRaw,
+    emission: Vec<Vec<f64>>,
+}
+
+impl TryFrom<TextureClassifierRaw> for TextureClassifier {
+    type Error = FieldError;
+
+    fn try_from(r: TextureClassifierRaw) -> Result<Self, FieldError> {
+        let clf = TextureClassifier {
+            format: r.format,
+            features: r.features,
+            textons: Textons::try_from(r.textons).map_err(|e| e.within("textons"))?,
+            svm: Svm::try_from(r.svm).map_err(|e| e.within("svm"))?,
+            cv: CvSummary::try_from(r.cv).map_err(|e| e.within("cv"))?,
+            emission: r.emission,
+        };
+        clf.check()?;
+        Ok(clf)
+    }
 }
 
 /// The format tag of [`TextureClassifier`] files.
@@ -262,6 +440,127 @@ pub const FORMAT: &str = "downlink-texture-classifier/1";
 pub const EMISSION_PSEUDOCOUNT: f64 = 0.5;
 
 impl TextureClassifier {
+    /// The checks across parts listed in the type's docs (each part is valid by its type).
+    fn check(&self) -> Result<(), FieldError> {
+        if self.format != FORMAT {
+            return Err(FieldError::expected(
+                "format",
+                format!("{FORMAT:?}"),
+                format!("{:?}", self.format),
+            ));
+        }
+        self.features.check().map_err(|e| e.within("features"))?;
+        let t = &self.textons;
+        if t.dim() != MR8_CHANNELS {
+            return Err(FieldError::expected(
+                "textons.dim",
+                format!("{MR8_CHANNELS} (the MR8 responses per pixel)"),
+                t.dim(),
+            ));
+        }
+        if t.k() != self.features.kmeans.k {
+            return Err(FieldError::expected(
+                "textons.centres",
+                format!("{} centres (features.kmeans.k)", self.features.kmeans.k),
+                t.k(),
+            ));
+        }
+        if self.svm.dim() != t.k() {
+            return Err(FieldError::expected(
+                "svm.dim",
+                format!("{} (one histogram bin per texton)", t.k()),
+                self.svm.dim(),
+            ));
+        }
+        let classes = self.svm.classes();
+        if self.cv.confusion().classes() != classes {
+            return Err(FieldError::expected(
+                "cv.confusion.classes",
+                format!("the SVM's classes [{}]", quoted_list(classes)),
+                format!("[{}]", quoted_list(self.cv.confusion().classes())),
+            ));
+        }
+        let k = classes.len();
+        stochastic_rows("emission", &self.emission, k, k, STOCHASTIC_TOLERANCE)
+    }
+
+    /// Reads and checks a classifier from the JSON text of a classifier file; `file` names it in
+    /// error messages.
+    ///
+    /// # Errors
+    /// [`PipelineError::ClassifierSyntax`] for text that is not JSON of the classifier's layout
+    /// (with the field path, line and column), [`PipelineError::ClassifierInvalid`] for values
+    /// that break the invariants of the type's docs (with the field path).
+    ///
+    /// ```
+    /// use downlink::texture::pipeline::TextureClassifier;
+    /// let e = TextureClassifier::from_json("{\"format\": 3}", "classifier.json").unwrap_err();
+    /// assert_eq!(
+    ///     e.to_string(),
+    ///     "classifier.json: format: invalid type: integer `3`, expected a string at line 1 column 12"
+    /// );
+    /// ```
+    pub fn from_json(text: &str, file: &str) -> Result<Self, PipelineError> {
+        let syntax = |message: String| PipelineError::ClassifierSyntax {
+            file: file.to_owned(),
+            message: one_line(&message),
+        };
+        let mut de = serde_json::Deserializer::from_str(text);
+        let raw: TextureClassifierRaw =
+            serde_path_to_error::deserialize(&mut de).map_err(|e| match e.path().to_string() {
+                root if root == "." => syntax(e.inner().to_string()),
+                path => syntax(format!("{path}: {}", e.inner())),
+            })?;
+        de.end().map_err(|e| syntax(e.to_string()))?;
+        TextureClassifier::try_from(raw)
+            .map_err(|source| PipelineError::ClassifierInvalid { file: file.to_owned(), source })
+    }
+
+    /// Reads and checks a classifier file (see [`TextureClassifier::from_json`]); errors name
+    /// the file as given.
+    ///
+    /// # Errors
+    /// [`PipelineError::ClassifierRead`] when the file cannot be read, otherwise as
+    /// [`TextureClassifier::from_json`].
+    pub fn load(path: &Path) -> Result<Self, PipelineError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| PipelineError::ClassifierRead { file: file.clone(), source })?;
+        Self::from_json(&text, &file)
+    }
+
+    /// File format tag ([`FORMAT`]).
+    pub fn format(&self) -> &str {
+        &self.format
+    }
+
+    /// Feature parameters used in training.
+    pub fn features(&self) -> &FeatureParams {
+        &self.features
+    }
+
+    /// The textons.
+    pub fn textons(&self) -> &Textons {
+        &self.textons
+    }
+
+    /// The SVM trained on every training image at the chosen parameters.
+    pub fn svm(&self) -> &Svm {
+        &self.svm
+    }
+
+    /// Cross-validation summary.
+    pub fn cv(&self) -> &CvSummary {
+        &self.cv
+    }
+
+    /// `P(predicted | true)` from the out-of-fold predictions, with a pseudocount of
+    /// [`EMISSION_PSEUDOCOUNT`] per cell so that no confusion is impossible; rows = true class,
+    /// columns = predicted.
+    pub fn emission(&self) -> &[Vec<f64>] {
+        &self.emission
+    }
+
     /// Class names, in the SVM's order.
     pub fn classes(&self) -> &[String] {
         self.svm.classes()
@@ -339,5 +638,9 @@ pub fn train(
         cv: summary,
         emission,
     };
+    clf.check().map_err(|e| PipelineError::InvalidParameter {
+        name: "classifier",
+        reason: format!("training gave an inconsistent classifier: {e}"),
+    })?;
     Ok((clf, report, x))
 }

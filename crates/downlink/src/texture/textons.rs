@@ -25,6 +25,7 @@
 //! * M. Varma, A. Zisserman, "A statistical approach to texture classification from single
 //!   images", IJCV 62(1-2), 2005.
 
+use crate::field::{all_finite, FieldError};
 use rand::Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -48,25 +49,118 @@ impl Default for KMeansParams {
 }
 
 /// Learned centres, each of dimension `dim`.
+///
+/// Built by [`kmeans`] or [`Textons::new`]; deserialisation goes through [`Textons::new`] too,
+/// so there is always at least one centre, of dimension at least 1, and every coordinate is
+/// finite. (That the dimension is the one of the filter responses they are applied to is
+/// checked by whoever pairs them, e.g. [`TextureClassifier`](super::pipeline::TextureClassifier).)
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "TextonsRaw")]
 pub struct Textons {
-    /// Dimension of each centre.
-    pub dim: usize,
-    /// Centres, row-major (`k x dim`).
-    pub centres: Vec<f64>,
-    /// Lloyd iterations used.
-    pub iterations: usize,
-    /// Sum of squared distances of the points to their centres at the end.
-    pub inertia: f64,
+    dim: usize,
+    centres: Vec<f64>,
+    iterations: usize,
+    inertia: f64,
 }
 
+/// The serialised form of [`Textons`], checked by [`Textons::new`].
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct TextonsRaw {
+    dim: usize,
+    centres: Vec<f64>,
+    iterations: usize,
+    inertia: f64,
+}
+
+impl TryFrom<TextonsRaw> for Textons {
+    type Error = FieldError;
+
+    fn try_from(t: TextonsRaw) -> Result<Self, FieldError> {
+        Textons::new(t.dim, t.centres, t.iterations, t.inertia)
+    }
+}
+
+/// Most centres a texton set may have: texton maps store indices as `u16`.
+pub const MAX_TEXTONS: usize = u16::MAX as usize + 1;
+
 impl Textons {
+    /// Checked textons: `dim >= 1`; `centres` row-major, `k x dim` with `1 <= k <=`
+    /// [`MAX_TEXTONS`]; every coordinate finite; `inertia` finite and `>= 0`. `iterations` and
+    /// `inertia` only describe the k-means run.
+    ///
+    /// ```
+    /// use downlink::texture::textons::Textons;
+    /// let t = Textons::new(2, vec![0.0, 1.0, 5.0, 5.0], 3, 0.5).unwrap();
+    /// assert_eq!((t.k(), t.centre(1)), (2, &[5.0, 5.0][..]));
+    /// let e = Textons::new(0, vec![], 0, 0.0).unwrap_err();
+    /// assert_eq!(e.to_string(), "dim: expected at least 1, got 0");
+    /// let e = Textons::new(2, vec![0.0, 1.0, 5.0], 0, 0.0).unwrap_err();
+    /// assert_eq!(e.to_string(), "centres: expected a multiple of dim = 2 entries, got 3");
+    /// ```
+    pub fn new(
+        dim: usize,
+        centres: Vec<f64>,
+        iterations: usize,
+        inertia: f64,
+    ) -> Result<Self, FieldError> {
+        if dim == 0 {
+            return Err(FieldError::expected("dim", "at least 1", 0));
+        }
+        if centres.is_empty() {
+            return Err(FieldError::expected("centres", "at least one centre", "none"));
+        }
+        if centres.len() % dim != 0 {
+            return Err(FieldError::expected(
+                "centres",
+                format!("a multiple of dim = {dim} entries"),
+                centres.len(),
+            ));
+        }
+        let k = centres.len() / dim;
+        if k > MAX_TEXTONS {
+            return Err(FieldError::expected(
+                "centres",
+                format!("at most {MAX_TEXTONS} centres"),
+                k,
+            ));
+        }
+        all_finite("centres", &centres)?;
+        if !(inertia.is_finite() && inertia >= 0.0) {
+            return Err(FieldError::expected("inertia", "a finite number >= 0", inertia));
+        }
+        Ok(Self { dim, centres, iterations, inertia })
+    }
+
+    /// Dimension of each centre.
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+
+    /// Centres, row-major (`k x dim`).
+    pub fn centres(&self) -> &[f64] {
+        &self.centres
+    }
+
+    /// Lloyd iterations used.
+    pub fn iterations(&self) -> usize {
+        self.iterations
+    }
+
+    /// Sum of squared distances of the points to their centres at the end.
+    pub fn inertia(&self) -> f64 {
+        self.inertia
+    }
+
     /// Number of centres.
     pub fn k(&self) -> usize {
         self.centres.len() / self.dim
     }
 
     /// Centre `j`.
+    ///
+    /// # Panics
+    /// When `j >= k()`.
     pub fn centre(&self, j: usize) -> &[f64] {
         &self.centres[j * self.dim..(j + 1) * self.dim]
     }
@@ -120,7 +214,7 @@ pub enum KMeansError {
 /// let pts = [0.0, 0.1, -0.1, 10.0, 10.2, 9.8];
 /// let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
 /// let t = kmeans(&pts, 1, &KMeansParams { k: 2, max_iter: 50 }, &mut rng).unwrap();
-/// let mut c = t.centres.clone();
+/// let mut c = t.centres().to_vec();
 /// c.sort_by(f64::total_cmp);
 /// approx::assert_abs_diff_eq!(c[0], 0.0, epsilon = 1e-12);
 /// approx::assert_abs_diff_eq!(c[1], 10.0, epsilon = 1e-12);
@@ -238,7 +332,8 @@ pub fn kmeans<R: Rng + ?Sized>(
             }
         }
     }
-    Ok(Textons { dim, centres, iterations, inertia })
+    Textons::new(dim, centres, iterations, inertia)
+        .map_err(|e| KMeansError::Invalid(format!("result: {e}")))
 }
 
 #[inline]

@@ -1,11 +1,11 @@
 //! `downlink texture classify`.
 
 use super::{image_paths, progress_bar};
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::Args;
 use downlink::classify::ConfusionMatrix;
 use downlink::io::{read_table, write_atomic};
-use downlink::texture::pipeline::{TextureClassifier, FORMAT};
+use downlink::texture::pipeline::TextureClassifier;
 use downlink::texture::Mr8;
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -36,15 +36,7 @@ pub struct ClassifyArgs {
 
 /// Reads and checks a classifier file.
 pub fn load_classifier(path: &Path) -> Result<TextureClassifier> {
-    let name = path.display().to_string();
-    let text = std::fs::read_to_string(path).with_context(|| format!("{name}: cannot read"))?;
-    let clf: TextureClassifier = serde_json::from_str(&text).map_err(|e| {
-        anyhow::anyhow!("{name}:{}: not a downlink texture classifier: {e}", e.line())
-    })?;
-    if clf.format != FORMAT {
-        anyhow::bail!("{name}: format {:?}, expected {FORMAT:?}", clf.format);
-    }
-    Ok(clf)
+    Ok(TextureClassifier::load(path)?)
 }
 
 pub fn run(a: ClassifyArgs) -> Result<()> {
@@ -103,7 +95,7 @@ pub fn run(a: ClassifyArgs) -> Result<()> {
             "classes": classes,
             "predictions": a.out.display().to_string(),
             "accuracy": confusion.as_ref().map(|c| c.accuracy()),
-            "confusion": confusion.as_ref().map(|c| c.counts.clone()),
+            "confusion": confusion.as_ref().map(|c| c.counts().to_vec()),
         });
         println!("{}", serde_json::to_string_pretty(&out)?);
         return Ok(());

@@ -157,12 +157,12 @@ pub fn run(a: TrainArgs) -> Result<()> {
             "images": paths.len(),
             "classes": classes,
             "cv_accuracy": report.accuracy,
-            "folds": clf.cv.folds,
+            "folds": clf.cv().folds(),
             "grouped_by": a.group_column,
             "c": report.best.c,
             "gamma": report.best.gamma,
-            "confusion": report.confusion.counts,
-            "emission": clf.emission,
+            "confusion": report.confusion.counts(),
+            "emission": clf.emission(),
             "seconds": seconds,
         });
         println!("{}", serde_json::to_string_pretty(&out)?);
@@ -173,7 +173,7 @@ pub fn run(a: TrainArgs) -> Result<()> {
         paths.len(),
         classes.len(),
         a.textons,
-        clf.cv.folds,
+        clf.cv().folds(),
         a.group_column.as_ref().map_or(String::new(), |g| format!(" grouped by '{g}'"))
     );
     println!(
