@@ -79,16 +79,16 @@ pub(crate) fn finite(path: &str, v: f64) -> Result<(), FieldError> {
     if v.is_finite() {
         Ok(())
     } else {
-        Err(FieldError::expected(path, "a finite number", v))
+        Err(FieldError::expected(path, "a finite number", number(v)))
     }
 }
 
 /// `Err` at `path[i]` for the first entry of `v` that is not finite.
 pub(crate) fn all_finite(path: &str, v: &[f64]) -> Result<(), FieldError> {
     match v.iter().position(|x| !x.is_finite()) {
-        Some(i) => {
-            Err(FieldError::expected("", "a finite number", v[i]).within_index(i).within(path))
-        }
+        Some(i) => Err(FieldError::expected("", "a finite number", number(v[i]))
+            .within_index(i)
+            .within(path)),
         None => Ok(()),
     }
 }
@@ -98,7 +98,7 @@ pub(crate) fn positive(path: &str, v: f64) -> Result<(), FieldError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(FieldError::expected(path, "a finite number > 0", v))
+        Err(FieldError::expected(path, "a finite number > 0", number(v)))
     }
 }
 
@@ -107,7 +107,7 @@ pub(crate) fn unit_interval(path: &str, v: f64) -> Result<(), FieldError> {
     if (0.0..=1.0).contains(&v) {
         Ok(())
     } else {
-        Err(FieldError::expected(path, "a number in [0, 1]", v))
+        Err(FieldError::expected(path, "a number in [0, 1]", number(v)))
     }
 }
 
@@ -144,7 +144,7 @@ pub(crate) fn unique_names(path: &str, names: &[String], min: usize) -> Result<(
 /// 1 to six digits still shows why it failed.
 pub(crate) fn distribution(path: &str, p: &[f64], tolerance: f64) -> Result<(), FieldError> {
     if let Some(i) = p.iter().position(|x| !(x.is_finite() && *x >= 0.0)) {
-        return Err(FieldError::expected("", "a probability (finite, >= 0)", p[i])
+        return Err(FieldError::expected("", "a probability (finite, >= 0)", number(p[i]))
             .within_index(i)
             .within(path));
     }
@@ -173,7 +173,26 @@ pub fn sum_text(sum: f64) -> String {
     if off < 1e-3 {
         format!("{sum} (off by {off:.3e})")
     } else {
-        format!("{sum}")
+        number(sum)
+    }
+}
+
+/// A number for a message: the shortest decimal that reads back as `v`, in scientific notation
+/// when it is very large or very small (`1e308`, not 309 digits).
+///
+/// ```
+/// use downlink::field::number;
+/// assert_eq!(number(0.25), "0.25");
+/// assert_eq!(number(-1e308), "-1e308");
+/// assert_eq!(number(5e-324), "5e-324");
+/// assert_eq!(number(f64::NAN), "NaN");
+/// ```
+pub fn number(v: f64) -> String {
+    let a = v.abs();
+    if a == 0.0 || !a.is_finite() || (1e-5..1e16).contains(&a) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
     }
 }
 

@@ -406,7 +406,7 @@ pub struct TextureClassifier {
 /// The serialised form of a [`TextureClassifier`]; its parts are in their serialised forms too,
 /// so that the checks of each part report the full path of the field at fault.
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "a texture classifier (a JSON object)")]
 struct TextureClassifierRaw {
     format: String,
     features: FeatureParams,

@@ -25,7 +25,7 @@
 //! * M. Varma, A. Zisserman, "A statistical approach to texture classification from single
 //!   images", IJCV 62(1-2), 2005.
 
-use crate::field::{all_finite, FieldError};
+use crate::field::{all_finite, number, FieldError};
 use rand::Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -127,7 +127,7 @@ impl Textons {
         }
         all_finite("centres", &centres)?;
         if !(inertia.is_finite() && inertia >= 0.0) {
-            return Err(FieldError::expected("inertia", "a finite number >= 0", inertia));
+            return Err(FieldError::expected("inertia", "a finite number >= 0", number(inertia)));
         }
         Ok(Self { dim, centres, iterations, inertia })
     }
