@@ -203,10 +203,12 @@ impl Svm {
             )
             .map_err(at)?;
             if let Some(i) = pair.support.iter().position(|&s| s >= n_sv) {
-                return Err(at(FieldError::expected(
+                return Err(at(FieldError::new(
                     "",
-                    format!("an index < {n_sv} (the number of support vectors)"),
-                    pair.support[i],
+                    format!(
+                        "support vector index out of range: expected < {n_sv}, got {}",
+                        pair.support[i]
+                    ),
                 )
                 .within_index(i)
                 .within("support")));

@@ -19,7 +19,8 @@ pub enum HmmError {
     },
     /// A probability is negative, NaN or infinite.
     #[error(
-        "{matrix} row {row} column {col}: probability must be a finite number >= 0, got {value}"
+        "{matrix} row {row} column {col}: probability must be a finite number >= 0, got {}",
+        crate::field::number(*.value)
     )]
     BadProbability {
         /// Which table.

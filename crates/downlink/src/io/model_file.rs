@@ -1,5 +1,5 @@
 use super::{write_atomic, IoError};
-use crate::field::sum_text;
+use crate::field::{number, sum_text};
 use crate::hmm::{Hmm, HmmError, STOCHASTIC_TOLERANCE};
 use crate::Matrix;
 use serde::Deserialize;
@@ -222,6 +222,7 @@ fn locate(ctx: &Ctx<'_>, raw: &RawModel, e: &HmmError) -> IoError {
     let expected = "expected a probability (a finite number >= 0)";
     match e {
         HmmError::BadProbability { matrix, row, col, value } => {
+            let value = number(*value);
             let message = if *matrix == "initial" {
                 format!("entry {}: {expected}, got {value}", col + 1)
             } else {
