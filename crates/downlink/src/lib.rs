@@ -41,6 +41,7 @@ pub mod chart;
 pub mod classify;
 pub mod entropy;
 pub mod eval;
+pub mod field;
 pub mod hmm;
 pub mod io;
 pub mod matrix;
@@ -52,4 +53,5 @@ pub mod select;
 pub mod sim;
 pub mod texture;
 
+pub use field::FieldError;
 pub use matrix::Matrix;

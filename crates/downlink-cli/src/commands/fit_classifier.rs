@@ -90,11 +90,11 @@ pub fn run(o: &FromClassifier<'_>) -> Result<Fitted> {
     let (emission, ehow) = match accuracy {
         Some(acc) => (Matrix::symmetric_stochastic(d, acc), format!("symmetric emissions, accuracy {acc}")),
         None => (
-            Matrix::from_rows(&clf.emission).with_context(|| format!("{}: emission: rows of unequal lengths", o.classifier.display()))?,
+            Matrix::from_rows(clf.emission()).with_context(|| format!("{}: emission: rows of unequal lengths", o.classifier.display()))?,
             format!(
                 "emissions = cross-validated confusion P(predicted | true) of {} (CV accuracy {:.4})",
                 o.classifier.display(),
-                clf.cv.accuracy
+                clf.cv().accuracy()
             ),
         ),
     };

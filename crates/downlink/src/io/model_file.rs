@@ -1,4 +1,5 @@
 use super::{write_atomic, IoError};
+use crate::field::{number, sum_text};
 use crate::hmm::{Hmm, HmmError, STOCHASTIC_TOLERANCE};
 use crate::Matrix;
 use serde::Deserialize;
@@ -221,6 +222,7 @@ fn locate(ctx: &Ctx<'_>, raw: &RawModel, e: &HmmError) -> IoError {
     let expected = "expected a probability (a finite number >= 0)";
     match e {
         HmmError::BadProbability { matrix, row, col, value } => {
+            let value = number(*value);
             let message = if *matrix == "initial" {
                 format!("entry {}: {expected}, got {value}", col + 1)
             } else {
@@ -230,6 +232,7 @@ fn locate(ctx: &Ctx<'_>, raw: &RawModel, e: &HmmError) -> IoError {
         }
         HmmError::RowNotStochastic { matrix, row, sum } => {
             let tail = format!("expected 1 (within {STOCHASTIC_TOLERANCE:e})");
+            let sum = sum_text(*sum);
             let message = if *matrix == "initial" {
                 format!("entries sum to {sum}, {tail}")
             } else {

@@ -2,11 +2,11 @@
 
 use super::{image_paths, progress_bar};
 use crate::output::{emit, Output};
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::Args;
 use downlink::classify::ConfusionMatrix;
 use downlink::io::{read_table, write_atomic, Table};
-use downlink::texture::pipeline::{TextureClassifier, FORMAT};
+use downlink::texture::pipeline::TextureClassifier;
 use downlink::texture::Mr8;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -37,15 +37,7 @@ pub struct ClassifyArgs {
 
 /// Reads and checks a classifier file.
 pub fn load_classifier(path: &Path) -> Result<TextureClassifier> {
-    let name = path.display().to_string();
-    let text = std::fs::read_to_string(path).with_context(|| format!("{name}: cannot read"))?;
-    let clf: TextureClassifier = serde_json::from_str(&text).map_err(|e| {
-        anyhow::anyhow!("{name}:{}: not a downlink texture classifier: {e}", e.line())
-    })?;
-    if clf.format != FORMAT {
-        anyhow::bail!("{name}: format {:?}, expected {FORMAT:?}", clf.format);
-    }
-    Ok(clf)
+    Ok(TextureClassifier::load(path)?)
 }
 
 /// What `texture classify` prints.
@@ -122,7 +114,7 @@ pub fn run(a: ClassifyArgs) -> Result<()> {
         predictions: a.out.display().to_string(),
         accuracy: confusion.as_ref().map(|c| c.accuracy()),
         table: confusion.as_ref().map(|c| c.to_string()),
-        confusion: confusion.map(|c| c.counts),
+        confusion: confusion.map(|c| c.counts().to_vec()),
     };
     emit(&out, a.json)
 }

@@ -181,13 +181,13 @@ pub fn run(a: TrainArgs) -> Result<()> {
         classes,
         textons: a.textons,
         cv_accuracy: report.accuracy,
-        folds: clf.cv.folds,
+        folds: clf.cv().folds(),
         grouped_by: a.segment_column.clone(),
         c: report.best.c,
         gamma: report.best.gamma,
         confusion_table: report.confusion.to_string(),
-        confusion: report.confusion.counts,
-        emission: clf.emission.clone(),
+        confusion: report.confusion.counts().to_vec(),
+        emission: clf.emission().to_vec(),
         seconds: start.elapsed().as_secs_f64(),
     };
     emit(&out, a.json)
