@@ -1,0 +1,190 @@
+#!/usr/bin/env bash
+# Regenerates every number the top-level README quotes and writes them to
+# bench/readme_numbers.txt (committed), one block per section.
+#
+# Usage: bash bench/readme_numbers.sh [SECTION...]
+#   SECTION: demo bench criterion sweep simulate texture traverse run python (default: all).
+#   Re-running some sections replaces only their blocks in bench/readme_numbers.txt.
+# Environment:
+#   DOWNLINK_DATA  the shared data folder (default ../shared/data beside the checkout); the
+#                  texture, traverse, run and python sections need it and fail without it.
+#   WORK           work folder (default: a fresh temporary folder, removed at the end).
+#   DOWNLINK_VENV  Python venv for the python section (default ~/.cache/downlink-bench-venv;
+#                  made with `python3 -m venv` and pip install numpy scipy hmmlearn).
+#   FIGURES=1      also copy the regenerated simulate/sweep figures into docs/figures/.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+ROOT="$PWD"
+ALL=(demo bench criterion sweep simulate texture traverse run python)
+SECTIONS=("$@")
+[ ${#SECTIONS[@]} -eq 0 ] && SECTIONS=("${ALL[@]}")
+for s in "${SECTIONS[@]}"; do
+  [[ " ${ALL[*]} " == *" $s "* ]] || { echo "unknown section '$s' (one of: ${ALL[*]})" >&2; exit 2; }
+done
+
+DATA="${DOWNLINK_DATA:-../shared/data}"
+if [ -d "$DATA" ]; then DATA="$(cd "$DATA" && pwd)"; fi
+if [ -z "${WORK:-}" ]; then
+  WORK="$(mktemp -d)"
+  trap 'rm -rf "$WORK"' EXIT
+fi
+mkdir -p "$WORK"
+OUT="$ROOT/bench/readme_numbers.txt"
+NEW="$WORK/blocks"
+mkdir -p "$NEW"
+
+cargo build --release -q
+D="$ROOT/target/release/downlink"
+
+need_data() {
+  if [ ! -f "$DATA/ai4mars/manifest.csv" ] || [ ! -d "$DATA/kth-tips" ] || [ ! -d "$DATA/mr8" ]; then
+    echo "section $1 needs the shared data folder (ai4mars/, kth-tips/, mr8/): set DOWNLINK_DATA (now '$DATA')" >&2
+    exit 1
+  fi
+}
+
+# Prints a command, then runs it.
+show() {
+  echo "\$ $*"
+  "$@"
+}
+
+# --- sections --------------------------------------------------------------------------------
+
+sec_demo() {
+  show "$D" demo --seed 2
+}
+
+sec_bench() {
+  show "$D" bench --runs 3
+}
+
+sec_criterion() {
+  # Criterion's own summary lines: benchmark name and [low median high] time.
+  for b in select mr8; do
+    echo "\$ cargo bench -p downlink --bench $b"
+    cargo bench -q -p downlink --bench "$b" 2>/dev/null \
+      | grep -E '^[A-Za-z0-9_/]+ *time:|^[A-Za-z0-9_/]+$|^ +time:|^ +thrpt:' \
+      | sed -E 's/ +/ /g'
+  done
+}
+
+sec_sweep() {
+  show "$D" sweep --length 30 --budget 6 --switch 0.02:0.5:0.02 --error 0.02:0.5:0.02 \
+    --trials 200 --seed 1 --methods optimal,periodic,random,greedy --out "$WORK/sweep" 2>&1
+  echo "figures written: $(find "$WORK/sweep" -name '*.png' | wc -l) PNG, $(find "$WORK/sweep" -name '*.svg' | wc -l) SVG"
+  if [ "${FIGURES:-0}" = 1 ]; then
+    cp "$WORK/sweep/gap_variance_optimal.png" docs/figures/sweep_gap_variance_optimal.png
+    cp "$WORK/sweep/realised_residual_entropy_ratio_optimal_periodic.png" docs/figures/sweep_realised_entropy_ratio.png
+    echo "copied to docs/figures/"
+  fi
+}
+
+sec_simulate() {
+  show "$D" simulate --switch 0.1 --error 0.1 --budget 6 --seed 4 --out "$WORK/sim"
+  show "$D" simulate --seed 4 --assume-switch 0.33 --assume-error 0.33 --out "$WORK/sim33"
+  if [ "${FIGURES:-0}" = 1 ]; then
+    cp "$WORK/sim/figure.png" docs/figures/simulate_seed4.png
+    echo "copied to docs/figures/"
+  fi
+}
+
+sec_texture() {
+  need_data texture
+  show bash bench/texture_eval.sh "$DATA" "$WORK/texture"
+}
+
+sec_traverse() {
+  need_data traverse
+  show bash bench/traverse_eval.sh "$DATA" "$WORK/traverse" 1 2 3
+}
+
+sec_run() {
+  need_data run
+  local A="$DATA/ai4mars" W="$WORK/run"
+  mkdir -p "$W"
+  show "$D" texture split --manifest "$A/manifest.csv" --group-column site --test-fraction 0.25 \
+    --exclude-label big_rock --seed 1 --train-out "$W/train.csv" --test-out "$W/test.csv"
+  show "$D" texture train --images "$A/images" --manifest "$W/train.csv" --group-column site \
+    --folds 10 --textons 16 --seed 1 --out "$W/classifier.json" | sed -n 1,2p
+  show "$D" fit --from-classifier "$W/classifier.json" --labels "$W/train.csv" --order-column sclk \
+    --segment-column site --out "$W/model.toml"
+  echo "\$ head -n 81 test.csv > today.csv   # the first 80 images of the held-out sites"
+  head -n 81 "$W/test.csv" > "$W/today.csv"
+  show "$D" run --classifier "$W/classifier.json" --model "$W/model.toml" --images "$A/images" \
+    --manifest "$W/today.csv" --budget 10 --seed 1 --out "$W/tonight"
+  python3 - "$W/tonight/plan.json" <<'EOF'
+import json, sys
+p = json.load(open(sys.argv[1]))
+def walk(o, path=""):
+    if isinstance(o, dict):
+        for k, v in o.items():
+            walk(v, f"{path}.{k}" if path else k)
+    elif isinstance(o, list) and len(o) > 12:
+        print(f"  {path}: [{len(o)} values]")
+    else:
+        print(f"  {path}: {o}")
+walk(p)
+EOF
+  for f in plan.csv plan.json report.html; do
+    [ -s "$W/tonight/$f" ] || { echo "run wrote no $f" >&2; exit 1; }
+  done
+  echo "report.html: $(wc -c < "$W/tonight/report.html") bytes"
+}
+
+sec_python() {
+  need_data python
+  local V="${DOWNLINK_VENV:-$HOME/.cache/downlink-bench-venv}"
+  if [ ! -x "$V/bin/python" ]; then
+    if ! python3 -m venv "$V" >/dev/null 2>&1; then
+      echo "skipped: python3 -m venv failed"
+      return 0
+    fi
+  fi
+  if ! "$V/bin/pip" install -q numpy scipy hmmlearn >/dev/null 2>&1; then
+    echo "skipped: pip install numpy scipy hmmlearn failed"
+    return 0
+  fi
+  local PY=(env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE "$V/bin/python")
+  "$V/bin/pip" list 2>/dev/null | grep -iE '^(numpy|scipy|hmmlearn) '
+  echo "\$ python bench/mr8_scipy.py --data DATA"
+  "${PY[@]}" bench/mr8_scipy.py --data "$DATA"
+  echo "\$ python bench/hmm_hmmlearn.py"
+  "${PY[@]}" bench/hmm_hmmlearn.py --downlink "$D"
+  show "$D" bench --runs 5
+}
+
+for s in "${SECTIONS[@]}"; do
+  case "$s" in texture | traverse | run | python) need_data "$s" ;; esac
+done
+
+# --- run the chosen sections, then merge their blocks into $OUT ------------------------------
+
+for s in "${SECTIONS[@]}"; do
+  echo "== $s" >&2
+  start=$(date +%s)
+  {
+    echo "#### $s"
+    echo "# $(date -u +%Y-%m-%dT%H:%M:%SZ), commit $(git rev-parse --short HEAD)$(git diff --quiet HEAD -- crates/downlink/src crates/downlink-cli/src crates/downlink/benches || echo '+changes'), $(nproc) cores, load average at start $(cut -d' ' -f1-3 /proc/loadavg)"
+    "sec_$s" 2>&1 | sed -e "s#$WORK#WORK#g" -e "s#$DATA#DATA#g" -e "s#$ROOT/##g"
+    echo "# section $s took $(( $(date +%s) - start )) s"
+    echo
+  } > "$NEW/$s.txt"
+  tail -n 2 "$NEW/$s.txt" >&2
+done
+
+merged="$WORK/merged.txt"
+{
+  echo "# Numbers quoted in README.md, written by bench/readme_numbers.sh (do not edit by hand)."
+  echo "# Re-run one part with: bash bench/readme_numbers.sh SECTION (sections: ${ALL[*]})."
+  echo
+  for s in "${ALL[@]}"; do
+    if [ -f "$NEW/$s.txt" ]; then
+      cat "$NEW/$s.txt"
+    elif [ -f "$OUT" ]; then
+      awk -v s="$s" '$0 == "#### " s {on = 1} on && /^#### / && $0 != "#### " s {on = 0} on' "$OUT"
+    fi
+  done
+} > "$merged"
+mv "$merged" "$OUT"
+echo "wrote $OUT" >&2
