@@ -334,6 +334,7 @@ fn simulate_writes_traverse_selection_and_figure() {
         .arg(&tr)
         .output()
         .unwrap();
+    assert!(again.status.success(), "{}", String::from_utf8_lossy(&again.stderr));
     let again = json(&again.stdout);
     assert_eq!(again["selected"], sel["selected"]);
     approx::assert_abs_diff_eq!(
@@ -419,7 +420,8 @@ fn sweep_writes_csv_and_figures_independent_of_threads() {
         .arg(redraw.path())
         .assert()
         .success();
-    assert!(redraw.path().join("realised_residual_entropy_periodic.png").exists());
+    let (w, h) = png_size(&redraw.path().join("realised_residual_entropy_periodic.png"));
+    assert!(w > 0 && h > 0);
     // Bad grids are one-line errors.
     let out = downlink()
         .args(["sweep", "--switch", "0.5:0.1:0.1", "--out"])

@@ -166,7 +166,27 @@ fn run_and_evaluate_traverses() {
     for m in ["periodic", "random"] {
         assert!(methods[m]["expected_residual_entropy_bits"].as_f64().unwrap() >= opt - 1e-9);
     }
-    assert!(ev_dir.join("windows.csv").exists());
+    // The files written: summary.json is what --json printed; windows.csv has one row per
+    // window and method, each returning the budget.
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(ev_dir.join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary, v);
+    let windows = std::fs::read_to_string(ev_dir.join("windows.csv")).unwrap();
+    let mut lines = windows.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 4 * 5, "{windows}");
+    let col =
+        |name: &str| header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("{name}"));
+    let (m, sel) = (col("method"), col("selected"));
+    for r in &rows {
+        assert_eq!(r.len(), header.len(), "{r:?}");
+        assert_eq!(r[sel].split(' ').count(), 4, "{r:?}");
+    }
+    for name in ["optimal", "periodic", "random", "greedy", "uncertainty"] {
+        assert_eq!(rows.iter().filter(|r| r[m] == name).count(), 4, "{name}");
+    }
 }
 
 /// Missing images, unknown classes and a model that does not match the classifier: one line,

@@ -54,6 +54,13 @@ fn train_then_classify_generated_textures() {
         .arg(&manifest)
         .assert()
         .success();
+    // One row per image, class from its folder.
+    let all = std::fs::read_to_string(&manifest).unwrap();
+    assert_eq!(all.lines().count(), 1 + 48, "{all}");
+    assert_eq!(
+        all.lines().filter(|l| l.starts_with("noise/") && l.ends_with(",noise")).count(),
+        16
+    );
     let (train, test) = (dir.path().join("train.csv"), dir.path().join("test.csv"));
     downlink()
         .args(["texture", "split", "--train-per-class", "10", "--seed", "3", "--manifest"])
@@ -64,6 +71,13 @@ fn train_then_classify_generated_textures() {
         .arg(&test)
         .assert()
         .success();
+    // 10 per class for training, the other 6 for testing, no image on both sides.
+    let rows = |p: &Path| -> Vec<String> {
+        std::fs::read_to_string(p).unwrap().lines().skip(1).map(String::from).collect()
+    };
+    let (tr, te) = (rows(&train), rows(&test));
+    assert_eq!((tr.len(), te.len()), (30, 18));
+    assert!(tr.iter().all(|r| !te.contains(r)));
     let clf = dir.path().join("clf.json");
     let out = downlink()
         .args([

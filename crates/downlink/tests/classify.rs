@@ -613,7 +613,7 @@ fn histograms(n: usize, seed: u64) -> (Vec<Vec<f64>>, Vec<usize>, Vec<String>) {
 }
 
 #[test]
-#[ignore]
+#[ignore = "a timing to read by hand, not a check"]
 fn timing_2600_histograms_grouped_6x6() {
     let (x, y, g) = histograms(2600, 11);
     let params = CvParams::default();

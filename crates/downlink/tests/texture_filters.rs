@@ -1,9 +1,9 @@
 //! The RFS filter bank against the MATLAB reference file, its invariants, FFT convolution against
 //! direct summation, the MR8 responses' invariants, and image loading and cropping.
 //!
-//! The reference file is looked up in `$DOWNLINK_DATA/mr8/` or, when the variable is unset, in
-//! the shared data folder beside the checkout; when absent, the test that needs it says so and
-//! returns.
+//! The tests named `data_*` compare with the reference file `$DOWNLINK_DATA/mr8/...`; they are
+//! ignored by default and run with `cargo test --release -- --ignored data_`, and fail with a
+//! message naming what is missing when `DOWNLINK_DATA` is not the shared data folder.
 
 use approx::assert_abs_diff_eq;
 use downlink::texture::{
@@ -13,25 +13,24 @@ use downlink::texture::{
 use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 const REFERENCE: &str = "mr8/rfs_49x49x38.f64le";
 
-fn data_dir() -> Option<PathBuf> {
-    if let Some(d) = std::env::var_os("DOWNLINK_DATA") {
-        return Some(PathBuf::from(d));
-    }
-    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data");
-    d.exists().then_some(d)
+/// `$DOWNLINK_DATA/<rel>`; panics with what is missing when the variable is unset or the file
+/// is absent (the `data_*` tests are ignored unless asked for, so this only runs on request).
+fn shared_file(rel: &str) -> PathBuf {
+    let Some(dir) = std::env::var_os("DOWNLINK_DATA") else {
+        panic!("needs DOWNLINK_DATA (the shared data folder, see README.md, Data): it is not set");
+    };
+    let path = PathBuf::from(dir).join(rel);
+    assert!(path.is_file(), "needs {} (DOWNLINK_DATA/{rel}): not found", path.display());
+    path
 }
 
-fn reference_bank() -> Option<FilterBank> {
-    let Some(path) = data_dir().map(|d| d.join(REFERENCE)).filter(|p| p.exists()) else {
-        eprintln!("skipped: reference filter bank {REFERENCE} not found; set DOWNLINK_DATA");
-        return None;
-    };
-    let bytes = std::fs::read(&path).unwrap();
-    Some(FilterBank::from_f64le(&bytes).unwrap())
+fn reference_bank() -> FilterBank {
+    let bytes = std::fs::read(shared_file(REFERENCE)).unwrap();
+    FilterBank::from_f64le(&bytes).unwrap()
 }
 
 fn random_image(w: usize, h: usize, seed: u64) -> GreyImage {
@@ -47,8 +46,9 @@ fn max_abs(v: &[f64]) -> f64 {
 // The bank against the MATLAB reference.
 
 #[test]
-fn rfs_matches_matlab_reference_file() {
-    let Some(reference) = reference_bank() else { return };
+#[ignore = "needs DOWNLINK_DATA (the shared data folder)"]
+fn data_rfs_matches_matlab_reference_file() {
+    let reference = reference_bank();
     let ours = FilterBank::rfs();
     assert_eq!((reference.len(), reference.support()), (38, 49));
     let mut worst = (0.0f64, 0usize, 0usize);
@@ -71,8 +71,9 @@ fn rfs_matches_matlab_reference_file() {
 }
 
 #[test]
-fn mr8_with_reference_bank_equals_mr8_with_ours() {
-    let Some(reference) = reference_bank() else { return };
+#[ignore = "needs DOWNLINK_DATA (the shared data folder)"]
+fn data_mr8_with_reference_bank_equals_mr8_with_ours() {
+    let reference = reference_bank();
     let img = random_image(33, 29, 11);
     let a = Mr8::new(reference).responses(&img).unwrap();
     let b = Mr8::rfs().responses(&img).unwrap();

@@ -169,22 +169,25 @@ fn kmeans_is_seeded_and_thread_independent() {
     assert!(kmeans(&[1.0, f64::NAN], 1, &KMeansParams { k: 1, max_iter: 10 }, &mut rng).is_err());
 }
 
-fn shared_data() -> Option<PathBuf> {
-    let p = std::env::var_os("DOWNLINK_DATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"));
-    p.join("ai4mars/manifest.csv").is_file().then_some(p)
+/// `$DOWNLINK_DATA`, checked to hold the AI4Mars manifest; panics with what is missing (the
+/// `data_*` tests are ignored unless asked for, so this only runs on request).
+fn shared_data() -> PathBuf {
+    let Some(dir) = std::env::var_os("DOWNLINK_DATA") else {
+        panic!("needs DOWNLINK_DATA (the shared data folder, see README.md, Data): it is not set");
+    };
+    let dir = PathBuf::from(dir);
+    let manifest = dir.join("ai4mars/manifest.csv");
+    assert!(manifest.is_file(), "needs {} (DOWNLINK_DATA/ai4mars): not found", manifest.display());
+    dir
 }
 
 /// Real Curiosity Navcam images: train on some sites, test on sites never seen. A reduced run
 /// (two images in three per site, every third site held out) to keep CI short; the README's
 /// figures come from `bench/texture_eval.sh` on the full set.
 #[test]
-fn ai4mars_held_out_sites() {
-    let Some(data) = shared_data() else {
-        eprintln!("skipped: ai4mars data not found; set DOWNLINK_DATA to the shared data folder");
-        return;
-    };
+#[ignore = "needs DOWNLINK_DATA (the shared data folder)"]
+fn data_ai4mars_held_out_sites() {
+    let data = shared_data();
     let table = downlink::io::read_table(&data.join("ai4mars/manifest.csv")).unwrap();
     let (f, l, s) = (
         table.require("file").unwrap(),
