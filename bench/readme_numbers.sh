@@ -106,13 +106,13 @@ sec_run() {
   show "$D" texture split --manifest "$A/manifest.csv" --group-column site --test-fraction 0.25 \
     --exclude-label big_rock --seed 1 --train-out "$W/train.csv" --test-out "$W/test.csv"
   show "$D" texture train --images "$A/images" --manifest "$W/train.csv" --group-column site \
-    --folds 10 --textons 16 --seed 1 --out "$W/classifier.json" | sed -n 1,2p
+    --folds 10 --textons 16 --seed 1 --out "$W/classifier.json" | sed -n 1,3p
   show "$D" fit --from-classifier "$W/classifier.json" --labels "$W/train.csv" --order-column sclk \
     --segment-column site --out "$W/model.toml"
-  echo "\$ head -n 81 test.csv > today.csv   # the first 80 images of the held-out sites"
-  head -n 81 "$W/test.csv" > "$W/today.csv"
+  echo "\$ head -n 81 test.csv > run80.csv   # the first 80 images of the held-out sites"
+  head -n 81 "$W/test.csv" > "$W/run80.csv"
   show "$D" run --classifier "$W/classifier.json" --model "$W/model.toml" --images "$A/images" \
-    --manifest "$W/today.csv" --budget 10 --seed 1 --out "$W/tonight"
+    --manifest "$W/run80.csv" --budget 10 --seed 0 --out "$W/tonight"
   python3 - "$W/tonight/plan.json" <<'EOF'
 import json, sys
 p = json.load(open(sys.argv[1]))

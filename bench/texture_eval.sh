@@ -26,6 +26,8 @@ echo "training wall time: $(echo "$end - $start" | bc) s"
 
 echo "== KTH-TIPS, 40 training images per class, the rest for testing, 5 seeded splits =="
 "$D" texture manifest --images "$K" --out "$WORK/kth.csv"
+cvs=()
+accs=()
 for seed in 1 2 3 4 5; do
   "$D" texture split --manifest "$WORK/kth.csv" --train-per-class 40 --seed "$seed" \
     --train-out "$WORK/kth_train_$seed.csv" --test-out "$WORK/kth_test_$seed.csv" > /dev/null
@@ -34,4 +36,13 @@ for seed in 1 2 3 4 5; do
   acc=$("$D" texture classify --classifier "$WORK/kth_$seed.json" --images "$K" \
     --manifest "$WORK/kth_test_$seed.csv" --out "$WORK/kth_pred_$seed.csv" --json | grep '"accuracy"')
   echo "split $seed: $cv $acc"
+  cvs+=("$(echo "$cv" | tr -dc '0-9.')")
+  accs+=("$(echo "$acc" | tr -dc '0-9.')")
 done
+# Mean and sample standard deviation over the splits.
+summary() {
+  printf '%s\n' "${@:2}" | awk -v name="$1" '{ s += $1; q += $1 * $1; n++ }
+    END { m = s / n; printf "%s over %d splits: mean %.2f%%, sd %.2f points\n", name, n, 100 * m, 100 * sqrt((q - n * m * m) / (n - 1)) }'
+}
+summary "KTH-TIPS cross-validated accuracy" "${cvs[@]}"
+summary "KTH-TIPS test accuracy" "${accs[@]}"
