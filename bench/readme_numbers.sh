@@ -59,19 +59,26 @@ sec_bench() {
   show "$D" bench --runs 3
 }
 
+# Criterion's own summary lines of `cargo bench -p downlink --bench $1`: benchmark name and
+# [low estimate high] time (the lines with the change since an earlier run are left out).
+criterion() {
+  echo "\$ cargo bench -p downlink --bench $1"
+  cargo bench -q -p downlink --bench "$1" 2>/dev/null \
+    | grep -E '^[A-Za-z0-9_/]+ *time:|^[A-Za-z0-9_/]+$|^ +time:|^ +thrpt:' \
+    | grep -v '%' | sed -E 's/ +/ /g'
+}
+
 sec_criterion() {
-  # Criterion's own summary lines: benchmark name and [low median high] time.
-  for b in select mr8; do
-    echo "\$ cargo bench -p downlink --bench $b"
-    cargo bench -q -p downlink --bench "$b" 2>/dev/null \
-      | grep -E '^[A-Za-z0-9_/]+ *time:|^[A-Za-z0-9_/]+$|^ +time:|^ +thrpt:' \
-      | sed -E 's/ +/ /g'
-  done
+  criterion select
+  criterion mr8
 }
 
 sec_sweep() {
+  local t0
+  t0=$(date +%s.%N)
   show "$D" sweep --length 30 --budget 6 --switch 0.02:0.5:0.02 --error 0.02:0.5:0.02 \
     --trials 200 --seed 1 --methods optimal,periodic,random,greedy --out "$WORK/sweep" 2>&1
+  echo "wall time of the sweep command, figures included: $(awk -v a="$t0" -v b="$(date +%s.%N)" 'BEGIN { printf "%.2f", b - a }') s"
   echo "figures written: $(find "$WORK/sweep" -name '*.png' | wc -l) PNG, $(find "$WORK/sweep" -name '*.svg' | wc -l) SVG"
   if [ "${FIGURES:-0}" = 1 ]; then
     cp "$WORK/sweep/gap_variance_optimal.png" docs/figures/sweep_gap_variance_optimal.png
@@ -147,11 +154,13 @@ sec_python() {
   fi
   local PY=(env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE "$V/bin/python")
   "$V/bin/pip" list 2>/dev/null | grep -iE '^(numpy|scipy|hmmlearn) '
-  echo "\$ python bench/mr8_scipy.py --data DATA"
-  "${PY[@]}" bench/mr8_scipy.py --data "$DATA"
   echo "\$ python bench/hmm_hmmlearn.py"
   "${PY[@]}" bench/hmm_hmmlearn.py --downlink "$D"
   show "$D" bench --runs 5
+  echo "\$ python bench/mr8_scipy.py --data DATA"
+  "${PY[@]}" bench/mr8_scipy.py --data "$DATA"
+  # The Rust MR8 right after the SciPy one, so that the two see the same load.
+  criterion mr8
 }
 
 for s in "${SECTIONS[@]}"; do
