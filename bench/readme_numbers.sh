@@ -3,7 +3,7 @@
 # bench/readme_numbers.txt (committed), one block per section.
 #
 # Usage: bash bench/readme_numbers.sh [SECTION...]
-#   SECTION: demo bench criterion sweep simulate texture traverse run python (default: all).
+#   SECTION: tests demo bench criterion sweep simulate texture traverse run python (default: all).
 #   Re-running some sections replaces only their blocks in bench/readme_numbers.txt.
 # Environment:
 #   DOWNLINK_DATA  the shared data folder (default ../shared/data beside the checkout); the
@@ -15,7 +15,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT="$PWD"
-ALL=(demo bench criterion sweep simulate texture traverse run python)
+ALL=(tests demo bench criterion sweep simulate texture traverse run python)
 SECTIONS=("$@")
 [ ${#SECTIONS[@]} -eq 0 ] && SECTIONS=("${ALL[@]}")
 for s in "${SECTIONS[@]}"; do
@@ -50,6 +50,17 @@ show() {
 }
 
 # --- sections --------------------------------------------------------------------------------
+
+sec_tests() {
+  # The README's test command, timed once its test binaries are built.
+  cargo test --release --workspace --no-run -q >/dev/null 2>&1
+  local t0
+  t0=$(date +%s.%N)
+  echo "\$ cargo test --release --workspace"
+  cargo test --release --workspace 2>&1 | grep '^test result:' \
+    | awk '{ p += $4; f += $6; i += $8 } END { printf "%d passed, %d failed, %d ignored\n", p, f, i }'
+  echo "wall time after the build: $(awk -v a="$t0" -v b="$(date +%s.%N)" 'BEGIN { printf "%.1f", b - a }') s"
+}
 
 sec_demo() {
   show "$D" demo --seed 2
