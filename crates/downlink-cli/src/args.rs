@@ -176,3 +176,30 @@ pub fn probability(name: &str, v: f64) -> Result<f64> {
     }
     Ok(v)
 }
+
+/// The seed paper's symmetric world, one value each: the switch and error probabilities, or
+/// equivalently `--stay = 1 - switch` and `--accuracy = 1 - error`.
+#[derive(Args, Debug, Clone)]
+pub struct WorldArgs {
+    /// Probability that the unit label changes between images
+    #[arg(long, default_value_t = 0.1, allow_negative_numbers = true)]
+    pub switch: f64,
+    /// Probability that the classifier errs
+    #[arg(long, default_value_t = 0.1, allow_negative_numbers = true)]
+    pub error: f64,
+    /// The same as 1 - --switch: probability that the next image stays in the unit
+    #[arg(long, value_name = "P", conflicts_with = "switch", allow_negative_numbers = true)]
+    pub stay: Option<f64>,
+    /// The same as 1 - --error: probability that the classifier is right
+    #[arg(long, value_name = "P", conflicts_with = "error", allow_negative_numbers = true)]
+    pub accuracy: Option<f64>,
+}
+
+impl WorldArgs {
+    /// `(switch, error)`, each checked to be a probability.
+    pub fn probabilities(&self) -> Result<(f64, f64)> {
+        let switch = probability("--switch", self.stay.map_or(self.switch, |p| 1.0 - p))?;
+        let error = probability("--error", self.accuracy.map_or(self.error, |q| 1.0 - q))?;
+        Ok((switch, error))
+    }
+}

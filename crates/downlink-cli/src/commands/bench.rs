@@ -1,13 +1,15 @@
 //! `downlink bench`: wall-clock time and peak memory of the core algorithms at the sizes the
 //! README quotes. Inputs are drawn from seeded symmetric models outside the timed region.
 
+use crate::output::{emit, Output};
 use anyhow::Result;
 use clap::Args;
 use downlink::hmm::{posterior, posterior_chain, sample, Evidence, Hmm};
 use downlink::select::{optimal, Budget, Constraints, SegmentCosts};
 use downlink::sim::sweep::{sweep, SweepParams};
 use rand::SeedableRng;
-use serde_json::json;
+use serde::Serialize;
+use std::fmt::Write;
 use std::time::Instant;
 
 #[derive(Args, Debug)]
@@ -53,6 +55,91 @@ fn evidence(t_len: usize, d: usize, seed: u64) -> Result<(Hmm, Evidence)> {
     Ok((hmm, ev))
 }
 
+/// One timed case.
+#[derive(Serialize)]
+struct BenchRow {
+    case: String,
+    #[serde(rename = "T")]
+    t_len: usize,
+    d: usize,
+    k: Option<usize>,
+    /// Sweep only: cells and traverses per cell.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    cells: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    trials: Option<usize>,
+    runs: usize,
+    median_seconds: f64,
+    min_seconds: f64,
+    peak_mib: Option<f64>,
+    peak_rss_bytes: Option<u64>,
+    threads: usize,
+    /// ln P(Y) (nats) for posterior, ER of the optimum (bits) for optimal, rows for sweep.
+    result: f64,
+}
+
+/// What `bench` prints.
+#[derive(Serialize)]
+#[serde(transparent)]
+struct Bench(Vec<BenchRow>);
+
+impl Output for Bench {
+    fn text(&self) -> String {
+        let mut s = format!(
+            "{:<10} {:>9} {:>3} {:>6} {:>12} {:>12}  result\n",
+            "case", "T", "d", "k", "median s", "peak MiB"
+        );
+        for r in &self.0 {
+            let _ = writeln!(
+                s,
+                "{:<10} {:>9} {:>3} {:>6} {:>12.4} {:>12.1}  {:.6}",
+                r.case,
+                r.t_len,
+                r.d,
+                r.k.map_or("-".into(), |k| k.to_string()),
+                r.median_seconds,
+                r.peak_mib.unwrap_or(f64::NAN),
+                r.result
+            );
+        }
+        s + "(result: ln P(Y) in nats for posterior, ER of the optimum in bits for optimal, rows \
+             for sweep: cells x 4 methods, each cell 200 traverses)\n"
+    }
+}
+
+/// Times `f` `runs` times (at least once) and returns the sorted times and its last result.
+fn timed(runs: usize, mut f: impl FnMut() -> Result<f64>) -> Result<(Vec<f64>, f64)> {
+    let mut times = Vec::with_capacity(runs);
+    let mut result = 0.0;
+    reset_peak_rss();
+    for _ in 0..runs.max(1) {
+        let start = Instant::now();
+        result = f()?;
+        times.push(start.elapsed().as_secs_f64());
+    }
+    times.sort_by(f64::total_cmp);
+    Ok((times, result))
+}
+
+fn row(case: &Case, runs: usize, times: &[f64], result: f64) -> BenchRow {
+    let peak = peak_rss();
+    BenchRow {
+        case: case.name.clone(),
+        t_len: case.t_len,
+        d: case.d,
+        k: case.k,
+        cells: None,
+        trials: None,
+        runs,
+        median_seconds: times[times.len() / 2],
+        min_seconds: times[0],
+        peak_mib: peak.map(|b| b as f64 / 1048576.0),
+        peak_rss_bytes: peak,
+        threads: rayon::current_num_threads(),
+        result,
+    }
+}
+
 pub fn run(a: BenchArgs) -> Result<()> {
     let scale = |n: usize| if a.quick { (n / 50).max(20) } else { n };
     let cases = [
@@ -64,39 +151,16 @@ pub fn run(a: BenchArgs) -> Result<()> {
     let mut rows = Vec::new();
     for case in &cases {
         let (hmm, ev) = evidence(case.t_len, case.d, 1)?;
-        let mut times = Vec::with_capacity(runs);
-        let mut check = 0.0;
-        reset_peak_rss();
-        let base = peak_rss();
-        for _ in 0..runs {
-            let start = Instant::now();
-            check = match case.k {
-                None => posterior(&hmm, &ev)?.log_likelihood,
-                Some(k) => {
-                    let chain = posterior_chain(&hmm, &ev)?;
-                    let costs = SegmentCosts::compute(&chain);
-                    optimal(&costs, &Budget::Count(k), &Constraints::default())?
-                        .expected_residual_entropy_bits
-                }
-            };
-            times.push(start.elapsed().as_secs_f64());
-        }
-        times.sort_by(f64::total_cmp);
-        let median = times[times.len() / 2];
-        let peak = peak_rss();
-        rows.push(json!({
-            "case": case.name,
-            "T": case.t_len,
-            "d": case.d,
-            "k": case.k,
-            "runs": runs,
-            "median_seconds": median,
-            "min_seconds": times[0],
-            "peak_rss_bytes": peak,
-            "rss_before_bytes": base,
-            "threads": rayon::current_num_threads(),
-            "result": check,
-        }));
+        let (times, result) = timed(runs, || match case.k {
+            None => Ok(posterior(&hmm, &ev)?.log_likelihood),
+            Some(k) => {
+                let chain = posterior_chain(&hmm, &ev)?;
+                let costs = SegmentCosts::compute(&chain);
+                Ok(optimal(&costs, &Budget::Count(k), &Constraints::default())?
+                    .expected_residual_entropy_bits)
+            }
+        })?;
+        rows.push(row(case, runs, &times, result));
     }
     // The seed paper's Fig. 5 sweep: 25 x 25 cells of (switch, error) in 0.02..0.5, 200
     // traverses per cell (T = 30, k = 6), four methods.
@@ -107,52 +171,11 @@ pub fn run(a: BenchArgs) -> Result<()> {
         trials: if a.quick { 5 } else { 200 },
         ..SweepParams::default()
     };
-    let mut times = Vec::with_capacity(runs);
-    reset_peak_rss();
-    let mut n_rows = 0;
-    for _ in 0..runs {
-        let start = Instant::now();
-        n_rows = sweep(&sp, &|_| {})?.len();
-        times.push(start.elapsed().as_secs_f64());
-    }
-    times.sort_by(f64::total_cmp);
-    rows.push(json!({
-        "case": "sweep",
-        "T": sp.length,
-        "d": sp.states,
-        "k": sp.budget,
-        "cells": sp.switch.len() * sp.error.len(),
-        "trials": sp.trials,
-        "runs": runs,
-        "median_seconds": times[times.len() / 2],
-        "min_seconds": times[0],
-        "peak_rss_bytes": peak_rss(),
-        "threads": rayon::current_num_threads(),
-        "result": n_rows,
-    }));
-    if a.json {
-        println!("{}", serde_json::to_string_pretty(&rows)?);
-        return Ok(());
-    }
-    println!(
-        "{:<10} {:>9} {:>3} {:>6} {:>12} {:>12}  result",
-        "case", "T", "d", "k", "median s", "peak MiB"
-    );
-    for r in &rows {
-        println!(
-            "{:<10} {:>9} {:>3} {:>6} {:>12.4} {:>12.1}  {:.6}",
-            r["case"].as_str().unwrap_or(""),
-            r["T"].as_u64().unwrap_or(0),
-            r["d"].as_u64().unwrap_or(0),
-            r["k"].as_u64().map_or("-".into(), |k| k.to_string()),
-            r["median_seconds"].as_f64().unwrap_or(f64::NAN),
-            r["peak_rss_bytes"].as_f64().map_or(f64::NAN, |b| b / 1048576.0),
-            r["result"].as_f64().unwrap_or(f64::NAN),
-        );
-    }
-    println!(
-        "(result: ln P(Y) in nats for posterior, ER of the optimum in bits for optimal, rows \
-         for sweep: cells x 4 methods, each cell 200 traverses)"
-    );
-    Ok(())
+    let (times, result) = timed(runs, || Ok(sweep(&sp, &|_| {})?.len() as f64))?;
+    let case = Case { name: "sweep".into(), t_len: sp.length, d: sp.states, k: Some(sp.budget) };
+    let mut sweep_row = row(&case, runs, &times, result);
+    sweep_row.cells = Some(sp.switch.len() * sp.error.len());
+    sweep_row.trials = Some(sp.trials);
+    rows.push(sweep_row);
+    emit(&Bench(rows), a.json)
 }

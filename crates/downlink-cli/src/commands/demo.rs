@@ -1,6 +1,6 @@
 //! `downlink demo`: the built-in example, the seed paper's Fig. 3 situation.
 
-use crate::args::probability;
+use crate::args::WorldArgs;
 use crate::output::{emit, Output};
 use crate::render::Picture;
 use anyhow::{bail, Result};
@@ -25,18 +25,8 @@ pub struct DemoArgs {
     /// Image at which the unit changes (the first image of the second unit)
     #[arg(long, default_value_t = 14)]
     pub boundary: usize,
-    /// Probability that the unit label changes between images (the model's belief)
-    #[arg(long, default_value_t = 0.1, allow_negative_numbers = true)]
-    pub switch: f64,
-    /// Probability that the classifier errs (used both to draw the readings and in the model)
-    #[arg(long, default_value_t = 0.1, allow_negative_numbers = true)]
-    pub error: f64,
-    /// The same model as 1 - --switch: probability that the next image stays in the unit
-    #[arg(long, value_name = "P", conflicts_with = "switch", allow_negative_numbers = true)]
-    pub stay: Option<f64>,
-    /// The same as 1 - --error: probability that the classifier is right
-    #[arg(long, value_name = "P", conflicts_with = "error", allow_negative_numbers = true)]
-    pub accuracy: Option<f64>,
+    #[command(flatten)]
+    pub world: WorldArgs,
     /// Images to return
     #[arg(long, default_value_t = 6)]
     pub budget: usize,
@@ -144,8 +134,7 @@ impl Output for Demo {
 }
 
 pub fn run(a: DemoArgs) -> Result<()> {
-    let switch = probability("--switch", a.stay.map_or(a.switch, |s| 1.0 - s))?;
-    let error = probability("--error", a.accuracy.map_or(a.error, |q| 1.0 - q))?;
+    let (switch, error) = a.world.probabilities()?;
     if a.length == 0 || a.boundary > a.length || a.budget > a.length {
         bail!("--length must be positive, and --boundary and --budget at most --length");
     }

@@ -1,6 +1,6 @@
 //! `downlink simulate`: one simulated traverse, its downlink, and a Fig. 3-style figure.
 
-use crate::args::{probability, MethodName};
+use crate::args::{MethodName, WorldArgs};
 use crate::figures::{draw_simulation, SimulationRecord};
 use crate::output::{create_dir, emit, shown, wrote, Output};
 use crate::render::Picture;
@@ -27,18 +27,8 @@ pub struct SimulateArgs {
     /// Images in the traverse
     #[arg(long, default_value_t = 30)]
     pub length: usize,
-    /// True probability that the unit changes between images
-    #[arg(long, default_value_t = 0.1, allow_negative_numbers = true)]
-    pub switch: f64,
-    /// True probability that the classifier errs
-    #[arg(long, default_value_t = 0.1, allow_negative_numbers = true)]
-    pub error: f64,
-    /// The same as 1 - --switch: probability that the next image stays in the unit
-    #[arg(long, value_name = "P", conflicts_with = "switch", allow_negative_numbers = true)]
-    pub stay: Option<f64>,
-    /// The same as 1 - --error: probability that the classifier is right
-    #[arg(long, value_name = "P", conflicts_with = "error", allow_negative_numbers = true)]
-    pub accuracy: Option<f64>,
+    #[command(flatten)]
+    pub world: WorldArgs,
     /// Switch probability the rover assumes (default: the true one)
     #[arg(long, allow_negative_numbers = true)]
     pub assume_switch: Option<f64>,
@@ -141,8 +131,7 @@ fn write_files(
 }
 
 pub fn run(a: SimulateArgs) -> Result<()> {
-    let switch = probability("--switch", a.stay.map_or(a.switch, |p| 1.0 - p))?;
-    let error = probability("--error", a.accuracy.map_or(a.error, |q| 1.0 - q))?;
+    let (switch, error) = a.world.probabilities()?;
     let world = SimParams { states: a.states, length: a.length, switch, error };
     world.validate()?;
     let assumed_p = SimParams {

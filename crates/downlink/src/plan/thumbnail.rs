@@ -88,22 +88,17 @@ pub(crate) fn decode_base64(text: &str) -> Result<Vec<u8>, String> {
 #[cfg(test)]
 mod tests {
     use super::decode_base64;
+    use crate::report::base64;
 
     #[test]
-    fn decodes_rfc_4648_test_vectors_and_rejects_garbage() {
-        // RFC 4648 section 10.
-        for (plain, coded) in [
-            ("", ""),
-            ("f", "Zg=="),
-            ("fo", "Zm8="),
-            ("foo", "Zm9v"),
-            ("foob", "Zm9vYg=="),
-            ("fooba", "Zm9vYmE="),
-            ("foobar", "Zm9vYmFy"),
-        ] {
-            assert_eq!(decode_base64(coded).unwrap(), plain.as_bytes(), "{coded:?}");
+    fn decoding_inverts_encoding_and_rejects_garbage() {
+        // The encoder is checked against the RFC 4648 vectors in report::thumb; every length
+        // class (0, 1 and 2 padding characters) and every byte value round-trips here.
+        let bytes: Vec<u8> = (0..=255u8).collect();
+        for n in 0..=bytes.len() {
+            assert_eq!(decode_base64(&base64(&bytes[..n])).unwrap(), &bytes[..n], "{n} bytes");
         }
-        assert_eq!(decode_base64("//79").unwrap(), [0xFF, 0xFE, 0xFD]);
+        assert_eq!(decode_base64("Zm9vYmE=").unwrap(), b"fooba"); // RFC 4648 section 10
         for bad in ["Zg=", "Z===", "Zg==Zm9v", "Zm9*", "é123"] {
             assert!(decode_base64(bad).is_err(), "{bad:?}");
         }
