@@ -121,9 +121,9 @@ sec_run() {
   need_data run
   local A="$DATA/ai4mars" W="$WORK/run"
   mkdir -p "$W"
-  show "$D" texture split --manifest "$A/manifest.csv" --group-column site --test-fraction 0.25 \
+  show "$D" texture split --manifest "$A/manifest.csv" --segment-column site --test-fraction 0.25 \
     --exclude-label big_rock --seed 1 --train-out "$W/train.csv" --test-out "$W/test.csv"
-  show "$D" texture train --images "$A/images" --manifest "$W/train.csv" --group-column site \
+  show "$D" texture train --images "$A/images" --manifest "$W/train.csv" --segment-column site \
     --folds 10 --textons 16 --seed 1 --out "$W/classifier.json" | sed -n 1,3p
   show "$D" fit --from-classifier "$W/classifier.json" --labels "$W/train.csv" --order-column sclk \
     --segment-column site --out "$W/model.toml"
@@ -147,6 +147,13 @@ EOF
   for f in plan.csv plan.json report.html; do
     [ -s "$W/tonight/$f" ] || { echo "run wrote no $f" >&2; exit 1; }
   done
+  show "$D" plot "$W/tonight/plan.json" --out "$W/redrawn"
+  if cmp -s "$W/tonight/report.html" "$W/redrawn/report.html"; then
+    echo "report.html redrawn from plan.json alone: identical bytes"
+  else
+    echo "report.html redrawn from plan.json differs" >&2
+    exit 1
+  fi
   echo "report.html: $(wc -c < "$W/tonight/report.html") bytes"
 }
 

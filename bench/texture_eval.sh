@@ -14,10 +14,10 @@ mkdir -p "$WORK"
 echo "work folder: $WORK"
 
 echo "== AI4Mars (Curiosity Navcam), split by site, big_rock (2 images) excluded =="
-"$D" texture split --manifest "$A/manifest.csv" --group-column site --test-fraction 0.25 \
+"$D" texture split --manifest "$A/manifest.csv" --segment-column site --test-fraction 0.25 \
   --exclude-label big_rock --seed 1 --train-out "$WORK/ai4mars_train.csv" --test-out "$WORK/ai4mars_test.csv"
 start=$(date +%s.%N)
-"$D" texture train --images "$A/images" --manifest "$WORK/ai4mars_train.csv" --group-column site \
+"$D" texture train --images "$A/images" --manifest "$WORK/ai4mars_train.csv" --segment-column site \
   --folds 10 --textons 16 --seed 1 --out "$WORK/ai4mars.json"
 end=$(date +%s.%N)
 echo "training wall time: $(echo "$end - $start" | bc) s"

@@ -198,8 +198,14 @@ pub struct WorldArgs {
 impl WorldArgs {
     /// `(switch, error)`, each checked to be a probability.
     pub fn probabilities(&self) -> Result<(f64, f64)> {
-        let switch = probability("--switch", self.stay.map_or(self.switch, |p| 1.0 - p))?;
-        let error = probability("--error", self.accuracy.map_or(self.error, |q| 1.0 - q))?;
+        let switch = match self.stay {
+            Some(p) => 1.0 - probability("--stay", p)?,
+            None => probability("--switch", self.switch)?,
+        };
+        let error = match self.accuracy {
+            Some(q) => 1.0 - probability("--accuracy", q)?,
+            None => probability("--error", self.error)?,
+        };
         Ok((switch, error))
     }
 }

@@ -436,3 +436,142 @@ fn sweep_writes_csv_and_figures_independent_of_threads() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
 }
+
+/// Every command that prints a result prints one JSON document with `--json`, and the shared
+/// flags mean the same everywhere.
+#[test]
+fn every_result_command_takes_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let model = write(d, "model.toml", MODEL);
+    let tr = write(d, "t.csv", &traverse(30));
+    let kth = d.join("kth");
+    for class in ["a", "b"] {
+        std::fs::create_dir_all(kth.join(class)).unwrap();
+        image::GrayImage::from_pixel(8, 8, image::Luma([9]))
+            .save(kth.join(class).join("x.png"))
+            .unwrap();
+    }
+    let m = model.to_str().unwrap();
+    let t = tr.to_str().unwrap();
+    let sim = d.join("sim");
+    let cases: Vec<Vec<String>> = vec![
+        vec!["demo".into(), "--stay".into(), "0.9".into(), "--accuracy".into(), "0.9".into()],
+        vec![
+            "select".into(),
+            "--model".into(),
+            m.into(),
+            "--cost-budget".into(),
+            "10".into(),
+            "--cost-column".into(),
+            "cost".into(),
+            t.into(),
+        ],
+        vec![
+            "evaluate".into(),
+            "--model".into(),
+            m.into(),
+            "--subset".into(),
+            "1,2".into(),
+            t.into(),
+        ],
+        vec!["posterior".into(), "--model".into(), m.into(), t.into()],
+        vec![
+            "simulate".into(),
+            "--stay".into(),
+            "0.9".into(),
+            "--seed".into(),
+            "3".into(),
+            "--out".into(),
+            sim.to_str().unwrap().into(),
+        ],
+        vec![
+            "sweep".into(),
+            "--switch".into(),
+            "0.1,0.2".into(),
+            "--error".into(),
+            "0.1".into(),
+            "--trials".into(),
+            "3".into(),
+            "--methods".into(),
+            "optimal,periodic".into(),
+            "--no-figures".into(),
+            "--out".into(),
+            d.join("sw").to_str().unwrap().into(),
+        ],
+        vec![
+            "plot".into(),
+            sim.join("selection.json").to_str().unwrap().into(),
+            "--out".into(),
+            d.join("p").to_str().unwrap().into(),
+        ],
+        vec![
+            "fit".into(),
+            "--baum-welch".into(),
+            "--states".into(),
+            "2".into(),
+            "--restarts".into(),
+            "1".into(),
+            "--out".into(),
+            d.join("bw.toml").to_str().unwrap().into(),
+            t.into(),
+        ],
+        vec![
+            "texture".into(),
+            "manifest".into(),
+            "--images".into(),
+            kth.to_str().unwrap().into(),
+            "--out".into(),
+            d.join("kth.csv").to_str().unwrap().into(),
+        ],
+        vec!["bench".into(), "--quick".into(), "--runs".into(), "1".into()],
+    ];
+    for args in cases {
+        let out = downlink().args(&args).arg("--json").output().unwrap();
+        assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+        let v: Value = serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
+            panic!("{args:?}: not JSON ({e}): {}", String::from_utf8_lossy(&out.stdout))
+        });
+        assert!(v.is_object() || v.is_array(), "{args:?}");
+    }
+}
+
+/// Argument errors are one line with exit code 2, like every other error; negative numbers
+/// are read as numbers (and then refused as probabilities).
+#[test]
+fn argument_errors_are_one_line() {
+    let cases: [&[&str]; 5] = [
+        &["select", "--method", "best", "--budget", "1", "t.csv"],
+        &[
+            "select",
+            "--states",
+            "2",
+            "--stay",
+            "-0.1",
+            "--accuracy",
+            "0.9",
+            "--budget",
+            "1",
+            "t.csv",
+        ],
+        &["simulate", "--nonsense"],
+        &["sweep", "--methods", "optimal,bogus", "--out", "x"],
+        &["demo", "--stay", "1.5"],
+    ];
+    for args in cases {
+        let out = downlink().args(args).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8(out.stderr).unwrap();
+        assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+        assert!(err.starts_with("downlink: error: "), "{err}");
+    }
+    let err = downlink().args(["demo", "--stay", "-0.2"]).output().unwrap();
+    assert!(String::from_utf8_lossy(&err.stderr).contains("-0.2"), "negative value misread");
+    // --help and --version still print normally and succeed.
+    downlink()
+        .args(["run", "--help"])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("--segment-column"));
+    downlink().arg("--version").assert().success();
+}

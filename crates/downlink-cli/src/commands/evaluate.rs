@@ -13,8 +13,8 @@ use std::path::PathBuf;
 pub struct EvaluateArgs {
     #[command(flatten)]
     pub model: ModelArgs,
-    /// The returned images (comma-separated 0-based indices; `--subset=` for none)
-    #[arg(long, value_name = "LIST", value_delimiter = ',', num_args = 0..)]
+    /// The returned images (comma-separated 0-based indices; leave out for none)
+    #[arg(long, value_name = "LIST", value_delimiter = ',')]
     pub subset: Vec<usize>,
     /// Print JSON instead of text
     #[arg(long)]
