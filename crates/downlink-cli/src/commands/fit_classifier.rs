@@ -1,12 +1,12 @@
 //! `downlink fit --from-classifier`: the HMM for real data.
 
-use super::fit::Fitted;
-use super::texture::classify::load_classifier;
+use super::fitted::Fitted;
 use crate::args::probability;
 use anyhow::{bail, Context, Result};
 use downlink::hmm::estimate::{fit_supervised, LabelledSequence, SupervisedParams};
 use downlink::hmm::Hmm;
 use downlink::io::{read_table, runs};
+use downlink::texture::pipeline::TextureClassifier;
 use downlink::Matrix;
 use std::path::Path;
 
@@ -53,7 +53,7 @@ fn label_sequences(
 }
 
 pub fn run(o: &FromClassifier<'_>) -> Result<Fitted> {
-    let clf = load_classifier(o.classifier)?;
+    let clf = TextureClassifier::load(o.classifier)?;
     let states: Vec<String> = clf.classes().to_vec();
     let d = states.len();
     let stay = o.stay.map(|p| probability("--stay", p)).transpose()?;

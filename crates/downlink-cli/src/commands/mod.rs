@@ -6,6 +6,7 @@ pub mod evaluate;
 pub mod evaluate_traverses;
 pub mod fit;
 pub mod fit_classifier;
+pub mod fitted;
 pub mod plot;
 pub mod posterior;
 pub mod run;

@@ -1,10 +1,9 @@
 //! `downlink sweep`: the seed paper's Fig. 5 experiment over a grid of switch and error
 //! probabilities.
 
-use super::texture::progress_bar;
 use crate::args::{methods, MethodName};
 use crate::figures::draw_sweep;
-use crate::output::{create_dir, emit, shown, Output};
+use crate::output::{create_dir, emit, progress_bar, shown, Output};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use downlink::io::write_atomic;

@@ -1,8 +1,7 @@
 //! Shared by `run` and `evaluate-traverses`: classify a manifest's images in traverse order and
 //! turn them into evidence for a model whose states are the classifier's classes.
 
-use super::texture::classify::load_classifier;
-use super::texture::{image_paths, progress_bar};
+use crate::output::progress_bar;
 use anyhow::{bail, Result};
 use downlink::hmm::{Evidence, Hmm};
 use downlink::io::{read_model, read_table, Table};
@@ -77,7 +76,7 @@ fn check_match(
 /// Reads everything and classifies every image of the manifest (rows in file order), or of the
 /// folder in file-name order without a manifest.
 pub fn classify_manifest(inputs: &ClassifierInputs, manifest: Option<&Path>) -> Result<Classified> {
-    let clf = load_classifier(&inputs.classifier)?;
+    let clf = TextureClassifier::load(&inputs.classifier)?;
     let hmm = read_model(&inputs.model)?;
     check_match(&clf, &hmm, &inputs.classifier, &inputs.model)?;
     let table = match manifest {
@@ -85,7 +84,7 @@ pub fn classify_manifest(inputs: &ClassifierInputs, manifest: Option<&Path>) -> 
         None => folder_table(&inputs.images)?,
     };
     let rows: Vec<usize> = (0..table.len()).collect();
-    let paths = image_paths(&table, &inputs.images, &rows)?;
+    let paths = table.image_paths(&inputs.images, &rows)?;
     let truth = match table.column(&inputs.label_column) {
         Some(_) => Some(table.indices_of(&inputs.label_column, hmm.states())?),
         None => None,

@@ -81,6 +81,33 @@ impl Table {
         Ok(runs(&values).into_iter().map(|r| (values[r.start].to_owned(), r)).collect())
     }
 
+    /// The image files of the `file` column of `rows`, relative to `base`, each checked to be
+    /// a file (an error names the manifest line).
+    pub fn image_paths(
+        &self,
+        base: &std::path::Path,
+        rows: &[usize],
+    ) -> Result<Vec<std::path::PathBuf>, IoError> {
+        let f = self.require("file")?;
+        rows.iter()
+            .map(|&i| {
+                let rel = &self.records[i][f];
+                if rel.is_empty() {
+                    return Err(self.error_at(i, "file", "empty file name"));
+                }
+                let p = base.join(rel);
+                if !p.is_file() {
+                    return Err(self.error_at(
+                        i,
+                        "file",
+                        format!("no such image: {}", p.display()),
+                    ));
+                }
+                Ok(p)
+            })
+            .collect()
+    }
+
     /// Column `name` as positive integers (image sizes for a cost budget), with an error at the
     /// first row that is not one.
     pub fn costs(&self, name: &str) -> Result<Vec<u64>, IoError> {

@@ -1,7 +1,6 @@
 //! `downlink texture classify`.
 
-use super::{image_paths, progress_bar};
-use crate::output::{emit, Output};
+use crate::output::{emit, progress_bar, Output};
 use anyhow::Result;
 use clap::Args;
 use downlink::classify::ConfusionMatrix;
@@ -9,7 +8,7 @@ use downlink::io::{read_table, write_atomic, Table};
 use downlink::texture::pipeline::TextureClassifier;
 use downlink::texture::Mr8;
 use serde::Serialize;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 #[derive(Args, Debug)]
 #[command(about = "Classify images; write file, predicted, p_<class>... (plus the manifest's \
@@ -33,11 +32,6 @@ pub struct ClassifyArgs {
     /// Print a JSON summary instead of text
     #[arg(long)]
     pub json: bool,
-}
-
-/// Reads and checks a classifier file.
-pub fn load_classifier(path: &Path) -> Result<TextureClassifier> {
-    Ok(TextureClassifier::load(path)?)
 }
 
 /// What `texture classify` prints.
@@ -89,10 +83,10 @@ fn predictions_csv(
 }
 
 pub fn run(a: ClassifyArgs) -> Result<()> {
-    let clf = load_classifier(&a.classifier)?;
+    let clf = TextureClassifier::load(&a.classifier)?;
     let table = read_table(&a.manifest)?;
     let rows: Vec<usize> = (0..table.len()).collect();
-    let paths = image_paths(&table, &a.images, &rows)?;
+    let paths = table.image_paths(&a.images, &rows)?;
     let classes = clf.classes().to_vec();
     // True labels, when the manifest has them: every one must be a class of the classifier.
     let truth = match table.column(&a.label_column) {

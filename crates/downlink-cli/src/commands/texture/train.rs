@@ -1,7 +1,6 @@
 //! `downlink texture train`.
 
-use super::{image_paths, progress_bar};
-use crate::output::{emit, Output};
+use crate::output::{emit, progress_bar, Output};
 use anyhow::{bail, Result};
 use clap::Args;
 use downlink::classify::CvParams;
@@ -146,7 +145,7 @@ pub fn run(a: TrainArgs) -> Result<()> {
         }
         None => None,
     };
-    let paths = image_paths(&table, &a.images, &rows)?;
+    let paths = table.image_paths(&a.images, &rows)?;
     let features = FeatureParams {
         crop: a.crop.clone(),
         kmeans: KMeansParams { k: a.textons, ..KMeansParams::default() },
