@@ -11,7 +11,8 @@
 #   WORK           work folder (default: a fresh temporary folder, removed at the end).
 #   DOWNLINK_VENV  Python venv for the python section (default ~/.cache/downlink-bench-venv;
 #                  made with `python3 -m venv` and pip install numpy scipy hmmlearn).
-#   FIGURES=1      also copy the regenerated simulate/sweep figures into docs/figures/.
+#   FIGURES=1      also copy the regenerated simulate/sweep figures into docs/figures/, and
+#                  (with chromium) redraw the report screenshot docs/figures/report.png.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT="$PWD"
@@ -155,6 +156,14 @@ EOF
     exit 1
   fi
   echo "report.html: $(wc -c < "$W/tonight/report.html") bytes"
+  if [ "${FIGURES:-0}" = 1 ] && command -v chromium >/dev/null 2>&1; then
+    # The README's screenshot: the top of the page in headless Chromium (no network).
+    chromium --headless --no-sandbox --disable-gpu --disable-background-networking \
+      --disable-component-update --disable-sync --no-first-run --hide-scrollbars \
+      --user-data-dir="$W/chromium-profile" --window-size=1280,1400 \
+      --screenshot="$ROOT/docs/figures/report.png" "file://$W/tonight/report.html" >/dev/null 2>&1
+    echo "screenshot: docs/figures/report.png"
+  fi
 }
 
 sec_python() {

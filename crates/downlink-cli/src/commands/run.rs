@@ -117,7 +117,8 @@ fn plan(a: &RunArgs) -> Result<(Plan, Vec<PathBuf>)> {
         ..PlanInput::new(&c.hmm, c.evidence()?)
     };
     let mut plan = make_plan(&input).map_err(|e| anyhow::anyhow!("{}: {e}", c.table.file))?;
-    plan.title = format!("{} ({})", plan.title, c.table.file);
+    let source = std::path::Path::new(&c.table.file).file_name().map(|n| n.to_string_lossy());
+    plan.title = format!("{} ({})", plan.title, source.as_deref().unwrap_or(&c.table.file));
     let thumbs: Vec<_> = c.paths.par_iter().map(|p| thumbnail(p, a.thumbnail).ok()).collect();
     plan.images.iter_mut().zip(thumbs).for_each(|(im, t)| im.thumbnail = t);
     Ok((plan, c.paths))
