@@ -57,6 +57,26 @@ impl From<CriterionName> for Criterion {
     }
 }
 
+/// How a classification becomes evidence for the HMM.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EvidenceKind {
+    /// The classifier's probabilities divided by the training class frequencies (likelihoods)
+    Soft,
+    /// The predicted class through the confusion matrix (the seed paper's route)
+    Hard,
+}
+
+impl EvidenceKind {
+    /// Lower-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            EvidenceKind::Soft => "soft",
+            EvidenceKind::Hard => "hard",
+        }
+    }
+}
+
 /// Where the model comes from: a MODEL.toml, or the seed paper's symmetric shorthand.
 #[derive(Args, Debug, Clone)]
 pub struct ModelArgs {

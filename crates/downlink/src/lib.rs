@@ -39,6 +39,7 @@
 
 pub mod chart;
 pub mod classify;
+pub mod defaults;
 pub mod entropy;
 pub mod eval;
 pub mod field;

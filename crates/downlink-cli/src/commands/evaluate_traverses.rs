@@ -120,12 +120,17 @@ pub fn run(a: EvaluateTraversesArgs) -> Result<()> {
         .into_iter()
         .map(|(name, rows)| Segment { name, rows })
         .collect();
-    let report = evaluate_field(&c.hmm, &c.evidence()?, &c.obs, truth, &segments, &params)
-        .map_err(|e| anyhow::anyhow!("{}: {e}", a.manifest.display()))?;
+    let report =
+        evaluate_field(&c.hmm, &c.evidence(a.inputs.evidence)?, &c.obs, truth, &segments, &params)
+            .map_err(|e| anyhow::anyhow!("{}: {e}", a.manifest.display()))?;
     create_dir(&a.out)?;
     let mut out = Evaluated {
         summary: report.summary.clone(),
-        inputs: a.inputs.provenance(&a.manifest.display().to_string()).into_iter().collect(),
+        inputs: a
+            .inputs
+            .provenance(&c.clf, &a.manifest.display().to_string())
+            .into_iter()
+            .collect(),
         written: Vec::new(),
     };
     let (csv, json) = (a.out.join("windows.csv"), a.out.join("summary.json"));

@@ -109,12 +109,12 @@ fn plan(a: &RunArgs) -> Result<(Plan, Vec<PathBuf>)> {
         constraints: a.constraints.constraints(),
         seed: a.seed,
         title: String::new(),
-        inputs: a.inputs.provenance(&c.table.file),
+        inputs: a.inputs.provenance(&c.clf, &c.table.file),
         segments: match &a.segment_column {
             Some(col) => c.table.values(col)?.into_iter().map(str::to_owned).collect(),
             None => Vec::new(),
         },
-        ..PlanInput::new(&c.hmm, c.evidence()?)
+        ..PlanInput::new(&c.hmm, c.evidence(a.inputs.evidence)?)
     };
     let mut plan = make_plan(&input).map_err(|e| anyhow::anyhow!("{}: {e}", c.table.file))?;
     let source = std::path::Path::new(&c.table.file).file_name().map(|n| n.to_string_lossy());

@@ -1,8 +1,10 @@
 //! Shared by `run` and `evaluate-traverses`: classify a manifest's images in traverse order and
 //! turn them into evidence for a model whose states are the classifier's classes.
 
+use crate::args::EvidenceKind;
 use crate::output::progress_bar;
 use anyhow::{bail, Result};
+use downlink::defaults;
 use downlink::hmm::{Evidence, Hmm};
 use downlink::io::{read_model, read_table, Table};
 use downlink::texture::pipeline::TextureClassifier;
@@ -12,12 +14,18 @@ use std::path::{Path, PathBuf};
 /// The classifier, the model and the image folder, shared by `run` and `evaluate-traverses`.
 #[derive(clap::Args, Debug)]
 pub struct ClassifierInputs {
-    /// classifier.json written by `texture train`
+    /// classifier.json written by `texture train` (default: the built-in AI4Mars Navcam
+    /// classifier)
     #[arg(long)]
-    pub classifier: PathBuf,
-    /// MODEL.toml whose states are the classifier's classes (`fit --from-classifier`)
+    pub classifier: Option<PathBuf>,
+    /// MODEL.toml whose states are the classifier's classes, from `fit --from-classifier`
+    /// (default: the built-in model of the built-in classifier)
     #[arg(long)]
-    pub model: PathBuf,
+    pub model: Option<PathBuf>,
+    /// How classifications become evidence: soft (probabilities over training frequencies) or
+    /// hard (the predicted class through the confusion matrix)
+    #[arg(long, value_enum, default_value = "soft")]
+    pub evidence: EvidenceKind,
     /// Folder the manifest's `file` column is relative to
     #[arg(long)]
     pub images: PathBuf,
@@ -27,19 +35,58 @@ pub struct ClassifierInputs {
 }
 
 impl ClassifierInputs {
-    /// Inputs and their provenance, for plans and summaries.
-    pub fn provenance(&self, manifest: &str) -> Vec<(String, String)> {
-        vec![
-            ("classifier".into(), self.classifier.display().to_string()),
-            ("model".into(), self.model.display().to_string()),
-            ("images".into(), self.images.display().to_string()),
-            ("manifest".into(), manifest.to_owned()),
-        ]
+    /// The classifier and the model: the files given, or the built-in pair.
+    pub fn load(&self) -> Result<(TextureClassifier, Hmm)> {
+        let clf = match &self.classifier {
+            Some(p) => TextureClassifier::load(p)?,
+            None => defaults::classifier()?,
+        };
+        let hmm = match &self.model {
+            Some(p) => read_model(p)?,
+            None => defaults::model()?,
+        };
+        let name = |p: &Option<PathBuf>, what: &str| {
+            p.as_ref().map_or_else(|| format!("the built-in {what}"), |p| p.display().to_string())
+        };
+        check_match(
+            &clf,
+            &hmm,
+            &name(&self.classifier, "classifier"),
+            &name(&self.model, "model"),
+        )?;
+        Ok((clf, hmm))
+    }
+
+    /// Inputs and their provenance, for plans and summaries: the classifier and model (name,
+    /// version and training data for the built-in pair), their cross-validated accuracy, the
+    /// images, the manifest and the evidence route.
+    pub fn provenance(&self, clf: &TextureClassifier, manifest: &str) -> Vec<(String, String)> {
+        let mut out = match (&self.classifier, &self.model) {
+            (None, None) => defaults::provenance(clf),
+            (c, m) => {
+                let shown = |p: &Option<PathBuf>| {
+                    p.as_ref().map_or_else(
+                        || format!("{} (built in)", defaults::NAME),
+                        |p| p.display().to_string(),
+                    )
+                };
+                vec![
+                    ("classifier".into(), shown(c)),
+                    ("model".into(), shown(m)),
+                    ("cross-validated accuracy".into(), format!("{:.4}", clf.cv().accuracy())),
+                ]
+            }
+        };
+        out.push(("images".into(), self.images.display().to_string()));
+        out.push(("manifest".into(), manifest.to_owned()));
+        out.push(("evidence".into(), self.evidence.name().to_owned()));
+        out
     }
 }
 
 /// A classified traverse.
 pub struct Classified {
+    pub clf: TextureClassifier,
     pub table: Table,
     pub paths: Vec<PathBuf>,
     pub hmm: Hmm,
@@ -52,21 +99,16 @@ pub struct Classified {
 }
 
 /// Checks that the model's states and symbols are the classifier's classes, in the same order.
-fn check_match(
-    clf: &TextureClassifier,
-    hmm: &Hmm,
-    clf_path: &Path,
-    model_path: &Path,
-) -> Result<()> {
+fn check_match(clf: &TextureClassifier, hmm: &Hmm, clf_name: &str, model_name: &str) -> Result<()> {
     let classes = clf.classes();
     if hmm.states() != classes || hmm.symbols() != classes {
         bail!(
             "{}: model states [{}] and symbols [{}] do not match the classes of {} [{}]; \
              fit the model with `downlink fit --from-classifier`",
-            model_path.display(),
+            model_name,
             hmm.states().join(", "),
             hmm.symbols().join(", "),
-            clf_path.display(),
+            clf_name,
             classes.join(", ")
         );
     }
@@ -76,12 +118,10 @@ fn check_match(
 /// Reads everything and classifies every image of the manifest (rows in file order), or of the
 /// folder in file-name order without a manifest.
 pub fn classify_manifest(inputs: &ClassifierInputs, manifest: Option<&Path>) -> Result<Classified> {
-    let clf = TextureClassifier::load(&inputs.classifier)?;
-    let hmm = read_model(&inputs.model)?;
-    check_match(&clf, &hmm, &inputs.classifier, &inputs.model)?;
+    let (clf, hmm) = inputs.load()?;
     let table = match manifest {
         Some(m) => read_table(m)?,
-        None => folder_table(&inputs.images)?,
+        None => Table::image_folder(&inputs.images)?,
     };
     let rows: Vec<usize> = (0..table.len()).collect();
     let paths = table.image_paths(&inputs.images, &rows)?;
@@ -93,14 +133,21 @@ pub fn classify_manifest(inputs: &ClassifierInputs, manifest: Option<&Path>) -> 
     let out = clf.predict_images(&Mr8::rfs(), &paths, &|n| bar.inc(n))?;
     bar.finish_and_clear();
     let (obs, probs): (Vec<usize>, Vec<Vec<f64>>) = out.into_iter().unzip();
-    Ok(Classified { table, paths, hmm, obs, probs, truth })
+    Ok(Classified { clf, table, paths, hmm, obs, probs, truth })
 }
 
 impl Classified {
-    /// Evidence of every image: the classifications through the model's emission matrix, with
-    /// the `known` labels of the manifest's `known` column when present.
-    pub fn evidence(&self) -> Result<Evidence> {
-        let mut ev = Evidence::from_symbols(&self.hmm, &self.obs)?;
+    /// Evidence of every image (soft: class probabilities over the training class
+    /// frequencies; hard: the predicted class through the emission matrix), with the `known`
+    /// labels of the manifest's `known` column when present.
+    pub fn evidence(&self, kind: EvidenceKind) -> Result<Evidence> {
+        let mut ev = match kind {
+            EvidenceKind::Hard => Evidence::from_symbols(&self.hmm, &self.obs)?,
+            EvidenceKind::Soft => {
+                let prior = self.clf.cv().confusion().class_frequencies();
+                Evidence::from_class_probabilities(&self.hmm, &self.probs, &prior)?
+            }
+        };
         if let Some(k) = self.table.column("known") {
             for (i, r) in self.table.records.iter().enumerate() {
                 let v = &r[k];
@@ -120,26 +167,4 @@ impl Classified {
     pub fn files(&self) -> Result<Vec<String>> {
         Ok(self.table.values("file")?.into_iter().map(str::to_owned).collect())
     }
-}
-
-/// Without a manifest: every .png/.jpg/.jpeg in `images`, in file-name order (the traverse
-/// order for names with a running number or a clock count).
-pub fn folder_table(images: &Path) -> Result<Table> {
-    let mut files: Vec<String> = std::fs::read_dir(images)
-        .map_err(|e| anyhow::anyhow!("{}: cannot read the folder: {e}", images.display()))?
-        .filter_map(|e| e.ok())
-        .filter(|e| e.path().is_file() && super::texture::manifest::is_image(&e.path()))
-        .filter_map(|e| e.file_name().to_str().map(str::to_owned))
-        .collect();
-    files.sort();
-    if files.is_empty() {
-        bail!("{}: no .png or .jpg images", images.display());
-    }
-    Ok(Table {
-        file: images.display().to_string(),
-        header_line: 1,
-        header: vec!["file".into()],
-        lines: (2..files.len() + 2).collect(),
-        records: files.into_iter().map(|f| vec![f]).collect(),
-    })
 }

@@ -70,6 +70,18 @@ impl ConfusionMatrix {
         &self.counts
     }
 
+    /// The frequency of each true class among the samples, `P(class)` (rows summed, divided by
+    /// the total); a class without samples gets the smallest positive share `1 / (n + 1)` so
+    /// that it can still be divided by. Uniform for an empty matrix.
+    pub fn class_frequencies(&self) -> Vec<f64> {
+        let rows: Vec<f64> = self.counts.iter().map(|r| r.iter().sum::<usize>() as f64).collect();
+        let n: f64 = rows.iter().sum();
+        if n == 0.0 {
+            return vec![1.0 / rows.len().max(1) as f64; rows.len()];
+        }
+        rows.iter().map(|&r| if r > 0.0 { r / n } else { 1.0 / (n + 1.0) }).collect()
+    }
+
     /// Tallies `truth[i]` against `predicted[i]`.
     ///
     /// # Errors

@@ -88,6 +88,63 @@ impl Evidence {
         Ok(Self { lik, known: vec![None; obs.len()], starts: Vec::new(), rescaled })
     }
 
+    /// Soft evidence from a calibrated classifier: image `t`'s class probabilities
+    /// `P(class | image_t)` divided by the classes' frequencies in the classifier's training set
+    /// `P(class)`, which by Bayes' rule is proportional to `P(image_t | class)`, the likelihood
+    /// the HMM needs: `e_t(x) = max(p_t(x), FLOOR) / prior(x)`. The floor (`1e-6`) keeps a class
+    /// the classifier all but rules out possible for the chain, so one overconfident image
+    /// cannot veto a run of neighbours. States and classes are in the same order.
+    ///
+    /// # Errors
+    /// [`HmmError::Shape`] when a row or `prior` does not have one entry per state;
+    /// [`HmmError::BadLikelihood`] for a probability or frequency that is not finite and
+    /// non-negative, or a frequency of 0.
+    ///
+    /// ```
+    /// use downlink::hmm::{Evidence, Hmm};
+    /// let hmm = Hmm::symmetric(2, 0.9, 0.9).unwrap();
+    /// // A classifier trained on 3 times as many images of class 0: 0.75 for class 0 is no
+    /// // evidence at all once the prior is divided out.
+    /// let ev = Evidence::from_class_probabilities(&hmm, &[vec![0.75, 0.25]], &[0.75, 0.25]).unwrap();
+    /// let row = ev.likelihoods().row(0);
+    /// approx::assert_relative_eq!(row[0], row[1], max_relative = 1e-12);
+    /// ```
+    pub fn from_class_probabilities(
+        hmm: &Hmm,
+        probabilities: &[Vec<f64>],
+        prior: &[f64],
+    ) -> Result<Self, HmmError> {
+        const FLOOR: f64 = 1e-6;
+        let d = hmm.n_states();
+        if prior.len() != d {
+            return Err(HmmError::Shape {
+                what: "class frequencies",
+                expected: format!("{d} (one per state)"),
+                got: prior.len().to_string(),
+            });
+        }
+        if prior.iter().any(|f| !(f.is_finite() && *f > 0.0)) {
+            return Err(HmmError::BadLikelihood { t: 0 });
+        }
+        let mut lik = Matrix::zeros(probabilities.len(), d);
+        for (t, p) in probabilities.iter().enumerate() {
+            if p.len() != d {
+                return Err(HmmError::Shape {
+                    what: "class probabilities",
+                    expected: format!("{d} per image (one per state)"),
+                    got: format!("{} at image {t}", p.len()),
+                });
+            }
+            if p.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
+                return Err(HmmError::BadLikelihood { t });
+            }
+            for x in 0..d {
+                lik.set(t, x, p[x].max(FLOOR) / prior[x]);
+            }
+        }
+        Self::from_likelihoods(hmm, lik)
+    }
+
     /// Soft evidence: row `t` of `lik` is `e_t`, one column per state of `hmm`.
     pub fn from_likelihoods(hmm: &Hmm, mut lik: Matrix) -> Result<Self, HmmError> {
         if lik.rows() == 0 {

@@ -323,3 +323,59 @@ pub fn runs<K: PartialEq>(keys: &[K]) -> Vec<Range<usize>> {
 pub(crate) fn positive_integer(text: &str) -> Option<u64> {
     text.trim().parse::<u64>().ok().filter(|&c| c > 0)
 }
+
+/// Whether a path names a PNG or JPEG file, by its extension (case-insensitive): the images
+/// the texture pipeline reads.
+pub fn is_image(path: &std::path::Path) -> bool {
+    matches!(
+        path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref(),
+        Some("png" | "jpg" | "jpeg")
+    )
+}
+
+impl Table {
+    /// A one-column (`file`) table of every PNG or JPEG file in `folder`, in file-name order:
+    /// the traverse order when names carry a running number or a clock count, as rover image
+    /// names do.
+    ///
+    /// # Errors
+    /// [`IoError::Io`] when the folder cannot be read; [`IoError::Parse`] when it holds no
+    /// image, or an image whose name is not valid UTF-8 (named with its lossy form, never
+    /// skipped).
+    pub fn image_folder(folder: &std::path::Path) -> Result<Table, IoError> {
+        let name = folder.display().to_string();
+        let entries = std::fs::read_dir(folder)
+            .map_err(|e| IoError::io(name.clone(), "cannot read the folder", e))?;
+        let mut files = Vec::new();
+        for entry in entries {
+            let entry =
+                entry.map_err(|e| IoError::io(name.clone(), "cannot read the folder", e))?;
+            let path = entry.path();
+            if !(path.is_file() && is_image(&path)) {
+                continue;
+            }
+            match entry.file_name().into_string() {
+                Ok(f) => files.push(f),
+                Err(raw) => {
+                    return Err(IoError::parse(
+                        &name,
+                        None,
+                        Some("file"),
+                        format!("{:?} is not a UTF-8 file name; rename it", raw.to_string_lossy()),
+                    ))
+                }
+            }
+        }
+        files.sort();
+        if files.is_empty() {
+            return Err(IoError::parse(&name, None, None::<&str>, "no .png or .jpg images"));
+        }
+        Ok(Table {
+            file: name,
+            header_line: 1,
+            header: vec!["file".into()],
+            lines: (2..files.len() + 2).collect(),
+            records: files.into_iter().map(|f| vec![f]).collect(),
+        })
+    }
+}

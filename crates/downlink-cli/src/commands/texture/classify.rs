@@ -14,15 +14,17 @@ use std::path::PathBuf;
 #[command(about = "Classify images; write file, predicted, p_<class>... (plus the manifest's \
                    other columns), and report accuracy when the manifest has labels")]
 pub struct ClassifyArgs {
-    /// classifier.json written by `texture train`
+    /// classifier.json written by `texture train` (default: the built-in AI4Mars Navcam
+    /// classifier)
     #[arg(long)]
-    pub classifier: PathBuf,
+    pub classifier: Option<PathBuf>,
     /// Folder the manifest's `file` column is relative to
     #[arg(long)]
     pub images: PathBuf,
-    /// CSV with a `file` column (other columns are copied through)
+    /// CSV with a `file` column (other columns are copied through); without one, every image
+    /// of --images in file-name order
     #[arg(long)]
-    pub manifest: PathBuf,
+    pub manifest: Option<PathBuf>,
     /// Column with the true class, if present
     #[arg(long, default_value = "label")]
     pub label_column: String,
@@ -37,6 +39,8 @@ pub struct ClassifyArgs {
 /// What `texture classify` prints.
 #[derive(Serialize)]
 struct Classified {
+    classifier: String,
+    cv_accuracy: f64,
     images: usize,
     classes: Vec<String>,
     predictions: String,
@@ -83,8 +87,14 @@ fn predictions_csv(
 }
 
 pub fn run(a: ClassifyArgs) -> Result<()> {
-    let clf = TextureClassifier::load(&a.classifier)?;
-    let table = read_table(&a.manifest)?;
+    let clf = match &a.classifier {
+        Some(p) => TextureClassifier::load(p)?,
+        None => downlink::defaults::classifier()?,
+    };
+    let table = match &a.manifest {
+        Some(m) => read_table(m)?,
+        None => Table::image_folder(&a.images)?,
+    };
     let rows: Vec<usize> = (0..table.len()).collect();
     let paths = table.image_paths(&a.images, &rows)?;
     let classes = clf.classes().to_vec();
@@ -103,6 +113,11 @@ pub fn run(a: ClassifyArgs) -> Result<()> {
         None => None,
     };
     let out = Classified {
+        classifier: a.classifier.as_ref().map_or_else(
+            || format!("{} v{} (built in)", downlink::defaults::NAME, downlink::defaults::VERSION),
+            |p| p.display().to_string(),
+        ),
+        cv_accuracy: clf.cv().accuracy(),
         images: paths.len(),
         classes,
         predictions: a.out.display().to_string(),

@@ -3,7 +3,7 @@
 use crate::output::{emit, Output};
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use downlink::io::write_atomic;
+use downlink::io::{is_image, write_atomic};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -34,14 +34,6 @@ impl Output for Manifest {
     fn text(&self) -> String {
         format!("{} images in {} classes -> {}\n", self.images, self.classes, self.out)
     }
-}
-
-/// Whether a path names a PNG or JPEG file (by extension, case-insensitive).
-pub fn is_image(p: &Path) -> bool {
-    matches!(
-        p.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref(),
-        Some("png" | "jpg" | "jpeg")
-    )
 }
 
 pub fn run(a: ManifestArgs) -> Result<()> {

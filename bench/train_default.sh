@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# Trains the classifier and model that ship inside downlink (crates/downlink/models/ai4mars-navcam/)
+# from the AI4Mars Curiosity Navcam data: every site, every class with at least 20 images
+# (big_rock, 2 images, is left out and named in classifier.json's provenance below).
+#
+# Usage: bash bench/train_default.sh [DATA]   (DATA: the shared data folder, default ../shared/data)
+# Reproducible: the same data and seed give the same files byte for byte.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+DATA="${1:-${DOWNLINK_DATA:-../shared/data}}"
+A="$DATA/ai4mars"
+[ -f "$A/manifest.csv" ] || { echo "no $A/manifest.csv: give the shared data folder" >&2; exit 2; }
+OUT=crates/downlink/models/ai4mars-navcam
+W="$(mktemp -d)"
+trap 'rm -rf "$W"' EXIT
+cargo build --release -q
+D=target/release/downlink
+# Every class below 20 images is excluded (the same rule as texture train --min-class-images).
+python3 - "$A/manifest.csv" "$W/train.csv" <<'PY'
+import csv, sys, collections
+rows = list(csv.DictReader(open(sys.argv[1])))
+counts = collections.Counter(r["label"] for r in rows)
+keep = {c for c, n in counts.items() if n >= 20}
+for c, n in sorted(counts.items()):
+    if c not in keep:
+        print(f"excluded class {c} ({n} images < 20)", file=sys.stderr)
+w = csv.DictWriter(open(sys.argv[2], "w", newline=""), fieldnames=rows[0].keys())
+w.writeheader()
+w.writerows(r for r in rows if r["label"] in keep)
+PY
+"$D" texture train --images "$A/images" --manifest "$W/train.csv" --segment-column site \
+  --folds 10 --textons 16 --seed 1 --out "$OUT/classifier.json"
+"$D" fit --from-classifier "$OUT/classifier.json" --labels "$W/train.csv" --order-column sclk \
+  --segment-column site --out "$W/model.toml"
+# The model file's comment names the command; keep it free of temporary paths.
+sed -e "s#$W/##g" -e "s#$DATA#DATA#g" "$W/model.toml" > "$OUT/model.toml"
+sed -i -e "s#$DATA#DATA#g" "$OUT/classifier.json"
+echo "wrote $OUT/classifier.json and $OUT/model.toml"
