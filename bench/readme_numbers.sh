@@ -3,7 +3,8 @@
 # bench/readme_numbers.txt (committed), one block per section.
 #
 # Usage: bash bench/readme_numbers.sh [SECTION...]
-#   SECTION: tests demo bench criterion sweep simulate texture traverse run python (default: all).
+#   SECTION: tests demo bench criterion sweep simulate texture traverse run defaults python
+#            (default: all).
 #   Re-running some sections replaces only their blocks in bench/readme_numbers.txt.
 # Environment:
 #   DOWNLINK_DATA  the shared data folder (default ../shared/data beside the checkout); the
@@ -16,7 +17,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT="$PWD"
-ALL=(tests demo bench criterion sweep simulate texture traverse run python)
+ALL=(tests demo bench criterion sweep simulate texture traverse run defaults python)
 SECTIONS=("$@")
 [ ${#SECTIONS[@]} -eq 0 ] && SECTIONS=("${ALL[@]}")
 for s in "${SECTIONS[@]}"; do
@@ -116,6 +117,24 @@ sec_texture() {
 sec_traverse() {
   need_data traverse
   show bash bench/traverse_eval.sh "$DATA" "$WORK/traverse" 1 2 3
+}
+
+sec_defaults() {
+  # The built-in classifier (bench/train_default.sh made it): its provenance and its
+  # cross-validated accuracy and confusion, as the binary reports them.
+  local W="$WORK/defaults"
+  mkdir -p "$W/imgs"
+  cp "$(ls -d "$DATA"/ai4mars/images/* | head -n 1)" "$W/imgs/"
+  show "$D" texture classify --images "$W/imgs" --out "$W/pred.csv" --json
+  python3 - "$ROOT/crates/downlink/models/ai4mars-navcam/classifier.json" <<'EOF'
+import json, sys
+c = json.load(open(sys.argv[1]))
+cv = c["cv"]
+print(f"built-in classifier: classes {cv['confusion']['classes']}, {cv['folds']} folds grouped by "
+      f"{cv['grouped_by']}, C = {cv['c']}, gamma = {cv['gamma']}, "
+      f"cross-validated accuracy {cv['accuracy']:.4f}")
+print("confusion (rows true, columns predicted):", cv["confusion"]["counts"])
+EOF
 }
 
 sec_run() {

@@ -23,10 +23,16 @@ for seed in "${SEEDS[@]}"; do
     --seed "$seed" --out "$W/classifier.json" | sed -n 2p
   "$D" fit --from-classifier "$W/classifier.json" --labels "$W/train.csv" --order-column sclk \
     --segment-column site --out "$W/model.toml" > /dev/null
+  # The seed paper's route (hard labels through the confusion matrix), then the default (soft:
+  # the classifier's probabilities over the training class frequencies).
   for stride in 50 25; do
-    echo "-- windows of 50, stride $stride, 10 returned --"
+    echo "-- windows of 50, stride $stride, 10 returned, hard evidence --"
     "$D" evaluate-traverses --classifier "$W/classifier.json" --model "$W/model.toml" \
       --images "$A/images" --manifest "$W/test.csv" --segment-column site --window 50 \
-      --stride "$stride" --budget 10 --seed "$seed" --out "$W/eval$stride"
+      --stride "$stride" --budget 10 --seed "$seed" --evidence hard --out "$W/eval$stride"
   done
+  echo "-- windows of 50, stride 50, 10 returned, soft evidence (the default) --"
+  "$D" evaluate-traverses --classifier "$W/classifier.json" --model "$W/model.toml" \
+    --images "$A/images" --manifest "$W/test.csv" --segment-column site --window 50 \
+    --budget 10 --seed "$seed" --evidence soft --out "$W/soft50"
 done
