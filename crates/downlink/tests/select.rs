@@ -8,7 +8,7 @@ use common::*;
 use downlink::hmm::{posterior_chain, Evidence, Hmm};
 use downlink::select::{
     self, expected_residual_entropy, greedy, optimal, optimal_reference, periodic, random,
-    segment_cost, uncertainty, Budget, Constraints, SegmentCosts,
+    segment_cost, uncertainty, Budget, Constraints, Method, SegmentCosts, SelectError,
 };
 use proptest::prelude::*;
 use rand::Rng;
@@ -276,4 +276,31 @@ fn run_dispatches_every_method() {
         expected_residual_entropy(&chain, &a.selected).unwrap(),
         epsilon = 1e-12
     );
+}
+
+/// Costs near 2^64 never wrap around to an affordable total, and required images that do not
+/// fit are an error for every method (regression: four images of cost 2^63 under a budget of
+/// 2^63 came back all four with total cost 0; `--must` over the budget returned [] or
+/// everything).
+#[test]
+fn huge_costs_never_wrap_around() {
+    let hmm = downlink::hmm::Hmm::symmetric(2, 0.9, 0.9).unwrap();
+    let ev = downlink::hmm::Evidence::from_symbols(&hmm, &[0, 1, 0, 1]).unwrap();
+    let chain = downlink::hmm::posterior_chain(&hmm, &ev).unwrap();
+    let prepared = downlink::select::Prepared::new(&chain);
+    let big = 1u64 << 63;
+    let budget = Budget::Cost { costs: vec![big; 4], budget: big };
+    for m in Method::ALL {
+        let sel = prepared.run(m, &budget, &Constraints::default(), 1).unwrap();
+        assert_eq!(sel.selected.len(), 1, "{m}: {:?}", sel.selected);
+        assert!(sel.expected_residual_entropy_bits.is_finite());
+    }
+    let must = Constraints { must: vec![0, 1], must_not: vec![] };
+    for b in [1u64, big] {
+        let budget = Budget::Cost { costs: vec![big; 4], budget: b };
+        for m in Method::ALL {
+            let err = prepared.run(m, &budget, &must, 1).unwrap_err();
+            assert!(matches!(err, SelectError::MustExceedsBudget { .. }), "{m}: {err}");
+        }
+    }
 }

@@ -1,7 +1,7 @@
 //! Baseline selection methods, scored on the same scale (`ER`) as the optimum.
 
 use super::evaluate::expected_residual_entropy;
-use super::problem::Problem;
+use super::problem::{within, Problem};
 use super::{Budget, Constraints, SegmentCosts, SelectError, Selection};
 use crate::hmm::PosteriorChain;
 use rand::Rng;
@@ -23,9 +23,9 @@ fn fill_in_order(
             Budget::Count(_) => 1,
             Budget::Cost { costs, .. } => costs[t],
         };
-        if spent + c <= prob.budget {
+        if let Some(s) = within(spent, c, prob.budget) {
             chosen.push(t);
-            spent += c;
+            spent = s;
         }
     }
     chosen.sort_unstable();
@@ -155,7 +155,8 @@ pub fn greedy(
         Budget::Cost { costs, .. } => costs[t],
     };
     let mut selected = vec![false; t_len];
-    let mut spent = 0;
+    // Problem::new checked that the required images fit, so this sum cannot wrap.
+    let mut spent: u64 = 0;
     for t in prob.must() {
         selected[t] = true;
         spent += cost_of(t);
@@ -178,7 +179,7 @@ pub fn greedy(
             if fi < free.len() && free[fi] == t {
                 fi += 1;
                 let c = cost_of(t);
-                if !selected[t] && spent + c <= prob.budget {
+                if !selected[t] && within(spent, c, prob.budget).is_some() {
                     let (l, j, r) = (prev_node, t + 1, next[t]);
                     let drop =
                         costs.node_cost(l, r) - costs.node_cost(l, j) - costs.node_cost(j, r);
@@ -195,7 +196,7 @@ pub fn greedy(
         match best {
             Some((_, t)) => {
                 selected[t] = true;
-                spent += cost_of(t);
+                spent += cost_of(t); // checked to fit above
             }
             None => break,
         }
@@ -205,10 +206,11 @@ pub fn greedy(
         Selection { expected_residual_entropy_bits: costs.path_value(&chosen), selected: chosen };
     if !prob.is_count {
         let mut base = prob.must();
+        // Problem::new checked that the required images fit, so this sum cannot wrap.
         let base_cost: u64 = base.iter().map(|&t| cost_of(t)).sum();
         let mut best_single: Option<Selection> = None;
         for &t in &free {
-            if base_cost + cost_of(t) <= prob.budget {
+            if within(base_cost, cost_of(t), prob.budget).is_some() {
                 base.push(t);
                 let mut s = base.clone();
                 s.sort_unstable();

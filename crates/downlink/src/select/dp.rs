@@ -240,6 +240,14 @@ fn cost_dp(costs: &SegmentCosts, prob: &Problem) -> Result<Selection, SelectErro
             q_best = q;
         }
     }
+    if !best.is_finite() {
+        // Unreachable after Problem::new's checks (the required images alone always fit), but
+        // never answer an empty set that drops them.
+        return Err(SelectError::MustExceedsBudget {
+            must: prob.budget.saturating_add(1),
+            budget: prob.budget,
+        });
+    }
     let mut selected = Vec::new();
     let (mut q, mut beta) = (q_best, budget);
     while q > 0 {

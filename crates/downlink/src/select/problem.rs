@@ -77,10 +77,11 @@ impl Problem {
                     )));
                 }
                 let cost: Vec<u64> = cands.iter().map(|&t| costs[t]).collect();
-                let must_cost: u64 = must.iter().map(|&t| costs[t]).sum();
-                if must_cost > *budget {
+                // In u128: costs near 2^64 must not wrap around to an affordable total.
+                let must_cost: u128 = must.iter().map(|&t| u128::from(costs[t])).sum();
+                if must_cost > u128::from(*budget) {
                     return Err(SelectError::MustExceedsBudget {
-                        must: must_cost,
+                        must: u64::try_from(must_cost).unwrap_or(u64::MAX),
                         budget: *budget,
                     });
                 }
@@ -121,7 +122,7 @@ impl Problem {
         match budget {
             Budget::Count(k) => chosen.len() <= *k,
             Budget::Cost { costs, budget } => {
-                chosen.iter().map(|&t| costs[t]).sum::<u64>() <= *budget
+                chosen.iter().map(|&t| u128::from(costs[t])).sum::<u128>() <= u128::from(*budget)
             }
         }
     }
@@ -130,4 +131,9 @@ impl Problem {
     pub fn must(&self) -> Vec<usize> {
         self.cands.iter().zip(&self.forced).filter(|(_, f)| **f).map(|(t, _)| *t).collect()
     }
+}
+
+/// `spent + c` if it stays within `budget` (never wrapping around).
+pub(crate) fn within(spent: u64, c: u64, budget: u64) -> Option<u64> {
+    spent.checked_add(c).filter(|&s| s <= budget)
 }
