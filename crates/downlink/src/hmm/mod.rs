@@ -31,7 +31,7 @@ pub use chain::{posterior_chain, PosteriorChain};
 pub use error::HmmError;
 pub use evidence::Evidence;
 pub use forward_backward::{forward_backward, posterior, ForwardBackward, Posterior};
-pub use model::Hmm;
+pub use model::{Hmm, MAX_SYMMETRIC_STATES};
 pub use sample::{sample, Sample};
 pub use viterbi::{viterbi, ViterbiPath};
 

@@ -56,6 +56,9 @@ impl TryFrom<HmmRaw> for Hmm {
     }
 }
 
+/// Most states [`Hmm::symmetric`] builds: its two `d x d` matrices then take 32 MiB.
+pub const MAX_SYMMETRIC_STATES: usize = 1024;
+
 impl Hmm {
     /// Builds and validates a model. `emission`, when given, is `(symbol names, B)` with
     /// `B` of shape `d x m`.
@@ -80,6 +83,15 @@ impl Hmm {
     pub fn symmetric(d: usize, stay: f64, accuracy: f64) -> Result<Self, HmmError> {
         if d < 2 {
             return Err(HmmError::TooFewStates(d));
+        }
+        if d > MAX_SYMMETRIC_STATES {
+            return Err(HmmError::InvalidParameter {
+                name: "states",
+                reason: format!(
+                    "at most {MAX_SYMMETRIC_STATES} states (two {d} x {d} matrices would need {} GiB), got {d}",
+                    (d as u128 * d as u128 * 16) >> 30
+                ),
+            });
         }
         for (name, v) in [("stay", stay), ("accuracy", accuracy)] {
             if !(0.0..=1.0).contains(&v) {
