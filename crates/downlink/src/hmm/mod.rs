@@ -12,12 +12,15 @@
 //!   [`crate::select`].
 //! * [`viterbi`]: the most probable label sequence.
 //! * [`estimate`]: supervised counts, Baum-Welch, AIC/BIC.
+//! * [`adapt_transitions`]: MAP-EM re-estimation of `A` and `pi` on today's traverse, with a
+//!   Dirichlet prior centred on the training model; [`choose_prior_strength`] picks its strength.
 //!
 //! # References
 //! * L. R. Rabiner, "A tutorial on hidden Markov models and selected applications in speech
 //!   recognition", Proc. IEEE 77(2), 1989.
 //! * D. R. Thompson, T. Smith, D. Wettergreen, ICRA 2008 (the seed paper).
 
+mod adapt;
 mod chain;
 mod error;
 pub mod estimate;
@@ -27,6 +30,10 @@ mod model;
 mod sample;
 mod viterbi;
 
+pub use adapt::{
+    adapt_transitions, choose_prior_strength, expected_transition_counts, AdaptParams, AdaptedFit,
+    StrengthChoice, StrengthScore, TransitionCounts, DEFAULT_STRENGTH_GRID, LOG_SCORE_FLOOR,
+};
 pub use chain::{posterior_chain, PosteriorChain};
 pub use error::HmmError;
 pub use evidence::Evidence;
