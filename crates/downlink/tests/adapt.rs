@@ -38,6 +38,12 @@ fn accuracy(hmm: &Hmm, ev: &Evidence, truth: &[usize]) -> f64 {
     hits as f64 / truth.len() as f64
 }
 
+/// A 3-state model without emissions (for soft evidence).
+fn three_states(pi: [f64; 3], a: [[f64; 3]; 3]) -> Hmm {
+    let names = vec!["a".into(), "b".into(), "c".into()];
+    Hmm::new(names, pi.to_vec(), Matrix::from_rows(&a).unwrap(), None).unwrap()
+}
+
 #[test]
 fn adapted_transitions_approach_the_true_ones_as_the_traverse_grows() {
     let (train, truth) = (training(), switchy());
@@ -86,13 +92,8 @@ fn adapting_does_not_hurt_state_estimation_on_average() {
 #[test]
 fn the_log_posterior_never_decreases() {
     let train = training();
-    let three = Hmm::new(
-        vec!["a".into(), "b".into(), "c".into()],
-        vec![0.5, 0.3, 0.2],
-        Matrix::from_rows(&[[0.9, 0.05, 0.05], [0.1, 0.8, 0.1], [0.2, 0.2, 0.6]]).unwrap(),
-        None,
-    )
-    .unwrap();
+    let three =
+        three_states([0.5, 0.3, 0.2], [[0.9, 0.05, 0.05], [0.1, 0.8, 0.1], [0.2, 0.2, 0.6]]);
     let mut rng = ChaCha8Rng::seed_from_u64(11);
     let s = sample(&switchy(), 400, &mut rng).unwrap();
     let hard = Evidence::from_symbols(&train, &s.symbols).unwrap();
@@ -195,13 +196,7 @@ fn known_labels_and_segment_starts_are_respected() {
 
 #[test]
 fn a_state_never_left_keeps_its_training_row_under_plain_em() {
-    let three = Hmm::new(
-        vec!["a".into(), "b".into(), "c".into()],
-        vec![0.4, 0.4, 0.2],
-        Matrix::from_rows(&[[0.8, 0.1, 0.1], [0.1, 0.8, 0.1], [0.3, 0.3, 0.4]]).unwrap(),
-        None,
-    )
-    .unwrap();
+    let three = three_states([0.4, 0.4, 0.2], [[0.8, 0.1, 0.1], [0.1, 0.8, 0.1], [0.3, 0.3, 0.4]]);
     // State c is impossible at every image.
     let lik: Vec<f64> = (0..50).flat_map(|t| [1.0 + (t % 3) as f64, 2.0, 0.0]).collect();
     let ev = Evidence::from_likelihoods(&three, Matrix::from_vec(50, 3, lik).unwrap()).unwrap();

@@ -100,19 +100,7 @@ impl AdaptParams {
     /// [`HmmError::InvalidParameter`] naming the offending field.
     pub fn validate(&self) -> Result<(), HmmError> {
         check_strength(self.prior_strength)?;
-        if self.max_iter == 0 {
-            return Err(HmmError::InvalidParameter {
-                name: "max_iter",
-                reason: "at least one iteration is needed".to_string(),
-            });
-        }
-        if !(self.tolerance.is_finite() && self.tolerance >= 0.0) {
-            return Err(HmmError::InvalidParameter {
-                name: "tolerance",
-                reason: format!("must be a finite number >= 0, got {}", self.tolerance),
-            });
-        }
-        Ok(())
+        super::estimate::check_iterations(self.max_iter, self.tolerance)
     }
 }
 
@@ -462,7 +450,7 @@ pub fn choose_prior_strength(
 }
 
 /// Index of the largest entry (the first on ties).
-pub(crate) fn argmax(row: &[f64]) -> usize {
+fn argmax(row: &[f64]) -> usize {
     let mut best = 0;
     for (i, &v) in row.iter().enumerate() {
         if v > row[best] {

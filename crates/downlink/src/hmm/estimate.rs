@@ -319,20 +319,27 @@ impl BaumWelchParams {
                 reason: "at least one restart is needed".to_string(),
             });
         }
-        if self.max_iter == 0 {
-            return Err(HmmError::InvalidParameter {
-                name: "max_iter",
-                reason: "at least one iteration is needed".to_string(),
-            });
-        }
-        if !(self.tolerance.is_finite() && self.tolerance >= 0.0) {
-            return Err(HmmError::InvalidParameter {
-                name: "tolerance",
-                reason: format!("must be a finite number >= 0, got {}", self.tolerance),
-            });
-        }
+        check_iterations(self.max_iter, self.tolerance)?;
         check_pseudocount(self.pseudocount)
     }
+}
+
+/// Checks the stopping rule of an EM loop: `max_iter >= 1` and `tolerance` finite and `>= 0`
+/// (shared by [`BaumWelchParams`] and [`super::AdaptParams`]).
+pub(crate) fn check_iterations(max_iter: usize, tolerance: f64) -> Result<(), HmmError> {
+    if max_iter == 0 {
+        return Err(HmmError::InvalidParameter {
+            name: "max_iter",
+            reason: "at least one iteration is needed".to_string(),
+        });
+    }
+    if !(tolerance.is_finite() && tolerance >= 0.0) {
+        return Err(HmmError::InvalidParameter {
+            name: "tolerance",
+            reason: format!("must be a finite number >= 0, got {tolerance}"),
+        });
+    }
+    Ok(())
 }
 
 /// Result of [`baum_welch`].
