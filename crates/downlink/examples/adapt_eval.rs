@@ -45,6 +45,16 @@ fn main() -> Result<(), Box<dyn Error>> {
     let raw: usize = sites.values().flatten().filter(|i| i.predicted == i.truth).count();
     let n: usize = sites.values().map(Vec::len).sum();
     println!("classifier alone (predicted class): accuracy {:.4}", raw as f64 / n as f64);
+    // Switch rates: the model's, sum_u f(u) (1 - A(u, u)), and the held-out labels' own.
+    let model_rate: f64 = (0..d).map(|u| freq[u] * (1.0 - hmm.transition().get(u, u))).sum();
+    let (switches, pairs) = sites.values().fold((0, 0), |(s, p), imgs| {
+        let sw = imgs.windows(2).filter(|w| w[0].truth != w[1].truth).count();
+        (s + sw, p + imgs.len().saturating_sub(1))
+    });
+    println!(
+        "switch rate: training model {model_rate:.4}, held-out labels {:.4} ({switches} of {pairs})",
+        switches as f64 / pairs as f64
+    );
     for soft in [false, true] {
         let evidence = |imgs: &[Image]| -> Result<Evidence, Box<dyn Error>> {
             let ev = if soft {

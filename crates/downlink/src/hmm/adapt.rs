@@ -26,7 +26,7 @@
 //!
 //! # EM (Rabiner 1989, section III.C; MAP form: Gauvain & Lee 1994)
 //!
-//! E-step, from the pairwise posteriors of the current model ([`PosteriorChain::pairwise`]):
+//! E-step, from the pairwise posteriors of the current model ([`super::PosteriorChain::pairwise`]):
 //!
 //! ```text
 //! n(u, v) = sum_{t >= 1, t not a segment start} xi_t(u, v),   xi_t(u, v) = P(X_{t-1} = u, X_t = v | Y),
