@@ -52,8 +52,10 @@ fn main() -> Result<(), Box<dyn Error>> {
         (s + sw, p + imgs.len().saturating_sub(1))
     });
     println!(
-        "switch rate: training model {model_rate:.4}, held-out labels {:.4} ({switches} of {pairs})",
-        switches as f64 / pairs as f64
+        "switch rate: training model {model_rate:.4}, held-out labels {:.4} ({} of {})",
+        switches as f64 / pairs as f64,
+        switches,
+        pairs
     );
     for soft in [false, true] {
         let evidence = |imgs: &[Image]| -> Result<Evidence, Box<dyn Error>> {

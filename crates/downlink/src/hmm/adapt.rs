@@ -26,11 +26,14 @@
 //!
 //! # EM (Rabiner 1989, section III.C; MAP form: Gauvain & Lee 1994)
 //!
-//! E-step, from the pairwise posteriors of the current model ([`super::PosteriorChain::pairwise`]):
+//! E-step, from the pairwise posteriors of the current model
+//! ([`super::PosteriorChain::pairwise`]):
 //!
 //! ```text
-//! n(u, v) = sum_{t >= 1, t not a segment start} xi_t(u, v),   xi_t(u, v) = P(X_{t-1} = u, X_t = v | Y),
-//! m(v)    = sum_{t = 0 or t a segment start} gamma_t(v),      gamma_t(v) = P(X_t = v | Y).
+//! n(u, v) = sum_{t >= 1, t not a segment start} xi_t(u, v),
+//! m(v)    = sum_{t = 0 or t a segment start}     gamma_t(v),
+//!
+//! xi_t(u, v) = P(X_{t-1} = u, X_t = v | Y),   gamma_t(v) = P(X_t = v | Y).
 //! ```
 //!
 //! A segment start ([`Evidence::set_segment_starts`]) begins an independent traverse: nothing

@@ -12,15 +12,16 @@
 //!   [`crate::select`].
 //! * [`viterbi`]: the most probable label sequence.
 //! * [`estimate`]: supervised counts, Baum-Welch, AIC/BIC.
-//! * [`adapt_transitions`]: MAP-EM re-estimation of `A` and `pi` on today's traverse, with a
-//!   Dirichlet prior centred on the training model; [`choose_prior_strength`] picks its strength.
+//! * [`adapt`]: [`adapt_transitions`], MAP-EM re-estimation of `A` and `pi` on today's
+//!   traverse with a Dirichlet prior centred on the training model; [`choose_prior_strength`]
+//!   picks the prior's strength.
 //!
 //! # References
 //! * L. R. Rabiner, "A tutorial on hidden Markov models and selected applications in speech
 //!   recognition", Proc. IEEE 77(2), 1989.
 //! * D. R. Thompson, T. Smith, D. Wettergreen, ICRA 2008 (the seed paper).
 
-mod adapt;
+pub mod adapt;
 mod chain;
 mod error;
 pub mod estimate;
