@@ -77,6 +77,15 @@ impl EvidenceKind {
     }
 }
 
+/// Off or on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Switch {
+    /// Off
+    Off,
+    /// On
+    On,
+}
+
 /// Where the model comes from: a MODEL.toml, or the seed paper's symmetric shorthand.
 #[derive(Args, Debug, Clone)]
 pub struct ModelArgs {

@@ -118,3 +118,48 @@ fn non_utf8_file_names_are_reported() {
     assert!(err.contains("not a UTF-8 file name") && err.lines().count() == 1, "{err}");
     assert!(!dir.path().join("o").exists());
 }
+
+/// `--adapt-transitions on` re-estimates the transitions on the traverse and says so.
+#[test]
+fn adapted_transitions_are_recorded() {
+    let dir = tempfile::tempdir().unwrap();
+    let images = dir.path().join("today");
+    folder(&images, 10);
+    let out = dir.path().join("out");
+    downlink()
+        .args([
+            "run",
+            "--budget",
+            "2",
+            "--adapt-transitions",
+            "on",
+            "--prior-strength",
+            "10",
+            "--images",
+        ])
+        .arg(&images)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    let plan: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("plan.json")).unwrap()).unwrap();
+    assert!(plan["inputs"]["transitions"].as_str().unwrap().contains("prior strength 10"));
+    let bad = downlink()
+        .args([
+            "run",
+            "--budget",
+            "2",
+            "--adapt-transitions",
+            "on",
+            "--prior-strength",
+            "-1",
+            "--images",
+        ])
+        .arg(&images)
+        .arg("--out")
+        .arg(dir.path().join("bad"))
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+}

@@ -104,6 +104,7 @@ pub fn run(a: EvaluateTraversesArgs) -> Result<()> {
         budget: a.budget,
         methods: methods(&a.methods),
         seed: a.seed,
+        adapt: a.inputs.adapt(),
     };
     params.validate()?;
     let c = classify_manifest(&a.inputs, Some(&a.manifest))?;

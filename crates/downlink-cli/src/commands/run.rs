@@ -5,6 +5,7 @@ use crate::args::{BudgetArgs, ConstraintArgs, MethodName};
 use crate::output::{create_dir, emit, shown, wrote, Output};
 use anyhow::Result;
 use clap::Args;
+use downlink::hmm::adapt_transitions;
 use downlink::io::write_atomic;
 use downlink::plan::{make_plan, Plan, PlanInput};
 use downlink::report::thumbnail;
@@ -97,6 +98,11 @@ impl Output for Ran {
 fn plan(a: &RunArgs) -> Result<(Plan, Vec<PathBuf>)> {
     let c = classify_manifest(&a.inputs, a.manifest.as_deref())?;
     let budget = a.budget.budget(|col| Ok(c.table.costs(col)?))?;
+    let evidence = c.evidence(a.inputs.evidence)?;
+    let hmm = match a.inputs.adapt() {
+        Some(p) => adapt_transitions(&c.hmm, &evidence, &p)?.hmm,
+        None => c.hmm.clone(),
+    };
     let input = PlanInput {
         files: c.files()?,
         classification: c.obs.clone(),
@@ -114,7 +120,7 @@ fn plan(a: &RunArgs) -> Result<(Plan, Vec<PathBuf>)> {
             Some(col) => c.table.values(col)?.into_iter().map(str::to_owned).collect(),
             None => Vec::new(),
         },
-        ..PlanInput::new(&c.hmm, c.evidence(a.inputs.evidence)?)
+        ..PlanInput::new(&hmm, evidence)
     };
     let mut plan = make_plan(&input).map_err(|e| anyhow::anyhow!("{}: {e}", c.table.file))?;
     let source = std::path::Path::new(&c.table.file).file_name().map(|n| n.to_string_lossy());

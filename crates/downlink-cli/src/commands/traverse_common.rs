@@ -1,11 +1,11 @@
 //! Shared by `run` and `evaluate-traverses`: classify a manifest's images in traverse order and
 //! turn them into evidence for a model whose states are the classifier's classes.
 
-use crate::args::EvidenceKind;
+use crate::args::{EvidenceKind, Switch};
 use crate::output::progress_bar;
 use anyhow::{bail, Result};
 use downlink::defaults;
-use downlink::hmm::{Evidence, Hmm};
+use downlink::hmm::{AdaptParams, Evidence, Hmm};
 use downlink::io::{read_model, read_table, Table};
 use downlink::texture::pipeline::TextureClassifier;
 use downlink::texture::Mr8;
@@ -26,6 +26,13 @@ pub struct ClassifierInputs {
     /// hard (the predicted class through the confusion matrix)
     #[arg(long, value_enum, default_value = "soft")]
     pub evidence: EvidenceKind,
+    /// Re-estimate the transitions on the traverse being planned (MAP-EM, the model's
+    /// transitions as a Dirichlet prior worth --prior-strength transitions per state)
+    #[arg(long, value_enum, default_value = "off")]
+    pub adapt_transitions: Switch,
+    /// With --adapt-transitions on: the prior's strength (inf = no adaptation)
+    #[arg(long, value_name = "KAPPA", default_value_t = AdaptParams::default().prior_strength)]
+    pub prior_strength: f64,
     /// Folder the manifest's `file` column is relative to
     #[arg(long)]
     pub images: PathBuf,
@@ -80,7 +87,20 @@ impl ClassifierInputs {
         out.push(("images".into(), self.images.display().to_string()));
         out.push(("manifest".into(), manifest.to_owned()));
         out.push(("evidence".into(), self.evidence.name().to_owned()));
+        let transitions = match self.adapt() {
+            Some(a) => {
+                format!("adapted to the traverse (MAP-EM, prior strength {})", a.prior_strength)
+            }
+            None => "as in the model".to_owned(),
+        };
+        out.push(("transitions".into(), transitions));
         out
+    }
+
+    /// The adaptation of the transitions asked for, if any.
+    pub fn adapt(&self) -> Option<AdaptParams> {
+        (self.adapt_transitions == Switch::On)
+            .then(|| AdaptParams::with_strength(self.prior_strength))
     }
 }
 

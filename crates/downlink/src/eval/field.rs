@@ -3,7 +3,7 @@
 
 use super::score::{agreement, check_truth, score_methods, MethodOutcome};
 use super::EvalError;
-use crate::hmm::{posterior_chain, viterbi, Evidence, Hmm};
+use crate::hmm::{adapt_transitions, posterior_chain, viterbi, AdaptParams, Evidence, Hmm};
 use crate::select::{Budget, Constraints, Method, Prepared};
 use rayon::prelude::*;
 use serde::ser::SerializeMap;
@@ -11,7 +11,7 @@ use serde::{Serialize, Serializer};
 use std::ops::Range;
 
 /// Parameters of the field protocol.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct FieldParams {
     /// Images per window (default 50, as in the seed paper's traverses).
     pub window: usize,
@@ -23,11 +23,21 @@ pub struct FieldParams {
     pub methods: Vec<Method>,
     /// Seed of the random method; window `w` uses `seed ^ w` (default 0).
     pub seed: u64,
+    /// Re-estimate the transitions on each window before selecting
+    /// ([`crate::hmm::adapt_transitions`]; default `None`: the model as given).
+    pub adapt: Option<AdaptParams>,
 }
 
 impl Default for FieldParams {
     fn default() -> Self {
-        Self { window: 50, stride: None, budget: 10, methods: Method::ALL.to_vec(), seed: 0 }
+        Self {
+            window: 50,
+            stride: None,
+            budget: 10,
+            methods: Method::ALL.to_vec(),
+            seed: 0,
+            adapt: None,
+        }
     }
 }
 
@@ -52,6 +62,9 @@ impl FieldParams {
         }
         if self.methods.is_empty() {
             return bad("--methods", "give at least one method".into());
+        }
+        if let Some(a) = &self.adapt {
+            a.validate()?;
         }
         Ok(())
     }
@@ -231,6 +244,11 @@ fn score_window(
     rows: &Range<usize>,
 ) -> Result<WindowResult, EvalError> {
     let ev = evidence.window(rows.clone())?;
+    let adapted = match &params.adapt {
+        Some(a) => Some(adapt_transitions(hmm, &ev, a)?.hmm),
+        None => None,
+    };
+    let hmm = adapted.as_ref().unwrap_or(hmm);
     let chain = posterior_chain(hmm, &ev)?;
     let vit = viterbi(hmm, &ev)?;
     let t = &truth[rows.clone()];

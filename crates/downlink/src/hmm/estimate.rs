@@ -303,11 +303,21 @@ impl Default for BaumWelchParams {
 }
 
 impl BaumWelchParams {
-    /// Checks `n_states >= 2`, `restarts >= 1`, `max_iter >= 1`, and that `tolerance` and
+    /// Checks `2 <= n_states <= 1024` ([`super::MAX_SYMMETRIC_STATES`]), `restarts >= 1`, `max_iter >= 1`, and that `tolerance` and
     /// `pseudocount` are finite and `>= 0`.
     pub fn validate(&self) -> Result<(), HmmError> {
         if self.n_states < 2 {
             return Err(HmmError::TooFewStates(self.n_states));
+        }
+        if self.n_states > super::MAX_SYMMETRIC_STATES {
+            return Err(HmmError::InvalidParameter {
+                name: "n_states",
+                reason: format!(
+                    "at most {} states, got {}",
+                    super::MAX_SYMMETRIC_STATES,
+                    self.n_states
+                ),
+            });
         }
         self.validate_except_states()
     }
@@ -730,11 +740,13 @@ pub fn select_n_states<R: Rng + ?Sized>(
     params: &BaumWelchParams,
     rng: &mut R,
 ) -> Result<(BaumWelchFit, Vec<ModelScore>), HmmError> {
-    if states.is_empty() || *states.start() == 0 {
+    if states.is_empty() || *states.start() == 0 || *states.end() > super::MAX_SYMMETRIC_STATES {
         return Err(HmmError::InvalidParameter {
             name: "states",
             reason: format!(
-                "the range of state counts must be non-empty and start at 1 or more, got {}..={}",
+                "the range of state counts must be non-empty, start at 1 or more and end at {} or \
+                 less, got {}..={}",
+                super::MAX_SYMMETRIC_STATES,
                 states.start(),
                 states.end()
             ),

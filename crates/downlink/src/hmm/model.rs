@@ -56,7 +56,7 @@ impl TryFrom<HmmRaw> for Hmm {
     }
 }
 
-/// Most states [`Hmm::symmetric`] builds: its two `d x d` matrices then take 32 MiB.
+/// Most states [`Hmm::symmetric`] and Baum-Welch build: two `d x d` matrices then take 32 MiB.
 pub const MAX_SYMMETRIC_STATES: usize = 1024;
 
 impl Hmm {
