@@ -715,3 +715,42 @@ fn concurrent_atomic_writes_never_mix() {
         b.len() == 64 * 1024 && b.iter().all(|x| *x == b[0])
     }
 }
+
+/// A set of files is replaced as a whole: other files stay, a failure leaves the old set, and
+/// staging folders of dead processes are cleaned up.
+#[test]
+fn write_set_replaces_the_whole_set() {
+    use downlink::io::write_set;
+    let root = tempfile_dir("write-set");
+    let out = root.join("out");
+    write_set(&out, &[("a", b"1".as_slice()), ("b", b"1")]).unwrap();
+    std::fs::write(out.join(".a.tmp-999999999-0"), "stale").unwrap();
+    std::fs::write(out.join("keep"), "mine").unwrap();
+    std::fs::create_dir(root.join(".out.staging-999999999-7")).unwrap(); // a killed run's
+    write_set(&out, &[("a", b"2".as_slice()), ("b", b"2")]).unwrap();
+    let mut names: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["a", "b", "keep"]);
+    assert_eq!(std::fs::read(out.join("b")).unwrap(), b"2");
+    let left: Vec<_> = std::fs::read_dir(&root).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(left, [std::ffi::OsString::from("out")], "staging folders left: {left:?}");
+    // A file that cannot be written: an error, and the old set untouched.
+    assert!(write_set(&out, &[("a", b"3".as_slice()), ("no/such/dir", b"3")]).is_err());
+    assert_eq!(std::fs::read(out.join("a")).unwrap(), b"2");
+    // A folder with a sub-folder falls back to file-by-file replacement, still correct.
+    std::fs::create_dir(out.join("sub")).unwrap();
+    write_set(&out, &[("a", b"4".as_slice()), ("b", b"4")]).unwrap();
+    assert_eq!(std::fs::read(out.join("a")).unwrap(), b"4");
+    assert!(out.join("sub").is_dir());
+    std::fs::remove_dir_all(&root).unwrap();
+}
+
+fn tempfile_dir(tag: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("downlink-test-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}

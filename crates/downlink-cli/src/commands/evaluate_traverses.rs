@@ -2,11 +2,11 @@
 
 use super::traverse_common::{classify_manifest, ClassifierInputs};
 use crate::args::{methods, MethodName};
-use crate::output::{create_dir, emit, shown, wrote, Output};
+use crate::output::{emit, shown, wrote, Output};
 use anyhow::{bail, Result};
 use clap::Args;
 use downlink::eval::{evaluate_field, FieldParams, FieldSummary, Segment};
-use downlink::io::write_atomic;
+use downlink::io::write_set;
 use serde::Serialize;
 use std::fmt::Write;
 use std::path::PathBuf;
@@ -124,7 +124,6 @@ pub fn run(a: EvaluateTraversesArgs) -> Result<()> {
     let report =
         evaluate_field(&c.hmm, &c.evidence(a.inputs.evidence)?, &c.obs, truth, &segments, &params)
             .map_err(|e| anyhow::anyhow!("{}: {e}", a.manifest.display()))?;
-    create_dir(&a.out)?;
     let mut out = Evaluated {
         summary: report.summary.clone(),
         inputs: a
@@ -134,9 +133,8 @@ pub fn run(a: EvaluateTraversesArgs) -> Result<()> {
             .collect(),
         written: Vec::new(),
     };
-    let (csv, json) = (a.out.join("windows.csv"), a.out.join("summary.json"));
-    write_atomic(&csv, &report.windows_csv())?;
-    write_atomic(&json, serde_json::to_string_pretty(&out)?.as_bytes())?;
-    out.written = shown(&[csv, json]);
+    let (csv, json) = (report.windows_csv(), serde_json::to_string_pretty(&out)?);
+    write_set(&a.out, &[("windows.csv", &csv), ("summary.json", json.as_bytes())])?;
+    out.written = shown(&[a.out.join("windows.csv"), a.out.join("summary.json")]);
     emit(&out, a.json)
 }

@@ -2,11 +2,11 @@
 
 use super::traverse_common::{classify_manifest, ClassifierInputs};
 use crate::args::{BudgetArgs, ConstraintArgs, MethodName};
-use crate::output::{create_dir, emit, shown, wrote, Output};
+use crate::output::{emit, shown, wrote, Output};
 use anyhow::Result;
 use clap::Args;
 use downlink::hmm::adapt_transitions;
-use downlink::io::write_atomic;
+use downlink::io::write_set;
 use downlink::plan::{make_plan, Plan, PlanInput};
 use downlink::report::thumbnail;
 use downlink::select::Method;
@@ -133,18 +133,11 @@ fn plan(a: &RunArgs) -> Result<(Plan, Vec<PathBuf>)> {
 pub fn run(a: RunArgs) -> Result<()> {
     let (plan, _) = plan(&a)?;
     let html = plan.render_report()?;
-    create_dir(&a.out)?;
-    let written = [
-        ("plan.csv", plan.to_csv()),
-        ("plan.json", plan.to_json().into_bytes()),
-        ("report.html", html.into_bytes()),
-    ];
-    let mut paths = Vec::new();
-    for (name, bytes) in &written {
-        let p = a.out.join(name);
-        write_atomic(&p, bytes)?;
-        paths.push(p);
-    }
+    let (csv, json) = (plan.to_csv(), plan.to_json());
+    let files: [(&str, &[u8]); 3] =
+        [("plan.csv", &csv), ("plan.json", json.as_bytes()), ("report.html", html.as_bytes())];
+    write_set(&a.out, &files)?;
+    let paths: Vec<PathBuf> = files.iter().map(|(f, _)| a.out.join(f)).collect();
     let out = Ran {
         images: plan.len(),
         method: plan.method,

@@ -89,3 +89,159 @@ fn sync_dir(dir: &Path) {
     #[cfg(not(unix))]
     let _ = dir;
 }
+
+/// Writes a set of files into the folder `dir` so that readers see either the whole old set or
+/// the whole new one, whenever the process is stopped: `run` writes plan.csv, plan.json and
+/// report.html this way, so a plan is never beside the report of another run.
+///
+/// The new files are written (and synced) into a fresh staging folder next to `dir`. The other
+/// regular files already in `dir` are hard-linked into it, so they survive. Then, on Linux, the
+/// staging folder and `dir` are exchanged in one atomic `renameat2(RENAME_EXCHANGE)` (a plain
+/// rename when `dir` does not exist yet) and the old folder, now the staging one, is removed.
+/// Where that cannot be done (another platform, a file system without the exchange, `dir`
+/// holding sub-folders or special files, or other files that cannot be hard-linked) each file is
+/// replaced with [`write_atomic`] in turn, which keeps every file whole but not the set.
+/// Staging folders left by a killed process (`.{dir}.staging-*` of a process that no longer
+/// runs) are removed on the next call.
+///
+/// # Errors
+/// [`IoError::Io`] naming the folder or file that failed; on an error before the exchange `dir`
+/// is untouched.
+///
+/// ```
+/// let root = std::env::temp_dir().join(format!("downlink-doc-set-{}", std::process::id()));
+/// let out = root.join("out");
+/// downlink::io::write_set(&out, &[("a.txt", b"1".as_slice()), ("b.txt", b"1")]).unwrap();
+/// std::fs::write(out.join("notes.txt"), "mine").unwrap();
+/// downlink::io::write_set(&out, &[("a.txt", b"2".as_slice()), ("b.txt", b"2")]).unwrap();
+/// assert_eq!(std::fs::read(out.join("a.txt")).unwrap(), b"2");
+/// assert_eq!(std::fs::read(out.join("notes.txt")).unwrap(), b"mine"); // kept
+/// assert_eq!(std::fs::read_dir(&root).unwrap().count(), 1); // no staging folder left
+/// std::fs::remove_dir_all(&root).unwrap();
+/// ```
+pub fn write_set(dir: &Path, files: &[(&str, &[u8])]) -> Result<(), IoError> {
+    let shown = dir.display().to_string();
+    let err = |action, source| IoError::io(shown.clone(), action, source);
+    let name = dir.file_name().map(|n| n.to_string_lossy().into_owned()).ok_or_else(|| {
+        err("cannot write into", io::Error::new(io::ErrorKind::InvalidInput, "no folder name"))
+    })?;
+    let parent = match dir.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    fs::create_dir_all(&parent).map_err(|e| err("cannot create the folder above", e))?;
+    remove_stale_staging(&parent, &name);
+    let staging = staging_dir(&parent, &name)
+        .map_err(|e| err("cannot create a staging folder next to", e))?;
+    let staged = stage(&staging, dir, files);
+    let swapped =
+        staged.and_then(|linked_all| if linked_all { exchange(&staging, dir) } else { Ok(false) });
+    match swapped {
+        Ok(true) => {
+            let _ = fs::remove_dir_all(&staging); // the old set
+            sync_dir(&parent);
+            Ok(())
+        }
+        Ok(false) => {
+            let _ = fs::remove_dir_all(&staging);
+            fs::create_dir_all(dir).map_err(|e| err("cannot create", e))?;
+            files.iter().try_for_each(|(f, bytes)| write_atomic(&dir.join(f), bytes))
+        }
+        Err(e) => {
+            let _ = fs::remove_dir_all(&staging);
+            Err(err("cannot write the new files of", e))
+        }
+    }
+}
+
+/// Writes the new files into `staging` and hard-links the other regular files of `dir`;
+/// `Ok(false)` when `dir` holds something that cannot be carried over that way.
+fn stage(staging: &Path, dir: &Path, files: &[(&str, &[u8])]) -> io::Result<bool> {
+    for (f, bytes) in files {
+        let mut file = OpenOptions::new().write(true).create_new(true).open(staging.join(f))?;
+        file.write_all(bytes)?;
+        file.sync_all()?;
+    }
+    let Ok(entries) = fs::read_dir(dir) else {
+        return Ok(true); // no folder yet: nothing to carry over
+    };
+    for entry in entries {
+        let entry = entry?;
+        let fname = entry.file_name();
+        let stale_temp = fname.to_str().is_some_and(|f| f.starts_with('.') && f.contains(".tmp-"));
+        if stale_temp || files.iter().any(|(f, _)| fname == std::ffi::OsStr::new(f)) {
+            continue; // replaced, or a temporary file of a killed write: not carried over
+        }
+        if !entry.file_type()?.is_file()
+            || fs::hard_link(entry.path(), staging.join(&fname)).is_err()
+        {
+            return Ok(false);
+        }
+    }
+    sync_dir(staging);
+    Ok(true)
+}
+
+/// Atomically puts `staging` in the place of `dir` (swapping them when `dir` exists);
+/// `Ok(false)` when the platform or file system cannot.
+fn exchange(staging: &Path, dir: &Path) -> io::Result<bool> {
+    if fs::symlink_metadata(dir).is_err() {
+        fs::rename(staging, dir)?;
+        return Ok(true);
+    }
+    #[cfg(target_os = "linux")]
+    {
+        use std::os::unix::ffi::OsStrExt;
+        let c = |p: &Path| std::ffi::CString::new(p.as_os_str().as_bytes());
+        let (a, b) = (c(staging)?, c(dir)?);
+        const RENAME_EXCHANGE: libc::c_uint = 2;
+        // SAFETY: both paths are valid NUL-terminated strings that outlive the call.
+        let r = unsafe {
+            libc::syscall(
+                libc::SYS_renameat2,
+                libc::AT_FDCWD,
+                a.as_ptr(),
+                libc::AT_FDCWD,
+                b.as_ptr(),
+                RENAME_EXCHANGE,
+            )
+        };
+        if r == 0 {
+            return Ok(true);
+        }
+        Ok(false)
+    }
+    #[cfg(not(target_os = "linux"))]
+    Ok(false)
+}
+
+/// A fresh `.{name}.staging-{pid}-{n}` folder in `parent`.
+fn staging_dir(parent: &Path, name: &str) -> io::Result<PathBuf> {
+    let pid = std::process::id();
+    for _ in 0..1000 {
+        let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+        let p = parent.join(format!(".{name}.staging-{pid}-{n}"));
+        match fs::create_dir(&p) {
+            Ok(()) => return Ok(p),
+            Err(e) if e.kind() == io::ErrorKind::AlreadyExists => continue,
+            Err(e) => return Err(e),
+        }
+    }
+    Err(io::Error::other("could not create a staging folder"))
+}
+
+/// Removes staging folders of `name` whose process no longer runs (Linux: no `/proc/PID`).
+fn remove_stale_staging(parent: &Path, name: &str) {
+    let prefix = format!(".{name}.staging-");
+    let Ok(entries) = fs::read_dir(parent) else { return };
+    for entry in entries.flatten() {
+        let fname = entry.file_name().to_string_lossy().into_owned();
+        let Some(rest) = fname.strip_prefix(&prefix) else { continue };
+        let pid = rest.split('-').next().and_then(|p| p.parse::<u32>().ok());
+        let alive = pid
+            .is_none_or(|p| p == std::process::id() || Path::new(&format!("/proc/{p}")).exists());
+        if !alive && cfg!(target_os = "linux") {
+            let _ = fs::remove_dir_all(entry.path());
+        }
+    }
+}

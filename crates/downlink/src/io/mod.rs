@@ -23,7 +23,7 @@ mod model_file;
 mod table;
 mod traverse;
 
-pub use atomic::write_atomic;
+pub use atomic::{write_atomic, write_set};
 pub use error::IoError;
 pub(crate) use error::{one_line, quoted_list};
 pub use model_file::{
