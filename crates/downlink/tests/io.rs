@@ -754,3 +754,18 @@ fn tempfile_dir(tag: &str) -> std::path::PathBuf {
     std::fs::create_dir_all(&d).unwrap();
     d
 }
+
+#[cfg(unix)]
+#[test]
+fn write_atomic_never_replaces_a_fifo_or_folder() {
+    let root = tempfile_dir("fifo");
+    let fifo = root.join("pipe");
+    let made = std::process::Command::new("mkfifo").arg(&fifo).status().unwrap();
+    assert!(made.success(), "mkfifo (coreutils) failed");
+    assert!(downlink::io::write_atomic(&fifo, b"x").is_err());
+    assert!(!std::fs::symlink_metadata(&fifo).unwrap().is_file());
+    std::fs::create_dir(root.join("d")).unwrap();
+    let e = downlink::io::write_atomic(&root.join("d"), b"x").unwrap_err().to_string();
+    assert!(e.contains("not a regular file"), "{e}");
+    std::fs::remove_dir_all(&root).unwrap();
+}

@@ -17,7 +17,8 @@ static COUNTER: AtomicU64 = AtomicU64::new(0);
 /// rename itself survives a crash.
 ///
 /// Replacing `path` replaces a symbolic link rather than the file it points to, and the new file
-/// has default permissions.
+/// has default permissions. A `path` that exists and is not a regular file (a FIFO, a device, a
+/// folder) is an error and is left alone.
 ///
 /// # Errors
 /// [`IoError::Io`] naming `path` when the directory is not writable, `path` has no file name, or
@@ -44,6 +45,14 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), IoError> {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
     };
+    // A FIFO, a device or a folder is never replaced by a regular file.
+    if let Ok(m) = fs::symlink_metadata(path) {
+        if !(m.is_file() || m.file_type().is_symlink()) {
+            let e =
+                io::Error::new(io::ErrorKind::InvalidInput, "it exists and is not a regular file");
+            return Err(err("will not replace", e));
+        }
+    }
     let (tmp, mut file) = create_temp(&dir, &name.to_string_lossy())
         .map_err(|e| err("cannot create a temporary file next to it", e))?;
     let written = file
