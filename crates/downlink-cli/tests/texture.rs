@@ -187,3 +187,147 @@ fn bad_texture_inputs() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("bogus.json"));
     assert!(!dir.path().join("p.csv").exists());
 }
+
+/// The classifier of `train_args` on 8 generated images per class (seed 5), as JSON.
+fn train_generated(extra: &[&str]) -> (serde_json::Value, std::process::Output) {
+    let dir = tempfile::tempdir().unwrap();
+    let images = dir.path().join("images");
+    make_images(&images, 8, 5);
+    let manifest = dir.path().join("all.csv");
+    downlink()
+        .args(["texture", "manifest", "--images"])
+        .arg(&images)
+        .arg("--out")
+        .arg(&manifest)
+        .assert()
+        .success();
+    let clf = dir.path().join("clf.json");
+    let out = downlink()
+        .args(["texture", "train", "--crop", "full", "--folds", "3", "--texton-images", "12"])
+        .args(["--seed", "2", "--images"])
+        .arg(&images)
+        .arg("--manifest")
+        .arg(&manifest)
+        .arg("--out")
+        .arg(&clf)
+        .args(extra)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    (serde_json::from_str(&std::fs::read_to_string(&clf).unwrap()).unwrap(), out)
+}
+
+/// `--preset seed` trains exactly the classifier of the code before the model search. The golden
+/// file `tests/data/seed_preset_classifier.json` was written by commit 86c8749 (before
+/// presets, kernels, normalisations and class exclusion existed) with the same command minus
+/// `--preset seed`; the new fields are removed before comparing, every other value must be equal
+/// (serde_json round-trips `f64` exactly).
+#[test]
+fn preset_seed_reproduces_the_seed_classifier() {
+    let (mut v, _) = train_generated(&["--preset", "seed"]);
+    assert_eq!(v["svm"]["params"]["kernel"], "rbf");
+    assert_eq!(v["features"]["normalisation"], "l1");
+    assert_eq!(v["search"].as_array().unwrap().len(), 1);
+    v["svm"]["params"].as_object_mut().unwrap().remove("kernel");
+    v["features"].as_object_mut().unwrap().remove("normalisation");
+    let o = v.as_object_mut().unwrap();
+    assert_eq!(o.remove("excluded_classes"), Some(serde_json::json!([])));
+    o.remove("search");
+    let golden: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/seed_preset_classifier.json"),
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    assert_eq!(v, golden);
+}
+
+/// The old classifier file (no kernel, normalisation, excluded classes or search) still loads,
+/// as an RBF on L1 histograms, and classifies.
+#[test]
+fn old_classifier_files_load() {
+    let dir = tempfile::tempdir().unwrap();
+    let images = dir.path().join("images");
+    make_images(&images, 2, 9);
+    let manifest = dir.path().join("all.csv");
+    downlink()
+        .args(["texture", "manifest", "--images"])
+        .arg(&images)
+        .arg("--out")
+        .arg(&manifest)
+        .assert()
+        .success();
+    let old = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/seed_preset_classifier.json");
+    let out = downlink()
+        .args(["texture", "classify", "--json", "--classifier"])
+        .arg(&old)
+        .arg("--images")
+        .arg(&images)
+        .arg("--manifest")
+        .arg(&manifest)
+        .arg("--out")
+        .arg(dir.path().join("pred.csv"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+/// A class with fewer than --min-class-images images is left out with one warning line and
+/// recorded in the classifier; the default search reports every configuration.
+#[test]
+fn rare_classes_are_excluded_with_one_warning() {
+    let dir = tempfile::tempdir().unwrap();
+    let images = dir.path().join("images");
+    make_images(&images, 8, 4);
+    let manifest = dir.path().join("all.csv");
+    downlink()
+        .args(["texture", "manifest", "--images"])
+        .arg(&images)
+        .arg("--out")
+        .arg(&manifest)
+        .assert()
+        .success();
+    // Keep only 3 of the checks images.
+    let text = std::fs::read_to_string(&manifest).unwrap();
+    let mut checks = 0;
+    let kept: String = text
+        .lines()
+        .filter(|l| !l.starts_with("checks/") || {
+            checks += 1;
+            checks <= 3
+        })
+        .map(|l| format!("{l}\n"))
+        .collect();
+    std::fs::write(&manifest, kept).unwrap();
+    let clf = dir.path().join("clf.json");
+    let out = downlink()
+        .args(["texture", "train", "--crop", "full", "--folds", "3", "--texton-images", "12"])
+        .args(["--textons", "4,8", "--c-grid", "1,16", "--gamma-grid", "1,8"])
+        .args(["--min-class-images", "5", "--json", "--images"])
+        .arg(&images)
+        .arg("--manifest")
+        .arg(&manifest)
+        .arg("--out")
+        .arg(&clf)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(
+        stderr,
+        "downlink: warning: excluded class checks (3 images < --min-class-images 5)\n"
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["classes"], serde_json::json!(["noise", "stripes"]));
+    // 2 texton counts x 2 normalisations x 3 kernels, each with its CV accuracy.
+    let search = v["search"].as_array().unwrap();
+    assert_eq!(search.len(), 12, "{v}");
+    let best = search.iter().map(|r| r["cv_accuracy"].as_f64().unwrap()).fold(0.0, f64::max);
+    assert_eq!(v["cv_accuracy"].as_f64().unwrap(), best);
+    let file: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&clf).unwrap()).unwrap();
+    assert_eq!(file["svm"]["classes"], serde_json::json!(["noise", "stripes"]));
+    assert_eq!(file["excluded_classes"], serde_json::json!([{ "class": "checks", "images": 3 }]));
+    assert_eq!(file["search"].as_array().unwrap().len(), 12);
+}

@@ -72,6 +72,7 @@ fn fixture() -> &'static Fixture {
             texton_images: 12,
             samples_per_image: 100,
             seed: 1,
+            ..FeatureParams::default()
         };
         let mut cv = CvParams {
             folds: 2,

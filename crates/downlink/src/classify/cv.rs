@@ -3,7 +3,7 @@
 use super::confusion::ConfusionMatrix;
 use super::kernel::KernelPlan;
 use super::svm::{
-    check_data, check_positive, class_pairs, fit_pair, invalid, vote, SolveSettings, SvmParams,
+    check_data, check_domain, check_positive, class_pairs, fit_pair, invalid, vote, SolveSettings, SvmParams,
 };
 use super::ClassifyError;
 use rand::seq::SliceRandom;
@@ -188,8 +188,10 @@ fn assign_folds(
     }
 }
 
-/// Cross-validates a one-vs-one RBF SVM over the grid `c_grid x gamma_grid` and picks the
-/// point with the best accuracy (ties: smaller `C`, then smaller `gamma`).
+/// Cross-validates a one-vs-one SVM with the kernel `svm.kernel` over the grid
+/// `c_grid x gamma_grid` and picks the point with the best accuracy (ties: smaller `C`, then
+/// smaller `gamma`). For [`Kernel::Intersection`](super::Kernel::Intersection), which has no
+/// width, the grid is `c_grid x [svm.gamma]`.
 ///
 /// Folds: stratified k-fold when `groups` is `None`; when `groups` gives a group name per
 /// sample (a traverse, a site, an image sequence), every group lies in exactly one fold, so
@@ -198,7 +200,7 @@ fn assign_folds(
 /// ([`Svm::predict`](super::Svm::predict)) of the machines trained on the other folds; a class
 /// missing from a fold's training set is never predicted in that fold.
 ///
-/// For each `gamma` the RBF Gram matrix of all samples is computed once (when it fits in
+/// For each `gamma` the Gram matrix of all samples is computed once (when it fits in
 /// `svm.cache_mb`) and shared by every `C`, fold and pair. The `(C, fold, pair)` solves run in
 /// parallel with rayon and are gathered in a fixed order, so the report depends on the data,
 /// the parameters and the seed only, not on the number of threads.
@@ -246,6 +248,7 @@ pub fn cross_validate(
 ) -> Result<CvReport, ClassifyError> {
     params.validate()?;
     let counts = check_data(x, y, class_names)?;
+    check_domain(x, params.svm.kernel)?;
     let (fold_of, folds) =
         assign_folds(y, &counts, class_names, groups, params.folds, params.seed)?;
     let n = x.len();
@@ -260,7 +263,10 @@ pub fn cross_validate(
         })
         .collect();
     let nc = params.c_grid.len();
-    let ng = params.gamma_grid.len();
+    // A kernel without a width is solved once, at `svm.gamma` (which it ignores).
+    let gammas =
+        if params.svm.kernel.uses_gamma() { params.gamma_grid.clone() } else { vec![params.svm.gamma] };
+    let ng = gammas.len();
     let n_pairs = pairs.len();
     let settings = SolveSettings::new(&params.svm);
     // One task per (fold, pair): its kernel block is set up once and solved for every C.
@@ -270,8 +276,8 @@ pub fn cross_validate(
     // predictions[ci][gi][i]
     let mut predictions = vec![vec![Vec::new(); ng]; nc];
     let mut unconverged = 0;
-    for (gi, &gamma) in params.gamma_grid.iter().enumerate() {
-        let plan = KernelPlan::new(x, gamma, params.svm.cache_bytes());
+    for (gi, &gamma) in gammas.iter().enumerate() {
+        let plan = KernelPlan::new(x, params.svm.kernel, gamma, params.svm.cache_bytes());
         // results[task][ci] = (decision values of the fold's test samples, converged).
         let results: Vec<Vec<(Vec<f64>, bool)>> = tasks
             .par_iter()
@@ -315,12 +321,12 @@ pub fn cross_validate(
     for ci in 0..nc {
         for gi in 0..ng {
             let right = correct(&predictions[ci][gi]);
-            let (c, g) = (params.c_grid[ci], params.gamma_grid[gi]);
+            let (c, g) = (params.c_grid[ci], gammas[gi]);
             grid.push((c, g, right as f64 / n as f64));
             let better = match best {
                 None => true,
                 Some((r, bc, bg)) => {
-                    let (cb, gb) = (params.c_grid[bc], params.gamma_grid[bg]);
+                    let (cb, gb) = (params.c_grid[bc], gammas[bg]);
                     right > r || (right == r && (c < cb || (c <= cb && g < gb)))
                 }
             };
@@ -335,7 +341,7 @@ pub fn cross_validate(
     Ok(CvReport {
         best: SvmParams {
             c: params.c_grid[ci],
-            gamma: params.gamma_grid[gi],
+            gamma: gammas[gi],
             ..params.svm.clone()
         },
         accuracy: right as f64 / n as f64,

@@ -8,6 +8,18 @@ use thiserror::Error;
 #[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]
 pub enum ClassifyError {
+    /// A negative feature given to a kernel defined on non-negative vectors (histograms).
+    #[error("sample {sample}: feature {feature} is {value}; the {kernel} kernel needs non-negative features")]
+    NegativeFeature {
+        /// Sample index (0 for a single vector given to prediction).
+        sample: usize,
+        /// Feature index.
+        feature: usize,
+        /// The value.
+        value: f64,
+        /// The kernel's name.
+        kernel: &'static str,
+    },
     /// A parameter is out of its range.
     #[error("invalid parameter {name}: {reason}")]
     InvalidParameter {

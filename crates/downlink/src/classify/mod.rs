@@ -6,7 +6,8 @@
 //! `P(predicted | true)` is the emission matrix `B` of the HMM ([`crate::hmm`]). This module
 //! provides that pipeline:
 //!
-//! * [`train`] / [`Svm`]: one-vs-one C-SVC with the kernel `K(x, z) = exp(-gamma ||x - z||^2)`,
+//! * [`train`] / [`Svm`]: one-vs-one C-SVC with the kernel `K(x, z) = exp(-gamma ||x - z||^2)`
+//!   or, for histograms, the exponential chi-squared or the intersection kernel ([`Kernel`]),
 //!   [`Svm::predict`] (one-vs-one vote) and [`Svm::predict_proba`] (coupled Platt
 //!   probabilities). The model is serde-serialisable (support vectors, coefficients, offsets,
 //!   Platt parameters, `gamma`, `C`, class names) for a JSON classifier file.
@@ -129,5 +130,6 @@ pub use confusion::ConfusionMatrix;
 pub(crate) use confusion::ConfusionRaw;
 pub use cv::{cross_validate, CvParams, CvReport};
 pub use error::ClassifyError;
+pub use kernel::Kernel;
 pub(crate) use svm::SvmRaw;
 pub use svm::{train, Svm, SvmParams};

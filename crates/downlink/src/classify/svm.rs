@@ -1,6 +1,6 @@
 //! The multi-class RBF SVM: parameters, training, the stored model and prediction.
 
-use super::kernel::{rbf, Buffered, DenseRows, GramGather, KernelPlan, RbfCache};
+use super::kernel::{Buffered, DenseRows, GramGather, Kernel, KernelCache, KernelPlan};
 use super::probability::{couple, fit_sigmoid, sigmoid, MIN_PROB};
 use super::smo::{solve, BinarySolution};
 use super::ClassifyError;
@@ -18,7 +18,11 @@ pub struct SvmParams {
     /// Box constraint `C > 0` of the soft margin (weight of the hinge losses). Default `1.0`
     /// (libsvm's default). Pick it by [`cross_validate`](super::cross_validate).
     pub c: f64,
-    /// RBF width `gamma > 0` in `K(x, z) = exp(-gamma ||x - z||^2)`. Default `1.0`. For
+    /// The kernel. Default [`Kernel::Rbf`] (also when the field is missing from a file written
+    /// before kernels were selectable).
+    pub kernel: Kernel,
+    /// Kernel width `gamma > 0`, as in the RBF `K(x, z) = exp(-gamma ||x - z||^2)` (and the
+    /// chi-squared kernel; ignored, but still checked, for the intersection). Default `1.0`. For
     /// L1-normalised 16-bin histograms squared distances are of order `0.01`, so useful values
     /// are larger (tens to hundreds); pick it by [`cross_validate`](super::cross_validate).
     pub gamma: f64,
@@ -49,6 +53,7 @@ impl Default for SvmParams {
     fn default() -> Self {
         Self {
             c: 1.0,
+            kernel: Kernel::Rbf,
             gamma: 1.0,
             tolerance: 1e-3,
             max_iter: 100_000,
@@ -177,6 +182,16 @@ impl Svm {
             let at = |e: FieldError| e.within_index(s).within("support_vectors");
             count("", self.dim, v.len(), "entries (dim)").map_err(at)?;
             all_finite("", v).map_err(at)?;
+            if self.params.kernel.needs_non_negative() {
+                if let Some(i) = v.iter().position(|&f| f < 0.0) {
+                    return Err(at(FieldError::expected(
+                        "",
+                        format!("non-negative entries (the {} kernel)", self.params.kernel),
+                        v[i],
+                    )
+                    .within_index(i)));
+                }
+            }
         }
         let expected = class_pairs(self.classes.len());
         count(
@@ -244,6 +259,24 @@ pub(crate) fn check_vector(x: &[f64], sample: usize, dim: usize) -> Result<(), C
     }
     if let Some(f) = x.iter().position(|v| !v.is_finite()) {
         return Err(ClassifyError::NonFiniteFeature { sample, feature: f, value: x[f] });
+    }
+    Ok(())
+}
+
+/// Checks that the features suit the kernel: non-negative for the histogram kernels.
+pub(crate) fn check_domain<V: AsRef<[f64]>>(x: &[V], kernel: Kernel) -> Result<(), ClassifyError> {
+    if !kernel.needs_non_negative() {
+        return Ok(());
+    }
+    for (sample, v) in x.iter().enumerate() {
+        if let Some(feature) = v.as_ref().iter().position(|&f| f < 0.0) {
+            return Err(ClassifyError::NegativeFeature {
+                sample,
+                feature,
+                value: v.as_ref()[feature],
+                kernel: kernel.name(),
+            });
+        }
     }
     Ok(())
 }
@@ -395,9 +428,9 @@ pub(crate) fn fit_pair(
             let mut rows = Buffered::new(GramGather { gram, n: *n, idx: &idx }, l);
             cs.iter().map(|&c| solve(&mut rows, &y, c, tol, max_iter)).collect()
         }
-        KernelPlan::OnDemand { x, gamma } => {
+        KernelPlan::OnDemand { x, kernel, gamma } => {
             let points = idx.iter().map(|&i| x[i].as_slice()).collect();
-            let cache = RbfCache::new(points, *gamma, settings.problem_bytes);
+            let cache = KernelCache::new(points, *kernel, *gamma, settings.problem_bytes);
             let mut rows = Buffered::new(cache, l);
             cs.iter().map(|&c| solve(&mut rows, &y, c, tol, max_iter)).collect()
         }
@@ -505,7 +538,8 @@ pub fn train(
     let k = class_names.len();
     let by_class: Vec<Vec<usize>> =
         (0..k).map(|c| (0..x.len()).filter(|&i| y[i] == c).collect()).collect();
-    let plan = KernelPlan::new(x, params.gamma, params.cache_bytes());
+    check_domain(x, params.kernel)?;
+    let plan = KernelPlan::new(x, params.kernel, params.gamma, params.cache_bytes());
     let settings = SolveSettings::new(params);
     let pairs = class_pairs(k);
     let folds = params.probability_folds;
@@ -658,8 +692,9 @@ impl Svm {
     /// `O(s m)` for `s` support vectors of `m` features, plus `O(sum of support set sizes)`.
     pub fn decision_values(&self, x: &[f64]) -> Result<Vec<f64>, ClassifyError> {
         check_vector(x, 0, self.dim)?;
-        let kv: Vec<f64> =
-            self.support_vectors.iter().map(|s| rbf(s, x, self.params.gamma)).collect();
+        check_domain(std::slice::from_ref(&x), self.params.kernel)?;
+        let (kernel, gamma) = (self.params.kernel, self.params.gamma);
+        let kv: Vec<f64> = self.support_vectors.iter().map(|s| kernel.eval(s, x, gamma)).collect();
         Ok(self
             .pairs
             .iter()

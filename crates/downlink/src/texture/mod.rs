@@ -31,6 +31,7 @@ pub mod mr8;
 // (textons, histogram, pipeline: added by the pipeline work)
 pub mod histogram;
 pub mod pipeline;
+pub mod search;
 pub mod textons;
 
 pub use error::TextureError;

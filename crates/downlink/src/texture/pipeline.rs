@@ -21,9 +21,11 @@
 //!   16 textons, RBF SVM; the confusion matrix as the emission model).
 
 use super::histogram::histogram;
+use super::search::{self, SearchResultRaw};
+pub use super::search::{ExcludedClass, SearchResult, SearchSpace};
 use super::textons::{kmeans, KMeansError, KMeansParams, Textons, TextonsRaw};
 use super::{Crop, GreyImage, Mr8, TextureError, MR8_CHANNELS};
-use crate::classify::{self, ClassifyError, ConfusionMatrix, ConfusionRaw, CvParams, CvReport};
+use crate::classify::{ClassifyError, ConfusionMatrix, ConfusionRaw, CvParams, CvReport};
 use crate::classify::{Svm, SvmRaw};
 use crate::field::{positive, stochastic_rows, unit_interval, FieldError};
 use crate::hmm::STOCHASTIC_TOLERANCE;
@@ -151,6 +153,74 @@ pub struct FeatureParams {
     pub samples_per_image: usize,
     /// Seed of the image and pixel draws and of k-means++.
     pub seed: u64,
+    /// How a texton histogram becomes the SVM's feature vector (default [`Normalisation::L1`];
+    /// also when the field is missing from a file written before it existed).
+    #[serde(default)]
+    pub normalisation: Normalisation,
+}
+
+/// How a texton histogram (counts) becomes the SVM's feature vector.
+///
+/// * `L1`: `h_j = n_j / sum_i n_i` (the seed paper's histogram; serialised `"l1"`).
+/// * `Hellinger`: `sqrt(h_j)` of the L1 histogram (serialised `"hellinger"`): the Hellinger
+///   (Bhattacharyya) map, under which the linear kernel is the Bhattacharyya coefficient
+///   `sum_j sqrt(h_j g_j)` and `||sqrt(h) - sqrt(g)||^2 = 2 - 2 sum_j sqrt(h_j g_j)`, so the RBF on
+///   it compares histograms by the Hellinger distance, which, like chi-squared, weighs
+///   differences in rare bins more than the Euclidean distance (Arandjelovic and Zisserman,
+///   "Three things everyone should know to improve object retrieval", CVPR 2012; Vedaldi and
+///   Zisserman, "Efficient additive kernels via explicit feature maps", PAMI 34(3), 2012).
+///
+/// ```
+/// use downlink::texture::pipeline::Normalisation;
+/// let mut h = vec![0.25, 0.75, 0.0];
+/// Normalisation::Hellinger.apply(&mut h);
+/// assert_eq!(h, vec![0.5, 0.75f64.sqrt(), 0.0]);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Normalisation {
+    /// The L1-normalised histogram.
+    #[default]
+    L1,
+    /// The square root of the L1-normalised histogram.
+    Hellinger,
+}
+
+impl Normalisation {
+    /// Both, in the order of the variants.
+    pub const ALL: [Normalisation; 2] = [Normalisation::L1, Normalisation::Hellinger];
+
+    /// The name used in files and on the command line: `l1`, `hellinger`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Normalisation::L1 => "l1",
+            Normalisation::Hellinger => "hellinger",
+        }
+    }
+
+    /// Maps an L1-normalised histogram in place (`O(k)`).
+    pub fn apply(self, h: &mut [f64]) {
+        if self == Normalisation::Hellinger {
+            h.iter_mut().for_each(|v| *v = v.sqrt());
+        }
+    }
+}
+
+impl std::fmt::Display for Normalisation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Normalisation {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        Normalisation::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| format!("expected l1 or hellinger, got {s:?}"))
+    }
 }
 
 impl Default for FeatureParams {
@@ -161,6 +231,7 @@ impl Default for FeatureParams {
             texton_images: 200,
             samples_per_image: 2000,
             seed: 0,
+            normalisation: Normalisation::L1,
         }
     }
 }
@@ -224,7 +295,33 @@ pub fn learn_textons(
     params: &FeatureParams,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<Textons, PipelineError> {
+    let mut sets = learn_texton_sets(mr8, images, params, &[params.kmeans.k], progress)?;
+    sets.pop().ok_or_else(|| PipelineError::InvalidParameter {
+        name: "textons",
+        reason: "no texton count given".into(),
+    })
+}
+
+/// Learns one set of textons per entry of `counts` from the same pixel sample (the responses
+/// of each sampled image are computed once): the pixels are drawn as in [`learn_textons`], and
+/// every k-means++ run starts from the random state left after the draw, so the set of count
+/// `params.kmeans.k` is exactly the one [`learn_textons`] returns. `progress` is called once per
+/// image processed.
+///
+/// # Complexity
+/// One MR8 pass over at most `texton_images` images, then `O(n k D I)` per count `k`.
+pub fn learn_texton_sets(
+    mr8: &Mr8,
+    images: &[PathBuf],
+    params: &FeatureParams,
+    counts: &[usize],
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Vec<Textons>, PipelineError> {
     let crop = params.validate()?;
+    for &k in counts {
+        FeatureParams { kmeans: KMeansParams { k, ..params.kmeans }, ..params.clone() }
+            .validate()?;
+    }
     if images.is_empty() {
         return Err(PipelineError::InvalidParameter {
             name: "images",
@@ -255,7 +352,13 @@ pub fn learn_textons(
         })
         .collect::<Result<_, PipelineError>>()?;
     let points: Vec<f64> = samples.concat();
-    Ok(kmeans(&points, 8, &params.kmeans, &mut rng)?)
+    counts
+        .iter()
+        .map(|&k| {
+            let mut r = rng.clone();
+            Ok(kmeans(&points, 8, &KMeansParams { k, ..params.kmeans }, &mut r)?)
+        })
+        .collect()
 }
 
 /// Texton histograms of `images` (parallel, in input order); `progress` once per image.
@@ -266,14 +369,38 @@ pub fn histograms(
     images: &[PathBuf],
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<Vec<Vec<f64>>, PipelineError> {
-    images
+    let mut sets = histogram_sets(mr8, std::slice::from_ref(textons), crop, images, progress)?;
+    Ok(sets.pop().unwrap_or_default())
+}
+
+/// The texton histograms of `images` under each set of textons, `[set][image]`, from one MR8
+/// pass: the responses of every image are computed once and assigned to every set (parallel
+/// over images, in input order); `progress` once per image.
+///
+/// # Complexity
+/// `O(N log N)` per image for the responses plus `O(N D sum_s k_s)` for the assignments.
+pub fn histogram_sets(
+    mr8: &Mr8,
+    sets: &[Textons],
+    crop: Crop,
+    images: &[PathBuf],
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Vec<Vec<Vec<f64>>>, PipelineError> {
+    let per_image: Vec<Vec<Vec<f64>>> = images
         .par_iter()
         .map(|p| {
             let r = responses_of(mr8, p, crop)?;
             progress(1);
-            Ok(histogram(&r.data, textons))
+            Ok(sets.iter().map(|t| histogram(&r.data, t)).collect())
         })
-        .collect()
+        .collect::<Result<_, PipelineError>>()?;
+    let mut out: Vec<Vec<Vec<f64>>> = sets.iter().map(|_| Vec::with_capacity(images.len())).collect();
+    for hs in per_image {
+        for (o, h) in out.iter_mut().zip(hs) {
+            o.push(h);
+        }
+    }
+    Ok(out)
 }
 
 /// Summary of the cross-validation stored with a classifier: at least 2 folds, accuracies in
@@ -395,12 +522,18 @@ impl CvSummary {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(try_from = "TextureClassifierRaw")]
 pub struct TextureClassifier {
-    format: String,
-    features: FeatureParams,
-    textons: Textons,
-    svm: Svm,
-    cv: CvSummary,
-    emission: Vec<Vec<f64>>,
+    pub(super) format: String,
+    pub(super) features: FeatureParams,
+    pub(super) textons: Textons,
+    pub(super) svm: Svm,
+    pub(super) cv: CvSummary,
+    pub(super) emission: Vec<Vec<f64>>,
+    /// Classes left out of training as too rare (empty in files written before the field).
+    #[serde(default)]
+    pub(super) excluded_classes: Vec<ExcludedClass>,
+    /// Every configuration the model search tried (empty in files written before the field).
+    #[serde(default)]
+    pub(super) search: Vec<SearchResult>,
 }
 
 /// The serialised form of a [`TextureClassifier`]; its parts are in their serialised forms too,
@@ -414,6 +547,10 @@ struct TextureClassifierRaw {
     svm: SvmRaw,
     cv: CvSummaryRaw,
     emission: Vec<Vec<f64>>,
+    #[serde(default)]
+    excluded_classes: Vec<ExcludedClass>,
+    #[serde(default)]
+    search: Vec<SearchResultRaw>,
 }
 
 impl TryFrom<TextureClassifierRaw> for TextureClassifier {
@@ -427,6 +564,13 @@ impl TryFrom<TextureClassifierRaw> for TextureClassifier {
             svm: Svm::try_from(r.svm).map_err(|e| e.within("svm"))?,
             cv: CvSummary::try_from(r.cv).map_err(|e| e.within("cv"))?,
             emission: r.emission,
+            excluded_classes: r.excluded_classes,
+            search: r
+                .search
+                .into_iter()
+                .enumerate()
+                .map(|(i, e)| SearchResult::try_from(e).map_err(|e| e.within_index(i).within("search")))
+                .collect::<Result<_, _>>()?,
         };
         clf.check()?;
         Ok(clf)
@@ -481,7 +625,53 @@ impl TextureClassifier {
             ));
         }
         let k = classes.len();
-        stochastic_rows("emission", &self.emission, k, k, STOCHASTIC_TOLERANCE)
+        stochastic_rows("emission", &self.emission, k, k, STOCHASTIC_TOLERANCE)?;
+        for (i, e) in self.excluded_classes.iter().enumerate() {
+            let at = |f: FieldError| f.within_index(i).within("excluded_classes");
+            if e.class.is_empty() || classes.contains(&e.class) {
+                return Err(at(FieldError::expected(
+                    "class",
+                    "a non-empty name that is not one of the classes",
+                    format!("{:?}", e.class),
+                )));
+            }
+            if self.excluded_classes[..i].iter().any(|o| o.class == e.class) {
+                return Err(at(FieldError::expected(
+                    "class",
+                    "a class excluded once",
+                    format!("{:?} again", e.class),
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// Records classes left out of training (see [`ExcludedClass`]).
+    ///
+    /// # Errors
+    /// [`PipelineError::InvalidParameter`] for an empty name, a name among the classifier's
+    /// classes, or a name given twice.
+    pub fn with_excluded_classes(
+        mut self,
+        excluded: Vec<ExcludedClass>,
+    ) -> Result<Self, PipelineError> {
+        self.excluded_classes = excluded;
+        self.check().map_err(|e| PipelineError::InvalidParameter {
+            name: "excluded_classes",
+            reason: e.to_string(),
+        })?;
+        Ok(self)
+    }
+
+    /// Classes left out of training as too rare.
+    pub fn excluded_classes(&self) -> &[ExcludedClass] {
+        &self.excluded_classes
+    }
+
+    /// The configurations tried by the model search, in the order tried, with their
+    /// cross-validated accuracies (empty for files written before the search existed).
+    pub fn search(&self) -> &[SearchResult] {
+        &self.search
     }
 
     /// Reads and checks a classifier from the JSON text of a classifier file; `file` names it in
@@ -571,9 +761,18 @@ impl TextureClassifier {
         crop_from_spec(&self.features.crop)
     }
 
-    /// Class probabilities of one texton histogram.
+    /// The SVM's feature vector of an L1 texton histogram (as [`histograms`] gives): the
+    /// histogram under [`FeatureParams::normalisation`].
+    pub fn features_of(&self, h: &[f64]) -> Vec<f64> {
+        let mut v = h.to_vec();
+        self.features.normalisation.apply(&mut v);
+        v
+    }
+
+    /// Class probabilities of one L1 texton histogram (the classifier's normalisation is
+    /// applied first).
     pub fn classify_histogram(&self, h: &[f64]) -> Result<Vec<f64>, PipelineError> {
-        Ok(self.svm.predict_proba(h)?)
+        Ok(self.svm.predict_proba(&self.features_of(h))?)
     }
 
     /// The predicted class (the SVM's one-vs-one vote, the decision the cross-validated
@@ -586,7 +785,12 @@ impl TextureClassifier {
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<Vec<(usize, Vec<f64>)>, PipelineError> {
         let h = histograms(mr8, &self.textons, self.crop()?, images, progress)?;
-        h.iter().map(|h| Ok((self.svm.predict(h)?, self.svm.predict_proba(h)?))).collect()
+        h.iter()
+            .map(|h| {
+                let v = self.features_of(h);
+                Ok((self.svm.predict(&v)?, self.svm.predict_proba(&v)?))
+            })
+            .collect()
     }
 
     /// Class probabilities of images (parallel, in input order).
@@ -602,8 +806,11 @@ impl TextureClassifier {
 }
 
 /// Trains a [`TextureClassifier`]: textons, histograms, cross-validated `(C, gamma)` (folds
-/// grouped by `groups` when given), then the final SVM on all images.
-/// `progress` is called once per image in each of the two image passes.
+/// grouped by `groups` when given), then the final SVM on all images, with
+/// `features.kmeans.k` textons, `features.normalisation`, the kernel `cv.svm.kernel` and the
+/// grids of `cv`: the [model search](super::search) over that single configuration.
+/// `progress` is called once per image in each of the two image passes. Returns the
+/// classifier, the cross-validation report and the feature vector of every image.
 #[allow(clippy::too_many_arguments)]
 pub fn train(
     mr8: &Mr8,
@@ -615,15 +822,34 @@ pub fn train(
     cv: &CvParams,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<(TextureClassifier, CvReport, Vec<Vec<f64>>), PipelineError> {
-    let crop = features.validate()?;
-    let textons = learn_textons(mr8, images, features, progress)?;
-    let x = histograms(mr8, &textons, crop, images, progress)?;
-    let report = classify::cross_validate(&x, labels, class_names, groups.map(|g| g.1), cv)?;
-    let svm = classify::train(&x, labels, class_names, &report.best)?;
+    let space = SearchSpace::single(features, cv);
+    let found = search::train_search(
+        mr8,
+        images,
+        labels,
+        class_names,
+        groups,
+        features,
+        &space,
+        cv,
+        progress,
+    )?;
+    Ok((found.classifier, found.report, found.features))
+}
+
+/// Builds the classifier from its parts and checks it.
+pub(super) fn assemble(
+    features: FeatureParams,
+    textons: Textons,
+    svm: Svm,
+    report: &CvReport,
+    grouped_by: Option<&str>,
+    search: Vec<SearchResult>,
+) -> Result<TextureClassifier, PipelineError> {
     let emission = report.confusion.row_normalised(EMISSION_PSEUDOCOUNT)?;
     let summary = CvSummary {
         folds: report.folds.iter().max().map_or(0, |m| m + 1),
-        grouped_by: groups.map(|g| g.0.to_owned()),
+        grouped_by: grouped_by.map(str::to_owned),
         accuracy: report.accuracy,
         c: report.best.c,
         gamma: report.best.gamma,
@@ -632,15 +858,17 @@ pub fn train(
     };
     let clf = TextureClassifier {
         format: FORMAT.into(),
-        features: features.clone(),
+        features,
         textons,
         svm,
         cv: summary,
         emission,
+        excluded_classes: Vec::new(),
+        search,
     };
     clf.check().map_err(|e| PipelineError::InvalidParameter {
         name: "classifier",
         reason: format!("training gave an inconsistent classifier: {e}"),
     })?;
-    Ok((clf, report, x))
+    Ok(clf)
 }

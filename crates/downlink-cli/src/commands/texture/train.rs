@@ -3,10 +3,10 @@
 use crate::output::{emit, progress_bar, Output};
 use anyhow::{bail, Result};
 use clap::Args;
-use downlink::classify::CvParams;
+use downlink::classify::{CvParams, Kernel};
 use downlink::io::{read_table, write_atomic, Table};
-use downlink::texture::pipeline::{self, FeatureParams};
-use downlink::texture::textons::KMeansParams;
+use downlink::texture::pipeline::{ExcludedClass, FeatureParams, Normalisation};
+use downlink::texture::search::{self, SearchResult, SearchSpace};
 use downlink::texture::Mr8;
 use serde::Serialize;
 use std::collections::BTreeSet;
@@ -14,9 +14,10 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 #[derive(Args, Debug)]
-#[command(about = "Learn textons and an RBF SVM from labelled images (C and gamma by \
-                   cross-validation); write classifier.json with the cross-validated confusion \
-                   matrix P(predicted | true), the HMM emission matrix")]
+#[command(about = "Learn textons and an SVM from labelled images (textons, histogram \
+                   normalisation, kernel, C and gamma by cross-validation); write classifier.json \
+                   with the cross-validated confusion matrix P(predicted | true), the HMM \
+                   emission matrix")]
 pub struct TrainArgs {
     /// Folder the manifest's `file` column is relative to
     #[arg(long)]
@@ -33,9 +34,24 @@ pub struct TrainArgs {
     /// Cross-validation folds
     #[arg(long, default_value_t = 10)]
     pub folds: usize,
-    /// Number of textons
-    #[arg(long, default_value_t = 16)]
-    pub textons: usize,
+    /// Configurations to search: `search` (16, 32, 64 textons x l1, hellinger x rbf, chi2,
+    /// intersection, with C and gamma grids; the best by cross-validated accuracy) or `seed`
+    /// (16 textons, l1, rbf: the seed paper's classifier)
+    #[arg(long, value_enum, default_value_t = Preset::Search)]
+    pub preset: Preset,
+    /// Numbers of textons to try (comma-separated; replaces the preset's)
+    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    pub textons: Vec<usize>,
+    /// Kernels to try: rbf, chi2, intersection (comma-separated; replaces the preset's)
+    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    pub kernel: Vec<Kernel>,
+    /// Histogram normalisations to try: l1, hellinger (comma-separated; replaces the preset's)
+    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    pub normalisation: Vec<Normalisation>,
+    /// Classes with fewer training images are left out (with a warning) and recorded in the
+    /// classifier as excluded
+    #[arg(long, default_value_t = 20)]
+    pub min_class_images: usize,
     /// Training images used to learn the textons
     #[arg(long, default_value_t = 200)]
     pub texton_images: usize,
@@ -48,7 +64,7 @@ pub struct TrainArgs {
     /// C values to try (comma-separated; default 0.5, 2, 8, ..., 512)
     #[arg(long, value_name = "LIST", value_delimiter = ',')]
     pub c_grid: Vec<f64>,
-    /// gamma values to try (comma-separated)
+    /// gamma values to try for the rbf and chi2 kernels (comma-separated; default: the preset's)
     #[arg(long, value_name = "LIST", value_delimiter = ',')]
     pub gamma_grid: Vec<f64>,
     /// Seed of texton sampling, k-means++ and the folds
@@ -62,13 +78,26 @@ pub struct TrainArgs {
     pub json: bool,
 }
 
+/// The configurations `texture train` searches.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Preset {
+    /// The default model search.
+    Search,
+    /// The seed paper's configuration.
+    Seed,
+}
+
 /// What `texture train` prints.
 #[derive(Serialize)]
 struct Trained {
     classifier: String,
+    preset: &'static str,
     images: usize,
     classes: Vec<String>,
+    excluded_classes: Vec<ExcludedClass>,
     textons: usize,
+    normalisation: Normalisation,
+    kernel: Kernel,
     cv_accuracy: f64,
     folds: usize,
     grouped_by: Option<String>,
@@ -76,6 +105,7 @@ struct Trained {
     gamma: f64,
     confusion: Vec<Vec<usize>>,
     emission: Vec<Vec<f64>>,
+    search: Vec<SearchResult>,
     seconds: f64,
     #[serde(skip)]
     confusion_table: String,
@@ -85,15 +115,32 @@ impl Output for Trained {
     fn text(&self) -> String {
         let grouped =
             self.grouped_by.as_ref().map_or(String::new(), |g| format!(" grouped by '{g}'"));
+        let mut table = String::from("textons  histogram  kernel        C        gamma    CV accuracy\n");
+        for r in &self.search {
+            let gamma = if r.kernel.uses_gamma() { r.gamma.to_string() } else { "-".into() };
+            table += &format!(
+                "{:>7}  {:<9}  {:<12}  {:<7}  {:<7}  {:>6.2}%\n",
+                r.textons,
+                r.normalisation.name(),
+                r.kernel.name(),
+                r.c,
+                gamma,
+                100.0 * r.cv_accuracy
+            );
+        }
         format!(
-            "{} images, {} classes, {} textons; {}-fold cross-validation{grouped}\n\
-             chosen C = {}, gamma = {}: cross-validated accuracy {:.2}%\n\n\
+            "{} images, {} classes; {}-fold cross-validation{grouped}, preset {}\n\n{table}\n\
+             chosen {} textons, {} histograms, {} kernel, C = {}, gamma = {}: cross-validated \
+             accuracy {:.2}%\n\n\
              confusion (rows = true, columns = predicted), out-of-fold:\n{}\n\
              wrote {} in {:.1} s\n",
             self.images,
             self.classes.len(),
-            self.textons,
             self.folds,
+            self.preset,
+            self.textons,
+            self.normalisation,
+            self.kernel,
             self.c,
             self.gamma,
             100.0 * self.cv_accuracy,
@@ -134,10 +181,61 @@ fn labelled_rows(a: &TrainArgs, table: &Table) -> Result<(Vec<usize>, Vec<usize>
     Ok((rows, codes, classes))
 }
 
+/// Leaves out the classes with fewer than `min` rows, with one warning line naming them.
+fn exclude_rare(
+    rows: Vec<usize>,
+    labels: Vec<usize>,
+    classes: Vec<String>,
+    min: usize,
+) -> (Vec<usize>, Vec<usize>, Vec<String>, Vec<ExcludedClass>) {
+    let mut counts = vec![0usize; classes.len()];
+    for &l in &labels {
+        counts[l] += 1;
+    }
+    let keep: Vec<bool> = counts.iter().map(|&n| n >= min).collect();
+    let excluded: Vec<ExcludedClass> = classes
+        .iter()
+        .zip(&counts)
+        .filter(|&(_, &n)| n < min)
+        .map(|(c, &n)| ExcludedClass { class: c.clone(), images: n })
+        .collect();
+    if excluded.is_empty() {
+        return (rows, labels, classes, excluded);
+    }
+    let names: Vec<String> = excluded
+        .iter()
+        .map(|e| format!("{} ({} images < --min-class-images {min})", e.class, e.images))
+        .collect();
+    let noun = if excluded.len() == 1 { "class" } else { "classes" };
+    eprintln!("downlink: warning: excluded {noun} {}", names.join(", "));
+    let mut new_code = vec![usize::MAX; classes.len()];
+    let mut kept = Vec::new();
+    for (c, name) in classes.into_iter().enumerate() {
+        if keep[c] {
+            new_code[c] = kept.len();
+            kept.push(name);
+        }
+    }
+    let (rows, labels) =
+        rows.into_iter().zip(labels).filter(|&(_, l)| keep[l]).map(|(r, l)| (r, new_code[l])).unzip();
+    (rows, labels, kept, excluded)
+}
+
 pub fn run(a: TrainArgs) -> Result<()> {
     let start = Instant::now();
     let table = read_table(&a.manifest)?;
     let (rows, labels, classes) = labelled_rows(&a, &table)?;
+    let (rows, labels, classes, excluded) =
+        exclude_rare(rows, labels, classes, a.min_class_images);
+    if classes.len() < 2 {
+        bail!(
+            "{}: {} class(es) with at least --min-class-images {} images; a classifier needs at \
+             least 2",
+            table.file,
+            classes.len(),
+            a.min_class_images
+        );
+    }
     let groups: Option<Vec<String>> = match &a.segment_column {
         Some(g) => {
             let v = table.values(g)?;
@@ -148,37 +246,66 @@ pub fn run(a: TrainArgs) -> Result<()> {
     let paths = table.image_paths(&a.images, &rows)?;
     let features = FeatureParams {
         crop: a.crop.clone(),
-        kmeans: KMeansParams { k: a.textons, ..KMeansParams::default() },
         texton_images: a.texton_images,
         seed: a.seed,
         ..FeatureParams::default()
     };
-    let mut cv = CvParams { folds: a.folds, seed: a.seed, ..CvParams::default() };
-    for (grid, given, name) in [
-        (&mut cv.c_grid, &a.c_grid, "--c-grid"),
-        (&mut cv.gamma_grid, &a.gamma_grid, "--gamma-grid"),
-    ] {
+    let cv = CvParams { folds: a.folds, seed: a.seed, ..CvParams::default() };
+    let mut space = match a.preset {
+        Preset::Search => SearchSpace::default(),
+        Preset::Seed => SearchSpace::seed(),
+    };
+    for (name, given) in [("--c-grid", &a.c_grid), ("--gamma-grid", &a.gamma_grid)] {
         if let Some(&v) = given.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
             bail!("{name}: values must be positive, got {v}");
         }
-        if !given.is_empty() {
-            *grid = given.clone();
-        }
+    }
+    if !a.c_grid.is_empty() {
+        space.c_grid = a.c_grid.clone();
+    }
+    if !a.gamma_grid.is_empty() {
+        space.rbf_gamma_grid = a.gamma_grid.clone();
+        space.chi2_gamma_grid = a.gamma_grid.clone();
+    }
+    if !a.textons.is_empty() {
+        space.textons = a.textons.clone();
+    }
+    if !a.kernel.is_empty() {
+        space.kernels = a.kernel.clone();
+    }
+    if !a.normalisation.is_empty() {
+        space.normalisations = a.normalisation.clone();
     }
     let passes = (a.texton_images.min(paths.len()) + paths.len()) as u64;
     let bar = progress_bar(passes, "images");
     let groups = a.segment_column.as_deref().zip(groups.as_deref());
-    let (clf, report, _) =
-        pipeline::train(&Mr8::rfs(), &paths, &labels, &classes, groups, &features, &cv, &|n| {
-            bar.inc(n)
-        })?;
+    let found = search::train_search(
+        &Mr8::rfs(),
+        &paths,
+        &labels,
+        &classes,
+        groups,
+        &features,
+        &space,
+        &cv,
+        &|n| bar.inc(n),
+    )?;
     bar.finish_and_clear();
+    let report = found.report;
+    let clf = found.classifier.with_excluded_classes(excluded.clone())?;
     write_atomic(&a.out, serde_json::to_string(&clf)?.as_bytes())?;
     let out = Trained {
         classifier: a.out.display().to_string(),
+        preset: match a.preset {
+            Preset::Search => "search",
+            Preset::Seed => "seed",
+        },
         images: paths.len(),
         classes,
-        textons: a.textons,
+        excluded_classes: excluded,
+        textons: clf.textons().k(),
+        normalisation: clf.features().normalisation,
+        kernel: report.best.kernel,
         cv_accuracy: report.accuracy,
         folds: clf.cv().folds(),
         grouped_by: a.segment_column.clone(),
@@ -187,6 +314,7 @@ pub fn run(a: TrainArgs) -> Result<()> {
         confusion_table: report.confusion.to_string(),
         confusion: report.confusion.counts().to_vec(),
         emission: clf.emission().to_vec(),
+        search: found.results,
         seconds: start.elapsed().as_secs_f64(),
     };
     emit(&out, a.json)
