@@ -92,7 +92,8 @@ fn train_then_classify_generated_textures() {
             "--texton-images",
             "20",
         ])
-        .args(["--c-grid", "1,16", "--gamma-grid", "1,8", "--json", "--images"])
+        .args(["--c-grid", "1,16", "--gamma-grid", "1,8", "--min-class-images", "2"])
+        .args(["--json", "--images"])
         .arg(&images)
         .arg("--manifest")
         .arg(&train)
@@ -156,7 +157,8 @@ fn bad_texture_inputs() {
     for (manifest, needle) in cases {
         let out_file = dir.path().join("never.json");
         let out = downlink()
-            .args(["texture", "train", "--crop", "full", "--folds", "3", "--images"])
+            .args(["texture", "train", "--crop", "full", "--folds", "3"])
+            .args(["--min-class-images", "1", "--images"])
             .arg(&images)
             .arg("--manifest")
             .arg(&manifest)
@@ -204,7 +206,7 @@ fn train_generated(extra: &[&str]) -> (serde_json::Value, std::process::Output) 
     let clf = dir.path().join("clf.json");
     let out = downlink()
         .args(["texture", "train", "--crop", "full", "--folds", "3", "--texton-images", "12"])
-        .args(["--seed", "2", "--images"])
+        .args(["--seed", "2", "--min-class-images", "2", "--images"])
         .arg(&images)
         .arg("--manifest")
         .arg(&manifest)
@@ -293,9 +295,11 @@ fn rare_classes_are_excluded_with_one_warning() {
     let mut checks = 0;
     let kept: String = text
         .lines()
-        .filter(|l| !l.starts_with("checks/") || {
-            checks += 1;
-            checks <= 3
+        .filter(|l| {
+            !l.starts_with("checks/") || {
+                checks += 1;
+                checks <= 3
+            }
         })
         .map(|l| format!("{l}\n"))
         .collect();

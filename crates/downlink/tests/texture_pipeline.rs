@@ -70,6 +70,7 @@ fn synthetic_textures_are_told_apart() {
         texton_images: 30,
         samples_per_image: 300,
         seed: 2,
+        ..FeatureParams::default()
     };
     let cv = CvParams {
         folds: 4,

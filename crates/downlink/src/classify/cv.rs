@@ -3,7 +3,8 @@
 use super::confusion::ConfusionMatrix;
 use super::kernel::KernelPlan;
 use super::svm::{
-    check_data, check_domain, check_positive, class_pairs, fit_pair, invalid, vote, SolveSettings, SvmParams,
+    check_data, check_domain, check_positive, class_pairs, fit_pair, invalid, vote, SolveSettings,
+    SvmParams,
 };
 use super::ClassifyError;
 use rand::seq::SliceRandom;
@@ -264,8 +265,11 @@ pub fn cross_validate(
         .collect();
     let nc = params.c_grid.len();
     // A kernel without a width is solved once, at `svm.gamma` (which it ignores).
-    let gammas =
-        if params.svm.kernel.uses_gamma() { params.gamma_grid.clone() } else { vec![params.svm.gamma] };
+    let gammas = if params.svm.kernel.uses_gamma() {
+        params.gamma_grid.clone()
+    } else {
+        vec![params.svm.gamma]
+    };
     let ng = gammas.len();
     let n_pairs = pairs.len();
     let settings = SolveSettings::new(&params.svm);
@@ -339,11 +343,7 @@ pub fn cross_validate(
     let predictions = std::mem::take(&mut predictions[ci][gi]);
     let confusion = ConfusionMatrix::from_predictions(class_names.to_vec(), y, &predictions)?;
     Ok(CvReport {
-        best: SvmParams {
-            c: params.c_grid[ci],
-            gamma: gammas[gi],
-            ..params.svm.clone()
-        },
+        best: SvmParams { c: params.c_grid[ci], gamma: gammas[gi], ..params.svm.clone() },
         accuracy: right as f64 / n as f64,
         grid,
         predictions,

@@ -143,7 +143,6 @@ pub(crate) fn sq_dist(a: &[f64], b: &[f64]) -> f64 {
     s
 }
 
-
 /// Row access to the kernel matrix of one binary problem, in the problem's local indices.
 pub(crate) trait KernelRows {
     /// `K(i, i)`.

@@ -394,7 +394,8 @@ pub fn histogram_sets(
             Ok(sets.iter().map(|t| histogram(&r.data, t)).collect())
         })
         .collect::<Result<_, PipelineError>>()?;
-    let mut out: Vec<Vec<Vec<f64>>> = sets.iter().map(|_| Vec::with_capacity(images.len())).collect();
+    let mut out: Vec<Vec<Vec<f64>>> =
+        sets.iter().map(|_| Vec::with_capacity(images.len())).collect();
     for hs in per_image {
         for (o, h) in out.iter_mut().zip(hs) {
             o.push(h);
@@ -569,7 +570,9 @@ impl TryFrom<TextureClassifierRaw> for TextureClassifier {
                 .search
                 .into_iter()
                 .enumerate()
-                .map(|(i, e)| SearchResult::try_from(e).map_err(|e| e.within_index(i).within("search")))
+                .map(|(i, e)| {
+                    SearchResult::try_from(e).map_err(|e| e.within_index(i).within("search"))
+                })
                 .collect::<Result<_, _>>()?,
         };
         clf.check()?;

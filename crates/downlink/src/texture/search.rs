@@ -7,14 +7,15 @@
 //! * textons `k` in `{16, 32, 64}`,
 //! * normalisation in `{l1, hellinger}` ([`Normalisation`]),
 //! * kernel in `{rbf, chi2, intersection}` ([`Kernel`]),
-//! * `C` in `{0.5, 2, 8, 32, 128, 512}`,
-//! * `gamma` in `{0.5, 2, 8, 32, 128, 512, 2048}` for the RBF (squared distances between
-//!   L1 histograms shrink roughly as `1/k`, so 64 textons need larger widths than 16), in
-//!   `{0.25, 1, 4, 16, 64}` for chi-squared (chi-squared distances between L1 histograms lie in
-//!   `[0, 2]`; Zhang et al. 2007 set `gamma` to the inverse of their mean, of order 1 to 10), and
-//!   none for the intersection,
+//! * `C` in `{8, 64, 512}` (on AI4Mars the seed grid's best points all had `C >= 32`),
+//! * `gamma` in `{1, 8, 64}` for the RBF (squared distances between L1 histograms shrink
+//!   roughly as `1/k`, so 64 textons need larger widths than 16), in `{0.5, 2, 8}` for
+//!   chi-squared (chi-squared distances between L1 histograms lie in `[0, 2]`; Zhang et al.
+//!   2007 set `gamma` to the inverse of their mean, of order 1 to 10), and none for the
+//!   intersection,
 //!
-//! `3 x 2 x (7 + 5 + 1) = 78` Gram matrices and `78 x 6` grid points. [`SearchSpace::seed`] is
+//! `3 x 2 x (3 + 3 + 1) = 42` Gram matrices and `42 x 3 = 126` grid points (the seed grid has 36:
+//! the search costs about 3.5 times the seed's cross-validation, plus the shared MR8 passes). [`SearchSpace::seed`] is
 //! the seed paper's configuration as trained before the search existed: 16 textons, L1, RBF and
 //! the `6 x 6` grid of [`CvParams::default`].
 //!
@@ -76,9 +77,9 @@ impl Default for SearchSpace {
             textons: vec![16, 32, 64],
             normalisations: Normalisation::ALL.to_vec(),
             kernels: Kernel::ALL.to_vec(),
-            c_grid: CvParams::default().c_grid,
-            rbf_gamma_grid: (0..7).map(|i| 2f64.powi(2 * i - 1)).collect(),
-            chi2_gamma_grid: pow_grid(4.0, -1, 5),
+            c_grid: pow_grid(8.0, 1, 3),
+            rbf_gamma_grid: pow_grid(8.0, 0, 3),
+            chi2_gamma_grid: pow_grid(4.0, 0, 3).iter().map(|g| g / 2.0).collect(),
         }
     }
 }
@@ -91,7 +92,8 @@ impl SearchSpace {
     /// let s = SearchSpace::seed();
     /// assert_eq!(s.textons, [16]);
     /// assert_eq!(s.rbf_gamma_grid, [0.5, 2.0, 8.0, 32.0, 128.0, 512.0]);
-    /// assert_eq!(SearchSpace::default().size(), 78);
+    /// assert_eq!(SearchSpace::default().size(), 42);
+    /// assert_eq!(SearchSpace::default().chi2_gamma_grid, [0.5, 2.0, 8.0]);
     /// ```
     pub fn seed() -> Self {
         Self::single(&FeatureParams::default(), &CvParams::default())
@@ -128,7 +130,8 @@ impl SearchSpace {
     /// Checks non-empty lists without repeats, 2 to 65535 textons, and grids of finite values
     /// `> 0` (the grids of kernels not in the space are not checked).
     pub fn validate(&self) -> Result<(), PipelineError> {
-        let bad = |name: &'static str, reason: String| PipelineError::InvalidParameter { name, reason };
+        let bad =
+            |name: &'static str, reason: String| PipelineError::InvalidParameter { name, reason };
         fn repeats<T: PartialEq>(v: &[T]) -> bool {
             v.iter().enumerate().any(|(i, x)| v[..i].contains(x))
         }
@@ -240,6 +243,83 @@ pub struct Searched {
     pub results: Vec<SearchResult>,
 }
 
+/// The outcome of [`search_features`].
+#[derive(Debug, Clone)]
+pub struct FeatureSearch {
+    /// Index of the winning histogram set.
+    pub set: usize,
+    /// The winning normalisation.
+    pub normalisation: Normalisation,
+    /// The cross-validation report of the winner (its `best` holds the kernel, `C`, `gamma`).
+    pub report: CvReport,
+    /// The winner's feature vectors.
+    pub features: Vec<Vec<f64>>,
+    /// Every configuration, in the order tried.
+    pub results: Vec<SearchResult>,
+}
+
+/// The search of [`train_search`] on given L1 histograms: `sets` holds, per texton count, the
+/// count and one histogram per sample; every normalisation and kernel of `space` is
+/// cross-validated (`space.textons` is not used: the counts come with the sets) and the best
+/// kept (ties to the first tried).
+///
+/// # Errors
+/// [`PipelineError::Classify`] from [`cross_validate`](crate::classify::cross_validate);
+/// [`PipelineError::InvalidParameter`] for an invalid space or no sets.
+///
+/// # Complexity
+/// One [`cross_validate`](crate::classify::cross_validate) per configuration.
+pub fn search_features(
+    sets: &[(usize, &[Vec<f64>])],
+    labels: &[usize],
+    class_names: &[String],
+    groups: Option<&[String]>,
+    space: &SearchSpace,
+    cv: &CvParams,
+) -> Result<FeatureSearch, PipelineError> {
+    space.validate()?;
+    let mut results = Vec::new();
+    let mut best: Option<FeatureSearch> = None;
+    for (s, &(k, h)) in sets.iter().enumerate() {
+        for &norm in &space.normalisations {
+            let mut x = h.to_vec();
+            x.iter_mut().for_each(|v| norm.apply(v));
+            for &kernel in &space.kernels {
+                let params = CvParams {
+                    c_grid: space.c_grid.clone(),
+                    gamma_grid: space.gamma_grid(kernel),
+                    svm: classify::SvmParams { kernel, ..cv.svm.clone() },
+                    ..cv.clone()
+                };
+                let report = classify::cross_validate(&x, labels, class_names, groups, &params)?;
+                results.push(SearchResult {
+                    textons: k,
+                    normalisation: norm,
+                    kernel,
+                    c: report.best.c,
+                    gamma: report.best.gamma,
+                    cv_accuracy: report.accuracy,
+                });
+                if best.as_ref().is_none_or(|b| report.accuracy > b.report.accuracy) {
+                    best = Some(FeatureSearch {
+                        set: s,
+                        normalisation: norm,
+                        report,
+                        features: x.clone(),
+                        results: Vec::new(),
+                    });
+                }
+            }
+        }
+    }
+    let mut best = best.ok_or_else(|| PipelineError::InvalidParameter {
+        name: "search",
+        reason: "no histogram sets".into(),
+    })?;
+    best.results = results;
+    Ok(best)
+}
+
 /// Learns textons of every count in `space` (one pixel sample), the histograms of every count
 /// (one MR8 pass), cross-validates every configuration of `space` (folds as in `cv`, grouped by
 /// `groups` when given), and trains the final SVM of the best one on all images (see the
@@ -276,40 +356,11 @@ pub fn train_search(
     let crop = features.validate()?;
     let sets = learn_texton_sets(mr8, images, features, &space.textons, progress)?;
     let hists = histogram_sets(mr8, &sets, crop, images, progress)?;
-    let group_names = groups.map(|g| g.1);
-    let mut results = Vec::new();
-    // (texton set, normalisation, report, features) of the best so far.
-    let mut best: Option<(usize, Normalisation, CvReport, Vec<Vec<f64>>)> = None;
-    for (s, h) in hists.iter().enumerate() {
-        for &norm in &space.normalisations {
-            let mut x = h.clone();
-            x.iter_mut().for_each(|v| norm.apply(v));
-            for &kernel in &space.kernels {
-                let params = CvParams {
-                    c_grid: space.c_grid.clone(),
-                    gamma_grid: space.gamma_grid(kernel),
-                    svm: classify::SvmParams { kernel, ..cv.svm.clone() },
-                    ..cv.clone()
-                };
-                let report = classify::cross_validate(&x, labels, class_names, group_names, &params)?;
-                results.push(SearchResult {
-                    textons: space.textons[s],
-                    normalisation: norm,
-                    kernel,
-                    c: report.best.c,
-                    gamma: report.best.gamma,
-                    cv_accuracy: report.accuracy,
-                });
-                if best.as_ref().is_none_or(|b| report.accuracy > b.2.accuracy) {
-                    best = Some((s, norm, report, x.clone()));
-                }
-            }
-        }
-    }
-    let (s, norm, report, x) = best.ok_or_else(|| PipelineError::InvalidParameter {
-        name: "search",
-        reason: "empty search space".into(),
-    })?;
+    let counts: Vec<(usize, &[Vec<f64>])> =
+        space.textons.iter().zip(&hists).map(|(&k, h)| (k, h.as_slice())).collect();
+    let best = search_features(&counts, labels, class_names, groups.map(|g| g.1), space, cv)?;
+    let (s, norm, report, x, results) =
+        (best.set, best.normalisation, best.report, best.features, best.results);
     let svm = classify::train(&x, labels, class_names, &report.best)?;
     let chosen = FeatureParams {
         kmeans: KMeansParams { k: space.textons[s], ..features.kmeans },
@@ -320,7 +371,6 @@ pub fn train_search(
         name: "search",
         reason: "internal error: missing texton set".into(),
     })?;
-    let classifier =
-        assemble(chosen, textons, svm, &report, groups.map(|g| g.0), results.clone())?;
+    let classifier = assemble(chosen, textons, svm, &report, groups.map(|g| g.0), results.clone())?;
     Ok(Searched { classifier, report, features: x, results })
 }

@@ -115,7 +115,8 @@ impl Output for Trained {
     fn text(&self) -> String {
         let grouped =
             self.grouped_by.as_ref().map_or(String::new(), |g| format!(" grouped by '{g}'"));
-        let mut table = String::from("textons  histogram  kernel        C        gamma    CV accuracy\n");
+        let mut table =
+            String::from("textons  histogram  kernel        C        gamma    CV accuracy\n");
         for r in &self.search {
             let gamma = if r.kernel.uses_gamma() { r.gamma.to_string() } else { "-".into() };
             table += &format!(
@@ -216,8 +217,12 @@ fn exclude_rare(
             kept.push(name);
         }
     }
-    let (rows, labels) =
-        rows.into_iter().zip(labels).filter(|&(_, l)| keep[l]).map(|(r, l)| (r, new_code[l])).unzip();
+    let (rows, labels) = rows
+        .into_iter()
+        .zip(labels)
+        .filter(|&(_, l)| keep[l])
+        .map(|(r, l)| (r, new_code[l]))
+        .unzip();
     (rows, labels, kept, excluded)
 }
 
@@ -225,8 +230,7 @@ pub fn run(a: TrainArgs) -> Result<()> {
     let start = Instant::now();
     let table = read_table(&a.manifest)?;
     let (rows, labels, classes) = labelled_rows(&a, &table)?;
-    let (rows, labels, classes, excluded) =
-        exclude_rare(rows, labels, classes, a.min_class_images);
+    let (rows, labels, classes, excluded) = exclude_rare(rows, labels, classes, a.min_class_images);
     if classes.len() < 2 {
         bail!(
             "{}: {} class(es) with at least --min-class-images {} images; a classifier needs at \
