@@ -48,9 +48,7 @@ fn cholesky_ok(a: &[Vec<f64>], jitter: f64) -> bool {
     for i in 0..n {
         for j in 0..=i {
             let mut s = a[i][j] + if i == j { jitter } else { 0.0 };
-            for k in 0..j {
-                s -= l[i][k] * l[j][k];
-            }
+            s -= l[i][..j].iter().zip(&l[j][..j]).map(|(a, b)| a * b).sum::<f64>();
             if i == j {
                 if s <= 0.0 {
                     return false;
@@ -75,9 +73,9 @@ fn gram_matrices_are_symmetric_and_positive_semi_definite() {
                     .iter()
                     .map(|a| x.iter().map(|b| kernel.eval(a, b, gamma)).collect())
                     .collect();
-                for i in 0..x.len() {
-                    for j in 0..x.len() {
-                        assert_eq!(g[i][j].to_bits(), g[j][i].to_bits(), "{kernel} not symmetric");
+                for (i, row) in g.iter().enumerate() {
+                    for (j, v) in row.iter().enumerate() {
+                        assert_eq!(v.to_bits(), g[j][i].to_bits(), "{kernel} not symmetric");
                     }
                 }
                 // Smallest eigenvalue >= -1e-9 (Cholesky of G + 1e-9 I succeeds).
