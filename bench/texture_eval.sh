@@ -18,7 +18,7 @@ echo "== AI4Mars (Curiosity Navcam), split by site, big_rock (2 images) excluded
   --exclude-label big_rock --seed 1 --train-out "$WORK/ai4mars_train.csv" --test-out "$WORK/ai4mars_test.csv"
 start=$(date +%s.%N)
 "$D" texture train --images "$A/images" --manifest "$WORK/ai4mars_train.csv" --segment-column site \
-  --folds 10 --textons 16 --seed 1 --out "$WORK/ai4mars.json"
+  --folds 10 --preset seed --seed 1 --out "$WORK/ai4mars.json"
 end=$(date +%s.%N)
 echo "training wall time: $(echo "$end - $start" | bc) s"
 "$D" texture classify --classifier "$WORK/ai4mars.json" --images "$A/images" \
@@ -32,7 +32,7 @@ for seed in 1 2 3 4 5; do
   "$D" texture split --manifest "$WORK/kth.csv" --train-per-class 40 --seed "$seed" \
     --train-out "$WORK/kth_train_$seed.csv" --test-out "$WORK/kth_test_$seed.csv" > /dev/null
   cv=$("$D" texture train --images "$K" --manifest "$WORK/kth_train_$seed.csv" --crop full \
-    --textons 16 --seed "$seed" --out "$WORK/kth_$seed.json" --json | grep '"cv_accuracy"')
+    --preset seed --min-class-images 2 --seed "$seed" --out "$WORK/kth_$seed.json" --json | grep '"cv_accuracy"')
   acc=$("$D" texture classify --classifier "$WORK/kth_$seed.json" --images "$K" \
     --manifest "$WORK/kth_test_$seed.csv" --out "$WORK/kth_pred_$seed.csv" --json | grep '"accuracy"')
   echo "split $seed: $cv $acc"
@@ -46,3 +46,16 @@ summary() {
 }
 summary "KTH-TIPS cross-validated accuracy" "${cvs[@]}"
 summary "KTH-TIPS test accuracy" "${accs[@]}"
+
+echo "== AI4Mars held-out sites: --preset seed against the default model search, split seeds 1-3 =="
+for seed in 1 2 3; do
+  "$D" texture split --manifest "$A/manifest.csv" --segment-column site --test-fraction 0.25 \
+    --exclude-label big_rock --seed "$seed" --train-out "$WORK/a_train_$seed.csv" --test-out "$WORK/a_test_$seed.csv" > /dev/null
+  for preset in seed search; do
+    cv=$("$D" texture train --images "$A/images" --manifest "$WORK/a_train_$seed.csv" --segment-column site \
+      --folds 10 --preset "$preset" --seed 1 --out "$WORK/a_${preset}_$seed.json" --json | grep '"cv_accuracy"')
+    acc=$("$D" texture classify --classifier "$WORK/a_${preset}_$seed.json" --images "$A/images" \
+      --manifest "$WORK/a_test_$seed.csv" --out "$WORK/a_pred_${preset}_$seed.csv" --json | grep '"accuracy"')
+    echo "split $seed, preset $preset: $cv $acc"
+  done
+done
