@@ -1,4 +1,5 @@
-//! The multi-class RBF SVM: parameters, training, the stored model and prediction.
+//! The multi-class SVM (RBF, chi-squared or intersection kernel): parameters, training, the
+//! stored model and prediction.
 
 use super::kernel::{Buffered, DenseRows, GramGather, Kernel, KernelCache, KernelPlan};
 use super::probability::{couple, fit_sigmoid, sigmoid, MIN_PROB};
@@ -119,7 +120,7 @@ struct PairModel {
     converged: bool,
 }
 
-/// A trained multi-class RBF SVM (one-vs-one C-SVC with Platt-scaled, pairwise-coupled
+/// A trained multi-class SVM (one-vs-one C-SVC with Platt-scaled, pairwise-coupled
 /// probabilities). Built by [`train`]; serialisable with serde (every field is plain data: class
 /// names, parameters, support vectors, and per pair the coefficients `alpha_i y_i`, the offset
 /// `rho` and Platt's `(A, B)`). Deserialisation checks the model's consistency.
@@ -475,7 +476,7 @@ fn split_pair(
     (fold_pos, fold_neg)
 }
 
-/// Trains a multi-class RBF SVM with probability outputs on `x` (one feature vector per
+/// Trains a multi-class SVM with the kernel `params.kernel` and probability outputs on `x` (one feature vector per
 /// sample) with labels `y` (indices into `class_names`).
 ///
 /// For every pair of classes `a < b` a binary C-SVC (`a` = `+1`) is solved by
@@ -491,8 +492,9 @@ fn split_pair(
 /// [`ClassifyError::TooFewClasses`], [`ClassifyError::DuplicateClassName`],
 /// [`ClassifyError::EmptyInput`], [`ClassifyError::LengthMismatch`],
 /// [`ClassifyError::RaggedFeatures`], [`ClassifyError::NonFiniteFeature`],
-/// [`ClassifyError::LabelOutOfRange`] for bad data; [`ClassifyError::ClassTooSmall`] when a
-/// class has fewer than 2 samples.
+/// [`ClassifyError::LabelOutOfRange`] for bad data; [`ClassifyError::NegativeFeature`] for a
+/// negative feature with a histogram kernel; [`ClassifyError::ClassTooSmall`] when a class has
+/// fewer than 2 samples.
 ///
 /// # Complexity
 /// `O(n^2 m)` for the Gram matrix of `n` samples with `m` features (when it fits in

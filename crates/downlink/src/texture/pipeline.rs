@@ -1,5 +1,8 @@
 //! The seed paper's onboard classifier, end to end: foreground crop -> MR8 responses -> texton
-//! map -> texton histogram -> RBF SVM -> noisy label `Y_t` with class probabilities.
+//! map -> texton histogram (L1, or its square root: [`Normalisation`]) -> SVM (RBF,
+//! chi-squared or intersection kernel) -> noisy label `Y_t` with class probabilities. The
+//! number of textons, the normalisation, the kernel and `(C, gamma)` can be chosen together by
+//! grouped cross-validation ([`super::search`]).
 //!
 //! * [`learn_textons`]: k-means++ over pixels sampled from the responses of a seeded subset of
 //!   the training images.
