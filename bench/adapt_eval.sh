@@ -22,7 +22,7 @@ for seed in ${SEEDS:-1}; do
   echo "== seed $seed: split by site, 25% of sites held out, big_rock excluded =="
   "$D" texture split --manifest "$A/manifest.csv" --segment-column site --test-fraction 0.25 \
     --exclude-label big_rock --seed "$seed" --train-out "$W/train.csv" --test-out "$W/test.csv"
-  "$D" texture train --images "$A/images" --manifest "$W/train.csv" --segment-column site \
+  "$D" texture train --images "$A/images" --manifest "$W/train.csv" --segment-column site --preset seed \
     --seed "$seed" --out "$W/clf.json" > "$W/train.log"
   "$D" fit --from-classifier "$W/clf.json" --labels "$W/train.csv" --order-column sclk \
     --segment-column site --out "$W/model.toml" > "$W/fit.log"

@@ -134,6 +134,9 @@ print(f"built-in classifier: classes {cv['confusion']['classes']}, {cv['folds']}
       f"{cv['grouped_by']}, C = {cv['c']}, gamma = {cv['gamma']}, "
       f"cross-validated accuracy {cv['accuracy']:.4f}")
 print("confusion (rows true, columns predicted):", cv["confusion"]["counts"])
+for r in c.get("search", []):
+    print(f"  {r['textons']:>3} textons  {r['normalisation']:<10} {r['kernel']:<13} C {r['c']:<6} "
+          f"gamma {r['gamma']}  CV accuracy {r['cv_accuracy']:.4f}")
 EOF
 }
 
@@ -143,7 +146,7 @@ sec_run() {
   mkdir -p "$W"
   show "$D" texture split --manifest "$A/manifest.csv" --segment-column site --test-fraction 0.25 \
     --exclude-label big_rock --seed 1 --train-out "$W/train.csv" --test-out "$W/test.csv"
-  show "$D" texture train --images "$A/images" --manifest "$W/train.csv" --segment-column site \
+  show "$D" texture train --images "$A/images" --manifest "$W/train.csv" --segment-column site --preset seed \
     --folds 10 --textons 16 --seed 1 --out "$W/classifier.json" | sed -n 1,3p
   show "$D" fit --from-classifier "$W/classifier.json" --labels "$W/train.csv" --order-column sclk \
     --segment-column site --out "$W/model.toml"

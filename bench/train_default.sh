@@ -15,21 +15,11 @@ W="$(mktemp -d)"
 trap 'rm -rf "$W"' EXIT
 cargo build --release -q
 D=target/release/downlink
-# Every class below 20 images is excluded (the same rule as texture train --min-class-images).
-python3 - "$A/manifest.csv" "$W/train.csv" <<'PY'
-import csv, sys, collections
-rows = list(csv.DictReader(open(sys.argv[1])))
-counts = collections.Counter(r["label"] for r in rows)
-keep = {c for c, n in counts.items() if n >= 20}
-for c, n in sorted(counts.items()):
-    if c not in keep:
-        print(f"excluded class {c} ({n} images < 20)", file=sys.stderr)
-w = csv.DictWriter(open(sys.argv[2], "w", newline=""), fieldnames=rows[0].keys())
-w.writeheader()
-w.writerows(r for r in rows if r["label"] in keep)
-PY
-"$D" texture train --images "$A/images" --manifest "$W/train.csv" --segment-column site \
-  --folds 10 --textons 16 --seed 1 --out "$OUT/classifier.json"
+# The default model search (textons, normalisation, kernel, C, gamma by grouped CV); classes
+# below --min-class-images 20 are left out with a warning and recorded in the file.
+"$D" texture train --images "$A/images" --manifest "$A/manifest.csv" --segment-column site \
+  --folds 10 --min-class-images 20 --seed 1 --out "$OUT/classifier.json"
+grep -v ',big_rock,' "$A/manifest.csv" > "$W/train.csv"   # the excluded class's rows
 "$D" fit --from-classifier "$OUT/classifier.json" --labels "$W/train.csv" --order-column sclk \
   --segment-column site --out "$W/model.toml"
 # The model file's comment names the command; keep it free of temporary paths.

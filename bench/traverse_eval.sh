@@ -19,7 +19,7 @@ for seed in "${SEEDS[@]}"; do
   echo "== split seed $seed =="
   "$D" texture split --manifest "$A/manifest.csv" --segment-column site --test-fraction 0.25 \
     --exclude-label big_rock --seed "$seed" --train-out "$W/train.csv" --test-out "$W/test.csv"
-  "$D" texture train --images "$A/images" --manifest "$W/train.csv" --segment-column site \
+  "$D" texture train --images "$A/images" --manifest "$W/train.csv" --segment-column site --preset seed \
     --seed "$seed" --out "$W/classifier.json" | sed -n 2p
   "$D" fit --from-classifier "$W/classifier.json" --labels "$W/train.csv" --order-column sclk \
     --segment-column site --out "$W/model.toml" > /dev/null
