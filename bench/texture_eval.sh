@@ -32,9 +32,9 @@ for seed in 1 2 3 4 5; do
   "$D" texture split --manifest "$WORK/kth.csv" --train-per-class 40 --seed "$seed" \
     --train-out "$WORK/kth_train_$seed.csv" --test-out "$WORK/kth_test_$seed.csv" > /dev/null
   cv=$("$D" texture train --images "$K" --manifest "$WORK/kth_train_$seed.csv" --crop full \
-    --preset seed --min-class-images 2 --seed "$seed" --out "$WORK/kth_$seed.json" --json | grep '"cv_accuracy"')
+    --preset seed --min-class-images 2 --seed "$seed" --out "$WORK/kth_$seed.json" --json | grep -m1 '"cv_accuracy"' | tr -d ' ,')
   acc=$("$D" texture classify --classifier "$WORK/kth_$seed.json" --images "$K" \
-    --manifest "$WORK/kth_test_$seed.csv" --out "$WORK/kth_pred_$seed.csv" --json | grep '"accuracy"')
+    --manifest "$WORK/kth_test_$seed.csv" --out "$WORK/kth_pred_$seed.csv" --json | grep -m1 '"accuracy"' | tr -d ' ,')
   echo "split $seed: $cv $acc"
   cvs+=("$(echo "$cv" | tr -dc '0-9.')")
   accs+=("$(echo "$acc" | tr -dc '0-9.')")
@@ -53,9 +53,9 @@ for seed in 1 2 3; do
     --exclude-label big_rock --seed "$seed" --train-out "$WORK/a_train_$seed.csv" --test-out "$WORK/a_test_$seed.csv" > /dev/null
   for preset in seed search; do
     cv=$("$D" texture train --images "$A/images" --manifest "$WORK/a_train_$seed.csv" --segment-column site \
-      --folds 10 --preset "$preset" --seed 1 --out "$WORK/a_${preset}_$seed.json" --json | grep '"cv_accuracy"')
+      --folds 10 --preset "$preset" --seed 1 --out "$WORK/a_${preset}_$seed.json" --json | grep -m1 '"cv_accuracy"' | tr -d ' ,')
     acc=$("$D" texture classify --classifier "$WORK/a_${preset}_$seed.json" --images "$A/images" \
-      --manifest "$WORK/a_test_$seed.csv" --out "$WORK/a_pred_${preset}_$seed.csv" --json | grep '"accuracy"')
+      --manifest "$WORK/a_test_$seed.csv" --out "$WORK/a_pred_${preset}_$seed.csv" --json | grep -m1 '"accuracy"' | tr -d ' ,')
     echo "split $seed, preset $preset: $cv $acc"
   done
 done
