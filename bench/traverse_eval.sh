@@ -35,4 +35,21 @@ for seed in "${SEEDS[@]}"; do
   "$D" evaluate-traverses --classifier "$W/classifier.json" --model "$W/model.toml" \
     --images "$A/images" --manifest "$W/test.csv" --segment-column site --window 50 \
     --budget 10 --seed "$seed" --evidence soft --out "$W/soft50"
+  # The new default: the classifier of the default model search, soft evidence.
+  "$D" texture train --images "$A/images" --manifest "$W/train.csv" --segment-column site \
+    --seed "$seed" --out "$W/classifier_search.json" | grep '^chosen'
+  "$D" fit --from-classifier "$W/classifier_search.json" --labels "$W/train.csv" --order-column sclk \
+    --segment-column site --out "$W/model_search.toml" > /dev/null
+  echo "-- windows of 50, stride 50, 10 returned, default search classifier, soft evidence --"
+  "$D" evaluate-traverses --classifier "$W/classifier_search.json" --model "$W/model_search.toml" \
+    --images "$A/images" --manifest "$W/test.csv" --segment-column site --window 50 \
+    --budget 10 --seed "$seed" --out "$W/search50"
+  python3 - "$W/search50/windows.csv" <<'PY'
+import csv, sys
+w = {}
+for r in csv.DictReader(open(sys.argv[1])):
+    w.setdefault(r["window"], {})[r["method"]] = float(r["realised_residual_entropy_bits"])
+n = sum(1 for v in w.values() if v["optimal"] < v["periodic"] and v["optimal"] < v["random"])
+print(f"windows where optimal leaves less realised entropy than periodic and random: {n} of {len(w)}")
+PY
 done
