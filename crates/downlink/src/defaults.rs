@@ -54,12 +54,17 @@ pub fn model() -> Result<Hmm, IoError> {
     parse_model(MODEL_TOML, "built-in model")
 }
 
+/// How outputs name the shipped classifier or model: `ai4mars-navcam vN (built in)`.
+pub fn label() -> String {
+    format!("{NAME} v{VERSION} (built in)")
+}
+
 /// The provenance of the shipped pair for plans and reports: `classifier` (name and version),
 /// `training data`, and the classifier's cross-validated accuracy.
 pub fn provenance(clf: &TextureClassifier) -> Vec<(String, String)> {
     vec![
-        ("classifier".into(), format!("{NAME} v{VERSION} (built in)")),
-        ("model".into(), format!("{NAME} v{VERSION} (built in)")),
+        ("classifier".into(), label()),
+        ("model".into(), label()),
         ("training data".into(), TRAINING_DATA.into()),
         ("cross-validated accuracy".into(), format!("{:.4}", clf.cv().accuracy())),
     ]

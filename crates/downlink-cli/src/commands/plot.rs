@@ -54,9 +54,14 @@ fn read(path: &Path) -> Result<Drawable> {
     match path.extension().and_then(|e| e.to_str()) {
         Some("csv") => Ok(Drawable::Sweep(sweep_from_csv(&text, &name)?)),
         Some("json") => {
-            let value: serde_json::Value = serde_json::from_str(&text)
-                .map_err(|e| anyhow::anyhow!("{name}:{}: not JSON: {e}", e.line()))?;
-            if value.get("format").and_then(|f| f.as_str()) == Some(PLAN_FORMAT) {
+            /// Only the format tag; every other field is skipped unparsed.
+            #[derive(serde::Deserialize)]
+            struct Tag {
+                format: Option<String>,
+            }
+            // Not a JSON object with a format tag: reported below as not a selection.json.
+            let tag = serde_json::from_str::<Tag>(&text).ok().and_then(|t| t.format);
+            if tag.as_deref() == Some(PLAN_FORMAT) {
                 return Ok(Drawable::Plan(Box::new(Plan::from_json(&text, &name)?)));
             }
             let record = serde_json::from_str(&text).map_err(|e| {

@@ -52,15 +52,7 @@ impl ClassifierInputs {
             Some(p) => read_model(p)?,
             None => defaults::model()?,
         };
-        let name = |p: &Option<PathBuf>, what: &str| {
-            p.as_ref().map_or_else(|| format!("the built-in {what}"), |p| p.display().to_string())
-        };
-        check_match(
-            &clf,
-            &hmm,
-            &name(&self.classifier, "classifier"),
-            &name(&self.model, "model"),
-        )?;
+        check_match(&clf, &hmm, &shown(&self.classifier), &shown(&self.model))?;
         Ok((clf, hmm))
     }
 
@@ -71,12 +63,6 @@ impl ClassifierInputs {
         let mut out = match (&self.classifier, &self.model) {
             (None, None) => defaults::provenance(clf),
             (c, m) => {
-                let shown = |p: &Option<PathBuf>| {
-                    p.as_ref().map_or_else(
-                        || format!("{} (built in)", defaults::NAME),
-                        |p| p.display().to_string(),
-                    )
-                };
                 vec![
                     ("classifier".into(), shown(c)),
                     ("model".into(), shown(m)),
@@ -102,6 +88,11 @@ impl ClassifierInputs {
         (self.adapt_transitions == Switch::On)
             .then(|| AdaptParams::with_strength(self.prior_strength))
     }
+}
+
+/// A classifier or model file as outputs name it, or the built-in one.
+fn shown(path: &Option<PathBuf>) -> String {
+    path.as_ref().map_or_else(defaults::label, |p| p.display().to_string())
 }
 
 /// A classified traverse.

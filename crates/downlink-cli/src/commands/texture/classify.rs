@@ -113,10 +113,10 @@ pub fn run(a: ClassifyArgs) -> Result<()> {
         None => None,
     };
     let out = Classified {
-        classifier: a.classifier.as_ref().map_or_else(
-            || format!("{} v{} (built in)", downlink::defaults::NAME, downlink::defaults::VERSION),
-            |p| p.display().to_string(),
-        ),
+        classifier: a
+            .classifier
+            .as_ref()
+            .map_or_else(downlink::defaults::label, |p| p.display().to_string()),
         cv_accuracy: clf.cv().accuracy(),
         images: paths.len(),
         classes,
