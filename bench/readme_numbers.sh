@@ -3,12 +3,12 @@
 # bench/readme_numbers.txt (committed), one block per section.
 #
 # Usage: bash bench/readme_numbers.sh [SECTION...]
-#   SECTION: tests demo bench criterion sweep simulate texture traverse run defaults python
+#   SECTION: tests demo bench criterion sweep simulate texture traverse run defaults train python
 #            (default: all).
 #   Re-running some sections replaces only their blocks in bench/readme_numbers.txt.
 # Environment:
 #   DOWNLINK_DATA  the shared data folder (default ../shared/data beside the checkout); the
-#                  texture, traverse, run and python sections need it and fail without it.
+#                  texture, traverse, run, train and python sections need it and fail without it.
 #   WORK           work folder (default: a fresh temporary folder, removed at the end).
 #   DOWNLINK_VENV  Python venv for the python section (default ~/.cache/downlink-bench-venv;
 #                  made with `python3 -m venv` and pip install numpy scipy hmmlearn).
@@ -17,7 +17,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT="$PWD"
-ALL=(tests demo bench criterion sweep simulate texture traverse run defaults python)
+ALL=(tests demo bench criterion sweep simulate texture traverse run defaults train python)
 SECTIONS=("$@")
 [ ${#SECTIONS[@]} -eq 0 ] && SECTIONS=("${ALL[@]}")
 for s in "${SECTIONS[@]}"; do
@@ -140,6 +140,26 @@ for r in c.get("search", []):
 EOF
 }
 
+sec_train() {
+  # The built-in classifier's training (the command of bench/train_default.sh, into WORK),
+  # timed, and compared byte for byte with the shipped file: the default is reproducible.
+  need_data train
+  local W="$WORK/train" t0 t1
+  mkdir -p "$W"
+  t0=$(date +%s.%N)
+  show "$D" texture train --images "$DATA/ai4mars/images" --manifest "$DATA/ai4mars/manifest.csv" \
+    --segment-column site --folds 10 --min-class-images 20 --seed 1 --out "$W/classifier.json" \
+    | grep -E '^(chosen|warning|train)' || true
+  t1=$(date +%s.%N)
+  echo "wall time of texture train (default search, $(($(wc -l < "$DATA/ai4mars/manifest.csv") - 1)) manifest rows): $(python3 -c "print(f'{$t1 - $t0:.1f}')") s"
+  sed -i -e "s#$DATA#DATA#g" "$W/classifier.json"
+  if cmp -s "$W/classifier.json" "$ROOT/crates/downlink/models/ai4mars-navcam/classifier.json"; then
+    echo "identical to the shipped crates/downlink/models/ai4mars-navcam/classifier.json"
+  else
+    echo "DIFFERS from the shipped crates/downlink/models/ai4mars-navcam/classifier.json"
+  fi
+}
+
 sec_run() {
   need_data run
   local A="$DATA/ai4mars" W="$WORK/run"
@@ -213,7 +233,7 @@ sec_python() {
 }
 
 for s in "${SECTIONS[@]}"; do
-  case "$s" in texture | traverse | run | python) need_data "$s" ;; esac
+  case "$s" in texture | traverse | run | train | python) need_data "$s" ;; esac
 done
 
 # --- run the chosen sections, then merge their blocks into $OUT ------------------------------
