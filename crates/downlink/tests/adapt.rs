@@ -128,7 +128,15 @@ fn infinite_strength_returns_the_training_model_exactly() {
     assert_eq!(fit.hmm, train);
     assert_eq!(fit.iterations, 0);
     assert!(fit.converged);
-    assert_eq!(fit.log_likelihood, vec![posterior(&train, &ev).unwrap().log_likelihood]);
+    // One value, from the normalised forward pass; `posterior` takes the lazily scaled route,
+    // so the two agree to rounding.
+    assert_eq!(fit.log_likelihood.len(), 1);
+    let ll = posterior(&train, &ev).unwrap().log_likelihood;
+    assert!(
+        (fit.log_likelihood[0] - ll).abs() <= 1e-12 * ll.abs(),
+        "{:?} vs {ll}",
+        fit.log_likelihood
+    );
     // A huge finite strength is (numerically) the training model too.
     let fit = adapt_transitions(&train, &ev, &AdaptParams::with_strength(1e12)).unwrap();
     assert!(max_diff(fit.hmm.transition(), train.transition()) < 1e-8);
