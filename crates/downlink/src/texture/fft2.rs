@@ -258,58 +258,60 @@ impl Plan {
         debug_assert!(y0 + ny <= ph && x0 + nx <= pw);
         let PairSpectrum { g, sign } = &self.pairs[pair];
         let half = pw / 2 + 1;
-        // Multiply by the pair spectrum and transform along y, column by column (the column
-        // stays in L1). Only the half plane kx <= pw / 2 of the image spectrum is stored; the
-        // other half is X(kx, ky) = conj X(pw - kx, -ky), and likewise G(kx, ky) =
-        // sign G(pw - kx, -ky) when G is stored as a half plane.
-        work.z.resize(ph * pw, C::default());
-        for (kx, z) in work.z.chunks_exact_mut(ph).enumerate() {
-            if kx < half {
-                let x = &work.spectrum[kx * ph..(kx + 1) * ph];
-                for ((z, x), g) in z.iter_mut().zip(x).zip(&g[kx * ph..(kx + 1) * ph]) {
-                    *z = x * g;
-                }
-            } else {
-                let m = pw - kx;
-                let x = &work.spectrum[m * ph..(m + 1) * ph];
-                match sign {
-                    Some(sign) => {
-                        let g = &g[m * ph..(m + 1) * ph];
-                        z[0] = x[0].conj() * g[0] * sign;
-                        let xg = x[1..].iter().rev().zip(g[1..].iter().rev());
-                        for (z, (x, g)) in z[1..].iter_mut().zip(xg) {
-                            *z = x.conj() * g * sign;
-                        }
-                    }
-                    None => {
-                        let g = &g[kx * ph..(kx + 1) * ph];
-                        z[0] = x[0].conj() * g[0];
-                        for ((z, x), g) in z[1..].iter_mut().zip(x[1..].iter().rev()).zip(&g[1..]) {
-                            *z = x.conj() * g;
-                        }
-                    }
-                }
-            }
-            self.col_inv.process_with_scratch(z, &mut work.scratch);
-        }
-        // Transpose the kept rows, in tiles, then transform them along x.
+        // Multiply by the pair spectrum and transform along y, a block of BLOCK columns at a
+        // time (the block stays in L1; the full product plane is never stored), and copy the
+        // kept rows of the block into their place in the row-major plane `t`. Only the half
+        // plane kx <= pw / 2 of the image spectrum is stored; the other half is X(kx, ky) =
+        // conj X(pw - kx, -ky), and likewise G(kx, ky) = sign G(pw - kx, -ky) when G is stored
+        // as a half plane.
+        const BLOCK: usize = 16;
+        work.z.resize(ph * BLOCK, C::default());
         work.t.resize(ny * pw, C::default());
-        const TILE: usize = 16;
-        for kx0 in (0..pw).step_by(TILE) {
-            let kx1 = (kx0 + TILE).min(pw);
-            for r0 in (0..ny).step_by(TILE) {
-                let r1 = (r0 + TILE).min(ny);
-                for kx in kx0..kx1 {
-                    let col = &work.z[kx * ph + y0 + r0..kx * ph + y0 + r1];
-                    for (t, v) in work.t[r0 * pw + kx..].iter_mut().step_by(pw).zip(col) {
-                        *t = *v;
+        for kx0 in (0..pw).step_by(BLOCK) {
+            let kx1 = (kx0 + BLOCK).min(pw);
+            let block = &mut work.z[..(kx1 - kx0) * ph];
+            for (kx, z) in (kx0..kx1).zip(block.chunks_exact_mut(ph)) {
+                if kx < half {
+                    let x = &work.spectrum[kx * ph..(kx + 1) * ph];
+                    for ((z, x), g) in z.iter_mut().zip(x).zip(&g[kx * ph..(kx + 1) * ph]) {
+                        *z = x * g;
+                    }
+                } else {
+                    let m = pw - kx;
+                    let x = &work.spectrum[m * ph..(m + 1) * ph];
+                    match sign {
+                        Some(sign) => {
+                            let g = &g[m * ph..(m + 1) * ph];
+                            z[0] = x[0].conj() * g[0] * sign;
+                            let xg = x[1..].iter().rev().zip(g[1..].iter().rev());
+                            for (z, (x, g)) in z[1..].iter_mut().zip(xg) {
+                                *z = x.conj() * g * sign;
+                            }
+                        }
+                        None => {
+                            let g = &g[kx * ph..(kx + 1) * ph];
+                            z[0] = x[0].conj() * g[0];
+                            let xg = x[1..].iter().rev().zip(&g[1..]);
+                            for (z, (x, g)) in z[1..].iter_mut().zip(xg) {
+                                *z = x.conj() * g;
+                            }
+                        }
                     }
                 }
             }
+            self.col_inv.process_with_scratch(block, &mut work.scratch);
+            for (r, t) in work.t.chunks_exact_mut(pw).enumerate() {
+                for (t, col) in t[kx0..kx1].iter_mut().zip(block.chunks_exact(ph)) {
+                    *t = col[y0 + r];
+                }
+            }
         }
-        self.row_inv.process_with_scratch(&mut work.t, &mut work.scratch);
-        for (r, row) in work.t.chunks_exact(pw).enumerate() {
-            sink(&mut work.planes, r, &row[x0..x0 + nx]);
+        // Transform the kept rows along x, a block at a time, each handed on while in cache.
+        for (b, rows) in work.t.chunks_mut(BLOCK * pw).enumerate() {
+            self.row_inv.process_with_scratch(rows, &mut work.scratch);
+            for (i, row) in rows.chunks_exact(pw).enumerate() {
+                sink(&mut work.planes, b * BLOCK + i, &row[x0..x0 + nx]);
+            }
         }
     }
 }
