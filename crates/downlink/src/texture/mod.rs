@@ -23,6 +23,7 @@
 //! * J.-M. Geusebroek, A. W. M. Smeulders and J. van de Weijer, "Fast anisotropic Gauss
 //!   filtering", IEEE Trans. Image Processing 12(8), 2003.
 
+pub mod array;
 mod error;
 mod fft2;
 pub mod filters;

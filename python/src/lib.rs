@@ -1,0 +1,43 @@
+//! `downlink._downlink`: the Python bindings of the `downlink` library.
+//!
+//! Everything here converts Python values into the library's types, calls the library with the
+//! interpreter detached (so other Python threads run during long calls), and converts the answer
+//! back into NumPy arrays and Python objects. Every error, the library's and a bad argument's
+//! alike, is raised as `downlink.DownlinkError` (a `ValueError`) with one line of text: the
+//! library's own message where the library found the fault.
+
+use pyo3::create_exception;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+mod convert;
+mod fit;
+mod model;
+mod selection;
+mod sweep;
+mod texture;
+
+create_exception!(
+    downlink,
+    DownlinkError,
+    PyValueError,
+    "Raised for every invalid argument and every error of the library, with one line of text \
+     (the same message as the command line gives)."
+);
+
+/// Information-optimal selective downlink on a hidden Markov chain (compiled part).
+#[pymodule]
+fn _downlink(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("DownlinkError", m.py().get_type::<DownlinkError>())?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_class::<model::Hmm>()?;
+    m.add_class::<model::Posterior>()?;
+    m.add_class::<selection::Selection>()?;
+    m.add_class::<texture::TextureClassifier>()?;
+    m.add_function(wrap_pyfunction!(selection::select, m)?)?;
+    m.add_function(wrap_pyfunction!(selection::evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(fit::fit_supervised, m)?)?;
+    m.add_function(wrap_pyfunction!(fit::baum_welch, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,145 @@
+//! `downlink.select`, `downlink.evaluate` and `downlink.Selection`.
+
+use crate::convert::{error, evidence, indices, indices_out, str_arg, u64_arg, usize_arg};
+use crate::model::hmm_arg;
+use downlink::hmm::{posterior_chain, HmmError};
+use downlink::select::{expected_residual_entropy, Budget, Constraints, Method, Prepared};
+use numpy::{PyArray1, PyArrayMethods};
+use pyo3::prelude::*;
+
+/// What select returns: the images to return and their score.
+#[pyclass(module = "downlink", frozen)]
+pub struct Selection {
+    /// The images to return, (k,) int64, 0-based, ascending.
+    #[pyo3(get)]
+    selected: Py<PyArray1<i64>>,
+    /// ER(selected): the expected entropy left over the traverse after the return, in bits.
+    #[pyo3(get)]
+    expected_residual_entropy_bits: f64,
+    /// ER of returning nothing: the sum of the marginal entropies, in bits.
+    #[pyo3(get)]
+    prior_residual_entropy_bits: f64,
+    /// prior_residual_entropy_bits - expected_residual_entropy_bits, in bits.
+    #[pyo3(get)]
+    information_gain_bits: f64,
+    /// The method that chose them ("optimal", "periodic", "random", "uncertainty", "greedy").
+    #[pyo3(get)]
+    method: String,
+}
+
+#[pymethods]
+impl Selection {
+    fn __repr__(&self, py: Python<'_>) -> String {
+        let sel = self.selected.bind(py).to_vec().unwrap_or_default();
+        format!(
+            "Selection(method={:?}, selected={:?}, expected_residual_entropy_bits={})",
+            self.method, sel, self.expected_residual_entropy_bits
+        )
+    }
+}
+
+/// `Some(obj)` unless it is `None`.
+fn given<'a, 'py>(obj: Option<&'a Bound<'py, PyAny>>) -> Option<&'a Bound<'py, PyAny>> {
+    obj.filter(|o| !o.is_none())
+}
+
+/// Chooses the images to return from a traverse within a budget.
+///
+/// Give the evidence as `obs` (symbol indices or names) or `lik` (T x d likelihoods), and the
+/// budget as `budget` (a number of images) or `cost_budget` with `costs` (one positive integer
+/// size per image). `method` is "optimal" (the exact minimum of the expected residual entropy),
+/// "periodic", "random" (seeded by `seed`), "uncertainty" or "greedy". `must` and `must_not` are
+/// images that must or must not be returned; `known` (T entries, -1 where unknown) gives labels
+/// already known, whose images are never returned. The interpreter is released while the
+/// library works.
+#[pyfunction]
+#[pyo3(signature = (hmm, obs=None, lik=None, budget=None, cost_budget=None, costs=None,
+                    method=None, seed=None, must=None, must_not=None, known=None))]
+#[allow(clippy::too_many_arguments)]
+pub fn select(
+    py: Python<'_>,
+    hmm: &Bound<'_, PyAny>,
+    obs: Option<&Bound<'_, PyAny>>,
+    lik: Option<&Bound<'_, PyAny>>,
+    budget: Option<&Bound<'_, PyAny>>,
+    cost_budget: Option<&Bound<'_, PyAny>>,
+    costs: Option<&Bound<'_, PyAny>>,
+    method: Option<&Bound<'_, PyAny>>,
+    seed: Option<&Bound<'_, PyAny>>,
+    must: Option<&Bound<'_, PyAny>>,
+    must_not: Option<&Bound<'_, PyAny>>,
+    known: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Selection> {
+    let model = hmm_arg(hmm)?;
+    let model = &model.get().inner;
+    let ev = evidence(model, given(obs), given(lik), given(known))?;
+    let budget = match (given(budget), given(cost_budget), given(costs)) {
+        (Some(_), Some(_), _) => {
+            return Err(error("give budget (a number of images) or cost_budget, not both"))
+        }
+        (Some(_), None, Some(_)) => {
+            return Err(error("costs are used with cost_budget, not with budget"))
+        }
+        (Some(k), None, None) => Budget::Count(usize_arg(k, "budget")?),
+        (None, Some(b), Some(c)) => {
+            let costs = indices(c, "costs")?.into_iter().map(|c| c as u64).collect();
+            Budget::Cost { costs, budget: u64_arg(b, "cost_budget")? }
+        }
+        (None, Some(_), None) => {
+            return Err(error("cost_budget needs costs (one positive integer size per image)"))
+        }
+        (None, None, _) => {
+            return Err(error(
+                "no budget: give budget (a number of images) or cost_budget with costs",
+            ))
+        }
+    };
+    let method: Method = match given(method) {
+        Some(m) => str_arg(m, "method")?.parse().map_err(error)?,
+        None => Method::Optimal,
+    };
+    let seed = given(seed).map_or(Ok(0), |s| u64_arg(s, "seed"))?;
+    let constraints = Constraints {
+        must: given(must).map_or(Ok(Vec::new()), |m| indices(m, "must"))?,
+        must_not: given(must_not).map_or(Ok(Vec::new()), |m| indices(m, "must_not"))?,
+    };
+    let (sel, prior) = py
+        .detach(|| {
+            let chain = posterior_chain(model, &ev).map_err(|e| e.to_string())?;
+            let prepared = Prepared::new(&chain);
+            let sel =
+                prepared.run(method, &budget, &constraints, seed).map_err(|e| e.to_string())?;
+            Ok::<_, String>((sel, prepared.prior_residual_entropy_bits()))
+        })
+        .map_err(error)?;
+    Ok(Selection {
+        selected: indices_out(py, &sel.selected).unbind(),
+        expected_residual_entropy_bits: sel.expected_residual_entropy_bits,
+        prior_residual_entropy_bits: prior,
+        information_gain_bits: prior - sel.expected_residual_entropy_bits,
+        method: method.name().to_owned(),
+    })
+}
+
+/// The expected residual entropy ER(subset) in bits of returning the images `subset` (any
+/// order, no repeats) from a traverse with evidence `obs` or `lik` and `known` labels.
+#[pyfunction]
+#[pyo3(signature = (hmm, subset, obs=None, lik=None, known=None))]
+pub fn evaluate(
+    py: Python<'_>,
+    hmm: &Bound<'_, PyAny>,
+    subset: &Bound<'_, PyAny>,
+    obs: Option<&Bound<'_, PyAny>>,
+    lik: Option<&Bound<'_, PyAny>>,
+    known: Option<&Bound<'_, PyAny>>,
+) -> PyResult<f64> {
+    let model = hmm_arg(hmm)?;
+    let model = &model.get().inner;
+    let ev = evidence(model, given(obs), given(lik), given(known))?;
+    let subset = indices(subset, "subset")?;
+    py.detach(|| {
+        let chain = posterior_chain(model, &ev).map_err(|e: HmmError| e.to_string())?;
+        expected_residual_entropy(&chain, &subset).map_err(|e| e.to_string())
+    })
+    .map_err(error)
+}
