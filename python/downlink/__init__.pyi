@@ -1,0 +1,214 @@
+"""Type stubs of the downlink package (the compiled module downlink._downlink)."""
+
+import os
+from typing import Dict, List, Optional, Sequence, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+_Path = Union[str, "os.PathLike[str]"]
+_Ints = Union[Sequence[int], npt.NDArray[np.integer]]
+_Labels = Union[Sequence[Union[int, str]], npt.NDArray[np.integer], npt.NDArray[np.str_]]
+_Known = Union[Sequence[Union[int, str, None]], npt.NDArray[np.integer]]
+_Floats1 = Union[Sequence[float], npt.NDArray[np.floating]]
+_Floats2 = Union[Sequence[Sequence[float]], npt.NDArray[np.floating]]
+_Sequences = Union[Sequence[Sequence[int]], Sequence[int], npt.NDArray[np.integer]]
+_Image = Union[_Path, npt.NDArray[np.uint8], npt.NDArray[np.uint16], npt.NDArray[np.floating]]
+
+class DownlinkError(ValueError):
+    """Raised for every invalid argument and every error of the library, with one line of text
+    (the same message as the command line gives)."""
+
+class Hmm:
+    """A hidden Markov model over a traverse.
+
+    `initial` (d,), `transition` (d, d, rows = from state) and `emission` (d, m, rows = state,
+    columns = observed symbol; None for a model used with soft evidence only); every row sums to
+    1 within 1e-6. `states` and `symbols` name them (default "0".."d-1" and "0".."m-1").
+    Raises DownlinkError for an invalid model.
+    """
+
+    def __init__(
+        self,
+        initial: _Floats1,
+        transition: _Floats2,
+        emission: Optional[_Floats2],
+        states: Optional[Sequence[str]] = None,
+        symbols: Optional[Sequence[str]] = None,
+    ) -> None: ...
+    @staticmethod
+    def symmetric(d: int, stay: float, accuracy: float) -> "Hmm":
+        """The seed paper's symmetric model: d states named "0".."d-1" (and the same symbols),
+        uniform start, stay with probability `stay`, classifier right with probability
+        `accuracy`."""
+    @staticmethod
+    def load(path: _Path) -> "Hmm":
+        """Reads a model file (MODEL.toml, the command line's --model format)."""
+    @staticmethod
+    def from_hmmlearn(model: object) -> "Hmm":
+        """A fitted hmmlearn CategoricalHMM (startprob_, transmat_, emissionprob_)."""
+    def save(self, path: _Path) -> None:
+        """Writes the model as MODEL.toml (read back exactly by Hmm.load and the CLI)."""
+    def to_toml(self) -> str:
+        """The model as MODEL.toml text."""
+    @property
+    def initial(self) -> npt.NDArray[np.float64]:
+        """Initial distribution, (d,) float64."""
+    @property
+    def transition(self) -> npt.NDArray[np.float64]:
+        """Transition matrix, (d, d) float64, rows = from state."""
+    @property
+    def emission(self) -> Optional[npt.NDArray[np.float64]]:
+        """Emission matrix, (d, m) float64 (rows = state, columns = symbol), or None."""
+    @property
+    def states(self) -> List[str]:
+        """State names."""
+    @property
+    def symbols(self) -> List[str]:
+        """Symbol names (empty without an emission matrix)."""
+    @property
+    def n_states(self) -> int:
+        """Number of states d."""
+    @property
+    def n_symbols(self) -> int:
+        """Number of symbols m (0 without an emission matrix)."""
+    def posterior(
+        self,
+        obs: Optional[_Labels] = None,
+        lik: Optional[_Floats2] = None,
+        known: Optional[_Known] = None,
+    ) -> "Posterior":
+        """Posterior marginals, Viterbi path, log-likelihood and entropies of a traverse: give
+        `obs` (symbol indices or names) or `lik` (T x d likelihoods); `known` has T entries,
+        -1 where unknown, else the known state index."""
+    def sample(
+        self, length: int, seed: int = 0
+    ) -> Tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]]:
+        """Draws (states, symbols) of a traverse of `length` images (ChaCha8 seeded with
+        `seed`, as the library and `downlink bench` do)."""
+    def __eq__(self, other: object) -> bool: ...
+
+class Posterior:
+    """What Hmm.posterior returns."""
+
+    @property
+    def marginals(self) -> npt.NDArray[np.float64]:
+        """P(X_t = x | evidence), (T, d) float64."""
+    @property
+    def viterbi(self) -> npt.NDArray[np.int64]:
+        """The most probable state sequence, (T,) int64."""
+    @property
+    def log_likelihood(self) -> float:
+        """ln P(evidence), nats."""
+    @property
+    def viterbi_log_joint(self) -> float:
+        """ln P(viterbi path, evidence), nats."""
+    @property
+    def entropy_bits(self) -> npt.NDArray[np.float64]:
+        """H(X_t | evidence) in bits, (T,) float64."""
+
+class Selection:
+    """What select returns."""
+
+    @property
+    def selected(self) -> npt.NDArray[np.int64]:
+        """The images to return, (k,) int64, 0-based, ascending."""
+    @property
+    def expected_residual_entropy_bits(self) -> float:
+        """ER(selected) in bits."""
+    @property
+    def prior_residual_entropy_bits(self) -> float:
+        """ER of returning nothing (sum of marginal entropies), bits."""
+    @property
+    def information_gain_bits(self) -> float:
+        """prior_residual_entropy_bits - expected_residual_entropy_bits."""
+    @property
+    def method(self) -> str:
+        """The method that chose them."""
+
+def select(
+    hmm: Hmm,
+    obs: Optional[_Labels] = None,
+    lik: Optional[_Floats2] = None,
+    budget: Optional[int] = None,
+    cost_budget: Optional[int] = None,
+    costs: Optional[_Ints] = None,
+    method: str = "optimal",
+    seed: int = 0,
+    must: _Ints = (),
+    must_not: _Ints = (),
+    known: Optional[_Known] = None,
+) -> Selection:
+    """Chooses the images to return within `budget` images (or `cost_budget` with per-image
+    integer `costs`). Methods: "optimal" (exact), "periodic", "random", "uncertainty",
+    "greedy"."""
+
+def evaluate(
+    hmm: Hmm,
+    subset: _Ints,
+    obs: Optional[_Labels] = None,
+    lik: Optional[_Floats2] = None,
+    known: Optional[_Known] = None,
+) -> float:
+    """ER(subset) in bits."""
+
+def fit_supervised(
+    states: _Sequences,
+    obs: Optional[_Sequences],
+    n_states: Optional[int] = None,
+    n_symbols: Optional[int] = None,
+    pseudocount: float = 1.0,
+) -> Hmm:
+    """A model counted from labelled sequences (one per segment), with a pseudocount."""
+
+def baum_welch(
+    obs: _Sequences,
+    n_states: int,
+    restarts: int = 5,
+    seed: int = 0,
+    n_symbols: Optional[int] = None,
+    max_iter: int = 500,
+    tolerance: float = 1e-8,
+    pseudocount: float = 0.0,
+) -> Tuple[Hmm, float]:
+    """Baum-Welch EM on unlabelled sequences; returns (Hmm, log-likelihood in nats)."""
+
+class TextureClassifier:
+    """The onboard texture classifier (MR8, textons, SVM)."""
+
+    @staticmethod
+    def default() -> "TextureClassifier":
+        """The classifier that ships with downlink (AI4Mars Navcam: bedrock, sand, soil)."""
+    @staticmethod
+    def load(path: _Path) -> "TextureClassifier":
+        """Reads a classifier.json."""
+    @property
+    def classes(self) -> List[str]:
+        """Class names, the order of the probability columns."""
+    @property
+    def emission(self) -> npt.NDArray[np.float64]:
+        """Cross-validated confusion P(predicted | true), (c, c) float64."""
+    @property
+    def accuracy(self) -> float:
+        """Cross-validated accuracy."""
+    def classify(
+        self, images: Union[_Image, Sequence[_Image]]
+    ) -> Tuple[List[str], npt.NDArray[np.float64]]:
+        """(labels, probabilities (n, c)) of image paths and/or 2-D grey arrays (uint8 0-255 or
+        float 0-1)."""
+
+def sweep(
+    length: int = 30,
+    budget: int = 6,
+    switch: Optional[Union[float, _Floats1]] = None,
+    error: Optional[Union[float, _Floats1]] = None,
+    trials: int = 200,
+    seed: int = 1,
+    methods: Sequence[str] = ("optimal", "periodic"),
+    states: int = 2,
+    assume_switch: Optional[float] = None,
+    assume_error: Optional[float] = None,
+) -> Dict[str, Union[npt.NDArray[np.int64], npt.NDArray[np.float64], List[str]]]:
+    """The seed paper's Fig. 5 sweep; a dict of the columns of sweep.csv."""

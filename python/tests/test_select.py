@@ -1,0 +1,104 @@
+"""select and evaluate against a brute-force enumerator of every feasible subset."""
+
+import itertools
+
+import numpy as np
+import pytest
+from conftest import brute_er, brute_optimum, likelihoods, random_model
+
+import downlink
+
+
+def evidence_of(rng, hmm, b, t_len, soft):
+    """(keyword arguments for downlink, likelihood table for the oracle)."""
+    d = hmm.n_states
+    if soft:
+        lik = rng.random((t_len, d)) + 0.01
+        return {"lik": lik}, lik
+    obs = rng.integers(0, b.shape[1], size=t_len)
+    return {"obs": obs}, b[:, obs].T.copy()
+
+
+@pytest.mark.parametrize("soft", [False, True])
+@pytest.mark.parametrize("d", [2, 3, 4])
+def test_optimal_equals_brute_force(rng, d, soft):
+    for trial in range(6):
+        pi, a, b = random_model(rng, d)
+        hmm = downlink.Hmm(pi, a, b)
+        t_len = int(rng.integers(2, 8 if d < 4 else 7))
+        ev, lik = evidence_of(rng, hmm, b, t_len, soft)
+        known = None
+        if trial % 2 == 1:
+            known = np.full(t_len, -1)
+            known[rng.integers(0, t_len)] = rng.integers(0, d)
+        xs, p = likelihoods(pi, a, lik, known)
+        free = [t for t in range(t_len) if known is None or known[t] < 0]
+        must, must_not = [], []
+        if trial >= 3 and len(free) >= 3:
+            pick = rng.permutation(free)
+            must, must_not = [int(pick[0])], [int(pick[1])]
+        n_cands = len(free) - len(must_not)
+        for k in range(len(must), n_cands + 1):
+            sel = downlink.select(hmm, budget=k, must=must, must_not=must_not, known=known, **ev)
+            best = brute_optimum(xs, p, d, t_len, k=k, must=must, must_not=must_not, known=known)
+            assert abs(sel.expected_residual_entropy_bits - best) < 1e-9
+            assert abs(brute_er(xs, p, sel.selected.tolist(), d) - best) < 1e-9
+            assert sel.selected.dtype == np.int64 and len(sel.selected) == k
+            assert sel.selected.tolist() == sorted(sel.selected.tolist())
+            assert set(must) <= set(sel.selected.tolist())
+            assert not set(must_not) & set(sel.selected.tolist())
+            assert sel.method == "optimal"
+            prior = brute_er(xs, p, [], d)
+            assert abs(sel.prior_residual_entropy_bits - prior) < 1e-9
+            value = downlink.evaluate(hmm, sel.selected, known=known, **ev)
+            assert abs(value - sel.expected_residual_entropy_bits) < 1e-9
+
+
+@pytest.mark.parametrize("d", [2, 3])
+def test_cost_budget_equals_brute_force(rng, d):
+    for _ in range(6):
+        pi, a, b = random_model(rng, d)
+        hmm = downlink.Hmm(pi, a, b)
+        t_len = int(rng.integers(2, 8))
+        ev, lik = evidence_of(rng, hmm, b, t_len, soft=bool(rng.integers(0, 2)))
+        costs = rng.integers(1, 5, size=t_len)
+        xs, p = likelihoods(pi, a, lik)
+        for budget in range(0, int(costs.sum()) + 1, 2):
+            sel = downlink.select(hmm, cost_budget=budget, costs=costs, **ev)
+            best = brute_optimum(xs, p, d, t_len, costs=costs, cost_budget=budget)
+            assert abs(sel.expected_residual_entropy_bits - best) < 1e-9
+            assert costs[sel.selected].sum() <= budget
+
+
+def test_evaluate_equals_brute_force_on_every_subset(rng):
+    pi, a, b = random_model(rng, 3)
+    hmm = downlink.Hmm(pi, a, b)
+    obs = rng.integers(0, 3, size=6)
+    xs, p = likelihoods(pi, a, b[:, obs].T.copy())
+    for k in range(7):
+        for sub in itertools.combinations(range(6), k):
+            shuffled = list(rng.permutation(sub)) if sub else []
+            assert abs(downlink.evaluate(hmm, shuffled, obs=obs) - brute_er(xs, p, sub, 3)) < 1e-9
+
+
+@pytest.mark.parametrize("method", ["periodic", "random", "uncertainty", "greedy"])
+def test_baselines_are_scored_on_the_same_scale(rng, method):
+    pi, a, b = random_model(rng, 3)
+    hmm = downlink.Hmm(pi, a, b)
+    obs = rng.integers(0, 3, size=40)
+    best = downlink.select(hmm, obs=obs, budget=5)
+    sel = downlink.select(hmm, obs=obs, budget=5, method=method, seed=7)
+    assert sel.method == method and len(sel.selected) == 5
+    assert sel.expected_residual_entropy_bits >= best.expected_residual_entropy_bits - 1e-12
+    assert abs(downlink.evaluate(hmm, sel.selected, obs=obs)
+               - sel.expected_residual_entropy_bits) < 1e-9
+    again = downlink.select(hmm, obs=obs, budget=5, method=method, seed=7)
+    assert again.selected.tolist() == sel.selected.tolist()
+
+
+def test_seed_paper_example():
+    # The library's doc example: the two images either side of the likely boundary.
+    hmm = downlink.Hmm.symmetric(2, 0.9, 0.9)
+    sel = downlink.select(hmm, obs=[0, 0, 0, 0, 1, 1, 1, 1], budget=2)
+    assert sel.selected.tolist() == [3, 4]
+    assert sel.information_gain_bits > 0
