@@ -28,9 +28,12 @@ impl Hmm {
     }
 }
 
+/// A new int64 array.
+type Ints<'py> = Bound<'py, PyArray1<i64>>;
+
 /// The `Hmm` behind a Python argument.
 pub fn hmm_arg<'py>(obj: &Bound<'py, PyAny>) -> PyResult<Bound<'py, Hmm>> {
-    obj.cast::<Hmm>().map(|b| b.clone()).map_err(|_| {
+    obj.cast::<Hmm>().cloned().map_err(|_| {
         let t = obj.get_type().name().map_or_else(|_| "object".into(), |n| n.to_string());
         error(format!("hmm: expected a downlink.Hmm, got {t}"))
     })
@@ -194,7 +197,7 @@ impl Hmm {
         py: Python<'py>,
         length: &Bound<'py, PyAny>,
         seed: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<(Bound<'py, PyArray1<i64>>, Bound<'py, PyArray1<i64>>)> {
+    ) -> PyResult<(Ints<'py>, Ints<'py>)> {
         let length = usize_arg(length, "length")?;
         let seed = seed.map_or(Ok(0), |s| u64_arg(s, "seed"))?;
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
