@@ -6,7 +6,7 @@ use downlink::hmm::{Evidence, Hmm};
 use downlink::Matrix;
 use numpy::ndarray::Array2;
 use numpy::{
-    PyArray1, PyArray2, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyUntypedArray,
+    Element, PyArray1, PyArray2, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyUntypedArray,
     PyUntypedArrayMethods,
 };
 use pyo3::prelude::*;
@@ -58,7 +58,7 @@ fn shape_text(shape: &[usize]) -> String {
 }
 
 /// `numpy.asarray(obj)`.
-fn asarray<'py>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<Bound<'py, PyUntypedArray>> {
+pub fn asarray<'py>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<Bound<'py, PyUntypedArray>> {
     let py = obj.py();
     let arr = py.import("numpy")?.call_method1("asarray", (obj,)).map_err(|e| wrap(py, name, e))?;
     arr.cast_into::<PyUntypedArray>()
@@ -77,7 +77,6 @@ fn float_array(
     ndim: usize,
     what: &str,
 ) -> PyResult<(Vec<usize>, Vec<f64>)> {
-    let py = obj.py();
     let arr = asarray(obj, name)?;
     if arr.ndim() != ndim {
         return Err(error(format!(
@@ -92,16 +91,26 @@ fn float_array(
         )));
     }
     let shape = arr.shape().to_vec();
+    Ok((shape, contiguous(&arr, name, "float64")?))
+}
+
+/// The values of an array converted to `dtype` (the NumPy name of `T`), in C order: Fortran-
+/// ordered and strided arrays are copied by `numpy.ascontiguousarray`.
+pub fn contiguous<T: Element + Copy>(
+    arr: &Bound<'_, PyUntypedArray>,
+    name: &str,
+    dtype: &str,
+) -> PyResult<Vec<T>> {
+    let py = arr.py();
     let c = py
         .import("numpy")?
-        .call_method1("ascontiguousarray", (arr, "float64"))
+        .call_method1("ascontiguousarray", (arr, dtype))
         .map_err(|e| wrap(py, name, e))?;
     let c = c
-        .cast_into::<PyArrayDyn<f64>>()
-        .map_err(|_| error(format!("{name}: cannot be read as float64")))?;
+        .cast_into::<PyArrayDyn<T>>()
+        .map_err(|_| error(format!("{name}: cannot be read as {dtype}")))?;
     let ro = c.readonly();
-    let data = ro.as_slice().map_err(|e| error(format!("{name}: {e}")))?.to_vec();
-    Ok((shape, data))
+    Ok(ro.as_slice().map_err(|e| error(format!("{name}: {e}")))?.to_vec())
 }
 
 /// A 2-D array of numbers as a [`Matrix`].
@@ -151,16 +160,8 @@ pub fn items(obj: &Bound<'_, PyAny>, name: &str, column: bool) -> PyResult<Vec<I
     }
     match arr.dtype().kind() {
         b'i' | b'u' => {
-            let c = py
-                .import("numpy")?
-                .call_method1("ascontiguousarray", (arr, "int64"))
-                .map_err(|e| wrap(py, name, e))?;
-            let c = c
-                .cast_into::<PyArray1<i64>>()
-                .map_err(|_| error(format!("{name}: cannot be read as int64")))?;
-            let ro = c.readonly();
-            let v = ro.as_slice().map_err(|e| error(format!("{name}: {e}")))?;
-            Ok(v.iter().map(|&i| Item::Index(i)).collect())
+            let v: Vec<i64> = contiguous(&arr, name, "int64")?;
+            Ok(v.into_iter().map(Item::Index).collect())
         }
         b'U' | b'O' => {
             let list = arr.call_method0("tolist").map_err(|e| wrap(py, name, e))?;

@@ -1,12 +1,11 @@
 //! `downlink.TextureClassifier`.
 
-use crate::convert::{error, is_path, path_arg};
+use crate::convert::{asarray, contiguous, error, is_path, path_arg};
 use downlink::texture::array::predict_grey_images;
 use downlink::texture::pipeline;
 use downlink::texture::{GreyImage, Mr8};
 use numpy::ndarray::Array2;
-use numpy::PyUntypedArrayMethods;
-use numpy::{PyArray2, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyUntypedArray};
+use numpy::{PyArray2, PyArrayDescrMethods, PyUntypedArray, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use std::path::PathBuf;
 
@@ -25,12 +24,7 @@ enum Source {
 
 /// A 2-D array as a grey image: uint8 divided by 255, uint16 by 65535, floats as given (0-1).
 fn grey(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<GreyImage> {
-    let py = obj.py();
-    let np = py.import("numpy")?;
-    let arr = np.call_method1("asarray", (obj,)).map_err(|e| error(format!("{name}: {e}")))?;
-    let arr = arr
-        .cast_into::<PyUntypedArray>()
-        .map_err(|_| error(format!("{name}: cannot be read as an array")))?;
+    let arr = asarray(obj, name)?;
     let dtype = arr.dtype();
     let scale = match (dtype.kind(), dtype.itemsize()) {
         (b'u', 1) => 255.0,
@@ -50,18 +44,8 @@ fn grey(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<GreyImage> {
         )));
     }
     let (h, w) = (arr.shape()[0], arr.shape()[1]);
-    let c = np
-        .call_method1("ascontiguousarray", (arr, "float64"))
-        .map_err(|e| error(format!("{name}: {e}")))?
-        .cast_into::<PyArrayDyn<f64>>()
-        .map_err(|_| error(format!("{name}: cannot be read as float64")))?;
-    let ro = c.readonly();
-    let data: Vec<f64> = ro
-        .as_slice()
-        .map_err(|e| error(format!("{name}: {e}")))?
-        .iter()
-        .map(|v| v / scale)
-        .collect();
+    let mut data: Vec<f64> = contiguous(&arr, name, "float64")?;
+    data.iter_mut().for_each(|v| *v /= scale);
     GreyImage::new(w, h, data).map_err(|e| error(format!("{name}: {e}")))
 }
 
