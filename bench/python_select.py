@@ -64,7 +64,8 @@ def main():
           f"{lib['threads']} threads")
     print(f"  Python downlink.select  median {py_med:.4f} s")
     print(f"  library (select_time)   median {rs_med:.4f} s")
-    print(f"  ratio Python / library  {py_med / rs_med:.3f}")
+    print(f"  ratio Python / library  {py_med / rs_med:.3f} (medians), "
+          f"{min(ours) / min(theirs):.3f} (fastest calls: {min(ours):.4f} s, {min(theirs):.4f} s)")
     print(f"  ER of the optimum: Python {er_py!r} bits, library {er_rs!r} bits"
           f" ({'equal' if er_py == er_rs else 'DIFFERENT'})")
     if er_py != er_rs:
