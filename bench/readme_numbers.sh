@@ -222,7 +222,12 @@ sec_python() {
     return 0
   fi
   local PY=(env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE "$V/bin/python")
-  "$V/bin/pip" list 2>/dev/null | grep -iE '^(numpy|scipy|hmmlearn) '
+  # The Python package itself, built from this checkout, for bench/python_select.py.
+  if ! "$V/bin/pip" install -q --disable-pip-version-check "$ROOT/python" >/dev/null 2>&1; then
+    echo "pip install ./python failed"
+    return 1
+  fi
+  "$V/bin/pip" list 2>/dev/null | grep -iE '^(numpy|scipy|hmmlearn|downlink) '
   echo "\$ python bench/hmm_hmmlearn.py"
   "${PY[@]}" bench/hmm_hmmlearn.py --downlink "$D"
   show "$D" bench --runs 5
@@ -230,6 +235,9 @@ sec_python() {
   "${PY[@]}" bench/mr8_scipy.py --data "$DATA"
   # The Rust MR8 right after the SciPy one, so that the two see the same load.
   criterion mr8
+  cargo build --release -q -p downlink --example select_time
+  echo "\$ python bench/python_select.py --runs 2 --rounds 20"
+  "${PY[@]}" bench/python_select.py --runs 2 --rounds 20
 }
 
 for s in "${SECTIONS[@]}"; do
