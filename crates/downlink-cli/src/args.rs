@@ -193,9 +193,30 @@ pub struct Loaded {
 pub fn load(model: &ModelArgs, traverse: &Path) -> Result<Loaded> {
     let hmm = model.load()?;
     let traverse = read_traverse(traverse, &hmm)?;
+    check_chain_memory(traverse.len(), hmm.n_states(), &traverse.file)?;
     let chain =
         posterior_chain(&hmm, &traverse.evidence).map_err(|e| locate_hmm_error(&traverse, &e))?;
     Ok(Loaded { hmm, traverse, chain })
+}
+
+/// Largest posterior chain built from a traverse file: its `T - 1` kernels of `d x d` values
+/// (`8 (T - 1) d^2` bytes) must fit in 1 GiB.
+pub const MAX_CHAIN_BYTES: u64 = 1 << 30;
+
+/// Refuses, before anything is allocated, a traverse of `len` images on `d` states whose
+/// posterior chain would exceed [`MAX_CHAIN_BYTES`].
+pub fn check_chain_memory(len: usize, d: usize, file: &str) -> Result<()> {
+    let bytes = (len.saturating_sub(1) as u64)
+        .saturating_mul((d as u64).saturating_mul(d as u64))
+        .saturating_mul(8);
+    if bytes > MAX_CHAIN_BYTES {
+        bail!(
+            "{file}: {len} images on {d} states need {:.1} GiB for the posterior chain \
+             (8 (T - 1) d^2 bytes), above the limit of 1 GiB; split the traverse or use fewer states",
+            bytes as f64 / f64::from(1u32 << 30)
+        );
+    }
+    Ok(())
 }
 
 /// A probability given on the command line, in `[0, 1]`.

@@ -9,7 +9,7 @@ mod figures;
 mod output;
 mod render;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -71,7 +71,7 @@ const MAX_ERROR: usize = 1000;
 /// Prints `downlink: error: MSG` on one line (capped at [`MAX_ERROR`] characters) and returns
 /// exit code 2.
 fn fail(msg: &str) -> ExitCode {
-    let mut msg = msg.replace(['\n', '\r'], " ");
+    let mut msg = clip_words(&downlink::io::clip_quoted(&msg.replace(['\n', '\r'], " ")));
     if msg.chars().count() > MAX_ERROR {
         let head: String = msg.chars().take(MAX_ERROR / 2).collect();
         let tail: String = msg.chars().skip(msg.chars().count() - MAX_ERROR / 2).collect();
@@ -79,6 +79,32 @@ fn fail(msg: &str) -> ExitCode {
     }
     eprintln!("downlink: error: {msg}");
     ExitCode::from(2)
+}
+
+/// Longest run of non-blank characters kept whole in an error line (a value clap quotes back
+/// in single quotes, say); a longer one keeps its first [`downlink::io::VALUE_MAX`] characters.
+const MAX_WORD: usize = 160;
+
+/// `msg` with every blank-separated word longer than [`MAX_WORD`] characters cut.
+fn clip_words(msg: &str) -> String {
+    let words: Vec<String> = msg
+        .split(' ')
+        .map(|w| {
+            if w.chars().count() > MAX_WORD {
+                downlink::io::clip(w).into_owned()
+            } else {
+                w.to_owned()
+            }
+        })
+        .collect();
+    words.join(" ")
+}
+
+/// Every option of `cmd` and its subcommands that takes a value accepts a negative number
+/// (`--stay -0.1` is the value -0.1, refused by its range check, not an unknown flag `-0`).
+fn allow_negative_numbers(cmd: clap::Command) -> clap::Command {
+    cmd.mut_args(|a| if a.get_action().takes_values() { a.allow_negative_numbers(true) } else { a })
+        .mut_subcommands(allow_negative_numbers)
 }
 
 /// A clap error on one line: the message and its hints, without the usage block.
@@ -97,7 +123,10 @@ fn argument_error(e: &clap::Error) -> String {
 
 fn main() -> ExitCode {
     reset_sigpipe();
-    let cli = match Cli::try_parse() {
+    let parsed = allow_negative_numbers(Cli::command())
+        .try_get_matches()
+        .and_then(|m| Cli::from_arg_matches(&m));
+    let cli = match parsed {
         Ok(cli) => cli,
         Err(e) if !e.use_stderr() => e.exit(), // --help, --version: print and exit 0
         Err(e) => return fail(&argument_error(&e)),

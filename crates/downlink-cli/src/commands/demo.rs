@@ -8,6 +8,7 @@ use clap::Args;
 use downlink::hmm::{posterior_chain, viterbi, Hmm};
 use downlink::io::{parse_traverse, write_atomic};
 use downlink::select::{Budget, Constraints, Method, Prepared};
+use downlink::sim::MAX_SIM_LENGTH;
 use downlink::Matrix;
 use rand::{Rng, SeedableRng};
 use serde::Serialize;
@@ -137,6 +138,13 @@ pub fn run(a: DemoArgs) -> Result<()> {
     let (switch, error) = a.world.probabilities()?;
     if a.length == 0 || a.boundary > a.length || a.budget > a.length {
         bail!("--length must be positive, and --boundary and --budget at most --length");
+    }
+    if a.length > MAX_SIM_LENGTH {
+        bail!(
+            "--length: at most {MAX_SIM_LENGTH} images in the demo (the exact selection keeps \
+             (T + 1) T / 2 segment costs in memory), got {}",
+            a.length
+        );
     }
     let hmm = Hmm::symmetric(2, 1.0 - switch, 1.0 - error)?;
     let csv = traverse_csv(a.length, a.boundary, error, a.seed)?;

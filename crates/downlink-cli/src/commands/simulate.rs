@@ -133,7 +133,7 @@ fn write_files(
 pub fn run(a: SimulateArgs) -> Result<()> {
     let (switch, error) = a.world.probabilities()?;
     let world = SimParams { states: a.states, length: a.length, switch, error };
-    world.validate()?;
+    world.validate_planned()?;
     let assumed_p = SimParams {
         switch: a.assume_switch.unwrap_or(switch),
         error: a.assume_error.unwrap_or(error),

@@ -29,10 +29,10 @@ pub struct SweepArgs {
     #[arg(long, default_value_t = 6)]
     pub budget: usize,
     /// Switch probabilities: START:STOP:STEP (inclusive) or a comma-separated list
-    #[arg(long, default_value = "0.02:0.5:0.02")]
+    #[arg(long, default_value = "0.02:0.5:0.02", allow_hyphen_values = true)]
     pub switch: String,
     /// Error probabilities: START:STOP:STEP (inclusive) or a comma-separated list
-    #[arg(long, default_value = "0.02:0.5:0.02")]
+    #[arg(long, default_value = "0.02:0.5:0.02", allow_hyphen_values = true)]
     pub error: String,
     /// Simulated traverses per cell
     #[arg(long, default_value_t = 200)]

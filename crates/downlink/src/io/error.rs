@@ -105,10 +105,54 @@ fn format_parse(file: &str, line: Option<usize>, field: Option<&str>, message: &
     }
     s.push_str(": ");
     if let Some(field) = field {
-        let _ = write!(s, "field '{}': ", one_line(field));
+        let _ = write!(s, "field '{}': ", one_line(&clip(field)));
     }
-    s.push_str(&one_line(message));
+    s.push_str(&clip_quoted(&one_line(message)));
     s
+}
+
+/// `msg` with every double-quoted value longer than [`VALUE_MAX`] characters cut as [`clip`]
+/// cuts it (backslash escapes inside the quotes are honoured), so that a 10 MB bad value in a
+/// file gives an error line of about a hundred characters. Text outside quotes is kept.
+///
+/// ```
+/// let msg = format!("got {:?}, expected a number", "9".repeat(5000));
+/// let cut = downlink::io::clip_quoted(&msg);
+/// assert!(cut.len() < 150, "{cut}");
+/// assert!(cut.ends_with("(5000 characters), expected a number"));
+/// assert_eq!(downlink::io::clip_quoted(r#"got "a\"b""#), r#"got "a\"b""#);
+/// ```
+pub fn clip_quoted(msg: &str) -> String {
+    let mut out = String::with_capacity(msg.len().min(4096));
+    let mut rest = msg;
+    while let Some(open) = rest.find('"') {
+        out.push_str(&rest[..=open]);
+        let inner = &rest[open + 1..];
+        let mut escaped = false;
+        let close = inner.char_indices().find_map(|(i, c)| {
+            let end = c == '"' && !escaped;
+            escaped = c == '\\' && !escaped;
+            end.then_some(i)
+        });
+        let Some(close) = close else {
+            out.push_str(inner);
+            return out;
+        };
+        let value = &inner[..close];
+        // A value cut already (VALUE_MAX characters and the ellipsis) is not cut again.
+        match value.char_indices().nth(VALUE_MAX + 1).and(value.char_indices().nth(VALUE_MAX)) {
+            Some((end, _)) => {
+                let _ = write!(out, "{}…\" ({} characters)", &value[..end], value.chars().count());
+            }
+            None => {
+                out.push_str(value);
+                out.push('"');
+            }
+        }
+        rest = &inner[close + 1..];
+    }
+    out.push_str(rest);
+    out
 }
 
 /// Escapes line breaks and other control characters so that `s` prints on one line.
@@ -128,6 +172,43 @@ pub(crate) fn one_line(s: &str) -> String {
 }
 
 /// A list of names for messages: `"a", "b", "c"`.
+///
+/// At most [`LIST_MAX`] names are shown, each cut to [`VALUE_MAX`] characters, so that a header
+/// of 200,000 columns or a 10 MB name never makes a 10 MB message.
 pub(crate) fn quoted_list(names: &[String]) -> String {
-    names.iter().map(|n| format!("{n:?}")).collect::<Vec<_>>().join(", ")
+    let mut s = names
+        .iter()
+        .take(LIST_MAX)
+        .map(|n| format!("{:?}", clip(n)))
+        .collect::<Vec<_>>()
+        .join(", ");
+    if names.len() > LIST_MAX {
+        let _ = write!(s, " and {} more", names.len() - LIST_MAX);
+    }
+    s
+}
+
+/// Longest list shown in a message by [`quoted_list`].
+pub(crate) const LIST_MAX: usize = 20;
+
+/// Longest value quoted back in a message, in characters (see [`clip`]).
+pub const VALUE_MAX: usize = 80;
+
+/// `s` cut to its first [`VALUE_MAX`] characters, with `…` and the full length when cut: how a
+/// value from a file is quoted back in an error message.
+///
+/// ```
+/// let long = "x".repeat(10_000_000);
+/// let shown = downlink::io::clip(&long);
+/// assert!(shown.chars().count() < 120);
+/// assert!(shown.ends_with("… (10000000 characters)"));
+/// assert_eq!(downlink::io::clip("short"), "short");
+/// ```
+pub fn clip(s: &str) -> std::borrow::Cow<'_, str> {
+    match s.char_indices().nth(VALUE_MAX) {
+        None => std::borrow::Cow::Borrowed(s),
+        Some((end, _)) => {
+            std::borrow::Cow::Owned(format!("{}… ({} characters)", &s[..end], s.chars().count()))
+        }
+    }
 }

@@ -24,7 +24,7 @@ mod table;
 mod traverse;
 
 pub use atomic::{write_atomic, write_set};
-pub use error::IoError;
+pub use error::{clip, clip_quoted, IoError, VALUE_MAX};
 pub(crate) use error::{one_line, quoted_list};
 pub use model_file::{
     model_to_toml, model_to_toml_with_comment, parse_model, read_model, write_model,

@@ -195,6 +195,7 @@ pub fn parse_table<R: Read>(reader: R, file: &str) -> Result<Table, IoError> {
         .from_reader(input);
     let mut rows = Vec::new();
     let mut record = csv::StringRecord::new();
+    let mut last_start = 0u64;
     loop {
         match rdr.read_record(&mut record) {
             Ok(false) => break,
@@ -203,6 +204,7 @@ pub fn parse_table<R: Read>(reader: R, file: &str) -> Result<Table, IoError> {
                 if record.len() == 1 && record[0].is_empty() {
                     continue;
                 }
+                last_start = record.position().map_or(0, csv::Position::byte);
                 let line = record.position().map_or(rows.len() + 1, |p| index.line_at(p.byte()));
                 rows.push((line, record.iter().map(str::to_owned).collect::<Vec<_>>()));
             }
@@ -225,12 +227,27 @@ pub fn parse_table<R: Read>(reader: R, file: &str) -> Result<Table, IoError> {
         ));
     }
     let hl = Some(header_line);
+    // One hash lookup per column: a header of 200,000 columns is checked in milliseconds.
+    let mut seen = std::collections::HashMap::with_capacity(header.len());
     for (j, name) in header.iter().enumerate() {
-        if let Some(i) = header[..j].iter().position(|h| h == name) {
+        if let Some(i) = seen.insert(name.as_str(), j) {
             return Err(err(
                 hl,
                 Some(name),
                 format!("duplicate column name (columns {} and {})", i + 1, j + 1),
+            ));
+        }
+    }
+    // The csv crate reads an unterminated quote as a field running to the end of the file:
+    // the last record then holds a line break, and an odd number of quotes from its start.
+    let last = records.last().zip(lines.last()).unwrap_or((&header, &header_line));
+    if let Some(j) = last.0.iter().position(|f| f.contains(['\n', '\r'])) {
+        let from = usize::try_from(last_start).unwrap_or(0).min(input.len());
+        if input[from..].iter().filter(|&&b| b == b'"').count() % 2 == 1 {
+            return Err(err(
+                Some(*last.1),
+                header.get(j).map(String::as_str),
+                "unterminated quote: a '\"' opens a value that runs to the end of the file".into(),
             ));
         }
     }

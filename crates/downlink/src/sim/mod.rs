@@ -44,6 +44,24 @@ impl Default for SimParams {
     }
 }
 
+/// Longest simulated traverse, in images.
+///
+/// Every simulated traverse is planned by every method, and the exact selection needs the
+/// `(T + 1) T / 2` segment costs of [`crate::select::SegmentCosts`] in memory: 381 MiB and a
+/// few seconds at `T = 10,000`, 37 GiB at `T = 100,000`.
+pub const MAX_SIM_LENGTH: usize = 10_000;
+
+/// Largest `T^2 d^3` of a simulated traverse: the segment costs take `O(T^2 d^3)` time, and
+/// this bound (`T = 10,000` with 2 units, `T = 1,000` with 10) keeps one traverse to seconds.
+/// `--states 1024` on 30 images would otherwise take minutes.
+pub const MAX_SIM_WORK: u64 = 1_000_000_000;
+
+/// `T^2 d^3`, saturating.
+pub(crate) fn sim_work(length: usize, states: usize) -> u64 {
+    let (t, d) = (length as u64, states as u64);
+    t.saturating_mul(t).saturating_mul(d.saturating_mul(d).saturating_mul(d))
+}
+
 impl SimParams {
     /// Checks `d >= 2`, `T >= 1`, and that both probabilities lie in `[0, 1]`.
     pub fn validate(&self) -> Result<(), HmmError> {
@@ -60,6 +78,52 @@ impl SimParams {
                     reason: format!("must be a probability in [0, 1], got {v}"),
                 });
             }
+        }
+        Ok(())
+    }
+
+    /// [`SimParams::validate`], and the bounds of a traverse that every method then plans
+    /// (`simulate` and `sweep`): `T <=` [`MAX_SIM_LENGTH`] and `T^2 d^3 <=` [`MAX_SIM_WORK`].
+    /// Drawing a longer traverse with [`simulate`] is fine; planning it is refused here,
+    /// before anything is allocated.
+    ///
+    /// ```
+    /// use downlink::sim::SimParams;
+    /// assert!(SimParams { length: 10_000, ..SimParams::default() }.validate_planned().is_ok());
+    /// let long = SimParams { length: 100_000, ..SimParams::default() };
+    /// assert!(long.validate().is_ok());
+    /// let e = long.validate_planned().unwrap_err();
+    /// assert!(e.to_string().contains("at most 10000 images"), "{e}");
+    /// assert!(SimParams { states: 1024, ..SimParams::default() }.validate_planned().is_err());
+    /// ```
+    pub fn validate_planned(&self) -> Result<(), HmmError> {
+        self.validate()?;
+        if self.length > MAX_SIM_LENGTH {
+            let (t, n) = (self.length as f64, MAX_SIM_LENGTH);
+            let gib = (t + 1.0) * t / 2.0 * 8.0 / f64::from(1u32 << 30);
+            return Err(HmmError::InvalidParameter {
+                name: "length",
+                reason: format!(
+                    "at most {n} images in a simulated traverse (its exact selection would \
+                     need {gib:.1} GiB of segment costs), got {}",
+                    self.length
+                ),
+            });
+        }
+        let work = sim_work(self.length, self.states);
+        if work > MAX_SIM_WORK {
+            return Err(HmmError::InvalidParameter {
+                name: "states",
+                reason: format!(
+                    "{} units on {} images: length^2 x states^3 = {work:.3e} exceeds the \
+                     bound {MAX_SIM_WORK:.0e} of a simulated traverse; use fewer units or \
+                     images",
+                    self.states,
+                    self.length,
+                    work = work as f64,
+                    MAX_SIM_WORK = MAX_SIM_WORK as f64
+                ),
+            });
         }
         Ok(())
     }

@@ -113,8 +113,27 @@ impl Default for SweepParams {
     }
 }
 
+/// Most cells (switch values times error values) of a sweep: 100,000, e.g. a 316 x 316 grid.
+pub const MAX_SWEEP_CELLS: usize = 100_000;
+
+/// Most simulated traverses per cell of a sweep.
+pub const MAX_SWEEP_TRIALS: usize = 100_000;
+
+/// Largest total work of a sweep, cells x trials x `T^2 d^3`: about 100 times the seed
+/// paper's Fig. 5 sweep (625 cells x 200 trials x `30^2 x 2^3` = `9e8`, 6.5 s on two cores).
+pub const MAX_SWEEP_WORK: u64 = 100_000_000_000;
+
 impl SweepParams {
-    /// Checks the grid, the budget and the methods.
+    /// Checks the grid (at most [`MAX_SWEEP_CELLS`] cells), the trials (at most
+    /// [`MAX_SWEEP_TRIALS`] per cell), the total work (at most [`MAX_SWEEP_WORK`]), every
+    /// cell's [`SimParams`], the budget and the methods.
+    ///
+    /// ```
+    /// use downlink::sim::sweep::SweepParams;
+    /// assert!(SweepParams::default().validate().is_ok());
+    /// let huge = SweepParams { trials: 10_000_000, ..SweepParams::default() };
+    /// assert!(huge.validate().unwrap_err().to_string().contains("trials"));
+    /// ```
     pub fn validate(&self) -> Result<(), SimError> {
         let bad = |name, reason: String| Err(SimError::InvalidParameter { name, reason });
         if self.switch.is_empty() || self.error.is_empty() {
@@ -122,6 +141,23 @@ impl SweepParams {
         }
         if self.trials == 0 {
             return bad("trials", "need at least one trial per cell".into());
+        }
+        if self.trials > MAX_SWEEP_TRIALS {
+            return bad(
+                "trials",
+                format!("at most {MAX_SWEEP_TRIALS} traverses per cell, got {}", self.trials),
+            );
+        }
+        let cells = self.switch.len().saturating_mul(self.error.len());
+        if cells > MAX_SWEEP_CELLS {
+            return bad(
+                "grid",
+                format!(
+                    "{} switch x {} error values = {cells} cells; at most {MAX_SWEEP_CELLS}",
+                    self.switch.len(),
+                    self.error.len()
+                ),
+            );
         }
         if self.methods.is_empty() {
             return bad("methods", "need at least one method".into());
@@ -140,7 +176,21 @@ impl SweepParams {
             .chain(&self.assume_error)
         {
             SimParams { states: self.states, length: self.length, switch: p, error: p }
-                .validate()?;
+                .validate_planned()?;
+        }
+        let work = super::sim_work(self.length, self.states)
+            .saturating_mul(cells as u64)
+            .saturating_mul(self.trials as u64);
+        if work > MAX_SWEEP_WORK {
+            return bad(
+                "trials",
+                format!(
+                    "{cells} cells x {} trials x length^2 x states^3 = {:.3e} exceeds the bound \
+                     {:.0e} (about 100 times the seed paper's sweep); use fewer cells, trials \
+                     or images",
+                    self.trials, work as f64, MAX_SWEEP_WORK as f64
+                ),
+            );
         }
         Ok(())
     }

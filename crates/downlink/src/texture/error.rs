@@ -112,6 +112,24 @@ pub enum TextureError {
         /// The number of coefficients given.
         len: usize,
     },
+    /// An image file whose header claims more pixels than [`MAX_IMAGE_SIDE`] on a side or
+    /// [`MAX_IMAGE_PIXELS`] in all: refused before anything is decoded.
+    ///
+    /// [`MAX_IMAGE_SIDE`]: crate::texture::MAX_IMAGE_SIDE
+    /// [`MAX_IMAGE_PIXELS`]: crate::texture::MAX_IMAGE_PIXELS
+    #[error(
+        "{}: image of {width}x{height} pixels is larger than the limit of {} pixels on a side \
+         and {} pixels in all; downscale it first",
+        .path.display(), crate::texture::MAX_IMAGE_SIDE, crate::texture::MAX_IMAGE_PIXELS
+    )]
+    ImageDimensions {
+        /// The file, as given by the caller.
+        path: PathBuf,
+        /// Width in pixels, as the file's header states it.
+        width: u32,
+        /// Height in pixels, as the file's header states it.
+        height: u32,
+    },
     /// The image is too large for the FFT buffers (their sizes overflow `usize`).
     #[error("image of {width}x{height} pixels is too large to filter")]
     ImageTooLarge {

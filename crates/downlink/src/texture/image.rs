@@ -9,6 +9,39 @@
 use super::TextureError;
 use std::path::Path;
 
+/// Longest side, in pixels, of an image file that [`GreyImage::load`] decodes.
+///
+/// Together with [`MAX_IMAGE_PIXELS`] this keeps one image's classification (the decoded
+/// raster, its `f64` copy, the MR8 responses and the FFT buffers, about 175 bytes per pixel)
+/// below 1 GiB: a 389 KB PNG can claim 20000x20000 pixels, and decoding it would need tens of
+/// gigabytes. Navcam frames are 1024x1024.
+pub const MAX_IMAGE_SIDE: u32 = 4096;
+
+/// Most pixels (width times height) of an image file that [`GreyImage::load`] decodes:
+/// 4,194,304, a 2048x2048 image. See [`MAX_IMAGE_SIDE`].
+pub const MAX_IMAGE_PIXELS: u64 = 4_194_304;
+
+/// Most bytes the decoder may allocate for one image (the `image` crate's limit): 8 bytes per
+/// pixel of the largest image allowed (16-bit RGBA), plus room for the decoder's own buffers.
+const MAX_DECODER_ALLOC: u64 = 8 * MAX_IMAGE_PIXELS + (64 << 20);
+
+/// Whether an image of `width` x `height` pixels is within [`MAX_IMAGE_SIDE`] and
+/// [`MAX_IMAGE_PIXELS`].
+///
+/// ```
+/// use downlink::texture::image_size_allowed;
+/// assert!(image_size_allowed(1024, 1024));
+/// assert!(image_size_allowed(4096, 1024));
+/// assert!(!image_size_allowed(4097, 1));
+/// assert!(!image_size_allowed(2049, 2048));
+/// assert!(!image_size_allowed(20000, 20000));
+/// ```
+pub fn image_size_allowed(width: u32, height: u32) -> bool {
+    width <= MAX_IMAGE_SIDE
+        && height <= MAX_IMAGE_SIDE
+        && u64::from(width) * u64::from(height) <= MAX_IMAGE_PIXELS
+}
+
 /// A greyscale image: `height` rows of `width` values, row-major, row 0 at the top.
 ///
 /// The pixel at row `r`, column `c` is `data[r * width + c]`. Every value is finite and the image
@@ -156,10 +189,15 @@ impl GreyImage {
     /// Reads and decodes a PNG or JPEG file (format guessed from the content, then the name) and
     /// converts it with [`GreyImage::from_dynamic`].
     ///
+    /// The dimensions in the file's header are checked first: an image larger than
+    /// [`MAX_IMAGE_SIDE`] on a side or [`MAX_IMAGE_PIXELS`] in all is refused before any pixel
+    /// is decoded, and the decoder runs with those limits and an allocation cap as well.
+    ///
     /// # Errors
     /// [`TextureError::Io`] when the file cannot be opened or read, [`TextureError::Decode`] when
-    /// its content is not a decodable image (corrupt, truncated, unsupported format); both name
-    /// the file. Also the errors of [`GreyImage::from_dynamic`].
+    /// its content is not a decodable image (corrupt, truncated, unsupported format),
+    /// [`TextureError::ImageDimensions`] when it is too large; each names the file. Also the
+    /// errors of [`GreyImage::from_dynamic`].
     ///
     /// ```
     /// use downlink::texture::{GreyImage, TextureError};
@@ -174,17 +212,29 @@ impl GreyImage {
     /// std::fs::remove_dir_all(&dir).unwrap();
     /// ```
     pub fn load(path: &Path) -> Result<GreyImage, TextureError> {
-        let reader = ::image::io::Reader::open(path)
-            .map_err(|source| TextureError::Io { path: path.to_path_buf(), source })?;
-        let reader = reader
-            .with_guessed_format()
-            .map_err(|source| TextureError::Io { path: path.to_path_buf(), source })?;
-        let decoded = reader.decode().map_err(|e| match e {
+        let open = || {
+            ::image::io::Reader::open(path)
+                .and_then(::image::io::Reader::with_guessed_format)
+                .map_err(|source| TextureError::Io { path: path.to_path_buf(), source })
+        };
+        let image_err = |e: ::image::ImageError| match e {
             ::image::ImageError::IoError(source) => {
                 TextureError::Io { path: path.to_path_buf(), source }
             }
             other => TextureError::Decode { path: path.to_path_buf(), message: other.to_string() },
-        })?;
+        };
+        // The header alone: a decompression bomb is refused before its pixels are allocated.
+        let (width, height) = open()?.into_dimensions().map_err(image_err)?;
+        if !image_size_allowed(width, height) {
+            return Err(TextureError::ImageDimensions { path: path.to_path_buf(), width, height });
+        }
+        let mut reader = open()?;
+        let mut limits = ::image::io::Limits::default();
+        limits.max_image_width = Some(MAX_IMAGE_SIDE);
+        limits.max_image_height = Some(MAX_IMAGE_SIDE);
+        limits.max_alloc = Some(MAX_DECODER_ALLOC);
+        reader.limits(limits);
+        let decoded = reader.decode().map_err(image_err)?;
         GreyImage::from_dynamic(&decoded)
     }
 

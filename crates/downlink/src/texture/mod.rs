@@ -36,5 +36,5 @@ pub mod textons;
 
 pub use error::TextureError;
 pub use filters::{FilterBank, FilterKind};
-pub use image::{Crop, GreyImage};
+pub use image::{image_size_allowed, Crop, GreyImage, MAX_IMAGE_PIXELS, MAX_IMAGE_SIDE};
 pub use mr8::{contrast_normalise, convolve_direct, Mr8, Responses, MR8_CHANNELS};
