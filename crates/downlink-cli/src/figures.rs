@@ -3,7 +3,7 @@
 
 use anyhow::{Context, Result};
 use downlink::eval::MethodOutcome;
-use downlink::io::write_atomic;
+use downlink::io::{write_atomic, write_set};
 use downlink::plot::{
     heatmap_png, heatmap_svg, traverse_png, traverse_svg, Heatmap, TraverseFigure,
 };
@@ -38,13 +38,33 @@ pub struct SimulationRecord {
     pub outcomes: Vec<MethodOutcome>,
 }
 
-/// Writes `stem.svg` and `stem.png` in `dir`, each atomically.
-pub fn write_pair(dir: &Path, stem: &str, svg: String, png: Vec<u8>) -> Result<Vec<PathBuf>> {
-    let s = dir.join(format!("{stem}.svg"));
-    let p = dir.join(format!("{stem}.png"));
-    write_atomic(&s, svg.as_bytes())?;
-    write_atomic(&p, &png)?;
-    Ok(vec![s, p])
+/// Files of an output set, by name, in memory until they are written together.
+pub type Files = Vec<(String, Vec<u8>)>;
+
+/// `stem.svg` and `stem.png`.
+pub fn pair(stem: &str, svg: String, png: Vec<u8>) -> Files {
+    vec![(format!("{stem}.svg"), svg.into_bytes()), (format!("{stem}.png"), png)]
+}
+
+/// Writes `files` into `dir` each atomically, one after another (`plot`, which may write into
+/// the folder of its own input).
+pub fn write_each(dir: &Path, files: &Files) -> Result<Vec<PathBuf>> {
+    files
+        .iter()
+        .map(|(name, bytes)| {
+            let path = dir.join(name);
+            write_atomic(&path, bytes)?;
+            Ok(path)
+        })
+        .collect()
+}
+
+/// Writes `files` into `dir` as one set ([`write_set`]): a reader sees the old set or the new
+/// one, never a mixture.
+pub fn write_all(dir: &Path, files: &Files) -> Result<Vec<PathBuf>> {
+    let refs: Vec<(&str, &[u8])> = files.iter().map(|(n, b)| (n.as_str(), b.as_slice())).collect();
+    write_set(dir, &refs)?;
+    Ok(files.iter().map(|(n, _)| dir.join(n)).collect())
 }
 
 /// The Fig. 3-style figure of a simulation record.
@@ -80,9 +100,9 @@ pub fn traverse_figure(r: &SimulationRecord) -> Result<TraverseFigure> {
 }
 
 /// Draws `figure.svg` / `figure.png` from a record.
-pub fn draw_simulation(r: &SimulationRecord, dir: &Path) -> Result<Vec<PathBuf>> {
+pub fn draw_simulation(r: &SimulationRecord) -> Result<Files> {
     let fig = traverse_figure(r)?;
-    write_pair(dir, "figure", traverse_svg(&fig)?, traverse_png(&fig)?)
+    Ok(pair("figure", traverse_svg(&fig)?, traverse_png(&fig)?))
 }
 
 /// A figure of merit of `sweep.csv`.
@@ -203,7 +223,7 @@ fn log2_ratio(a: &[Vec<f64>], b: &[Vec<f64>]) -> Vec<Vec<f64>> {
 }
 
 /// Heat maps of every figure of merit for every method, and the ratio optimal / periodic.
-pub fn draw_sweep(rows: &[SweepRow], dir: &Path) -> Result<Vec<PathBuf>> {
+pub fn draw_sweep(rows: &[SweepRow]) -> Result<Files> {
     let Some(first) = rows.first() else {
         anyhow::bail!("no sweep rows to draw");
     };
@@ -221,7 +241,7 @@ pub fn draw_sweep(rows: &[SweepRow], dir: &Path) -> Result<Vec<PathBuf>> {
                 None,
             );
             let stem = format!("{}_{method}", m.key);
-            written.extend(write_pair(dir, &stem, heatmap_svg(&map)?, heatmap_png(&map)?)?);
+            written.extend(pair(&stem, heatmap_svg(&map)?, heatmap_png(&map)?));
         }
         if m.ratio && has("optimal") && has("periodic") {
             let values =
@@ -230,7 +250,7 @@ pub fn draw_sweep(rows: &[SweepRow], dir: &Path) -> Result<Vec<PathBuf>> {
             let label = "log2(optimal / periodic): 0 = equal, -1 = optimal halves it".to_owned();
             let map = grid.heatmap(title, label, values, Some(0.0));
             let stem = format!("{}_ratio_optimal_periodic", m.key);
-            written.extend(write_pair(dir, &stem, heatmap_svg(&map)?, heatmap_png(&map)?)?);
+            written.extend(pair(&stem, heatmap_svg(&map)?, heatmap_png(&map)?));
         }
     }
     Ok(written)

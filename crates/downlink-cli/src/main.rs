@@ -121,8 +121,19 @@ fn argument_error(e: &clap::Error) -> String {
     format!("{} (see --help)", joined.strip_prefix("error: ").unwrap_or(&joined))
 }
 
+/// Arms the fault injection of the writers from `DOWNLINK_FAULT=N:MODE` (tests only; see
+/// `downlink::io::fault`).
+fn arm_fault_injection() {
+    if let Some((step, fault)) =
+        std::env::var("DOWNLINK_FAULT").ok().as_deref().and_then(downlink::io::fault::parse)
+    {
+        downlink::io::fault::arm(step, fault);
+    }
+}
+
 fn main() -> ExitCode {
     reset_sigpipe();
+    arm_fault_injection();
     let parsed = allow_negative_numbers(Cli::command())
         .try_get_matches()
         .and_then(|m| Cli::from_arg_matches(&m));

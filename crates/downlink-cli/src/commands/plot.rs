@@ -1,10 +1,9 @@
 //! `downlink plot`: redraw figures (and the report) from the files a run wrote.
 
-use crate::figures::{draw_simulation, draw_sweep, write_pair, SimulationRecord};
+use crate::figures::{draw_simulation, draw_sweep, pair, write_each, Files, SimulationRecord};
 use crate::output::{create_dir, emit, shown, wrote, Output};
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use downlink::io::write_atomic;
 use downlink::plan::{Plan, PLAN_FORMAT};
 use downlink::plot::{traverse_png, traverse_svg};
 use downlink::sim::sweep::sweep_from_csv;
@@ -77,14 +76,12 @@ fn read(path: &Path) -> Result<Drawable> {
 }
 
 /// report.html and the traverse figure of a plan.
-pub fn draw_plan(plan: &Plan, dir: &Path) -> Result<Vec<PathBuf>> {
+pub fn draw_plan(plan: &Plan) -> Result<Files> {
     let html = plan.render_report()?;
     let fig = plan.traverse_figure()?;
-    let report = dir.join("report.html");
-    write_atomic(&report, html.as_bytes())?;
-    let mut written = vec![report];
-    written.extend(write_pair(dir, "traverse", traverse_svg(&fig)?, traverse_png(&fig)?)?);
-    Ok(written)
+    let mut files = vec![("report.html".to_owned(), html.into_bytes())];
+    files.extend(pair("traverse", traverse_svg(&fig)?, traverse_png(&fig)?));
+    Ok(files)
 }
 
 pub fn run(a: PlotArgs) -> Result<()> {
@@ -93,10 +90,11 @@ pub fn run(a: PlotArgs) -> Result<()> {
         a.input.parent().map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("."))
     });
     create_dir(&dir)?;
-    let written = match drawable {
-        Drawable::Sweep(rows) => draw_sweep(&rows, &dir)?,
-        Drawable::Simulation(record) => draw_simulation(&record, &dir)?,
-        Drawable::Plan(plan) => draw_plan(&plan, &dir)?,
+    let files = match drawable {
+        Drawable::Sweep(rows) => draw_sweep(&rows)?,
+        Drawable::Simulation(record) => draw_simulation(&record)?,
+        Drawable::Plan(plan) => draw_plan(&plan)?,
     };
+    let written = write_each(&dir, &files)?;
     emit(&Plotted { input: a.input.display().to_string(), written: shown(&written) }, a.json)
 }

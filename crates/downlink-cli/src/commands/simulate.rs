@@ -1,13 +1,12 @@
 //! `downlink simulate`: one simulated traverse, its downlink, and a Fig. 3-style figure.
 
 use crate::args::{MethodName, WorldArgs};
-use crate::figures::{draw_simulation, SimulationRecord};
-use crate::output::{create_dir, emit, shown, wrote, Output};
+use crate::figures::{draw_simulation, write_all, SimulationRecord};
+use crate::output::{emit, shown, wrote, Output};
 use crate::render::Picture;
 use anyhow::{Context, Result};
 use clap::Args;
 use downlink::hmm::{posterior_chain, viterbi, Evidence};
-use downlink::io::write_atomic;
 use downlink::select::Method;
 use downlink::sim::sweep::run_trial;
 use downlink::sim::{simulate, SimParams, SimTraverse};
@@ -115,19 +114,18 @@ fn traverse_csv(t: &SimTraverse) -> Result<Vec<u8>> {
     Ok(w.into_inner()?)
 }
 
+/// traverse.csv, selection.json and the figure, written as one set.
 fn write_files(
     dir: &Path,
     traverse: &SimTraverse,
     record: &SimulationRecord,
 ) -> Result<Vec<PathBuf>> {
-    create_dir(dir)?;
-    let tpath = dir.join("traverse.csv");
-    write_atomic(&tpath, &traverse_csv(traverse)?)?;
-    let jpath = dir.join("selection.json");
-    write_atomic(&jpath, serde_json::to_string_pretty(record)?.as_bytes())?;
-    let mut written = vec![tpath, jpath];
-    written.extend(draw_simulation(record, dir)?);
-    Ok(written)
+    let mut files = vec![
+        ("traverse.csv".to_owned(), traverse_csv(traverse)?),
+        ("selection.json".to_owned(), serde_json::to_string_pretty(record)?.into_bytes()),
+    ];
+    files.extend(draw_simulation(record)?);
+    write_all(dir, &files)
 }
 
 pub fn run(a: SimulateArgs) -> Result<()> {

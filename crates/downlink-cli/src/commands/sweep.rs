@@ -2,11 +2,10 @@
 //! probabilities.
 
 use crate::args::{methods, MethodName};
-use crate::figures::draw_sweep;
-use crate::output::{create_dir, emit, progress_bar, shown, Output};
+use crate::figures::{draw_sweep, write_all};
+use crate::output::{emit, progress_bar, shown, Output};
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use downlink::io::write_atomic;
 use downlink::select::Method;
 use downlink::sim::summary::{summarise, SweepSummary};
 use downlink::sim::sweep::{sweep, sweep_to_csv, SweepParams};
@@ -169,13 +168,12 @@ pub fn run(a: SweepArgs) -> Result<()> {
     let rows = sweep(&params, &|n| bar.inc(n))?;
     bar.finish_and_clear();
     let seconds = start.elapsed().as_secs_f64();
-    create_dir(&a.out)?;
-    let csv_path = a.out.join("sweep.csv");
-    write_atomic(&csv_path, sweep_to_csv(&rows).as_bytes())?;
-    let mut written = vec![csv_path];
+    let mut files = vec![("sweep.csv".to_owned(), sweep_to_csv(&rows).into_bytes())];
     if !a.no_figures {
-        written.extend(draw_sweep(&rows, &a.out)?);
+        files.extend(draw_sweep(&rows)?);
     }
+    // sweep.csv and its figures as one set: never a new sweep.csv beside old figures.
+    let written = write_all(&a.out, &files)?;
     let out = Swept {
         cells: params.switch.len() * params.error.len(),
         trials: params.trials,

@@ -1,4 +1,4 @@
-use super::IoError;
+use super::{fault, IoError};
 use std::fs::{self, File, OpenOptions};
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
@@ -15,6 +15,9 @@ static COUNTER: AtomicU64 = AtomicU64::new(0);
 /// and then renamed over `path`. On any error the temporary file is removed and the target is
 /// left untouched. On Unix the directory is also synced after the rename (best effort), so the
 /// rename itself survives a crash.
+///
+/// Temporary files of this name left by a killed process (`.{name}.tmp-{pid}-{n}` of a process
+/// that no longer runs, or older than an hour) are removed first.
 ///
 /// Replacing `path` replaces a symbolic link rather than the file it points to, and the new file
 /// has default permissions. A `path` that exists and is not a regular file (a FIFO, a device, a
@@ -53,15 +56,18 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), IoError> {
             return Err(err("will not replace", e));
         }
     }
+    remove_stale(&dir, &format!(".{}.tmp-", name.to_string_lossy()), false);
     let (tmp, mut file) = create_temp(&dir, &name.to_string_lossy())
         .map_err(|e| err("cannot create a temporary file next to it", e))?;
-    let written = file
-        .write_all(bytes)
+    let written = fault::step("the temporary file")
+        .and_then(|()| file.write_all(bytes))
         .and_then(|()| file.sync_all())
         .map_err(|e| err("cannot write", e))
         .and_then(|()| {
             drop(file);
-            fs::rename(&tmp, path).map_err(|e| err("cannot replace it with the new version", e))
+            fault::step("the rename")
+                .and_then(|()| fs::rename(&tmp, path))
+                .map_err(|e| err("cannot replace it with the new version", e))
         });
     if let Err(e) = written {
         let _ = fs::remove_file(&tmp);
@@ -110,8 +116,12 @@ fn sync_dir(dir: &Path) {
 /// Where that cannot be done (another platform, a file system without the exchange, `dir`
 /// holding sub-folders or special files, or other files that cannot be hard-linked) each file is
 /// replaced with [`write_atomic`] in turn, which keeps every file whole but not the set.
-/// Staging folders left by a killed process (`.{dir}.staging-*` of a process that no longer
-/// runs) are removed on the next call.
+/// Staging folders left by a killed process (`.{dir}.staging-{pid}-{n}` of a process that no
+/// longer runs, or older than an hour) are removed on the next call. A `dir` that is or holds
+/// the current directory (`--out .`) is never exchanged, since the process and its shell would
+/// be left in a deleted folder: its files are replaced one by one with [`write_atomic`].
+///
+/// Each step can be made to fail for tests with [`fault::arm`](super::fault::arm).
 ///
 /// # Errors
 /// [`IoError::Io`] naming the folder or file that failed; on an error before the exchange `dir`
@@ -131,6 +141,9 @@ fn sync_dir(dir: &Path) {
 pub fn write_set(dir: &Path, files: &[(&str, &[u8])]) -> Result<(), IoError> {
     let shown = dir.display().to_string();
     let err = |action, source| IoError::io(shown.clone(), action, source);
+    if holds_current_dir(dir) {
+        return files.iter().try_for_each(|(f, bytes)| write_atomic(&dir.join(f), bytes));
+    }
     let name = dir.file_name().map(|n| n.to_string_lossy().into_owned()).ok_or_else(|| {
         err("cannot write into", io::Error::new(io::ErrorKind::InvalidInput, "no folder name"))
     })?;
@@ -139,7 +152,7 @@ pub fn write_set(dir: &Path, files: &[(&str, &[u8])]) -> Result<(), IoError> {
         _ => PathBuf::from("."),
     };
     fs::create_dir_all(&parent).map_err(|e| err("cannot create the folder above", e))?;
-    remove_stale_staging(&parent, &name);
+    remove_stale(&parent, &format!(".{name}.staging-"), true);
     let staging = staging_dir(&parent, &name)
         .map_err(|e| err("cannot create a staging folder next to", e))?;
     let staged = stage(&staging, dir, files);
@@ -147,8 +160,10 @@ pub fn write_set(dir: &Path, files: &[(&str, &[u8])]) -> Result<(), IoError> {
         staged.and_then(|linked_all| if linked_all { exchange(&staging, dir) } else { Ok(false) });
     match swapped {
         Ok(true) => {
-            let _ = fs::remove_dir_all(&staging); // the old set
             sync_dir(&parent);
+            if fault::step("the removal of the old set").is_ok() {
+                let _ = fs::remove_dir_all(&staging); // the old set
+            }
             Ok(())
         }
         Ok(false) => {
@@ -167,6 +182,7 @@ pub fn write_set(dir: &Path, files: &[(&str, &[u8])]) -> Result<(), IoError> {
 /// `Ok(false)` when `dir` holds something that cannot be carried over that way.
 fn stage(staging: &Path, dir: &Path, files: &[(&str, &[u8])]) -> io::Result<bool> {
     for (f, bytes) in files {
+        fault::step(f)?;
         let mut file = OpenOptions::new().write(true).create_new(true).open(staging.join(f))?;
         file.write_all(bytes)?;
         file.sync_all()?;
@@ -181,9 +197,11 @@ fn stage(staging: &Path, dir: &Path, files: &[(&str, &[u8])]) -> io::Result<bool
         if stale_temp || files.iter().any(|(f, _)| fname == std::ffi::OsStr::new(f)) {
             continue; // replaced, or a temporary file of a killed write: not carried over
         }
-        if !entry.file_type()?.is_file()
-            || fs::hard_link(entry.path(), staging.join(&fname)).is_err()
-        {
+        if !entry.file_type()?.is_file() {
+            return Ok(false);
+        }
+        fault::step("a hard link")?;
+        if fs::hard_link(entry.path(), staging.join(&fname)).is_err() {
             return Ok(false);
         }
     }
@@ -194,6 +212,7 @@ fn stage(staging: &Path, dir: &Path, files: &[(&str, &[u8])]) -> io::Result<bool
 /// Atomically puts `staging` in the place of `dir` (swapping them when `dir` exists);
 /// `Ok(false)` when the platform or file system cannot.
 fn exchange(staging: &Path, dir: &Path) -> io::Result<bool> {
+    fault::step("the exchange")?;
     if fs::symlink_metadata(dir).is_err() {
         fs::rename(staging, dir)?;
         return Ok(true);
@@ -239,18 +258,43 @@ fn staging_dir(parent: &Path, name: &str) -> io::Result<PathBuf> {
     Err(io::Error::other("could not create a staging folder"))
 }
 
-/// Removes staging folders of `name` whose process no longer runs (Linux: no `/proc/PID`).
-fn remove_stale_staging(parent: &Path, name: &str) {
-    let prefix = format!(".{name}.staging-");
-    let Ok(entries) = fs::read_dir(parent) else { return };
+/// Age after which a temporary file or staging folder is stale whatever its process id (a
+/// killed process's id may have been given to another process since).
+const STALE_AFTER: std::time::Duration = std::time::Duration::from_secs(3600);
+
+/// Removes the entries of `dir` named `{prefix}{pid}-{n}` that a killed process left: those of
+/// a process that no longer runs (Linux: no `/proc/PID`) or older than [`STALE_AFTER`]. Folders
+/// when `folders`, else files; failures are ignored (the next call tries again).
+fn remove_stale(dir: &Path, prefix: &str, folders: bool) {
+    let Ok(entries) = fs::read_dir(dir) else { return };
     for entry in entries.flatten() {
-        let fname = entry.file_name().to_string_lossy().into_owned();
-        let Some(rest) = fname.strip_prefix(&prefix) else { continue };
+        let fname = entry.file_name();
+        let Some(rest) = fname.to_str().and_then(|f| f.strip_prefix(prefix)) else { continue };
+        let Ok(meta) = entry.metadata() else { continue };
+        if meta.is_dir() != folders {
+            continue;
+        }
         let pid = rest.split('-').next().and_then(|p| p.parse::<u32>().ok());
-        let alive = pid
-            .is_none_or(|p| p == std::process::id() || Path::new(&format!("/proc/{p}")).exists());
-        if !alive && cfg!(target_os = "linux") {
-            let _ = fs::remove_dir_all(entry.path());
+        let dead = cfg!(target_os = "linux")
+            && pid.is_some_and(|p| {
+                p != std::process::id() && !Path::new(&format!("/proc/{p}")).exists()
+            });
+        let old =
+            meta.modified().ok().and_then(|m| m.elapsed().ok()).is_some_and(|a| a > STALE_AFTER);
+        if dead || old {
+            let _ = if folders {
+                fs::remove_dir_all(entry.path())
+            } else {
+                fs::remove_file(entry.path())
+            };
         }
     }
+}
+
+/// Whether `dir` is the current directory or holds it.
+fn holds_current_dir(dir: &Path) -> bool {
+    let (Ok(cwd), Ok(d)) = (std::env::current_dir(), fs::canonicalize(dir)) else {
+        return false;
+    };
+    cwd.starts_with(d)
 }

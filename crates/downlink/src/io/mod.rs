@@ -10,6 +10,8 @@
 //! * [`locate_hmm_error`]: places an inference error about image `t` at its row of the traverse
 //!   file.
 //! * [`write_atomic`]: temporary file, `fsync`, rename; never a half-written output.
+//! * [`write_set`]: several files of one run, committed together (a staging folder swapped in).
+//! * [`fault`]: fault injection for the tests of both writers.
 //!
 //! Every error is an [`IoError`] whose message is one line `file:line: field 'x': what was
 //! expected`.
@@ -19,6 +21,7 @@
 
 mod atomic;
 mod error;
+pub mod fault;
 mod model_file;
 mod table;
 mod traverse;
