@@ -107,7 +107,7 @@ pub fn run(a: EvaluateTraversesArgs) -> Result<()> {
         adapt: a.inputs.adapt(),
     };
     params.validate()?;
-    let c = classify_manifest(&a.inputs, Some(&a.manifest))?;
+    let c = classify_manifest(&a.inputs, Some(&a.manifest), false)?;
     let Some(truth) = &c.truth else {
         bail!(
             "{}: no '{}' column: evaluation needs the true labels",

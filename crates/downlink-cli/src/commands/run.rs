@@ -45,6 +45,11 @@ pub struct RunArgs {
     /// Longest side of the report's thumbnails, in pixels
     #[arg(long, default_value_t = 96)]
     pub thumbnail: u32,
+    /// Go on past images that are missing or cannot be read or decoded: leave them out of the
+    /// plan and list them in plan.json (`skipped_images`), the report and on stderr (default:
+    /// the first one is an error)
+    #[arg(long)]
+    pub skip_bad_images: bool,
     /// Output folder
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
@@ -65,6 +70,7 @@ struct Ran {
     comparison: Vec<(Method, f64)>,
     classification_accuracy: Option<f64>,
     viterbi_accuracy: Option<f64>,
+    skipped_images: Vec<String>,
     written: Vec<String>,
 }
 
@@ -90,13 +96,34 @@ impl Output for Ran {
             );
         }
         let _ = writeln!(s, "returned: {}", self.selected_files.join(", "));
+        if !self.skipped_images.is_empty() {
+            let _ = writeln!(s, "skipped (unreadable): {}", self.skipped_images.join(", "));
+        }
         s + &wrote(&self.written)
     }
 }
 
 /// Makes the plan of a classified traverse, with thumbnails.
 fn plan(a: &RunArgs) -> Result<(Plan, Vec<PathBuf>)> {
-    let c = classify_manifest(&a.inputs, a.manifest.as_deref())?;
+    let c = classify_manifest(&a.inputs, a.manifest.as_deref(), a.skip_bad_images)?;
+    if !c.skipped.is_empty() {
+        let mut list: Vec<String> =
+            c.skipped.iter().take(10).map(|s| downlink::io::clip(&s.file).into_owned()).collect();
+        if c.skipped.len() > 10 {
+            list.push(format!("and {} more", c.skipped.len() - 10));
+        }
+        eprintln!(
+            "downlink: warning: skipped {} unreadable image(s), listed in plan.json: {}",
+            c.skipped.len(),
+            list.join(", ")
+        );
+    }
+    let mut inputs = a.inputs.provenance(&c.clf, &c.table.file);
+    if !c.skipped.is_empty() {
+        let list: Vec<String> =
+            c.skipped.iter().map(|s| format!("{} ({})", s.file, s.error)).collect();
+        inputs.push(("skipped images".into(), format!("{}: {}", list.len(), list.join("; "))));
+    }
     let budget = a.budget.budget(|col| Ok(c.table.costs(col)?))?;
     let evidence = c.evidence(a.inputs.evidence)?;
     let hmm = match a.inputs.adapt() {
@@ -115,7 +142,7 @@ fn plan(a: &RunArgs) -> Result<(Plan, Vec<PathBuf>)> {
         constraints: a.constraints.constraints(),
         seed: a.seed,
         title: String::new(),
-        inputs: a.inputs.provenance(&c.clf, &c.table.file),
+        inputs,
         segments: match &a.segment_column {
             Some(col) => c.table.values(col)?.into_iter().map(str::to_owned).collect(),
             None => Vec::new(),
@@ -127,6 +154,7 @@ fn plan(a: &RunArgs) -> Result<(Plan, Vec<PathBuf>)> {
     plan.title = format!("{} ({})", plan.title, source.as_deref().unwrap_or(&c.table.file));
     let thumbs: Vec<_> = c.paths.par_iter().map(|p| thumbnail(p, a.thumbnail).ok()).collect();
     plan.images.iter_mut().zip(thumbs).for_each(|(im, t)| im.thumbnail = t);
+    plan.skipped_images = c.skipped;
     Ok((plan, c.paths))
 }
 
@@ -152,6 +180,7 @@ pub fn run(a: RunArgs) -> Result<()> {
             .collect(),
         classification_accuracy: plan.classification_accuracy,
         viterbi_accuracy: plan.viterbi_accuracy,
+        skipped_images: plan.skipped_images.iter().map(|s| s.file.clone()).collect(),
         written: shown(&paths),
     };
     emit(&out, a.json)

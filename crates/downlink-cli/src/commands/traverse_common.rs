@@ -7,6 +7,7 @@ use anyhow::{bail, Result};
 use downlink::defaults;
 use downlink::hmm::{AdaptParams, Evidence, Hmm};
 use downlink::io::{read_model, read_table, Table};
+use downlink::plan::SkippedImage;
 use downlink::texture::pipeline::TextureClassifier;
 use downlink::texture::Mr8;
 use std::path::{Path, PathBuf};
@@ -107,6 +108,8 @@ pub struct Classified {
     pub probs: Vec<Vec<f64>>,
     /// True state per image, when the manifest has the label column.
     pub truth: Option<Vec<usize>>,
+    /// Images left out as unreadable (`--skip-bad-images`), in manifest order.
+    pub skipped: Vec<SkippedImage>,
 }
 
 /// Checks that the model's states and symbols are the classifier's classes, in the same order.
@@ -128,23 +131,81 @@ fn check_match(clf: &TextureClassifier, hmm: &Hmm, clf_name: &str, model_name: &
 
 /// Reads everything and classifies every image of the manifest (rows in file order), or of the
 /// folder in file-name order without a manifest.
-pub fn classify_manifest(inputs: &ClassifierInputs, manifest: Option<&Path>) -> Result<Classified> {
+///
+/// With `skip_bad`, an image that is missing or cannot be read or decoded is left out (its row
+/// is dropped from the table) and listed in [`Classified::skipped`] instead of ending the run;
+/// without it the first such image is the error.
+pub fn classify_manifest(
+    inputs: &ClassifierInputs,
+    manifest: Option<&Path>,
+    skip_bad: bool,
+) -> Result<Classified> {
     let (clf, hmm) = inputs.load()?;
-    let table = match manifest {
+    let mut table = match manifest {
         Some(m) => read_table(m)?,
         None => Table::image_folder(&inputs.images)?,
     };
-    let rows: Vec<usize> = (0..table.len()).collect();
-    let paths = table.image_paths(&inputs.images, &rows)?;
+    let mr8 = Mr8::rfs();
+    let bar = progress_bar(table.len() as u64, "images");
+    let (paths, out, skipped) = if skip_bad {
+        classify_each(&clf, &mr8, &mut table, &inputs.images, &|n| bar.inc(n))?
+    } else {
+        let rows: Vec<usize> = (0..table.len()).collect();
+        let paths = table.image_paths(&inputs.images, &rows)?;
+        let out = clf.predict_images(&mr8, &paths, &|n| bar.inc(n))?;
+        (paths, out, Vec::new())
+    };
+    bar.finish_and_clear();
     let truth = match table.column(&inputs.label_column) {
         Some(_) => Some(table.indices_of(&inputs.label_column, hmm.states())?),
         None => None,
     };
-    let bar = progress_bar(paths.len() as u64, "images");
-    let out = clf.predict_images(&Mr8::rfs(), &paths, &|n| bar.inc(n))?;
-    bar.finish_and_clear();
     let (obs, probs): (Vec<usize>, Vec<Vec<f64>>) = out.into_iter().unzip();
-    Ok(Classified { clf, table, paths, hmm, obs, probs, truth })
+    Ok(Classified { clf, table, paths, hmm, obs, probs, truth, skipped })
+}
+
+/// Predicted class and class probabilities of one image.
+type Prediction = (usize, Vec<f64>);
+
+/// Classifies the images of `table` one by one, drops the rows whose image is missing or
+/// unreadable from `table`, and returns the paths and predictions of the others with the
+/// skipped ones.
+fn classify_each(
+    clf: &TextureClassifier,
+    mr8: &Mr8,
+    table: &mut Table,
+    base: &Path,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<(Vec<PathBuf>, Vec<Prediction>, Vec<SkippedImage>)> {
+    use rayon::prelude::*;
+    let files = table.values("file")?.into_iter().map(str::to_owned).collect::<Vec<_>>();
+    let results: Vec<Result<(PathBuf, Prediction), String>> = (0..table.len())
+        .into_par_iter()
+        .map(|i| {
+            let path = table.image_paths(base, &[i]).map_err(|e| e.to_string())?.remove(0);
+            let mut out = clf
+                .predict_images(mr8, std::slice::from_ref(&path), progress)
+                .map_err(|e| e.to_string())?;
+            Ok((path, out.remove(0)))
+        })
+        .collect();
+    let (mut paths, mut preds, mut skipped, mut keep) = (vec![], vec![], vec![], vec![]);
+    for (i, (r, file)) in results.into_iter().zip(files).enumerate() {
+        match r {
+            Ok((p, pred)) => {
+                paths.push(p);
+                preds.push(pred);
+                keep.push(i);
+            }
+            Err(error) => skipped.push(SkippedImage { file, error }),
+        }
+    }
+    if paths.is_empty() {
+        bail!("{}: no image could be read ({} skipped)", table.file, skipped.len());
+    }
+    table.records = keep.iter().map(|&i| std::mem::take(&mut table.records[i])).collect();
+    table.lines = keep.iter().map(|&i| table.lines[i]).collect();
+    Ok((paths, preds, skipped))
 }
 
 impl Classified {

@@ -211,5 +211,6 @@ pub fn make_plan(input: &PlanInput<'_>) -> Result<Plan, PlanError> {
         viterbi_accuracy: truth.map(|x| agreement(&vit.states, x)),
         images,
         comparison,
+        skipped_images: Vec::new(),
     })
 }

@@ -160,7 +160,21 @@ plan_struct! {
         pub comparison: Vec<MethodOutcome>,
         /// One row per image, in traverse order.
         pub images: Vec<PlanImage>,
+        /// Images left out because they could not be read or decoded (`run
+        /// --skip-bad-images`), in manifest order; empty, and absent from older plan.json
+        /// files, otherwise.
+        #[serde(default)]
+        pub skipped_images: Vec<SkippedImage>,
     }
+}
+
+/// An image that `run --skip-bad-images` left out of the plan.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SkippedImage {
+    /// The `file` value of its manifest row (or its name in the image folder).
+    pub file: String,
+    /// Why it was left out: the one-line error of reading it.
+    pub error: String,
 }
 
 impl Plan {
