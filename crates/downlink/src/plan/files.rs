@@ -81,7 +81,8 @@ impl Plan {
         serde_json::from_str(text).map_err(|e| PlanError::Json {
             file: file.to_owned(),
             line: e.line(),
-            message: e.to_string(),
+            // serde quotes bad values back, line breaks included: kept on one line.
+            message: crate::io::one_line(&e.to_string()),
         })
     }
 
