@@ -10,6 +10,8 @@
 //! * [`locate_hmm_error`]: places an inference error about image `t` at its row of the traverse
 //!   file.
 //! * [`write_atomic`]: temporary file, `fsync`, rename; never a half-written output.
+//! * [`write_set`]: several files of one run, committed together (a staging folder swapped in).
+//! * [`fault`]: fault injection for the tests of both writers.
 //!
 //! Every error is an [`IoError`] whose message is one line `file:line: field 'x': what was
 //! expected`.
@@ -19,12 +21,13 @@
 
 mod atomic;
 mod error;
+pub mod fault;
 mod model_file;
 mod table;
 mod traverse;
 
 pub use atomic::{write_atomic, write_set};
-pub use error::IoError;
+pub use error::{clip, clip_quoted, IoError, VALUE_MAX};
 pub(crate) use error::{one_line, quoted_list};
 pub use model_file::{
     model_to_toml, model_to_toml_with_comment, parse_model, read_model, write_model,
