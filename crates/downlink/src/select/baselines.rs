@@ -2,7 +2,7 @@
 
 use super::evaluate::expected_residual_entropy;
 use super::problem::{within, Problem};
-use super::{Budget, Constraints, SegmentCosts, SelectError, Selection};
+use super::{BandedBounds, Budget, Constraints, SegmentCosts, SelectError, Selection};
 use crate::hmm::PosteriorChain;
 use rand::Rng;
 
@@ -49,17 +49,16 @@ fn evenly_spaced(t_len: usize, free: &[usize], m: usize) -> Vec<usize> {
     let mut out = Vec::with_capacity(m);
     for i in 0..m {
         let target = (i as f64 + 0.5) * t_len as f64 / m as f64 - 0.5;
-        let mut best: Option<(f64, usize)> = None;
-        for (j, &t) in free.iter().enumerate() {
-            if taken[j] {
-                continue;
-            }
-            let dist = (t as f64 - target).abs();
-            if best.is_none_or(|(bd, _)| dist < bd - 1e-9) {
-                best = Some((dist, j));
-            }
-        }
-        if let Some((_, j)) = best {
+        // The nearest free candidates below and at-or-above the target, skipping taken ones.
+        let p = free.partition_point(|&t| (t as f64) < target);
+        let below = (0..p).rev().find(|&j| !taken[j]);
+        let above = (p..free.len()).find(|&j| !taken[j]);
+        let dist = |j: usize| (free[j] as f64 - target).abs();
+        let pick = match (below, above) {
+            (Some(l), Some(r)) => Some(if dist(r) < dist(l) - 1e-9 { r } else { l }),
+            (l, r) => l.or(r),
+        };
+        if let Some(j) = pick {
             taken[j] = true;
             out.push(free[j]);
         }
@@ -72,7 +71,8 @@ fn evenly_spaced(t_len: usize, free: &[usize], m: usize) -> Vec<usize> {
 /// Required images are added to the evenly spaced ones.
 ///
 /// # Complexity
-/// `O(k T)` to place the images (`O(T^2)` for a cost budget), plus `O(T d^3)` to score.
+/// `O(k log T)` to place the images (times the number of counts tried for a cost budget),
+/// plus `O(T d^3)` to score; `O(T)` memory.
 pub fn periodic(
     chain: &PosteriorChain,
     budget: &Budget,
@@ -229,4 +229,147 @@ pub fn greedy(
         }
     }
     Ok(result)
+}
+
+/// Greedy in `O(T w)` memory: the same rule as [`greedy`], with the drops
+/// `L(l, r) - L(l, j) - L(j, r)` taken from [`BandedBounds`] instead of the `O(T^2)` table
+/// (identical to [`greedy`]'s drops whenever `r - l <= 2w`, where the bounds are exact). The
+/// best insertion of each current segment sits in a max-heap, so a step costs the length of the
+/// two segments it creates, not `T`. The returned subset is scored exactly.
+///
+/// # Complexity
+/// `O(T log T)` for evenly split segments (`O(k T)` at worst) after the bounds, plus
+/// `O(T d^3)` to score; `O(T w)` memory.
+///
+/// ```
+/// use downlink::hmm::{posterior_chain, Evidence, Hmm};
+/// use downlink::select::{greedy, greedy_banded, BandedBounds, Budget, Constraints, SegmentCosts};
+/// let hmm = Hmm::symmetric(2, 0.9, 0.8).unwrap();
+/// let ev = Evidence::from_symbols(&hmm, &[0, 0, 1, 1, 1, 0, 1, 1, 0, 0]).unwrap();
+/// let chain = posterior_chain(&hmm, &ev).unwrap();
+/// let none = Constraints::default();
+/// // A band covering the whole traverse makes every drop exact: the same subset as greedy.
+/// let banded = greedy_banded(&chain, &BandedBounds::compute(&chain, 6), &Budget::Count(3), &none);
+/// let table = greedy(&SegmentCosts::compute(&chain), &Budget::Count(3), &none).unwrap();
+/// assert_eq!(banded.unwrap().selected, table.selected);
+/// ```
+///
+/// # Errors
+/// [`SelectError`] for a budget or constraints the traverse cannot meet.
+pub fn greedy_banded(
+    chain: &PosteriorChain,
+    bounds: &BandedBounds,
+    budget: &Budget,
+    constraints: &Constraints,
+) -> Result<Selection, SelectError> {
+    let prob = Problem::new(chain.known(), budget, constraints)?;
+    let t_len = prob.t_len;
+    let cost_of = |t: usize| match budget {
+        Budget::Count(_) => 1,
+        Budget::Cost { costs, .. } => costs[t],
+    };
+    let mut free = vec![false; t_len];
+    for t in free_candidates(&prob) {
+        free[t] = true;
+    }
+    let must = prob.must();
+    // Problem::new checked that the required images fit, so this sum cannot wrap.
+    let mut spent: u64 = must.iter().map(|&t| cost_of(t)).sum();
+    // next[n]: the selected node after node n (0 = start, t + 1 = image t, T + 1 = end).
+    let mut next = vec![usize::MAX; t_len + 2];
+    let mut prev_node = 0;
+    for &t in &must {
+        next[prev_node] = t + 1;
+        prev_node = t + 1;
+    }
+    next[prev_node] = t_len + 1;
+    // Best insertion into segment (l, r) among the free images whose cost fits `room`.
+    let best_in = |l: usize, r: usize, room: u64, per_cost: bool| -> Option<(f64, usize)> {
+        let whole = bounds.node_bound(l, r);
+        let mut best: Option<(f64, usize)> = None;
+        for n in l + 1..r {
+            let t = n - 1;
+            if !free[t] || cost_of(t) > room {
+                continue;
+            }
+            let drop = whole - bounds.node_bound(l, n) - bounds.node_bound(n, r);
+            let score = if per_cost { drop / cost_of(t) as f64 } else { drop };
+            if best.is_none_or(|(b, _)| score > b) {
+                best = Some((score, t));
+            }
+        }
+        best
+    };
+    let per_cost = !prob.is_count;
+    let mut heap = std::collections::BinaryHeap::new();
+    let push = |heap: &mut std::collections::BinaryHeap<_>, l: usize, r: usize, room: u64| {
+        if let Some((score, t)) = best_in(l, r, room, per_cost) {
+            heap.push((Score(score), std::cmp::Reverse(t), l, r));
+        }
+    };
+    let mut l = 0;
+    while l <= t_len {
+        let r = next[l];
+        push(&mut heap, l, r, prob.budget - spent);
+        l = r;
+    }
+    // For a cost budget, the best single image added to the required ones (by the bounds).
+    let single = if per_cost {
+        heap.iter()
+            .filter_map(|e| best_in(e.2, e.3, prob.budget - spent, false))
+            .max_by(|a, b| a.0.total_cmp(&b.0).then(b.1.cmp(&a.1)))
+    } else {
+        None
+    };
+    while let Some((_, std::cmp::Reverse(t), l, r)) = heap.pop() {
+        if next[l] != r {
+            continue; // the segment was split since
+        }
+        let c = cost_of(t);
+        if within(spent, c, prob.budget).is_none() {
+            push(&mut heap, l, r, prob.budget - spent);
+            continue;
+        }
+        spent += c;
+        let j = t + 1;
+        next[l] = j;
+        next[j] = r;
+        push(&mut heap, l, j, prob.budget - spent);
+        push(&mut heap, j, r, prob.budget - spent);
+    }
+    let mut chosen = Vec::new();
+    let mut n = next[0];
+    while n <= t_len {
+        chosen.push(n - 1);
+        n = next[n];
+    }
+    let mut result = scored(chain, chosen)?;
+    if let Some((_, t)) = single {
+        let mut s = must.clone();
+        s.push(t);
+        s.sort_unstable();
+        let alt = scored(chain, s)?;
+        if alt.expected_residual_entropy_bits < result.expected_residual_entropy_bits {
+            result = alt;
+        }
+    }
+    Ok(result)
+}
+
+/// A drop compared by `total_cmp`, for the heap.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Score(f64);
+
+impl Eq for Score {}
+
+impl PartialOrd for Score {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Score {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.0.total_cmp(&other.0)
+    }
 }

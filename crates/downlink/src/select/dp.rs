@@ -4,6 +4,30 @@ use super::{Budget, Constraints, SegmentCosts, SelectError, Selection};
 /// Largest table the cost-budget DP will allocate (cells of `(B + 1) x (T + 1)`).
 const MAX_COST_CELLS: u128 = 60_000_000;
 
+/// Bytes the exact route needs for `t_len` images and `budget`: the packed cost table
+/// (`(T + 2)(T + 1) / 2` values) and the DP's back-pointers (`k T` for a count budget,
+/// `(B + 1) T` for a cost budget after dividing by the gcd of the costs).
+///
+/// ```
+/// use downlink::select::{exact_memory_bytes, Budget};
+/// // T = 10,000, k = 1,000: 400 MB of costs and 40 MB of back-pointers.
+/// let bytes = exact_memory_bytes(10_000, &Budget::Count(1_000));
+/// assert!(bytes > 440_000_000 && bytes < 441_000_000);
+/// ```
+pub fn exact_memory_bytes(t_len: usize, budget: &Budget) -> u64 {
+    let t = t_len as u128;
+    let table = 8 * (t + 2) * (t + 1) / 2;
+    let dp = match budget {
+        Budget::Count(k) => 4 * (*k as u128) * t + 16 * (t + 2),
+        Budget::Cost { costs, budget } => {
+            let g = costs.iter().copied().fold(0, gcd).max(1);
+            let cells = (u128::from(budget / g) + 1) * (t + 1);
+            12 * cells.min(MAX_COST_CELLS)
+        }
+    };
+    u64::try_from(table + dp).unwrap_or(u64::MAX)
+}
+
 /// The exact optimum: the subset within `budget` that minimises `ER(S)`.
 ///
 /// # Count budget

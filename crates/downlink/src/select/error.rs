@@ -67,4 +67,20 @@ pub enum SelectError {
         /// The limit.
         limit: u128,
     },
+    /// The exact route was asked for but its table does not fit the memory limit.
+    #[error(
+        "the exact route needs about {needed} bytes for {images} images, above the memory \
+         limit of {limit} bytes; use the banded route or raise the limit"
+    )]
+    ExactTooLarge {
+        /// Estimated bytes of the exact route.
+        needed: u64,
+        /// Traverse length.
+        images: usize,
+        /// The limit.
+        limit: u64,
+    },
+    /// An option out of its range.
+    #[error("{0}")]
+    BadOption(String),
 }

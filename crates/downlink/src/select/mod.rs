@@ -21,6 +21,11 @@
 //! * [`optimal`]: the exact optimum for a count budget (`O(k T log T)` after the costs, by
 //!   divide and conquer over the Monge cost matrix) or a cost budget (`O(B T^2)`);
 //!   [`optimal_reference`] is the plain `O(k T^2)` DP kept as an oracle.
+//! * [`optimal_banded`]: the certified route for traverses of any length, in `O(T w)` memory:
+//!   lower bounds [`BandedBounds`] on every segment cost, one DP over them per price per image,
+//!   and the exact `ER` of the subset it returns, with a proven lower bound on the optimum and
+//!   the gap between them. [`Prepared::optimal`] chooses between the two routes
+//!   ([`RouteOptions`]).
 //! * [`expected_residual_entropy`]: ER of any given subset in `O(T d^3)`, the common scale on
 //!   which every method is scored.
 //! * Baselines: [`periodic`], [`random`], [`uncertainty`], [`greedy`].
@@ -33,6 +38,7 @@
 //! * Z. Galil, K. Park, "Dynamic programming with convexity, concavity and sparsity",
 //!   Theoretical Computer Science 92, 1992 (monotone argmins of Monge matrices).
 
+mod banded;
 mod baselines;
 mod dp;
 mod error;
@@ -41,8 +47,9 @@ mod prepared;
 mod problem;
 mod segment_costs;
 
-pub use baselines::{greedy, periodic, random, uncertainty};
-pub use dp::{optimal, optimal_reference};
+pub use banded::{optimal_banded, BandedBounds, Certified, Route, RouteOptions};
+pub use baselines::{greedy, greedy_banded, periodic, random, uncertainty};
+pub use dp::{exact_memory_bytes, optimal, optimal_reference};
 pub use error::SelectError;
 pub use evaluate::{
     expected_residual_entropy, residual_entropies, segment_cost, segment_entropies,

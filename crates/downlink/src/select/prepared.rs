@@ -1,7 +1,8 @@
 //! A traverse prepared for selection: the posterior chain, with its segment costs built at most
 //! once and shared by every method that needs them.
 
-use super::{greedy, optimal, periodic, random, uncertainty};
+use super::{exact_memory_bytes, greedy, greedy_banded, optimal, optimal_banded};
+use super::{periodic, random, uncertainty, BandedBounds, Certified, Route, RouteOptions};
 use super::{Budget, Constraints, Method, SegmentCosts, SelectError, Selection};
 use crate::hmm::PosteriorChain;
 use rand::SeedableRng;
@@ -12,6 +13,11 @@ use std::sync::OnceLock;
 /// The `O(T^2 d^3)` [`SegmentCosts`] are computed on the first call of a method that needs
 /// them (`optimal`, `greedy`) and reused by every later call, so comparing five methods on one
 /// traverse costs one table, not two. The value is `Sync`: threads may share it.
+///
+/// Its [`RouteOptions`] choose between that table and the certified banded route
+/// ([`optimal_banded`], [`greedy_banded`]): with [`Route::Auto`] the table is used when its
+/// memory estimate ([`exact_memory_bytes`]) fits `max_memory`, the `O(T w)` band otherwise, so
+/// every method runs on a traverse of any length.
 ///
 /// ```
 /// use downlink::hmm::{posterior_chain, Evidence, Hmm};
@@ -31,19 +37,33 @@ use std::sync::OnceLock;
 pub struct Prepared<'a> {
     chain: &'a PosteriorChain,
     costs: OnceLock<SegmentCosts>,
+    options: RouteOptions,
 }
+
+/// Band half-width of greedy on the banded route.
+const GREEDY_BAND: usize = 32;
 
 impl<'a> Prepared<'a> {
     /// Wraps `chain`; nothing is computed yet.
     pub fn new(chain: &'a PosteriorChain) -> Self {
-        Self { chain, costs: OnceLock::new() }
+        Self::with_options(chain, RouteOptions::default())
+    }
+
+    /// Wraps `chain` with the given route options; nothing is computed yet.
+    pub fn with_options(chain: &'a PosteriorChain, options: RouteOptions) -> Self {
+        Self { chain, costs: OnceLock::new(), options }
+    }
+
+    /// The route options.
+    pub fn options(&self) -> &RouteOptions {
+        &self.options
     }
 
     /// Wraps `chain` with costs already computed for it (e.g. by a benchmark).
     pub fn with_costs(chain: &'a PosteriorChain, costs: SegmentCosts) -> Self {
         let cell = OnceLock::new();
         let _ = cell.set(costs);
-        Self { chain, costs: cell }
+        Self { chain, costs: cell, options: RouteOptions::default() }
     }
 
     /// The posterior chain.
@@ -69,6 +89,68 @@ impl<'a> Prepared<'a> {
         self.chain.marginal_entropies().iter().sum()
     }
 
+    /// Whether the exact route would be used for `budget` under the options' route and memory
+    /// limit (always when the table is already built).
+    ///
+    /// # Errors
+    /// [`SelectError::ExactTooLarge`] when [`Route::Exact`] is forced but does not fit.
+    pub fn uses_exact(&self, budget: &Budget) -> Result<bool, SelectError> {
+        let needed = exact_memory_bytes(self.chain.len(), budget);
+        let fits = self.costs_built() || needed <= self.options.max_memory;
+        match self.options.route {
+            Route::Auto => Ok(fits),
+            Route::Banded => Ok(false),
+            Route::Exact if fits => Ok(true),
+            Route::Exact => Err(SelectError::ExactTooLarge {
+                needed,
+                images: self.chain.len(),
+                limit: self.options.max_memory,
+            }),
+        }
+    }
+
+    /// The optimal subset with its certificate, on the route the options choose: the exact
+    /// table ([`optimal`]: `exact`, gap 0) or the banded route ([`optimal_banded`]).
+    ///
+    /// ```
+    /// use downlink::hmm::{posterior_chain, Evidence, Hmm};
+    /// use downlink::select::{Budget, Constraints, Prepared, Route, RouteOptions};
+    /// let hmm = Hmm::symmetric(2, 0.9, 0.9).unwrap();
+    /// let ev = Evidence::from_symbols(&hmm, &[0, 0, 0, 1, 1, 1, 1]).unwrap();
+    /// let chain = posterior_chain(&hmm, &ev).unwrap();
+    /// let none = Constraints::default();
+    /// let exact = Prepared::new(&chain).optimal(&Budget::Count(2), &none).unwrap();
+    /// assert!(exact.exact && exact.gap_bits == 0.0 && exact.band.is_none());
+    /// let opts = RouteOptions { route: Route::Banded, ..RouteOptions::default() };
+    /// let banded = Prepared::with_options(&chain, opts).optimal(&Budget::Count(2), &none).unwrap();
+    /// assert_eq!(banded.selection.selected, vec![2, 3]);
+    /// assert!(banded.lower_bound_bits <= exact.lower_bound_bits + 1e-12);
+    /// ```
+    ///
+    /// # Errors
+    /// [`SelectError`] for a budget or constraints the traverse cannot meet, bad options, or
+    /// [`SelectError::ExactTooLarge`] when the exact route is forced but does not fit.
+    pub fn optimal(
+        &self,
+        budget: &Budget,
+        constraints: &Constraints,
+    ) -> Result<Certified, SelectError> {
+        self.options.validate()?;
+        if self.uses_exact(budget)? {
+            let sel = optimal(self.costs(), budget, constraints)?;
+            let er = sel.expected_residual_entropy_bits;
+            Ok(Certified {
+                selection: sel,
+                exact: true,
+                lower_bound_bits: er,
+                gap_bits: 0.0,
+                band: None,
+            })
+        } else {
+            optimal_banded(self.chain, budget, constraints, &self.options)
+        }
+    }
+
     /// Runs `method` within `budget` and `constraints`; `seed` feeds `random` only (a ChaCha8
     /// generator seeded with it), so the same seed gives the same subset.
     ///
@@ -82,8 +164,18 @@ impl<'a> Prepared<'a> {
         seed: u64,
     ) -> Result<Selection, SelectError> {
         match method {
-            Method::Optimal => optimal(self.costs(), budget, constraints),
-            Method::Greedy => greedy(self.costs(), budget, constraints),
+            Method::Optimal => Ok(self.optimal(budget, constraints)?.selection),
+            Method::Greedy if self.uses_exact(budget)? => greedy(self.costs(), budget, constraints),
+            Method::Greedy => {
+                let mut w = GREEDY_BAND;
+                while w > 1
+                    && BandedBounds::memory_bytes(self.chain.len(), w) > self.options.max_memory
+                {
+                    w /= 2;
+                }
+                let bounds = BandedBounds::compute(self.chain, w);
+                greedy_banded(self.chain, &bounds, budget, constraints)
+            }
             Method::Periodic => periodic(self.chain, budget, constraints),
             Method::Random => {
                 let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);

@@ -147,23 +147,27 @@ fn index(n: usize, a: usize, b: usize) -> usize {
 
 /// `G(a, t) = H(X_t | X_a, C)` for `t = a+1..T-1`.
 pub(crate) fn g_row(chain: &PosteriorChain, a: usize) -> Vec<f64> {
+    g_row_upto(chain, a, chain.len())
+}
+
+/// `G(a, t) = H(X_t | X_a, C)` for `t = a+1..end` (`end <= T`): `O((end - a) d^3)`.
+pub(crate) fn g_row_upto(chain: &PosteriorChain, a: usize, end: usize) -> Vec<f64> {
     match chain.n_states() {
-        2 => g_row_fixed::<2>(chain, a),
-        3 => g_row_fixed::<3>(chain, a),
-        4 => g_row_fixed::<4>(chain, a),
-        _ => g_row_dyn(chain, a),
+        2 => g_row_fixed::<2>(chain, a, end),
+        3 => g_row_fixed::<3>(chain, a, end),
+        4 => g_row_fixed::<4>(chain, a, end),
+        _ => g_row_dyn(chain, a, end),
     }
 }
 
-fn g_row_fixed<const D: usize>(chain: &PosteriorChain, a: usize) -> Vec<f64> {
-    let t_len = chain.len();
+fn g_row_fixed<const D: usize>(chain: &PosteriorChain, a: usize, t_len: usize) -> Vec<f64> {
     let gamma = chain.marginals().row(a);
     let live: Vec<usize> = (0..D).filter(|&i| gamma[i] > 0.0).collect();
     let mut m = [[0.0f64; D]; D];
     for i in 0..D {
         m[i][i] = 1.0;
     }
-    let mut out = Vec::with_capacity(t_len - a - 1);
+    let mut out = Vec::with_capacity(t_len.saturating_sub(a + 1));
     for t in a + 1..t_len {
         let k = chain.kernel(t);
         let mut g = 0.0;
@@ -184,16 +188,15 @@ fn g_row_fixed<const D: usize>(chain: &PosteriorChain, a: usize) -> Vec<f64> {
     out
 }
 
-fn g_row_dyn(chain: &PosteriorChain, a: usize) -> Vec<f64> {
+fn g_row_dyn(chain: &PosteriorChain, a: usize, t_len: usize) -> Vec<f64> {
     let d = chain.n_states();
-    let t_len = chain.len();
     let gamma = chain.marginals().row(a);
     let mut m = vec![0.0; d * d];
     for i in 0..d {
         m[i * d + i] = 1.0;
     }
     let mut row = vec![0.0; d];
-    let mut out = Vec::with_capacity(t_len - a - 1);
+    let mut out = Vec::with_capacity(t_len.saturating_sub(a + 1));
     for t in a + 1..t_len {
         let k = chain.kernel(t);
         let mut g = 0.0;
