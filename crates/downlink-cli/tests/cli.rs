@@ -221,7 +221,12 @@ fn bench_quick_runs() {
     let out = downlink().args(["bench", "--quick", "--runs", "1", "--json"]).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v = json(&out.stdout);
-    assert_eq!(v.as_array().unwrap().len(), 4);
+    let cases: Vec<&str> =
+        v.as_array().unwrap().iter().map(|r| r["case"].as_str().unwrap()).collect();
+    assert_eq!(
+        cases,
+        ["posterior", "optimal", "optimal", "optimal-banded", "optimal-banded", "mr8", "sweep"]
+    );
 }
 
 #[test]

@@ -5,16 +5,18 @@ use crate::output::{emit, Output};
 use anyhow::Result;
 use clap::Args;
 use downlink::hmm::{posterior, posterior_chain, sample, Evidence, Hmm};
-use downlink::select::{optimal, Budget, Constraints, SegmentCosts};
+use downlink::select::{optimal, optimal_banded, Budget, Constraints, RouteOptions, SegmentCosts};
 use downlink::sim::sweep::{sweep, SweepParams};
+use downlink::texture::{GreyImage, Mr8};
+use rand::Rng;
 use rand::SeedableRng;
 use serde::Serialize;
 use std::fmt::Write;
 use std::time::Instant;
 
 #[derive(Args, Debug)]
-#[command(about = "Time the core algorithms (posterior, exact selection, the Fig. 5 sweep) at \
-                   the README's sizes and report peak memory")]
+#[command(about = "Time the core algorithms (posterior, exact and banded selection, MR8, the \
+                   Fig. 5 sweep) at the README's sizes and report peak memory")]
 pub struct BenchArgs {
     /// Small sizes (a smoke test of the benchmark itself)
     #[arg(long)]
@@ -27,8 +29,20 @@ pub struct BenchArgs {
     pub json: bool,
 }
 
+/// What a case runs.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    /// Forward-backward with marginals.
+    Posterior,
+    /// The exact route: posterior chain, cost table, DP.
+    Optimal,
+    /// The certified banded route: posterior chain, bounds, priced DP, exact score.
+    Banded,
+}
+
 struct Case {
     name: String,
+    kind: Kind,
     t_len: usize,
     d: usize,
     k: Option<usize>,
@@ -74,8 +88,21 @@ struct BenchRow {
     peak_mib: Option<f64>,
     peak_rss_bytes: Option<u64>,
     threads: usize,
-    /// ln P(Y) (nats) for posterior, ER of the optimum (bits) for optimal, rows for sweep.
+    /// ln P(Y) (nats) for posterior, ER of the optimum (bits) for optimal and optimal-banded,
+    /// the first response for mr8, rows for sweep.
     result: f64,
+    /// optimal-banded only: the certified gap, its tolerance (1e-6 x ER(nothing)), the band.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    gap_bits: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    tolerance_bits: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    band: Option<usize>,
+    /// mr8 only: the image size.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    width: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    height: Option<usize>,
 }
 
 /// What `bench` prints.
@@ -86,23 +113,29 @@ struct Bench(Vec<BenchRow>);
 impl Output for Bench {
     fn text(&self) -> String {
         let mut s = format!(
-            "{:<10} {:>9} {:>3} {:>6} {:>12} {:>12}  result\n",
+            "{:<15} {:>9} {:>3} {:>6} {:>12} {:>12}  result\n",
             "case", "T", "d", "k", "median s", "peak MiB"
         );
         for r in &self.0 {
             let _ = writeln!(
                 s,
-                "{:<10} {:>9} {:>3} {:>6} {:>12.4} {:>12.1}  {:.6}",
+                "{:<15} {:>9} {:>3} {:>6} {:>12.4} {:>12.1}  {:.6}{}",
                 r.case,
                 r.t_len,
                 r.d,
                 r.k.map_or("-".into(), |k| k.to_string()),
                 r.median_seconds,
                 r.peak_mib.unwrap_or(f64::NAN),
-                r.result
+                r.result,
+                r.gap_bits.map_or(String::new(), |g| format!(
+                    "  gap {g:.2e} bits (tolerance {:.2e}, w = {})",
+                    r.tolerance_bits.unwrap_or(f64::NAN),
+                    r.band.unwrap_or(0)
+                ))
             );
         }
-        s + "(result: ln P(Y) in nats for posterior, ER of the optimum in bits for optimal, rows \
+        s + "(result: ln P(Y) in nats for posterior, ER of the optimum in bits for optimal and \
+             optimal-banded, the first response for mr8 (one 256x128 image, one thread), rows \
              for sweep: cells x 4 methods, each cell 200 traverses)\n"
     }
 }
@@ -130,6 +163,11 @@ fn row(case: &Case, runs: usize, times: &[f64], result: f64) -> BenchRow {
         k: case.k,
         cells: None,
         trials: None,
+        gap_bits: None,
+        tolerance_bits: None,
+        band: None,
+        width: None,
+        height: None,
         runs,
         median_seconds: times[times.len() / 2],
         min_seconds: times[0],
@@ -142,26 +180,60 @@ fn row(case: &Case, runs: usize, times: &[f64], result: f64) -> BenchRow {
 
 pub fn run(a: BenchArgs) -> Result<()> {
     let scale = |n: usize| if a.quick { (n / 50).max(20) } else { n };
+    let case = |name: &str, kind, t_len, d, k| Case { name: name.into(), kind, t_len, d, k };
     let cases = [
-        Case { name: "posterior".into(), t_len: scale(1_000_000), d: 3, k: None },
-        Case { name: "optimal".into(), t_len: scale(2_000), d: 3, k: Some(scale(200)) },
-        Case { name: "optimal".into(), t_len: scale(10_000), d: 2, k: Some(scale(1_000)) },
+        case("posterior", Kind::Posterior, scale(1_000_000), 3, None),
+        case("optimal", Kind::Optimal, scale(2_000), 3, Some(scale(200))),
+        case("optimal", Kind::Optimal, scale(10_000), 2, Some(scale(1_000))),
+        case("optimal-banded", Kind::Banded, scale(100_000), 3, Some(scale(10_000))),
+        case("optimal-banded", Kind::Banded, scale(1_000_000), 3, Some(scale(100_000))),
     ];
     let runs = a.runs.max(1);
     let mut rows = Vec::new();
     for case in &cases {
         let (hmm, ev) = evidence(case.t_len, case.d, 1)?;
-        let (times, result) = timed(runs, || match case.k {
-            None => Ok(posterior(&hmm, &ev)?.log_likelihood),
-            Some(k) => {
+        let mut cert = None;
+        let (times, result) = timed(runs, || match (case.kind, case.k) {
+            (Kind::Posterior, _) | (_, None) => Ok(posterior(&hmm, &ev)?.log_likelihood),
+            (Kind::Optimal, Some(k)) => {
                 let chain = posterior_chain(&hmm, &ev)?;
                 let costs = SegmentCosts::compute(&chain);
                 Ok(optimal(&costs, &Budget::Count(k), &Constraints::default())?
                     .expected_residual_entropy_bits)
             }
+            (Kind::Banded, Some(k)) => {
+                let chain = posterior_chain(&hmm, &ev)?;
+                let opts = RouteOptions::default();
+                let c = optimal_banded(&chain, &Budget::Count(k), &Constraints::default(), &opts)?;
+                let prior: f64 = chain.marginal_entropies().iter().sum();
+                let er = c.selection.expected_residual_entropy_bits;
+                cert = Some((c.gap_bits, 1e-6 * prior, c.band));
+                Ok(er)
+            }
         })?;
-        rows.push(row(case, runs, &times, result));
+        let mut r = row(case, runs, &times, result);
+        if let Some((gap, tol, band)) = cert {
+            r.gap_bits = Some(gap);
+            r.tolerance_bits = Some(tol);
+            r.band = band;
+        }
+        rows.push(r);
     }
+    // MR8 responses of one 256x128 image (seeded noise) on one thread; plans built first.
+    let (w, h) = (256, 128);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+    let img = GreyImage::new(w, h, (0..w * h).map(|_| rng.gen::<f64>()).collect())?;
+    let mr8 = Mr8::rfs();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
+    pool.install(|| mr8.responses(&img))?;
+    let mr8_runs = if a.quick { runs } else { runs.max(21) };
+    let (times, result) = timed(mr8_runs, || Ok(pool.install(|| mr8.responses(&img))?.data[0]))?;
+    let case = Case { name: "mr8".into(), kind: Kind::Posterior, t_len: 1, d: 8, k: None };
+    let mut mr8_row = row(&case, mr8_runs, &times, result);
+    mr8_row.threads = 1;
+    mr8_row.width = Some(w);
+    mr8_row.height = Some(h);
+    rows.push(mr8_row);
     // The seed paper's Fig. 5 sweep: 25 x 25 cells of (switch, error) in 0.02..0.5, 200
     // traverses per cell (T = 30, k = 6), four methods.
     let grid: Vec<f64> = (1..=if a.quick { 3 } else { 25 }).map(|i| i as f64 * 0.02).collect();
@@ -172,7 +244,13 @@ pub fn run(a: BenchArgs) -> Result<()> {
         ..SweepParams::default()
     };
     let (times, result) = timed(runs, || Ok(sweep(&sp, &|_| {})?.len() as f64))?;
-    let case = Case { name: "sweep".into(), t_len: sp.length, d: sp.states, k: Some(sp.budget) };
+    let case = Case {
+        name: "sweep".into(),
+        kind: Kind::Posterior,
+        t_len: sp.length,
+        d: sp.states,
+        k: Some(sp.budget),
+    };
     let mut sweep_row = row(&case, runs, &times, result);
     sweep_row.cells = Some(sp.switch.len() * sp.error.len());
     sweep_row.trials = Some(sp.trials);

@@ -2,11 +2,11 @@
 
 use crate::args::{load, ModelArgs};
 use crate::output::{emit, Output};
-use anyhow::Result;
+use anyhow::{bail, Context, Result};
 use clap::Args;
 use downlink::select::expected_residual_entropy;
 use serde::Serialize;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(Args, Debug)]
 #[command(about = "Score a given subset: its expected residual entropy ER(S) in bits")]
@@ -14,8 +14,11 @@ pub struct EvaluateArgs {
     #[command(flatten)]
     pub model: ModelArgs,
     /// The returned images (comma-separated 0-based indices; leave out for none)
-    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    #[arg(long, value_name = "LIST", value_delimiter = ',', conflicts_with = "subset_file")]
     pub subset: Vec<usize>,
+    /// The returned images from a file: one 0-based index per line (blank lines are skipped)
+    #[arg(long, value_name = "FILE")]
+    pub subset_file: Option<PathBuf>,
     /// Print JSON instead of text
     #[arg(long)]
     pub json: bool,
@@ -46,9 +49,40 @@ impl Output for Evaluated {
     }
 }
 
+/// Reads a subset file: one 0-based index below `len` per line, no repeats; blank lines are
+/// skipped. Errors name the file and line.
+fn read_subset_file(path: &Path, len: usize) -> Result<Vec<usize>> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read subset file {}", path.display()))?;
+    let mut seen = vec![false; len];
+    let mut out = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let field = line.trim();
+        if field.is_empty() {
+            continue;
+        }
+        let at = format!("{}:{}", path.display(), i + 1);
+        let Ok(t) = field.parse::<usize>() else {
+            bail!("{at}: expected one 0-based image index, got {field:?}");
+        };
+        if t >= len {
+            bail!("{at}: image index {t} is out of range (the traverse has {len} images)");
+        }
+        if seen[t] {
+            bail!("{at}: image {t} is listed more than once");
+        }
+        seen[t] = true;
+        out.push(t);
+    }
+    Ok(out)
+}
+
 pub fn run(a: EvaluateArgs) -> Result<()> {
     let loaded = load(&a.model, &a.traverse)?;
-    let mut subset = a.subset.clone();
+    let mut subset = match &a.subset_file {
+        Some(path) => read_subset_file(path, loaded.traverse.len())?,
+        None => a.subset.clone(),
+    };
     let er = expected_residual_entropy(&loaded.chain, &subset)?;
     subset.sort_unstable();
     let prior: f64 = loaded.chain.marginal_entropies().iter().sum();

@@ -3,12 +3,76 @@
 use crate::args::{load, BudgetArgs, ConstraintArgs, MethodName, ModelArgs};
 use crate::output::{emit, Output};
 use crate::render::{self, ImageRow};
-use anyhow::Result;
-use clap::Args;
-use downlink::select::{Method, Prepared};
+use anyhow::{bail, Result};
+use clap::{Args, ValueEnum};
+use downlink::select::{Method, Prepared, Route, RouteOptions, SelectError};
 use serde::Serialize;
 use std::fmt::Write;
 use std::path::PathBuf;
+
+/// The route of the optimal method on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum RouteName {
+    /// The exact table when its memory estimate fits --max-memory, the banded route otherwise
+    Auto,
+    /// The exact O(T^2) table (an error when it does not fit --max-memory)
+    Exact,
+    /// The certified banded route in O(T w) memory
+    Banded,
+}
+
+impl From<RouteName> for Route {
+    fn from(r: RouteName) -> Self {
+        match r {
+            RouteName::Auto => Route::Auto,
+            RouteName::Exact => Route::Exact,
+            RouteName::Banded => Route::Banded,
+        }
+    }
+}
+
+/// A size in bytes: a non-negative integer with an optional suffix B, KB, MB, GB, TB (powers of
+/// 1000) or KiB, MiB, GiB, TiB (powers of 1024), case-insensitive; a decimal is allowed before a
+/// suffix ("1.5GiB").
+pub fn parse_bytes(s: &str) -> std::result::Result<u64, String> {
+    let t = s.trim();
+    let split = t.find(|c: char| !(c.is_ascii_digit() || c == '.')).unwrap_or(t.len());
+    let (num, unit) = t.split_at(split);
+    let mult: f64 = match unit.trim().to_ascii_lowercase().as_str() {
+        "" | "b" => 1.0,
+        "kb" | "k" => 1e3,
+        "mb" | "m" => 1e6,
+        "gb" | "g" => 1e9,
+        "tb" | "t" => 1e12,
+        "kib" => 1024.0,
+        "mib" => 1048576.0,
+        "gib" => 1073741824.0,
+        "tib" => 1099511627776.0,
+        other => {
+            return Err(format!(
+                "unknown size unit {other:?} in {s:?}; use B, KB, MB, GB, KiB, MiB or GiB"
+            ))
+        }
+    };
+    let v: f64 = num.parse().map_err(|_| format!("expected a size such as 2GiB, got {s:?}"))?;
+    let bytes = v * mult;
+    if !bytes.is_finite() || bytes > u64::MAX as f64 {
+        return Err(format!("size {s:?} is too large"));
+    }
+    Ok(bytes.round() as u64)
+}
+
+/// Bytes as a short human-readable figure (GiB, MiB or KiB).
+fn human(bytes: u64) -> String {
+    let b = bytes as f64;
+    if b >= 1073741824.0 {
+        format!("{:.1} GiB", b / 1073741824.0)
+    } else if b >= 1048576.0 {
+        format!("{:.1} MiB", b / 1048576.0)
+    } else {
+        format!("{:.1} KiB", b / 1024.0)
+    }
+}
 
 #[derive(Args, Debug)]
 #[command(
@@ -16,7 +80,9 @@ use std::path::PathBuf;
     after_help = "TRAVERSE.csv: header row, one row per image in traverse order (row i is image i, \
                   0-based). Column `obs` (a symbol name) or `lik_<state>` columns; optional `id`, \
                   a cost column (positive integers; --cost-column), `known` (true state name, \
-                  else empty)."
+                  else empty).\n\nThe optimal method uses the exact O(T^2) table when it fits \
+                  --max-memory and otherwise the certified banded route, whose answer comes with \
+                  a proven lower bound on the optimum (`lower_bound_bits`, `gap_bits`)."
 )]
 pub struct SelectArgs {
     #[command(flatten)]
@@ -31,6 +97,15 @@ pub struct SelectArgs {
     pub seed: u64,
     #[command(flatten)]
     pub constraints: ConstraintArgs,
+    /// Memory the exact route may use: bytes, or a size such as 512MiB or 2GiB
+    #[arg(long, value_name = "SIZE", default_value = "2GiB", value_parser = parse_bytes)]
+    pub max_memory: u64,
+    /// Route of the optimal method: auto (exact when it fits --max-memory), exact, or banded
+    #[arg(long, value_enum, default_value = "auto")]
+    pub route: RouteName,
+    /// Largest accepted gap of the banded route, in bits [default: 1e-6 x ER(nothing)]
+    #[arg(long, value_name = "BITS")]
+    pub tolerance: Option<f64>,
     /// Print JSON instead of a table
     #[arg(long)]
     pub json: bool,
@@ -54,6 +129,14 @@ struct Selected {
     expected_residual_entropy_bits: f64,
     prior_residual_entropy_bits: f64,
     information_gain_bits: f64,
+    /// Optimal method: whether the exact route answered.
+    exact: bool,
+    /// Optimal method: a proven lower bound on the optimum (null for the other methods).
+    lower_bound_bits: Option<f64>,
+    /// Optimal method: ER(selected) - lower_bound_bits.
+    gap_bits: Option<f64>,
+    /// Banded route: the final band half-width w (null on the exact route).
+    band: Option<usize>,
     model: String,
     traverse: String,
     returned: Vec<ImageRow>,
@@ -74,6 +157,15 @@ impl Output for Selected {
             }
             _ => writeln!(s, "budget        {} {}", self.budget, self.budget_unit),
         };
+        if let (Some(lb), Some(gap)) = (self.lower_bound_bits, self.gap_bits) {
+            let _ = match self.band {
+                Some(w) => writeln!(
+                    s,
+                    "route         banded (w = {w}): optimum >= {lb:.6} bits, gap {gap:.3e} bits"
+                ),
+                None => writeln!(s, "route         exact"),
+            };
+        }
         let _ = writeln!(
             s,
             "ER(selected)  {:.6} bits  (nothing returned: {:.6} bits; gain {:.6} bits)\n",
@@ -86,11 +178,36 @@ impl Output for Selected {
 }
 
 pub fn run(a: SelectArgs) -> Result<()> {
+    if let Some(tol) = a.tolerance {
+        if !tol.is_finite() || tol < 0.0 {
+            bail!("--tolerance: expected a number of bits >= 0, got {tol}");
+        }
+    }
     let loaded = load(&a.model, &a.traverse)?;
     let tr = &loaded.traverse;
     let budget = a.budget.budget(|col| Ok(tr.costs_in(col)?))?;
-    let prepared = Prepared::new(&loaded.chain);
-    let sel = prepared.run(a.method.0, &budget, &a.constraints.constraints(), a.seed)?;
+    let options = RouteOptions {
+        route: a.route.into(),
+        max_memory: a.max_memory,
+        tolerance_bits: a.tolerance,
+        ..RouteOptions::default()
+    };
+    let prepared = Prepared::with_options(&loaded.chain, options);
+    let cons = a.constraints.constraints();
+    let (sel, cert) = if a.method.0 == Method::Optimal {
+        let c = prepared.optimal(&budget, &cons).map_err(|e| match e {
+            SelectError::ExactTooLarge { needed, images, limit } => anyhow::anyhow!(
+                "--route exact needs about {} for {images} images, above --max-memory {}; use \
+                 --route auto or --route banded, or raise --max-memory",
+                human(needed),
+                human(limit)
+            ),
+            e => e.into(),
+        })?;
+        (c.selection.clone(), Some(c))
+    } else {
+        (prepared.run(a.method.0, &budget, &cons, a.seed)?, None)
+    };
     let prior = prepared.prior_residual_entropy_bits();
     let costs = match &budget {
         downlink::select::Budget::Cost { costs, .. } => Some(costs),
@@ -108,10 +225,30 @@ pub fn run(a: SelectArgs) -> Result<()> {
         expected_residual_entropy_bits: sel.expected_residual_entropy_bits,
         prior_residual_entropy_bits: prior,
         information_gain_bits: prior - sel.expected_residual_entropy_bits,
+        exact: cert.as_ref().is_some_and(|c| c.exact),
+        lower_bound_bits: cert.as_ref().map(|c| c.lower_bound_bits),
+        gap_bits: cert.as_ref().map(|c| c.gap_bits),
+        band: cert.as_ref().and_then(|c| c.band),
         model: a.model.describe(),
         traverse: tr.file.clone(),
         returned: render::image_rows(&loaded, &sel.selected),
         selected: sel.selected,
     };
     emit(&out, a.json)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::parse_bytes;
+
+    #[test]
+    fn sizes_parse_with_suffixes() {
+        assert_eq!(parse_bytes("2GiB"), Ok(2 << 30));
+        assert_eq!(parse_bytes("512MiB"), Ok(512 << 20));
+        assert_eq!(parse_bytes("1.5 GB"), Ok(1_500_000_000));
+        assert_eq!(parse_bytes("1000"), Ok(1000));
+        assert_eq!(parse_bytes("4kib"), Ok(4096));
+        assert!(parse_bytes("2 parsecs").is_err());
+        assert!(parse_bytes("GiB").is_err());
+    }
 }

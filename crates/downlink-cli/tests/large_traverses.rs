@@ -1,0 +1,127 @@
+//! `select` routes (exact, banded, auto under --max-memory) and `evaluate --subset-file`, run
+//! through the real binary.
+
+use assert_cmd::Command;
+use predicates::prelude::*;
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+
+fn downlink() -> Command {
+    Command::cargo_bin("downlink").unwrap()
+}
+
+/// A deterministic three-state traverse of `n` images (symbols from a fixed pattern with
+/// scattered misreads).
+fn traverse(dir: &Path, n: usize) -> PathBuf {
+    let mut s = String::from("obs\n");
+    for t in 0..n {
+        let unit = (t / 13 + t / 29) % 3;
+        let obs = if (t * 7919) % 11 == 3 { (unit + 1) % 3 } else { unit };
+        s.push_str(&format!("{obs}\n"));
+    }
+    let p = dir.join("traverse.csv");
+    std::fs::write(&p, s).unwrap();
+    p
+}
+
+const MODEL: [&str; 6] = ["--states", "3", "--stay", "0.95", "--accuracy", "0.8"];
+
+fn select_json(tr: &Path, extra: &[&str]) -> Value {
+    let out = downlink()
+        .arg("select")
+        .args(MODEL)
+        .args(["--budget", "40", "--json"])
+        .args(extra)
+        .arg(tr)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+#[test]
+fn banded_route_is_certified_against_the_exact_route() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let tr = traverse(dir, 600);
+    let exact = select_json(&tr, &["--route", "exact"]);
+    let banded = select_json(&tr, &["--route", "banded", "--tolerance", "1e-9"]);
+    let auto = select_json(&tr, &["--max-memory", "64KiB"]);
+    let opt = exact["expected_residual_entropy_bits"].as_f64().unwrap();
+    assert_eq!(exact["exact"], Value::Bool(true));
+    assert_eq!(exact["band"], Value::Null);
+    assert_eq!(exact["gap_bits"].as_f64(), Some(0.0));
+    assert_eq!(exact["lower_bound_bits"].as_f64(), Some(opt));
+    for b in [&banded, &auto] {
+        assert_eq!(b["exact"], Value::Bool(false));
+        assert!(b["band"].as_u64().is_some());
+        let er = b["expected_residual_entropy_bits"].as_f64().unwrap();
+        let lb = b["lower_bound_bits"].as_f64().unwrap();
+        let gap = b["gap_bits"].as_f64().unwrap();
+        assert!(lb <= opt + 1e-9 && er >= opt - 1e-9 && er - opt <= gap + 1e-9, "{b}");
+    }
+    // The reported ER is what `evaluate --subset-file` says of the returned subset.
+    let list: Vec<String> = banded["selected"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_u64().unwrap().to_string())
+        .collect();
+    let file = dir.join("subset.txt");
+    std::fs::write(&file, list.join("\n") + "\n").unwrap();
+    let out = downlink()
+        .arg("evaluate")
+        .args(MODEL)
+        .arg("--subset-file")
+        .arg(&file)
+        .arg("--json")
+        .arg(&tr)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let ev: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let want = banded["expected_residual_entropy_bits"].as_f64().unwrap();
+    assert!((ev["expected_residual_entropy_bits"].as_f64().unwrap() - want).abs() < 1e-9);
+}
+
+#[test]
+fn forced_exact_route_that_does_not_fit_is_one_line_exit_2() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let tr = traverse(dir, 600);
+    downlink()
+        .arg("select")
+        .args(MODEL)
+        .args(["--budget", "10", "--route", "exact", "--max-memory", "1MiB"])
+        .arg(&tr)
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("--route exact needs about"))
+        .stderr(predicate::str::contains("--route banded"))
+        .stderr(predicate::function(|s: &str| s.lines().count() == 1));
+}
+
+#[test]
+fn bad_subset_file_lines_name_the_file_and_line() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let tr = traverse(dir, 50);
+    for (text, want) in [
+        ("1\n2\nseven\n", ":3: expected one 0-based image index"),
+        ("4\n\n50\n", ":3: image index 50 is out of range"),
+        ("4\n4\n", ":2: image 4 is listed more than once"),
+    ] {
+        let file = dir.join("bad.txt");
+        std::fs::write(&file, text).unwrap();
+        downlink()
+            .arg("evaluate")
+            .args(MODEL)
+            .arg("--subset-file")
+            .arg(&file)
+            .arg(&tr)
+            .assert()
+            .code(2)
+            .stderr(predicate::str::contains(want))
+            .stderr(predicate::function(|s: &str| s.lines().count() == 1));
+    }
+}
