@@ -6,8 +6,10 @@ traverse with NumPy (seeded), and
 
 * agreement: runs `downlink posterior --json` on the same classifications (T = 20,000) and
   compares the log-likelihood and every posterior marginal with hmmlearn's CategoricalHMM;
-* speed: times hmmlearn's `score_samples` (log-likelihood and posteriors) for T = 1,000,000,
-  median of --repeats runs; compare with `downlink bench` (case "posterior").
+* speed, side by side in one run: hmmlearn's `score_samples` (log-likelihood and posteriors)
+  for T = 1,000,000 with its fast `implementation="scaling"` and its default `"log"`, median of
+  --repeats runs each, then `downlink bench --case posterior --runs N` (forward-backward with
+  marginals, T = 1,000,000, the same model), and the ratios.
 
 Usage: python bench/hmm_hmmlearn.py [--downlink target/release/downlink]
 (venv: python3 -m venv /tmp/mr8-bench-venv && /tmp/mr8-bench-venv/bin/pip install numpy hmmlearn)
@@ -24,12 +26,12 @@ import numpy as np
 from hmmlearn.hmm import CategoricalHMM
 
 
-def model(d=3, stay=0.95, acc=0.8):
+def model(d=3, stay=0.95, acc=0.8, implementation="log"):
     a = np.full((d, d), (1 - stay) / (d - 1))
     np.fill_diagonal(a, stay)
     b = np.full((d, d), (1 - acc) / (d - 1))
     np.fill_diagonal(b, acc)
-    m = CategoricalHMM(n_components=d, init_params="", params="")
+    m = CategoricalHMM(n_components=d, init_params="", params="", implementation=implementation)
     m.startprob_ = np.full(d, 1.0 / d)
     m.transmat_ = a
     m.emissionprob_ = b
@@ -58,14 +60,24 @@ def main():
     print(f"T = 20,000: ln P(Y) downlink {ours['log_likelihood']:.10f}, hmmlearn {ll:.10f}, "
           f"difference {abs(ours['log_likelihood'] - ll):.2e}; max |marginal difference| {diff:.2e}")
     big, _ = m.sample(1_000_000, random_state=2)
-    times = []
-    for _ in range(args.repeats):
-        t0 = time.perf_counter()
-        m.score_samples(big)
-        times.append(time.perf_counter() - t0)
-    print(f"hmmlearn score_samples, T = 1,000,000, 3 states: median {statistics.median(times):.3f} s "
-          f"(best {min(times):.3f} s, {args.repeats} runs)")
-
+    medians = {}
+    for impl in ("scaling", "log"):
+        mi = model(implementation=impl)
+        times = []
+        for _ in range(args.repeats):
+            t0 = time.perf_counter()
+            mi.score_samples(big)
+            times.append(time.perf_counter() - t0)
+        medians[impl] = statistics.median(times)
+        print(f"hmmlearn score_samples ({impl}), T = 1,000,000, 3 states: median "
+              f"{medians[impl]:.3f} s (best {min(times):.3f} s, {args.repeats} runs)")
+    out = subprocess.run(
+        [args.downlink, "bench", "--case", "posterior", "--runs", str(args.repeats), "--json"],
+        check=True, capture_output=True, text=True).stdout
+    ours = json.loads(out)[0]["median_seconds"]
+    print(f"downlink forward-backward + marginals, T = 1,000,000, 3 states: median {ours:.3f} s "
+          f"({args.repeats} runs); hmmlearn/downlink: {medians['scaling'] / ours:.2f}x (scaling), "
+          f"{medians['log'] / ours:.2f}x (log)")
 
 if __name__ == "__main__":
     main()

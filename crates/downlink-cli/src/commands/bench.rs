@@ -27,6 +27,9 @@ pub struct BenchArgs {
     /// Print JSON instead of a table
     #[arg(long)]
     pub json: bool,
+    /// Only these cases (posterior, optimal, optimal-banded, mr8, sweep; repeatable)
+    #[arg(long = "case", value_name = "NAME")]
+    pub cases: Vec<String>,
 }
 
 /// What a case runs.
@@ -188,9 +191,14 @@ pub fn run(a: BenchArgs) -> Result<()> {
         case("optimal-banded", Kind::Banded, scale(100_000), 3, Some(scale(10_000))),
         case("optimal-banded", Kind::Banded, scale(1_000_000), 3, Some(scale(100_000))),
     ];
+    const NAMES: [&str; 5] = ["posterior", "optimal", "optimal-banded", "mr8", "sweep"];
+    if let Some(bad) = a.cases.iter().find(|c| !NAMES.contains(&c.as_str())) {
+        anyhow::bail!("--case: unknown case {bad:?}; expected one of {}", NAMES.join(", "));
+    }
+    let wanted = |name: &str| a.cases.is_empty() || a.cases.iter().any(|c| c == name);
     let runs = a.runs.max(1);
     let mut rows = Vec::new();
-    for case in &cases {
+    for case in cases.iter().filter(|c| wanted(&c.name)) {
         let (hmm, ev) = evidence(case.t_len, case.d, 1)?;
         let mut cert = None;
         let (times, result) = timed(runs, || match (case.kind, case.k) {
@@ -219,7 +227,17 @@ pub fn run(a: BenchArgs) -> Result<()> {
         }
         rows.push(r);
     }
-    // MR8 responses of one 256x128 image (seeded noise) on one thread; plans built first.
+    if wanted("mr8") {
+        rows.push(mr8_row(&a, runs)?);
+    }
+    if wanted("sweep") {
+        rows.push(sweep_row(&a, runs)?);
+    }
+    emit(&Bench(rows), a.json)
+}
+
+/// MR8 responses of one 256x128 image (seeded noise) on one thread; plans built first.
+fn mr8_row(a: &BenchArgs, runs: usize) -> Result<BenchRow> {
     let (w, h) = (256, 128);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
     let img = GreyImage::new(w, h, (0..w * h).map(|_| rng.gen::<f64>()).collect())?;
@@ -233,7 +251,10 @@ pub fn run(a: BenchArgs) -> Result<()> {
     mr8_row.threads = 1;
     mr8_row.width = Some(w);
     mr8_row.height = Some(h);
-    rows.push(mr8_row);
+    Ok(mr8_row)
+}
+
+fn sweep_row(a: &BenchArgs, runs: usize) -> Result<BenchRow> {
     // The seed paper's Fig. 5 sweep: 25 x 25 cells of (switch, error) in 0.02..0.5, 200
     // traverses per cell (T = 30, k = 6), four methods.
     let grid: Vec<f64> = (1..=if a.quick { 3 } else { 25 }).map(|i| i as f64 * 0.02).collect();
@@ -254,6 +275,5 @@ pub fn run(a: BenchArgs) -> Result<()> {
     let mut sweep_row = row(&case, runs, &times, result);
     sweep_row.cells = Some(sp.switch.len() * sp.error.len());
     sweep_row.trials = Some(sp.trials);
-    rows.push(sweep_row);
-    emit(&Bench(rows), a.json)
+    Ok(sweep_row)
 }

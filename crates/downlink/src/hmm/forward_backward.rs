@@ -161,9 +161,136 @@ pub fn forward_backward(hmm: &Hmm, ev: &Evidence) -> Result<ForwardBackward, Hmm
 /// // P(Y = 1) = 0.5 * 0.9 + 0.5 * 0.1 = 0.5.
 /// assert_abs_diff_eq!(post.log_likelihood, 0.5f64.ln(), epsilon = 1e-12);
 /// ```
+///
+/// # Complexity
+/// `O(T d^2)` time, `O(T d)` memory. For `d <= 4` the two passes are fused: the backward
+/// message is kept for the current step only and the marginals overwrite the filtered
+/// distributions in place, with the model in fixed-size arrays (same recursions and the same
+/// results as [`forward_backward`] up to rounding, checked to `1e-12` in the tests).
 pub fn posterior(hmm: &Hmm, ev: &Evidence) -> Result<Posterior, HmmError> {
+    if !ev.is_empty() && ev.n_states() == hmm.n_states() {
+        match hmm.n_states() {
+            2 => return posterior_fixed::<2>(hmm, ev),
+            3 => return posterior_fixed::<3>(hmm, ev),
+            4 => return posterior_fixed::<4>(hmm, ev),
+            _ => {}
+        }
+    }
     let fb = forward_backward(hmm, ev)?;
     Ok(Posterior { marginals: fb.marginals(), log_likelihood: fb.log_likelihood })
+}
+
+/// A `D x D` matrix as fixed-size rows.
+fn fixed<const D: usize>(m: &Matrix) -> [[f64; D]; D] {
+    let mut out = [[0.0; D]; D];
+    for (u, row) in out.iter_mut().enumerate() {
+        row.copy_from_slice(m.row(u));
+    }
+    out
+}
+
+/// [`posterior`] for `d = D`: forward pass into the output, then the backward pass turning
+/// each filtered row into the marginal.
+fn posterior_fixed<const D: usize>(hmm: &Hmm, ev: &Evidence) -> Result<Posterior, HmmError> {
+    let t_len = ev.len();
+    let a = fixed::<D>(hmm.transition());
+    let reset = fixed::<D>(&hmm.reset_transition());
+    let starts = ev.segment_starts();
+    let lik = ev.likelihoods().as_slice();
+    let known = ev.known();
+    let e_at = |t: usize| -> [f64; D] {
+        let mut e = [0.0; D];
+        e.copy_from_slice(&lik[t * D..(t + 1) * D]);
+        if let Some(k) = known[t] {
+            for (x, v) in e.iter_mut().enumerate() {
+                if x != k {
+                    *v = 0.0;
+                }
+            }
+        }
+        e
+    };
+    let mut marginals = Matrix::zeros(t_len, D);
+    let g = marginals.as_mut_slice();
+    let mut log_likelihood = ev.log_scale();
+    let mut prev = [0.0; D];
+    let mut next_start = 0;
+    for t in 0..t_len {
+        let e = e_at(t);
+        let mut cur = [0.0; D];
+        if t == 0 {
+            for x in 0..D {
+                cur[x] = hmm.initial()[x] * e[x];
+            }
+        } else {
+            let m = if starts.get(next_start) == Some(&t) {
+                next_start += 1;
+                &reset
+            } else {
+                &a
+            };
+            for v in 0..D {
+                let mut s = 0.0;
+                for u in 0..D {
+                    s += prev[u] * m[u][v];
+                }
+                cur[v] = s * e[v];
+            }
+        }
+        let z: f64 = cur.iter().sum();
+        if z <= 0.0 || !z.is_finite() {
+            return Err(HmmError::ImpossibleEvidence { t });
+        }
+        for v in cur.iter_mut() {
+            *v /= z;
+        }
+        g[t * D..(t + 1) * D].copy_from_slice(&cur);
+        log_likelihood += z.ln();
+        prev = cur;
+    }
+    let mut beta = [1.0 / D as f64; D];
+    let to_marginal = |row: &mut [f64], beta: &[f64; D]| {
+        let mut z = 0.0;
+        for x in 0..D {
+            row[x] *= beta[x];
+            z += row[x];
+        }
+        for v in row.iter_mut() {
+            *v /= z;
+        }
+    };
+    to_marginal(&mut g[(t_len - 1) * D..], &beta);
+    let mut start = starts.len();
+    for t in (0..t_len - 1).rev() {
+        let e = e_at(t + 1);
+        let mut w = [0.0; D];
+        for v in 0..D {
+            w[v] = e[v] * beta[v];
+        }
+        while start > 0 && starts[start - 1] > t + 1 {
+            start -= 1;
+        }
+        let m = if start > 0 && starts[start - 1] == t + 1 { &reset } else { &a };
+        let mut cur = [0.0; D];
+        let mut z = 0.0;
+        for u in 0..D {
+            let mut s = 0.0;
+            for v in 0..D {
+                s += m[u][v] * w[v];
+            }
+            cur[u] = s;
+            z += s;
+        }
+        if z <= 0.0 || !z.is_finite() {
+            return Err(HmmError::ImpossibleEvidence { t: t + 1 });
+        }
+        for v in cur.iter_mut() {
+            *v /= z;
+        }
+        beta = cur;
+        to_marginal(&mut g[t * D..(t + 1) * D], &beta);
+    }
+    Ok(Posterior { marginals, log_likelihood })
 }
 
 /// Rows `t-1` (shared) and `t` (mutable) of a matrix.

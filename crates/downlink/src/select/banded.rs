@@ -203,7 +203,7 @@ fn band_row(chain: &PosteriorChain, ent: &[f64], n: usize, s: usize) -> Vec<f64>
     } else {
         let a = n - 1;
         let end = (a + 1 + s).min(t);
-        let vals = g_row_upto(chain, a, end);
+        let vals = g_row_upto(chain, ent, a, end);
         row[..vals.len()].copy_from_slice(&vals);
     }
     row

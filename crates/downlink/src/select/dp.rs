@@ -105,6 +105,7 @@ fn count_dp(costs: &SegmentCosts, prob: &Problem, search: Search) -> Selection {
     let n_cands = prob.cands.len();
     let end = prob.t_len + 1;
     let first = prob.first_columns();
+    let col_nodes: Vec<usize> = (0..=n_cands).map(|q| prob.col_node(q)).collect();
     // prev[q]: best value of a path with j - 1 picks ending at column q.
     let mut prev = vec![f64::INFINITY; n_cands + 1];
     prev[0] = 0.0;
@@ -115,7 +116,7 @@ fn count_dp(costs: &SegmentCosts, prob: &Problem, search: Search) -> Selection {
         let mut arg = vec![0u32; n_cands];
         // Row p (candidate p as the j-th pick) needs j - 1 candidates before and k - j after.
         let rows = (j - 1)..(n_cands - (k - j));
-        let layer = Layer { costs, prob, first: &first, prev: &prev };
+        let layer = Layer { costs, prob, first: &first, prev: &prev, col_nodes: &col_nodes };
         match search {
             Search::Exhaustive => {
                 for p in rows {
@@ -159,6 +160,8 @@ struct Layer<'a> {
     prob: &'a Problem,
     first: &'a [usize],
     prev: &'a [f64],
+    /// Graph node of each column ([`Problem::col_node`]).
+    col_nodes: &'a [usize],
 }
 
 impl Layer<'_> {
@@ -166,14 +169,12 @@ impl Layer<'_> {
     #[inline]
     fn best(&self, p: usize, lo: usize, hi: usize) -> (f64, usize) {
         let node = self.prob.cands[p] + 1;
+        // The costs of all segments ending at `node`, indexed by start node.
+        let col = self.costs.ending_at(node);
         let mut best = f64::INFINITY;
         let mut arg = lo;
-        for q in lo..=hi {
-            let w = self.prev[q];
-            if w == f64::INFINITY {
-                continue;
-            }
-            let v = w + self.costs.node_cost(self.prob.col_node(q), node);
+        for (q, &w) in self.prev.iter().enumerate().take(hi + 1).skip(lo) {
+            let v = w + col[self.col_nodes[q]];
             if v < best {
                 best = v;
                 arg = q;

@@ -3,7 +3,7 @@ use crate::hmm::PosteriorChain;
 use rayon::prelude::*;
 
 /// All segment costs `c(a, b)` of a posterior chain, for `-1 <= a < b <= T` (nodes `-1` and `T`
-/// are the virtual ends), stored as a packed upper triangle over the `T + 2` nodes.
+/// are the virtual ends), stored as a packed triangle over the `T + 2` nodes, by end node.
 ///
 /// # Method
 /// With `G(a, t) = H(X_t | X_a, C)` for `a < t`, the Markov property gives, for `a < t < b`,
@@ -27,7 +27,7 @@ use rayon::prelude::*;
 #[derive(Debug, Clone)]
 pub struct SegmentCosts {
     t_len: usize,
-    /// Packed upper triangle over nodes `0..T+2` (node `n` = image `n - 1`).
+    /// Packed triangle over nodes `0..T+2` (node `n` = image `n - 1`), by end node.
     costs: Vec<f64>,
     entropies: Vec<f64>,
     known: Vec<bool>,
@@ -35,6 +35,9 @@ pub struct SegmentCosts {
 
 /// Rows of `G` computed per parallel block.
 const BLOCK: usize = 64;
+
+/// End nodes per tile when a block of rows is written out by end node.
+const TILE: usize = 64;
 
 /// Chains up to this length build their table on one thread.
 const PARALLEL_MIN: usize = 256;
@@ -48,30 +51,48 @@ impl SegmentCosts {
         let entropies = chain.marginal_entropies();
         // colacc[b] = sum_{a<t<b} G(t, b) for the current row a.
         let mut colacc = vec![0.0; t_len];
+        let mut block = Vec::new();
         let mut hi = t_len;
         while hi > 0 {
             let lo = hi.saturating_sub(BLOCK);
             // Short chains are not worth the threads (and are often already inside a parallel
             // loop, e.g. a sweep).
             let rows: Vec<Vec<f64>> = if t_len <= PARALLEL_MIN {
-                (lo..hi).map(|a| g_row(chain, a)).collect()
+                (lo..hi).map(|a| g_row(chain, &entropies, a)).collect()
             } else {
-                (lo..hi).into_par_iter().map(|a| g_row(chain, a)).collect()
+                (lo..hi).into_par_iter().map(|a| g_row(chain, &entropies, a)).collect()
             };
+            // The block's costs row by row (image columns a+1..T), then written out by end
+            // node, where the block's rows are contiguous.
+            let width = t_len + 1 - lo;
+            block.clear();
+            block.resize((hi - lo) * width, 0.0);
             for a in (lo..hi).rev() {
                 let g = &rows[a - lo];
-                let base = index(n, a + 1, a + 2);
+                let out = &mut block[(a - lo) * width..(a - lo + 1) * width];
                 let mut rowacc = 0.0;
                 for b in a + 1..t_len {
                     let gab = g[b - a - 1];
                     let c = rowacc + colacc[b] - (b - a - 1) as f64 * gab;
-                    costs[base + (b - a - 1)] = c.max(0.0);
+                    out[b - lo] = c.max(0.0);
                     rowacc += gab;
                 }
-                costs[base + (t_len - a - 1)] = rowacc.max(0.0);
+                out[t_len - lo] = rowacc.max(0.0);
                 for b in a + 1..t_len {
                     colacc[b] += g[b - a - 1];
                 }
+            }
+            // In tiles of TILE end nodes, so that reads and writes both stay in cache.
+            let mut b0 = lo + 1;
+            while b0 <= t_len {
+                let b1 = (b0 + TILE).min(t_len + 1);
+                for a in lo..hi {
+                    let row = &block[(a - lo) * width..(a - lo + 1) * width];
+                    for b in b0.max(a + 1)..b1 {
+                        costs[index(n, a + 1, b + 1)] = row[b - lo];
+                    }
+                }
+                b0 = b1;
             }
             hi = lo;
         }
@@ -112,6 +133,14 @@ impl SegmentCosts {
         self.costs[index(self.t_len + 2, a, b)]
     }
 
+    /// `c(a, node)` for every start node `a < node`, indexed by `a` (nodes as in
+    /// [`Self::node_cost`]).
+    #[inline]
+    pub(crate) fn ending_at(&self, node: usize) -> &[f64] {
+        let base = index(self.t_len + 2, 0, node);
+        &self.costs[base..base + node]
+    }
+
     /// `ER({}) = sum_t H(X_t | C)`, the expected entropy with nothing returned.
     pub fn prior_residual_entropy_bits(&self) -> f64 {
         self.node_cost(0, self.t_len + 1)
@@ -139,28 +168,45 @@ impl SegmentCosts {
     }
 }
 
-/// Offset of pair `(a, b)`, `a < b < n`, in the packed upper triangle.
+/// Offset of pair `(a, b)`, `a < b < n`, in the triangle packed by end node: the costs of all
+/// segments ending at `b` are contiguous, which is the order in which the DP scans them.
 #[inline]
-fn index(n: usize, a: usize, b: usize) -> usize {
-    a * (2 * n - a - 1) / 2 + (b - a - 1)
+fn index(_n: usize, a: usize, b: usize) -> usize {
+    b * (b - 1) / 2 + a
 }
 
-/// `G(a, t) = H(X_t | X_a, C)` for `t = a+1..T-1`.
-pub(crate) fn g_row(chain: &PosteriorChain, a: usize) -> Vec<f64> {
-    g_row_upto(chain, a, chain.len())
+/// `G(a, t) = H(X_t | X_a, C)` for `t = a+1..T-1`; `ent` holds the marginal entropies.
+pub(crate) fn g_row(chain: &PosteriorChain, ent: &[f64], a: usize) -> Vec<f64> {
+    g_row_upto(chain, ent, a, chain.len())
 }
 
-/// `G(a, t) = H(X_t | X_a, C)` for `t = a+1..end` (`end <= T`): `O((end - a) d^3)`.
-pub(crate) fn g_row_upto(chain: &PosteriorChain, a: usize, end: usize) -> Vec<f64> {
+/// `G(a, t) = H(X_t | X_a, C)` for `t = a+1..end` (`end <= T`): `O((end - a) d^3)` at most.
+///
+/// # Forgetting
+/// For `d <= 4`, once every row `P(X_t | X_a = i, C)` of positive weight agrees with the
+/// marginal `P(X_t | C)` to a relative `1e-8` in every entry, the rest of the row is the
+/// marginal entropies `H(X_t | C)`: the value dropped is the mutual information
+/// `I(X_a; X_t | C) <= sum_i gamma_a(i) chi^2(m_i, gamma_t) / (2 ln 2) < 1e-16` bits, and it only
+/// shrinks further along the row (data processing). On a chain that forgets in `r` steps a row
+/// costs `O(r d^3)` propagation instead of `O(T d^3)`.
+pub(crate) fn g_row_upto(chain: &PosteriorChain, ent: &[f64], a: usize, end: usize) -> Vec<f64> {
     match chain.n_states() {
-        2 => g_row_fixed::<2>(chain, a, end),
-        3 => g_row_fixed::<3>(chain, a, end),
-        4 => g_row_fixed::<4>(chain, a, end),
+        2 => g_row_fixed::<2>(chain, ent, a, end),
+        3 => g_row_fixed::<3>(chain, ent, a, end),
+        4 => g_row_fixed::<4>(chain, ent, a, end),
         _ => g_row_dyn(chain, a, end),
     }
 }
 
-fn g_row_fixed<const D: usize>(chain: &PosteriorChain, a: usize, t_len: usize) -> Vec<f64> {
+/// Relative agreement with the marginal at which a row of `G` is taken as forgotten.
+const FORGOTTEN: f64 = 1e-8;
+
+fn g_row_fixed<const D: usize>(
+    chain: &PosteriorChain,
+    ent: &[f64],
+    a: usize,
+    t_len: usize,
+) -> Vec<f64> {
     let gamma = chain.marginals().row(a);
     let live: Vec<usize> = (0..D).filter(|&i| gamma[i] > 0.0).collect();
     let mut m = [[0.0f64; D]; D];
@@ -184,6 +230,14 @@ fn g_row_fixed<const D: usize>(chain: &PosteriorChain, a: usize, t_len: usize) -
             g += gamma[i] * entropy_bits(&row);
         }
         out.push(g);
+        let gt = chain.marginals().row(t);
+        let forgotten = live
+            .iter()
+            .all(|&i| m[i].iter().zip(gt).all(|(&x, &y)| (x - y).abs() <= FORGOTTEN * y));
+        if forgotten {
+            out.extend_from_slice(&ent[t + 1..t_len]);
+            break;
+        }
     }
     out
 }
