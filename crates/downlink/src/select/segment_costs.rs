@@ -186,8 +186,8 @@ pub(crate) fn g_row(chain: &PosteriorChain, ent: &[f64], a: usize) -> Vec<f64> {
 /// For `d <= 4`, once every row `P(X_t | X_a = i, C)` of positive weight agrees with the
 /// marginal `P(X_t | C)` to a relative `1e-8` in every entry, the rest of the row is the
 /// marginal entropies `H(X_t | C)`: the value dropped is the mutual information
-/// `I(X_a; X_t | C) <= sum_i gamma_a(i) chi^2(m_i, gamma_t) / (2 ln 2) < 1e-16` bits, and it only
-/// shrinks further along the row (data processing). On a chain that forgets in `r` steps a row
+/// `I(X_a; X_t | C) <= sum_i gamma_a(i) log2(1 + chi^2(m_i, gamma_t)) <= 1e-16 / ln 2` bits
+/// (each `chi^2 <= (1e-8)^2`), and it only shrinks further along the row (data processing). On a chain that forgets in `r` steps a row
 /// costs `O(r d^3)` propagation instead of `O(T d^3)`.
 pub(crate) fn g_row_upto(chain: &PosteriorChain, ent: &[f64], a: usize, end: usize) -> Vec<f64> {
     match chain.n_states() {
