@@ -4,6 +4,30 @@ use super::{Budget, Constraints, SegmentCosts, SelectError, Selection};
 /// Largest table the cost-budget DP will allocate (cells of `(B + 1) x (T + 1)`).
 const MAX_COST_CELLS: u128 = 60_000_000;
 
+/// Bytes the exact route needs for `t_len` images and `budget`: the packed cost table
+/// (`(T + 2)(T + 1) / 2` values) and the DP's back-pointers (`k T` for a count budget,
+/// `(B + 1) T` for a cost budget after dividing by the gcd of the costs).
+///
+/// ```
+/// use downlink::select::{exact_memory_bytes, Budget};
+/// // T = 10,000, k = 1,000: 400 MB of costs and 40 MB of back-pointers.
+/// let bytes = exact_memory_bytes(10_000, &Budget::Count(1_000));
+/// assert!(bytes > 440_000_000 && bytes < 441_000_000);
+/// ```
+pub fn exact_memory_bytes(t_len: usize, budget: &Budget) -> u64 {
+    let t = t_len as u128;
+    let table = 8 * (t + 2) * (t + 1) / 2;
+    let dp = match budget {
+        Budget::Count(k) => 4 * (*k as u128) * t + 16 * (t + 2),
+        Budget::Cost { costs, budget } => {
+            let g = costs.iter().copied().fold(0, gcd).max(1);
+            let cells = (u128::from(budget / g) + 1) * (t + 1);
+            12 * cells.min(MAX_COST_CELLS)
+        }
+    };
+    u64::try_from(table + dp).unwrap_or(u64::MAX)
+}
+
 /// The exact optimum: the subset within `budget` that minimises `ER(S)`.
 ///
 /// # Count budget
@@ -81,6 +105,7 @@ fn count_dp(costs: &SegmentCosts, prob: &Problem, search: Search) -> Selection {
     let n_cands = prob.cands.len();
     let end = prob.t_len + 1;
     let first = prob.first_columns();
+    let col_nodes: Vec<usize> = (0..=n_cands).map(|q| prob.col_node(q)).collect();
     // prev[q]: best value of a path with j - 1 picks ending at column q.
     let mut prev = vec![f64::INFINITY; n_cands + 1];
     prev[0] = 0.0;
@@ -91,7 +116,7 @@ fn count_dp(costs: &SegmentCosts, prob: &Problem, search: Search) -> Selection {
         let mut arg = vec![0u32; n_cands];
         // Row p (candidate p as the j-th pick) needs j - 1 candidates before and k - j after.
         let rows = (j - 1)..(n_cands - (k - j));
-        let layer = Layer { costs, prob, first: &first, prev: &prev };
+        let layer = Layer { costs, prob, first: &first, prev: &prev, col_nodes: &col_nodes };
         match search {
             Search::Exhaustive => {
                 for p in rows {
@@ -135,6 +160,8 @@ struct Layer<'a> {
     prob: &'a Problem,
     first: &'a [usize],
     prev: &'a [f64],
+    /// Graph node of each column ([`Problem::col_node`]).
+    col_nodes: &'a [usize],
 }
 
 impl Layer<'_> {
@@ -142,14 +169,12 @@ impl Layer<'_> {
     #[inline]
     fn best(&self, p: usize, lo: usize, hi: usize) -> (f64, usize) {
         let node = self.prob.cands[p] + 1;
+        // The costs of all segments ending at `node`, indexed by start node.
+        let col = self.costs.ending_at(node);
         let mut best = f64::INFINITY;
         let mut arg = lo;
-        for q in lo..=hi {
-            let w = self.prev[q];
-            if w == f64::INFINITY {
-                continue;
-            }
-            let v = w + self.costs.node_cost(self.prob.col_node(q), node);
+        for (q, &w) in self.prev.iter().enumerate().take(hi + 1).skip(lo) {
+            let v = w + col[self.col_nodes[q]];
             if v < best {
                 best = v;
                 arg = q;
