@@ -147,7 +147,8 @@ sec_train() {
   local W="$WORK/train" t0 t1
   mkdir -p "$W"
   t0=$(date +%s.%N)
-  show "$D" texture train --images "$DATA/ai4mars/images" --manifest "$DATA/ai4mars/manifest.csv" \
+  echo "\$ $D texture train --images $DATA/ai4mars/images --manifest $DATA/ai4mars/manifest.csv --segment-column site --folds 10 --min-class-images 20 --seed 1 --out $W/classifier.json"
+  "$D" texture train --images "$DATA/ai4mars/images" --manifest "$DATA/ai4mars/manifest.csv" \
     --segment-column site --folds 10 --min-class-images 20 --seed 1 --out "$W/classifier.json" \
     | grep -E '^(chosen|warning|train)' || true
   t1=$(date +%s.%N)

@@ -219,6 +219,32 @@ pub fn check_chain_memory(len: usize, d: usize, file: &str) -> Result<()> {
     Ok(())
 }
 
+/// Most multiply-adds a selection or an evaluation may need on models with more than 4 states
+/// (about 10-20 s on one core); beyond it the command is refused with the estimate.
+pub const MAX_SELECTION_WORK: f64 = 2e10;
+
+/// Refuses, before the work starts, a selection (`select: true`: segment costs or greedy steps,
+/// about `T min(T, 1024) d^3 / 2` multiply-adds) or an evaluation (`T d^3`) on more than 4
+/// states that would exceed [`MAX_SELECTION_WORK`]. Models of 2-4 states take the fixed-size
+/// routes (rows that stop once the chain forgets, the banded route beyond `--max-memory`) and are
+/// not limited here.
+pub fn check_selection_work(len: usize, d: usize, select: bool, file: &str) -> Result<()> {
+    if d <= 4 {
+        return Ok(());
+    }
+    let (t, d3) = (len as f64, (d as f64).powi(3));
+    let work = if select { t * t.min(1024.0) * d3 / 2.0 } else { t * d3 };
+    if work > MAX_SELECTION_WORK {
+        bail!(
+            "{file}: {} {len} images on {d} states needs about {work:.1e} multiply-adds ({}), \
+             above the limit of {MAX_SELECTION_WORK:.0e}; use fewer states or a shorter traverse",
+            if select { "selecting from" } else { "evaluating" },
+            if select { "T min(T, 1024) d^3 / 2" } else { "T d^3" }
+        );
+    }
+    Ok(())
+}
+
 /// A probability given on the command line, in `[0, 1]`.
 pub fn probability(name: &str, v: f64) -> Result<f64> {
     if !(0.0..=1.0).contains(&v) {

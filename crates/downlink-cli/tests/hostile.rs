@@ -97,7 +97,10 @@ fn skip_bad_images_goes_on_and_lists_them() {
 fn sizes_beyond_the_documented_bounds_are_refused() {
     let dir = tempfile::tempdir().unwrap();
     demo_traverse(dir.path());
-    let cases: [&[&str]; 12] = [
+    let select_1024 = ["--states", "1024", "--stay", "0.9", "--accuracy", "0.9"];
+    let cases: [&[&str]; 14] = [
+        &[&["select", "--budget", "3"][..], &select_1024[..], &["t.csv"][..]].concat(),
+        &[&["evaluate", "--subset", "1,2"][..], &select_1024[..], &["t.csv"][..]].concat(),
         &["simulate", "--length", "100000"],
         &["simulate", "--states", "100000"],
         &["simulate", "--states", "18446744073709551615"],

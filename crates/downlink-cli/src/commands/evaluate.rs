@@ -1,6 +1,6 @@
 //! `downlink evaluate`: the expected residual entropy of a given subset.
 
-use crate::args::{load, ModelArgs};
+use crate::args::{check_selection_work, load, ModelArgs};
 use crate::output::{emit, Output};
 use anyhow::{bail, Context, Result};
 use clap::Args;
@@ -79,6 +79,12 @@ fn read_subset_file(path: &Path, len: usize) -> Result<Vec<usize>> {
 
 pub fn run(a: EvaluateArgs) -> Result<()> {
     let loaded = load(&a.model, &a.traverse)?;
+    check_selection_work(
+        loaded.traverse.len(),
+        loaded.hmm.n_states(),
+        false,
+        &loaded.traverse.file,
+    )?;
     let mut subset = match &a.subset_file {
         Some(path) => read_subset_file(path, loaded.traverse.len())?,
         None => a.subset.clone(),

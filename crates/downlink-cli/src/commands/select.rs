@@ -1,6 +1,6 @@
 //! `downlink select`: choose the images to return.
 
-use crate::args::{load, BudgetArgs, ConstraintArgs, MethodName, ModelArgs};
+use crate::args::{check_selection_work, load, BudgetArgs, ConstraintArgs, MethodName, ModelArgs};
 use crate::output::{emit, Output};
 use crate::render::{self, ImageRow};
 use anyhow::{bail, Result};
@@ -184,6 +184,12 @@ pub fn run(a: SelectArgs) -> Result<()> {
         }
     }
     let loaded = load(&a.model, &a.traverse)?;
+    check_selection_work(
+        loaded.traverse.len(),
+        loaded.hmm.n_states(),
+        true,
+        &loaded.traverse.file,
+    )?;
     let tr = &loaded.traverse;
     let budget = a.budget.budget(|col| Ok(tr.costs_in(col)?))?;
     let options = RouteOptions {
