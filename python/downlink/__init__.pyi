@@ -127,6 +127,18 @@ class Selection:
     @property
     def method(self) -> str:
         """The method that chose them."""
+    @property
+    def exact(self) -> Optional[bool]:
+        """For "optimal": whether the exact route chose them; None for other methods."""
+    @property
+    def lower_bound_bits(self) -> Optional[float]:
+        """For "optimal": a proven lower bound on the optimal ER, bits."""
+    @property
+    def gap_bits(self) -> Optional[float]:
+        """For "optimal": expected_residual_entropy_bits - lower_bound_bits."""
+    @property
+    def band(self) -> Optional[int]:
+        """For "optimal" on the banded route: the band half-width w; else None."""
 
 def select(
     hmm: Hmm,
@@ -140,10 +152,15 @@ def select(
     must: _Ints = (),
     must_not: _Ints = (),
     known: Optional[_Known] = None,
+    route: str = "auto",
+    max_memory: int = 2 << 30,
+    tolerance: Optional[float] = None,
 ) -> Selection:
     """Chooses the images to return within `budget` images (or `cost_budget` with per-image
     integer `costs`). Methods: "optimal" (exact), "periodic", "random", "uncertainty",
-    "greedy"."""
+    "greedy". For "optimal", `route` "auto" takes the exact table when it fits `max_memory`
+    bytes and the certified banded route otherwise ("exact" and "banded" force one);
+    `tolerance` bounds the banded route's gap in bits (default 1e-6 x the prior ER)."""
 
 def evaluate(
     hmm: Hmm,

@@ -3,7 +3,10 @@
 use crate::convert::{error, evidence, indices, indices_out, str_arg, u64_arg, usize_arg};
 use crate::model::hmm_arg;
 use downlink::hmm::{posterior_chain, HmmError};
-use downlink::select::{expected_residual_entropy, Budget, Constraints, Method, Prepared};
+use downlink::select::{
+    expected_residual_entropy, Budget, Certified, Constraints, Method, Prepared, Route,
+    RouteOptions,
+};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 
@@ -25,6 +28,21 @@ pub struct Selection {
     /// The method that chose them ("optimal", "periodic", "random", "uncertainty", "greedy").
     #[pyo3(get)]
     method: String,
+    /// For "optimal": whether the exact route chose them (then they are the optimum); None for
+    /// the other methods.
+    #[pyo3(get)]
+    exact: Option<bool>,
+    /// For "optimal": a proven lower bound on the optimal ER in bits (equal to
+    /// expected_residual_entropy_bits on the exact route); None for the other methods.
+    #[pyo3(get)]
+    lower_bound_bits: Option<f64>,
+    /// For "optimal": expected_residual_entropy_bits - lower_bound_bits, the most the subset can
+    /// be from the optimum; None for the other methods.
+    #[pyo3(get)]
+    gap_bits: Option<f64>,
+    /// For "optimal" on the banded route: the band half-width w it ended with; else None.
+    #[pyo3(get)]
+    band: Option<usize>,
 }
 
 #[pymethods]
@@ -50,11 +68,16 @@ fn given<'a, 'py>(obj: Option<&'a Bound<'py, PyAny>>) -> Option<&'a Bound<'py, P
 /// size per image). `method` is "optimal" (the exact minimum of the expected residual entropy),
 /// "periodic", "random" (seeded by `seed`), "uncertainty" or "greedy". `must` and `must_not` are
 /// images that must or must not be returned; `known` (T entries, -1 where unknown) gives labels
-/// already known, whose images are never returned. The interpreter is released while the
-/// library works.
+/// already known, whose images are never returned. For "optimal", `route` ("auto", the default:
+/// the exact table when it fits `max_memory` bytes, default 2 GiB, else the certified banded
+/// route; "exact"; "banded") and `tolerance` (the largest accepted gap in bits, default 1e-6
+/// times the prior residual entropy) choose how; the result's `exact`, `lower_bound_bits`,
+/// `gap_bits` and `band` say what was proven. The interpreter is released while the library
+/// works.
 #[pyfunction]
 #[pyo3(signature = (hmm, obs=None, lik=None, budget=None, cost_budget=None, costs=None,
-                    method=None, seed=None, must=None, must_not=None, known=None))]
+                    method=None, seed=None, must=None, must_not=None, known=None,
+                    route=None, max_memory=None, tolerance=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn select(
     py: Python<'_>,
@@ -69,6 +92,9 @@ pub fn select(
     must: Option<&Bound<'_, PyAny>>,
     must_not: Option<&Bound<'_, PyAny>>,
     known: Option<&Bound<'_, PyAny>>,
+    route: Option<&Bound<'_, PyAny>>,
+    max_memory: Option<&Bound<'_, PyAny>>,
+    tolerance: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Selection> {
     let model = hmm_arg(hmm)?;
     let model = &model.get().inner;
@@ -103,16 +129,51 @@ pub fn select(
         must: given(must).map_or(Ok(Vec::new()), |m| indices(m, "must"))?,
         must_not: given(must_not).map_or(Ok(Vec::new()), |m| indices(m, "must_not"))?,
     };
-    let (sel, prior) = py
+    let mut options = RouteOptions::default();
+    if let Some(r) = given(route) {
+        options.route = match str_arg(r, "route")?.as_str() {
+            "auto" => Route::Auto,
+            "exact" => Route::Exact,
+            "banded" => Route::Banded,
+            other => {
+                return Err(error(format!(
+                    "route: expected \"auto\", \"exact\" or \"banded\", got \"{}\"",
+                    downlink::io::clip(other)
+                )))
+            }
+        };
+    }
+    if let Some(m) = given(max_memory) {
+        options.max_memory = u64_arg(m, "max_memory")?;
+    }
+    if let Some(t) = given(tolerance) {
+        let t: f64 = t.extract().map_err(|_| error("tolerance: expected a number of bits"))?;
+        if !(t.is_finite() && t >= 0.0) {
+            return Err(error(format!("tolerance: expected a number of bits >= 0, got {t}")));
+        }
+        options.tolerance_bits = Some(t);
+    }
+    let (sel, cert, prior) = py
         .detach(|| {
             let chain = posterior_chain(model, &ev).map_err(|e| e.to_string())?;
-            let prepared = Prepared::new(&chain);
-            let sel =
-                prepared.run(method, &budget, &constraints, seed).map_err(|e| e.to_string())?;
-            Ok::<_, String>((sel, prepared.prior_residual_entropy_bits()))
+            let prepared = Prepared::with_options(&chain, options);
+            let (sel, cert) = if method == Method::Optimal {
+                let c: Certified =
+                    prepared.optimal(&budget, &constraints).map_err(|e| e.to_string())?;
+                (c.selection.clone(), Some(c))
+            } else {
+                let sel =
+                    prepared.run(method, &budget, &constraints, seed).map_err(|e| e.to_string())?;
+                (sel, None)
+            };
+            Ok::<_, String>((sel, cert, prepared.prior_residual_entropy_bits()))
         })
         .map_err(error)?;
     Ok(Selection {
+        exact: cert.as_ref().map(|c| c.exact),
+        lower_bound_bits: cert.as_ref().map(|c| c.lower_bound_bits),
+        gap_bits: cert.as_ref().map(|c| c.gap_bits),
+        band: cert.as_ref().and_then(|c| c.band),
         selected: indices_out(py, &sel.selected).unbind(),
         expected_residual_entropy_bits: sel.expected_residual_entropy_bits,
         prior_residual_entropy_bits: prior,

@@ -102,3 +102,47 @@ def test_seed_paper_example():
     sel = downlink.select(hmm, obs=[0, 0, 0, 0, 1, 1, 1, 1], budget=2)
     assert sel.selected.tolist() == [3, 4]
     assert sel.information_gain_bits > 0
+
+
+def test_routes_report_their_certificate():
+    """The exact route proves optimality (gap 0); a forced banded route returns a subset within
+    its gap of the exact optimum, with a lower bound never above it; non-optimal methods carry
+    no certificate."""
+    hmm = downlink.Hmm.symmetric(3, 0.95, 0.8)
+    _, obs = hmm.sample(600, seed=3)
+    exact = downlink.select(hmm, obs=obs, budget=40, route="exact")
+    assert exact.exact is True and exact.band is None
+    assert exact.gap_bits == 0.0
+    assert exact.lower_bound_bits == exact.expected_residual_entropy_bits
+    banded = downlink.select(hmm, obs=obs, budget=40, route="banded", tolerance=1e-9)
+    assert banded.exact is False and banded.band >= 1
+    assert banded.lower_bound_bits <= exact.expected_residual_entropy_bits + 1e-9
+    assert banded.expected_residual_entropy_bits <= exact.expected_residual_entropy_bits + banded.gap_bits + 1e-9
+    er = downlink.evaluate(hmm, banded.selected, obs=obs)
+    assert abs(er - banded.expected_residual_entropy_bits) < 1e-9
+    greedy = downlink.select(hmm, obs=obs, budget=40, method="greedy")
+    assert greedy.exact is None and greedy.gap_bits is None
+
+
+def test_auto_route_goes_banded_beyond_max_memory():
+    hmm = downlink.Hmm.symmetric(2, 0.95, 0.85)
+    obs = np.random.default_rng(5).integers(0, 2, 3000)
+    small = downlink.select(hmm, obs=obs, budget=100, max_memory=4 << 20)
+    assert small.exact is False
+    assert small.gap_bits <= 1e-6 * small.prior_residual_entropy_bits
+    big = downlink.select(hmm, obs=obs, budget=100)
+    assert big.exact is True
+    assert big.expected_residual_entropy_bits <= small.expected_residual_entropy_bits + 1e-9
+    assert small.lower_bound_bits <= big.expected_residual_entropy_bits + 1e-9
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [dict(route="fastest"), dict(route="exact", max_memory=1024), dict(tolerance=-1.0),
+     dict(tolerance=float("nan")), dict(max_memory=-5)],
+)
+def test_bad_route_options_raise_one_line(kwargs):
+    hmm = downlink.Hmm.symmetric(2, 0.9, 0.9)
+    with pytest.raises(downlink.DownlinkError) as e:
+        downlink.select(hmm, obs=[0, 1] * 50, budget=5, **kwargs)
+    assert "\n" not in str(e.value)

@@ -125,3 +125,29 @@ fn bad_subset_file_lines_name_the_file_and_line() {
             .stderr(predicate::function(|s: &str| s.lines().count() == 1));
     }
 }
+
+/// A band held back by --max-memory that cannot reach the tolerance still returns its subset,
+/// with its true gap in the JSON and one warning line saying so.
+#[test]
+fn a_gap_above_the_tolerance_is_warned_about() {
+    let dir = tempfile::tempdir().unwrap();
+    let tr = traverse(dir.path(), 3000);
+    let out = downlink()
+        .arg("select")
+        .args(MODEL)
+        .args(["--budget", "30", "--json", "--max-memory", "1MiB", "--tolerance", "0"])
+        .arg(&tr)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let gap = v["gap_bits"].as_f64().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    if gap > 0.0 {
+        assert_eq!(stderr.lines().count(), 1, "{stderr}");
+        assert!(stderr.starts_with("downlink: warning: the banded route stopped"), "{stderr}");
+    } else {
+        assert!(stderr.is_empty(), "{stderr}");
+    }
+    assert_eq!(v["exact"], Value::Bool(false));
+}

@@ -215,6 +215,18 @@ pub fn run(a: SelectArgs) -> Result<()> {
         (prepared.run(a.method.0, &budget, &cons, a.seed)?, None)
     };
     let prior = prepared.prior_residual_entropy_bits();
+    if let Some(c) = cert.as_ref().filter(|c| !c.exact) {
+        let tolerance = a.tolerance.unwrap_or(1e-6 * prior);
+        if c.gap_bits > tolerance {
+            eprintln!(
+                "downlink: warning: the banded route stopped at band w = {} within --max-memory; \
+                 its gap {:.3e} bits is above the tolerance {:.3e} bits (raise --max-memory)",
+                c.band.unwrap_or(0),
+                c.gap_bits,
+                tolerance
+            );
+        }
+    }
     let costs = match &budget {
         downlink::select::Budget::Cost { costs, .. } => Some(costs),
         _ => None,
