@@ -4,8 +4,7 @@ use crate::convert::{error, evidence, indices, indices_out, str_arg, u64_arg, us
 use crate::model::hmm_arg;
 use downlink::hmm::{posterior_chain, HmmError};
 use downlink::select::{
-    expected_residual_entropy, Budget, Certified, Constraints, Method, Prepared, Route,
-    RouteOptions,
+    expected_residual_entropy, Budget, Certified, Constraints, Method, Prepared, RouteOptions,
 };
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
@@ -131,28 +130,16 @@ pub fn select(
     };
     let mut options = RouteOptions::default();
     if let Some(r) = given(route) {
-        options.route = match str_arg(r, "route")?.as_str() {
-            "auto" => Route::Auto,
-            "exact" => Route::Exact,
-            "banded" => Route::Banded,
-            other => {
-                return Err(error(format!(
-                    "route: expected \"auto\", \"exact\" or \"banded\", got \"{}\"",
-                    downlink::io::clip(other)
-                )))
-            }
-        };
+        options.route = str_arg(r, "route")?.parse().map_err(error)?;
     }
     if let Some(m) = given(max_memory) {
         options.max_memory = u64_arg(m, "max_memory")?;
     }
     if let Some(t) = given(tolerance) {
-        let t: f64 = t.extract().map_err(|_| error("tolerance: expected a number of bits"))?;
-        if !(t.is_finite() && t >= 0.0) {
-            return Err(error(format!("tolerance: expected a number of bits >= 0, got {t}")));
-        }
+        let t = t.extract().map_err(|_| error("tolerance: expected a number of bits"))?;
         options.tolerance_bits = Some(t);
     }
+    options.validate().map_err(error)?;
     let (sel, cert, prior) = py
         .detach(|| {
             let chain = posterior_chain(model, &ev).map_err(|e| e.to_string())?;

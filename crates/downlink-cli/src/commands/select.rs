@@ -216,7 +216,7 @@ pub fn run(a: SelectArgs) -> Result<()> {
     };
     let prior = prepared.prior_residual_entropy_bits();
     if let Some(c) = cert.as_ref().filter(|c| !c.exact) {
-        let tolerance = a.tolerance.unwrap_or(1e-6 * prior);
+        let tolerance = prepared.options().tolerance_for(prior);
         if c.gap_bits > tolerance {
             eprintln!(
                 "downlink: warning: the banded route stopped at band w = {} within --max-memory; \

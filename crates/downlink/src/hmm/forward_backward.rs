@@ -69,6 +69,8 @@ impl ForwardBackward {
 /// `O(T d^2)` time, `O(T d)` memory.
 pub fn forward_backward(hmm: &Hmm, ev: &Evidence) -> Result<ForwardBackward, HmmError> {
     let steps = Steps::new(hmm, ev)?;
+    // A constant d in the common cases, so that each inlined copy unrolls its inner loops
+    // (measured: a closure-taking helper for this dispatch loses the specialisation).
     match steps.d {
         2 => forward_backward_width(&steps, 2),
         3 => forward_backward_width(&steps, 3),
@@ -85,10 +87,10 @@ fn forward_backward_width(steps: &Steps, d: usize) -> Result<ForwardBackward, Hm
     let t_len = steps.t_len;
     let mut beta = Matrix::zeros(t_len, d);
     beta.row_mut(t_len - 1).fill(1.0 / d as f64);
-    let mut w = vec![0.0; d];
+    let (mut w, mut buf) = (vec![0.0; d], vec![0.0; d]);
     for t in (0..t_len - 1).rev() {
         let (cur, next) = beta.as_mut_slice()[t * d..(t + 2) * d].split_at_mut(d);
-        steps.backward_step(d, t + 1, next, cur, &mut w)?;
+        steps.backward_step(d, t + 1, next, cur, &mut w, &mut buf)?;
     }
     Ok(ForwardBackward { alpha, beta, scale, log_likelihood })
 }
@@ -145,21 +147,19 @@ fn posterior_width(steps: &Steps, d: usize) -> Result<Posterior, HmmError> {
         let e = steps.evidence(d, t, &mut buf);
         let (head, tail) = out.split_at_mut(t * d);
         let cur = &mut tail[..d];
-        let mut z = 0.0;
-        if t == 0 {
-            for ((c, &p), &ex) in cur.iter_mut().zip(steps.initial).zip(e) {
-                *c = p * ex;
-                z += *c;
-            }
+        let z = if t == 0 {
+            start(steps.initial, e, cur)
         } else {
             let prev = &mut head[(t - 1) * d..];
             let a_t = if next_start.next_if_eq(&t).is_some() { &steps.reset_t } else { &steps.a_t };
-            z = propagate(prev, a_t, e, cur);
-            if !usable(z) && !is_normalised(prev) {
+            let z = propagate(prev, a_t, e, cur);
+            if usable(z) || is_normalised(prev) {
+                z
+            } else {
                 shift += normalise_pow2(prev);
-                z = propagate(prev, a_t, e, cur);
+                propagate(prev, a_t, e, cur)
             }
-        }
+        };
         if !usable(z) {
             return Err(HmmError::ImpossibleEvidence { t });
         }
@@ -173,14 +173,13 @@ fn posterior_width(steps: &Steps, d: usize) -> Result<Posterior, HmmError> {
     let mut beta = vec![1.0; d];
     let mut next = vec![0.0; d];
     let mut w = vec![0.0; d];
-    let a = |t: usize| if steps.starts_at(t) { steps.reset.as_slice() } else { steps.a };
     for t in (0..t_len - 1).rev() {
         std::mem::swap(&mut beta, &mut next);
         let e = steps.evidence(d, t + 1, &mut buf);
-        let mut z = propagate_back(&next, a(t + 1), e, &mut w, &mut beta);
+        let mut z = propagate_back(&next, steps.transition_into(t + 1), e, &mut w, &mut beta);
         if !usable(z) && !is_normalised(&next) {
             normalise_pow2(&mut next);
-            z = propagate_back(&next, a(t + 1), e, &mut w, &mut beta);
+            z = propagate_back(&next, steps.transition_into(t + 1), e, &mut w, &mut beta);
         }
         if !usable(z) {
             return Err(HmmError::ImpossibleEvidence { t: t + 1 });
@@ -211,6 +210,17 @@ fn posterior_width(steps: &Steps, d: usize) -> Result<Posterior, HmmError> {
 /// Bounds of the lazily scaled messages' sums in [`posterior`]: `2^-100` and `2^100`.
 const LAZY_MIN: f64 = 7.888609052210118e-31;
 const LAZY_MAX: f64 = 1.2676506002282294e30;
+
+/// `cur(x) = pi(x) e(x)`, the unnormalised first forward message; returns its sum.
+#[inline(always)]
+fn start(initial: &[f64], e: &[f64], cur: &mut [f64]) -> f64 {
+    let mut z = 0.0;
+    for ((c, &p), &ex) in cur.iter_mut().zip(initial).zip(e) {
+        *c = p * ex;
+        z += *c;
+    }
+    z
+}
 
 /// `cur(v) = e(v) sum_u prev(u) A(u, v)` with `a_t` the transposed transition matrix; returns
 /// the sum of `cur`.
@@ -396,26 +406,14 @@ impl<'a> Steps<'a> {
             let e = self.evidence(d, t, &mut buf);
             let (head, tail) = out.split_at_mut(t * d);
             let cur = &mut tail[..d];
-            let mut z = 0.0;
-            if t == 0 {
-                for ((c, &p), &ex) in cur.iter_mut().zip(self.initial).zip(e) {
-                    *c = p * ex;
-                    z += *c;
-                }
+            let z = if t == 0 {
+                start(self.initial, e, cur)
             } else {
-                let prev = &head[(t - 1) * d..];
                 let a_t =
                     if next_start.next_if_eq(&t).is_some() { &self.reset_t } else { &self.a_t };
-                for ((c, col), &ex) in cur.iter_mut().zip(a_t.chunks_exact(d)).zip(e) {
-                    let mut s = 0.0;
-                    for (&p, &a) in prev.iter().zip(col) {
-                        s += p * a;
-                    }
-                    *c = s * ex;
-                    z += *c;
-                }
-            }
-            if z <= 0.0 || !z.is_finite() {
+                propagate(&head[(t - 1) * d..], a_t, e, cur)
+            };
+            if !usable(z) {
                 return Err(HmmError::ImpossibleEvidence { t });
             }
             let inv = 1.0 / z;
@@ -430,8 +428,19 @@ impl<'a> Steps<'a> {
         Ok((alpha, scale, log_likelihood.ln()))
     }
 
+    /// The transition (row-major) into image `t`: the reset one where a segment starts.
+    #[inline(always)]
+    fn transition_into(&self, t: usize) -> &[f64] {
+        if self.starts_at(t) {
+            self.reset.as_slice()
+        } else {
+            self.a
+        }
+    }
+
     /// One backward step for `d = self.d` states: `beta_{t-1}(u) ∝ sum_v A(u, v) e_t(v)
-    /// beta_t(v)` into `cur` (normalised), from `next = beta_t`; `w` is scratch of length `d`.
+    /// beta_t(v)` into `cur` (normalised), from `next = beta_t`; `w` and `buf` are scratch of
+    /// length `d`.
     #[inline(always)]
     fn backward_step(
         &self,
@@ -440,30 +449,11 @@ impl<'a> Steps<'a> {
         next: &[f64],
         cur: &mut [f64],
         w: &mut [f64],
+        buf: &mut [f64],
     ) -> Result<(), HmmError> {
-        let mut buf = [0.0; 8];
-        let mut heap;
-        let scratch: &mut [f64] = if d <= 8 {
-            &mut buf[..d]
-        } else {
-            heap = vec![0.0; d];
-            &mut heap
-        };
-        let e = self.evidence(d, t, scratch);
-        for ((wv, &ev), &n) in w.iter_mut().zip(e).zip(next) {
-            *wv = ev * n;
-        }
-        let a = if self.starts_at(t) { self.reset.as_slice() } else { self.a };
-        let mut z = 0.0;
-        for (c, row) in cur.iter_mut().zip(a.chunks_exact(d)) {
-            let mut s = 0.0;
-            for (&a, &wv) in row.iter().zip(w.iter()) {
-                s += a * wv;
-            }
-            *c = s;
-            z += s;
-        }
-        if z <= 0.0 || !z.is_finite() {
+        let e = self.evidence(d, t, buf);
+        let z = propagate_back(next, self.transition_into(t), e, w, cur);
+        if !usable(z) {
             return Err(HmmError::ImpossibleEvidence { t });
         }
         let inv = 1.0 / z;

@@ -233,6 +233,22 @@ impl Route {
     }
 }
 
+impl std::str::FromStr for Route {
+    type Err = SelectError;
+
+    /// `"auto"`, `"exact"` or `"banded"`.
+    fn from_str(s: &str) -> Result<Self, SelectError> {
+        [Route::Auto, Route::Exact, Route::Banded].into_iter().find(|r| r.name() == s).ok_or_else(
+            || {
+                SelectError::BadOption(format!(
+                    "route: expected \"auto\", \"exact\" or \"banded\", got \"{}\"",
+                    crate::io::clip(s)
+                ))
+            },
+        )
+    }
+}
+
 /// Options of the optimal selection: the route and its limits.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RouteOptions {
@@ -272,6 +288,12 @@ impl RouteOptions {
             return Err(SelectError::BadOption("the initial band must be at least 1".into()));
         }
         Ok(())
+    }
+
+    /// The gap accepted for a traverse whose prior residual entropy is `prior_bits`:
+    /// `tolerance_bits`, or `1e-6 prior_bits` when it is `None`.
+    pub fn tolerance_for(&self, prior_bits: f64) -> f64 {
+        self.tolerance_bits.unwrap_or(1e-6 * prior_bits)
     }
 }
 
@@ -577,7 +599,7 @@ pub fn optimal_banded(
     let prob = Problem::new(chain.known(), budget, constraints)?;
     let t = chain.len();
     let prior: f64 = chain.marginal_entropies().iter().sum();
-    let tol = options.tolerance_bits.unwrap_or(1e-6 * prior);
+    let tol = options.tolerance_for(prior);
     let nodes = Nodes::new(&prob);
     // Widest band: the whole traverse (every segment exact), or what the memory limit allows.
     let full = t.div_ceil(2).max(1);
