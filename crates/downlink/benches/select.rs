@@ -48,7 +48,7 @@ fn bench_dp(c: &mut Criterion) {
     let none = Constraints::default();
     for k in [20, 200] {
         let b = Budget::Count(k);
-        g.bench_with_input(BenchmarkId::new("monge", k), &k, |bch, _| {
+        g.bench_with_input(BenchmarkId::new("optimal", k), &k, |bch, _| {
             bch.iter(|| {
                 black_box(optimal(&costs, &b, &none).unwrap().expected_residual_entropy_bits)
             })

@@ -77,23 +77,35 @@ proptest! {
         prop_assert!((again - plan.expected_residual_entropy_bits).abs() < 1e-9);
     }
 
-    /// The fast (Monge divide-and-conquer) DP equals the plain O(k T^2) DP on longer chains,
-    /// with required and excluded images.
+    /// The fast (Knuth-window) DP equals the plain O(k T^2) DP on longer chains, with required
+    /// and excluded images (up to 12 required: many cells of the DP are then infeasible).
     #[test]
     fn fast_dp_matches_plain_dp(seed in any::<u64>(), d in 2usize..=4, t_len in 2usize..=120,
-                                sparse in any::<bool>(), kf in 0.0f64..1.0, n_must in 0usize..3,
-                                n_not in 0usize..6) {
-        let (hmm, ev) = setup(seed, d, t_len, sparse);
+                                sparse in any::<bool>(), kf in 0.0f64..1.0, n_must in 0usize..12,
+                                n_not in 0usize..6, n_known in 0usize..6) {
+        let (hmm, mut ev) = setup(seed, d, t_len, sparse);
         let mut r = rng(seed ^ 0x5eed);
-        let chain = posterior_chain(&hmm, &ev).unwrap();
-        let costs = SegmentCosts::compute(&chain);
         let mut must: Vec<usize> = (0..n_must).map(|_| r.gen_range(0..t_len)).collect();
         must.sort_unstable();
         must.dedup();
+        // Known labels (never candidates): a few images outside `must`, in a state the
+        // posterior allows.
+        for _ in 0..n_known {
+            let t = r.gen_range(0..t_len);
+            if !must.contains(&t) {
+                let gamma = posterior_chain(&hmm, &ev).unwrap().marginals().row(t).to_vec();
+                let state = (0..d).max_by(|&a, &b| gamma[a].total_cmp(&gamma[b])).unwrap();
+                ev.set_known(t, state).unwrap();
+            }
+        }
+        let chain = posterior_chain(&hmm, &ev).unwrap();
+        let costs = SegmentCosts::compute(&chain);
+        let known = chain.known().to_vec();
         let must_not: Vec<usize> = (0..n_not).map(|_| r.gen_range(0..t_len))
-            .filter(|t| !must.contains(t)).collect::<std::collections::BTreeSet<_>>()
+            .filter(|t| !must.contains(t) && !known[*t])
+            .collect::<std::collections::BTreeSet<_>>()
             .into_iter().collect();
-        let cands = t_len - must_not.len();
+        let cands = t_len - must_not.len() - known.iter().filter(|k| **k).count();
         let k = must.len() + ((cands - must.len()) as f64 * kf) as usize;
         let cons = Constraints { must: must.clone(), must_not: must_not.clone() };
         let fast = optimal(&costs, &Budget::Count(k), &cons).unwrap();
@@ -102,6 +114,7 @@ proptest! {
         prop_assert_eq!(fast.selected.len(), k);
         for m in &must { prop_assert!(fast.selected.contains(m)); }
         for m in &must_not { prop_assert!(!fast.selected.contains(m)); }
+        for &s in &fast.selected { prop_assert!(!known[s]); }
         let again = expected_residual_entropy(&chain, &fast.selected).unwrap();
         prop_assert!((again - fast.expected_residual_entropy_bits).abs() < 1e-9);
     }

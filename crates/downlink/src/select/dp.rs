@@ -5,20 +5,24 @@ use super::{Budget, Constraints, SegmentCosts, SelectError, Selection};
 const MAX_COST_CELLS: u128 = 60_000_000;
 
 /// Bytes the exact route needs for `t_len` images and `budget`: the packed cost table
-/// (`(T + 2)(T + 1) / 2` values) and the DP's back-pointers (`k T` for a count budget,
-/// `(B + 1) T` for a cost budget after dividing by the gcd of the costs).
+/// (`(T + 2)(T + 1) / 2` values) and the DP's tables (for a count budget `(k + 1)(T + 1)`
+/// values and `k T` back-pointers; for a cost budget `(B + 1) T` of each after dividing by the
+/// gcd of the costs).
 ///
 /// ```
 /// use downlink::select::{exact_memory_bytes, Budget};
-/// // T = 10,000, k = 1,000: 400 MB of costs and 40 MB of back-pointers.
+/// // T = 10,000, k = 1,000: 400 MB of costs, 80 MB of values and 40 MB of back-pointers.
 /// let bytes = exact_memory_bytes(10_000, &Budget::Count(1_000));
-/// assert!(bytes > 440_000_000 && bytes < 441_000_000);
+/// assert!(bytes > 520_000_000 && bytes < 521_000_000);
 /// ```
 pub fn exact_memory_bytes(t_len: usize, budget: &Budget) -> u64 {
     let t = t_len as u128;
     let table = 8 * (t + 2) * (t + 1) / 2;
     let dp = match budget {
-        Budget::Count(k) => 4 * (*k as u128) * t + 16 * (t + 2),
+        Budget::Count(k) => {
+            let k = *k as u128;
+            8 * (k + 1) * (t + 1) + 4 * k * t + 16 * (t + 2)
+        }
         Budget::Cost { costs, budget } => {
             let g = costs.iter().copied().fold(0, gcd).max(1);
             let cells = (u128::from(budget / g) + 1) * (t + 1);
@@ -34,9 +38,11 @@ pub fn exact_memory_bytes(t_len: usize, budget: &Budget) -> u64 {
 /// `W_j(b) = min_{a<b} W_{j-1}(a) + c(a, b)`, `W_0(-1) = 0`, answer `W_{k+1}(T)`: a shortest
 /// path with `k + 1` edges from the virtual start to the virtual end. Since `c` is Monge
 /// (`c(a,b) + c(a',b') <= c(a,b') + c(a',b)` for `a <= a' < b <= b'`, see the design note
-/// `selection.md`), the leftmost argmin of each layer is non-decreasing in `b`, and each layer is
-/// solved by divide and conquer over the rows (Galil and Park 1992). More images never raise ER
-/// in expectation, so exactly `k` are returned.
+/// `selection.md`), the leftmost argmin `opt_j(b)` is non-decreasing in `b` and in `j`
+/// (the Knuth-Yao speed-up: Knuth 1971, Yao 1980), so cell `(j, b)` is searched only over
+/// `opt_j(b-1) <= a <= opt_{j+1}(b)`. The cells are filled image by image, all layers of one
+/// image together (last layer first), which reads one column of the cost table per image.
+/// More images never raise ER in expectation, so exactly `k` are returned.
 ///
 /// # Cost budget
 /// `W_beta(b) = min_{a<b} W_{beta - L_b}(a) + c(a, b)` with `W_beta(-1) = 0` for every
@@ -47,8 +53,8 @@ pub fn exact_memory_bytes(t_len: usize, budget: &Budget) -> u64 {
 /// excluded images are never candidates.
 ///
 /// # Complexity
-/// After the `O(T^2 d^3)` [`SegmentCosts`]: count budget `O(k T log T)` time and `O(k T)`
-/// memory (back-pointers); cost budget `O(B T^2)` time and `O(B T)` memory (pseudo-polynomial;
+/// After the `O(T^2 d^3)` [`SegmentCosts`]: count budget `O(T^2 + k T)` time (the windows of one
+/// image telescope to `O(T + k)`) and `O(k T)` memory; cost budget `O(B T^2)` time and `O(B T)` memory (pseudo-polynomial;
 /// refused above 60 million table cells).
 ///
 /// ```
@@ -67,7 +73,7 @@ pub fn optimal(
     budget: &Budget,
     constraints: &Constraints,
 ) -> Result<Selection, SelectError> {
-    solve(costs, budget, constraints, Search::MongeDivideAndConquer)
+    solve(costs, budget, constraints, Search::KnuthWindows)
 }
 
 /// The same optimum by the plain `O(k T^2)` (count) DP, without relying on the Monge
@@ -97,7 +103,7 @@ fn solve(
 #[derive(Clone, Copy)]
 enum Search {
     Exhaustive,
-    MongeDivideAndConquer,
+    KnuthWindows,
 }
 
 fn count_dp(costs: &SegmentCosts, prob: &Problem, search: Search) -> Selection {
@@ -106,41 +112,39 @@ fn count_dp(costs: &SegmentCosts, prob: &Problem, search: Search) -> Selection {
     let end = prob.t_len + 1;
     let first = prob.first_columns();
     let col_nodes: Vec<usize> = (0..=n_cands).map(|q| prob.col_node(q)).collect();
-    // prev[q]: best value of a path with j - 1 picks ending at column q.
-    let mut prev = vec![f64::INFINITY; n_cands + 1];
-    prev[0] = 0.0;
-    let mut cur = vec![f64::INFINITY; n_cands + 1];
-    let mut back: Vec<Vec<u32>> = Vec::with_capacity(k);
-    for j in 1..=k {
-        cur.fill(f64::INFINITY);
-        let mut arg = vec![0u32; n_cands];
-        // Row p (candidate p as the j-th pick) needs j - 1 candidates before and k - j after.
-        let rows = (j - 1)..(n_cands - (k - j));
-        let layer = Layer { costs, prob, first: &first, prev: &prev, col_nodes: &col_nodes };
-        match search {
-            Search::Exhaustive => {
-                for p in rows {
-                    let (v, q) = layer.best(p, first[p], p);
-                    cur[p + 1] = v;
-                    arg[p] = q as u32;
-                }
-            }
-            Search::MongeDivideAndConquer => {
-                if !rows.is_empty() {
-                    layer.solve(rows.start, rows.end - 1, 0, n_cands, &mut cur, &mut arg);
+    // Every image a candidate: column q is node q.
+    let gather = (col_nodes.iter().enumerate().any(|(q, &n)| n != q)).then_some(&col_nodes[..]);
+    let width = n_cands + 1;
+    // value[j * width + q]: least ER of the segments up to column q of a path with j picks whose
+    // last pick is column q (column 0 is the virtual start).
+    let mut value = vec![f64::INFINITY; (k + 1) * width];
+    value[0] = 0.0;
+    // back[p * k + j - 1]: the column before candidate p as the j-th pick (by candidate, so
+    // that one row of the Knuth sweep writes one contiguous run).
+    let mut back = vec![0u32; k * n_cands];
+    match search {
+        Search::Exhaustive => {
+            for j in 1..=k {
+                let (done, rest) = value.split_at_mut(j * width);
+                let prev = &done[(j - 1) * width..];
+                for p in (j - 1)..(n_cands - (k - j)) {
+                    let col = costs.ending_at(prob.cands[p] + 1);
+                    let (v, q) = best_in(prev, col, gather, first[p], p);
+                    rest[p + 1] = v;
+                    back[p * k + j - 1] = q as u32;
                 }
             }
         }
-        back.push(arg);
-        std::mem::swap(&mut prev, &mut cur);
+        Search::KnuthWindows => knuth_windows(costs, prob, &first, gather, &mut value, &mut back),
     }
     // Last edge into the virtual end.
-    let mut best = f64::INFINITY;
+    let last = &value[k * width..];
+    let mut best_v = f64::INFINITY;
     let mut q_best = 0;
     for q in first[n_cands]..=n_cands {
-        let v = prev[q] + costs.node_cost(prob.col_node(q), end);
-        if v < best {
-            best = v;
+        let v = last[q] + costs.node_cost(col_nodes[q], end);
+        if v < best_v {
+            best_v = v;
             q_best = q;
         }
     }
@@ -149,63 +153,106 @@ fn count_dp(costs: &SegmentCosts, prob: &Problem, search: Search) -> Selection {
     for j in (0..k).rev() {
         let p = q - 1;
         selected.push(prob.cands[p]);
-        q = back[j][p] as usize;
+        q = back[p * k + j] as usize;
     }
     selected.reverse();
-    Selection { selected, expected_residual_entropy_bits: best }
+    Selection { selected, expected_residual_entropy_bits: best_v }
 }
 
-struct Layer<'a> {
-    costs: &'a SegmentCosts,
-    prob: &'a Problem,
-    first: &'a [usize],
-    prev: &'a [f64],
-    /// Graph node of each column ([`Problem::col_node`]).
-    col_nodes: &'a [usize],
-}
-
-impl Layer<'_> {
-    /// Leftmost minimum of `prev[q] + c(col q, cand p)` over `q in lo..=hi`.
-    #[inline]
-    fn best(&self, p: usize, lo: usize, hi: usize) -> (f64, usize) {
-        let node = self.prob.cands[p] + 1;
-        // The costs of all segments ending at `node`, indexed by start node.
-        let col = self.costs.ending_at(node);
-        let mut best = f64::INFINITY;
-        let mut arg = lo;
-        for (q, &w) in self.prev.iter().enumerate().take(hi + 1).skip(lo) {
-            let v = w + col[self.col_nodes[q]];
-            if v < best {
-                best = v;
-                arg = q;
+/// All layers of the count DP, candidate by candidate, each cell searched only between the
+/// argmins of its neighbours: `opt(j, p - 1) <= opt(j, p) <= opt(j + 1, p)` (Knuth 1971, Yao
+/// 1980: the quadrangle inequality of a Monge cost makes the leftmost argmin non-decreasing in
+/// both the row and the layer). For each candidate `p` the layers run from the last down, so
+/// both bounds are known; summed over the layers the windows of one row telescope to
+/// `O(p + k)`, and over a whole layer the lower bounds to `O(T)`: `O(T^2 + k T)` in all.
+///
+/// Every cell of one row reads the same column of the cost table (contiguous) and a short
+/// window of each layer's values that moves right with `p`, so the work stays in cache, unlike
+/// a layer-by-layer sweep that jumps to a new column for every cell.
+///
+/// A cell is infeasible exactly when fewer picks precede it than there are required images
+/// before it (no path may jump over one); those cells are skipped and bound nothing. Should
+/// rounding ever leave a feasible cell with an empty window, that cell is searched in full.
+fn knuth_windows(
+    costs: &SegmentCosts,
+    prob: &Problem,
+    first: &[usize],
+    col_nodes: Option<&[usize]>,
+    value: &mut [f64],
+    back: &mut [u32],
+) {
+    let k = prob.budget as usize;
+    let n_cands = prob.cands.len();
+    let width = n_cands + 1;
+    // lower[j]: argmin of the last feasible cell of layer j (a lower bound for later rows).
+    let mut lower = vec![0usize; k + 1];
+    let mut forced_before = 0;
+    for p in 0..n_cands {
+        // Row p is in layer j when j - 1 picks fit before it and k - j after it.
+        let j_top = k.min(p + 1);
+        let j_bottom = (k + p + 1).saturating_sub(n_cands).max(1).max(forced_before + 1);
+        let col = costs.ending_at(prob.cands[p] + 1);
+        let mut upper = p;
+        for j in (j_bottom..=j_top).rev() {
+            let base = first[p].max(j - 1);
+            let mut lo = base.max(lower[j]);
+            let mut hi = upper;
+            if lo > hi {
+                (lo, hi) = (base, p);
+            }
+            let prev = &value[(j - 1) * width..j * width];
+            let (mut best, mut arg) = best_in(prev, col, col_nodes, lo, hi);
+            if best == f64::INFINITY && (lo, hi) != (base, p) {
+                (best, arg) = best_in(prev, col, col_nodes, base, p);
+            }
+            value[j * width + p + 1] = best;
+            back[p * k + j - 1] = arg as u32;
+            if best < f64::INFINITY {
+                lower[j] = arg;
+                upper = arg;
+            } else {
+                upper = p;
             }
         }
-        (best, arg)
+        if prob.forced[p] {
+            forced_before += 1;
+        }
     }
+}
 
-    /// Rows `p_lo..=p_hi` whose argmins lie in `q_lo..=q_hi` (monotone argmins).
-    fn solve(
-        &self,
-        p_lo: usize,
-        p_hi: usize,
-        q_lo: usize,
-        q_hi: usize,
-        cur: &mut [f64],
-        arg: &mut [u32],
-    ) {
-        let mid = (p_lo + p_hi) / 2;
-        let lo = q_lo.max(self.first[mid]);
-        let hi = q_hi.min(mid);
-        let (v, q) = if lo <= hi { self.best(mid, lo, hi) } else { (f64::INFINITY, lo.min(q_hi)) };
-        cur[mid + 1] = v;
-        arg[mid] = q as u32;
-        if mid > p_lo {
-            self.solve(p_lo, mid - 1, q_lo, q.max(q_lo), cur, arg);
+/// Leftmost minimum of `prev[q] + col[node(q)]` over `q in lo..=hi`, where `node` is
+/// `col_nodes` ([`Problem::col_node`]), or the identity when every image is a candidate (then
+/// both slices are read in step, without the gather).
+fn best_in(
+    prev: &[f64],
+    col: &[f64],
+    col_nodes: Option<&[usize]>,
+    lo: usize,
+    hi: usize,
+) -> (f64, usize) {
+    let mut best = f64::INFINITY;
+    let mut arg = lo;
+    match col_nodes {
+        None => {
+            for (i, (&w, &c)) in prev[lo..=hi].iter().zip(&col[lo..=hi]).enumerate() {
+                let v = w + c;
+                if v < best {
+                    best = v;
+                    arg = lo + i;
+                }
+            }
         }
-        if mid < p_hi {
-            self.solve(mid + 1, p_hi, q.min(q_hi), q_hi, cur, arg);
+        Some(nodes) => {
+            for (i, (&w, &n)) in prev[lo..=hi].iter().zip(&nodes[lo..=hi]).enumerate() {
+                let v = w + col[n];
+                if v < best {
+                    best = v;
+                    arg = lo + i;
+                }
+            }
         }
     }
+    (best, arg)
 }
 
 fn gcd(a: u64, b: u64) -> u64 {

@@ -333,7 +333,7 @@ pub fn sweep_cell(p: &SweepParams, switch: f64, error: f64) -> Result<Vec<SweepR
 /// as it completes. Rows come back in grid order, then method order.
 ///
 /// # Complexity
-/// `cells x trials x (O(T^2 d^3) + methods x O(k T log T))`; a 25 x 25 x 200 sweep of
+/// `cells x trials x (O(T^2 d^3) + methods x O(T^2 + k T))`; a 25 x 25 x 200 sweep of
 /// `T = 30, k = 6` is 125,000 traverses.
 pub fn sweep(p: &SweepParams, progress: &(dyn Fn(u64) + Sync)) -> Result<Vec<SweepRow>, SimError> {
     p.validate()?;
