@@ -4,7 +4,7 @@
 #
 # Usage: bash bench/readme_numbers.sh [SECTION...]
 #   SECTION: tests demo bench criterion sweep simulate texture traverse run defaults train python
-#            (default: all).
+#            large (default: all).
 #   Re-running some sections replaces only their blocks in bench/readme_numbers.txt.
 # Environment:
 #   DOWNLINK_DATA  the shared data folder (default ../shared/data beside the checkout); the
@@ -17,7 +17,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT="$PWD"
-ALL=(tests demo bench criterion sweep simulate texture traverse run defaults train python)
+ALL=(tests demo bench criterion sweep simulate texture traverse run defaults train python large)
 SECTIONS=("$@")
 [ ${#SECTIONS[@]} -eq 0 ] && SECTIONS=("${ALL[@]}")
 for s in "${SECTIONS[@]}"; do
@@ -209,19 +209,25 @@ EOF
   fi
 }
 
-sec_python() {
-  need_data python
-  local V="${DOWNLINK_VENV:-$HOME/.cache/downlink-bench-venv}"
+# The benchmark venv ($DOWNLINK_VENV) with NumPy, SciPy and hmmlearn; fails (and says why)
+# when it cannot be made.
+bench_venv() {
+  V="${DOWNLINK_VENV:-$HOME/.cache/downlink-bench-venv}"
   if [ ! -x "$V/bin/python" ]; then
     if ! python3 -m venv "$V" >/dev/null 2>&1; then
       echo "skipped: python3 -m venv failed"
-      return 0
+      return 1
     fi
   fi
   if ! "$V/bin/pip" install -q numpy scipy hmmlearn >/dev/null 2>&1; then
     echo "skipped: pip install numpy scipy hmmlearn failed"
-    return 0
+    return 1
   fi
+}
+
+sec_python() {
+  need_data python
+  bench_venv || return 0
   local PY=(env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE "$V/bin/python")
   # The Python package itself, built from this checkout, for bench/python_select.py.
   if ! "$V/bin/pip" install -q --disable-pip-version-check "$ROOT/python" >/dev/null 2>&1; then
@@ -239,6 +245,14 @@ sec_python() {
   cargo build --release -q -p downlink --example select_time
   echo "\$ python bench/python_select.py --runs 2 --rounds 20"
   "${PY[@]}" bench/python_select.py --runs 2 --rounds 20
+}
+
+# Large traverses through the CLI (issue 12's judged sizes): drawn models, time, peak memory,
+# gap against the tolerance, reported ER against `evaluate`.
+sec_large() {
+  bench_venv || return 0
+  echo "\$ python bench/large_cli.py --sizes 1e5,1e6"
+  "$V/bin/python" bench/large_cli.py --bin "$D" --sizes 1e5,1e6
 }
 
 for s in "${SECTIONS[@]}"; do

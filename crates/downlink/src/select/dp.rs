@@ -41,8 +41,10 @@ pub fn exact_memory_bytes(t_len: usize, budget: &Budget) -> u64 {
 /// `selection.md`), the leftmost argmin `opt_j(b)` is non-decreasing in `b` and in `j`
 /// (the Knuth-Yao speed-up: Knuth 1971, Yao 1980), so cell `(j, b)` is searched only over
 /// `opt_j(b-1) <= a <= opt_{j+1}(b)`. The cells are filled image by image, all layers of one
-/// image together (last layer first), which reads one column of the cost table per image.
-/// More images never raise ER in expectation, so exactly `k` are returned.
+/// image together (last layer first), which reads one column of the cost table per image. For
+/// few picks (`4 k log2 T <= T`) each layer is instead solved on its own by divide and conquer
+/// over its rows (Galil and Park 1992), which does less work there. More images never raise ER
+/// in expectation, so exactly `k` are returned.
 ///
 /// # Cost budget
 /// `W_beta(b) = min_{a<b} W_{beta - L_b}(a) + c(a, b)` with `W_beta(-1) = 0` for every
@@ -53,8 +55,8 @@ pub fn exact_memory_bytes(t_len: usize, budget: &Budget) -> u64 {
 /// excluded images are never candidates.
 ///
 /// # Complexity
-/// After the `O(T^2 d^3)` [`SegmentCosts`]: count budget `O(T^2 + k T)` time (the windows of one
-/// image telescope to `O(T + k)`) and `O(k T)` memory; cost budget `O(B T^2)` time and `O(B T)` memory (pseudo-polynomial;
+/// After the `O(T^2 d^3)` [`SegmentCosts`]: count budget `O(min(T^2 + k T, k T log T))` time
+/// (the windows of one image telescope to `O(T + k)`) and `O(k T)` memory; cost budget `O(B T^2)` time and `O(B T)` memory (pseudo-polynomial;
 /// refused above 60 million table cells).
 ///
 /// ```
@@ -73,7 +75,7 @@ pub fn optimal(
     budget: &Budget,
     constraints: &Constraints,
 ) -> Result<Selection, SelectError> {
-    solve(costs, budget, constraints, Search::KnuthWindows)
+    solve(costs, budget, constraints, Search::Fast)
 }
 
 /// The same optimum by the plain `O(k T^2)` (count) DP, without relying on the Monge
@@ -100,10 +102,33 @@ fn solve(
     }
 }
 
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 enum Search {
     Exhaustive,
+    /// [`Search::KnuthWindows`] or [`Search::DivideAndConquer`], whichever does less work.
+    Fast,
     KnuthWindows,
+    DivideAndConquer,
+}
+
+impl Search {
+    /// The fast route for `k` picks among `n` candidates: the layer-by-layer divide and conquer
+    /// costs about `k n log2 n` additions, the Knuth windows about `n^2 / 2 + 2 k n`, but with
+    /// one cost column per image instead of one per cell, which measured about twice as fast
+    /// per addition (T = 2,000: k = 20 favours the divide and conquer, k = 200 the windows).
+    fn resolve(self, k: usize, n: usize) -> Search {
+        match self {
+            Search::Fast => {
+                let log = (usize::BITS - n.leading_zeros()) as usize;
+                if 4 * k * log <= n {
+                    Search::DivideAndConquer
+                } else {
+                    Search::KnuthWindows
+                }
+            }
+            other => other,
+        }
+    }
 }
 
 fn count_dp(costs: &SegmentCosts, prob: &Problem, search: Search) -> Selection {
@@ -122,8 +147,8 @@ fn count_dp(costs: &SegmentCosts, prob: &Problem, search: Search) -> Selection {
     // back[p * k + j - 1]: the column before candidate p as the j-th pick (by candidate, so
     // that one row of the Knuth sweep writes one contiguous run).
     let mut back = vec![0u32; k * n_cands];
-    match search {
-        Search::Exhaustive => {
+    match search.resolve(k, n_cands) {
+        Search::Exhaustive | Search::Fast => {
             for j in 1..=k {
                 let (done, rest) = value.split_at_mut(j * width);
                 let prev = &done[(j - 1) * width..];
@@ -136,6 +161,32 @@ fn count_dp(costs: &SegmentCosts, prob: &Problem, search: Search) -> Selection {
             }
         }
         Search::KnuthWindows => knuth_windows(costs, prob, &first, gather, &mut value, &mut back),
+        Search::DivideAndConquer => {
+            for j in 1..=k {
+                let (done, rest) = value.split_at_mut(j * width);
+                let layer = Layer {
+                    costs,
+                    prob,
+                    first: &first,
+                    prev: &done[(j - 1) * width..],
+                    col_nodes: gather,
+                    j,
+                };
+                // Row p (candidate p as the j-th pick) needs j - 1 candidates before and
+                // k - j after.
+                let rows = (j - 1)..(n_cands - (k - j));
+                if !rows.is_empty() {
+                    layer.solve(
+                        rows.start,
+                        rows.end - 1,
+                        0,
+                        n_cands,
+                        &mut rest[..width],
+                        &mut back,
+                    );
+                }
+            }
+        }
     }
     // Last edge into the virtual end.
     let last = &value[k * width..];
@@ -157,6 +208,51 @@ fn count_dp(costs: &SegmentCosts, prob: &Problem, search: Search) -> Selection {
     }
     selected.reverse();
     Selection { selected, expected_residual_entropy_bits: best_v }
+}
+
+/// One layer `j` of the count DP, solved by divide and conquer over its rows: the leftmost
+/// argmin of a Monge matrix's rows is non-decreasing (Galil and Park 1992), so the middle row
+/// bounds both halves. `O(n log n)` additions per layer, `O(k n log n)` in all.
+struct Layer<'a> {
+    costs: &'a SegmentCosts,
+    prob: &'a Problem,
+    first: &'a [usize],
+    /// Values of layer `j - 1`.
+    prev: &'a [f64],
+    col_nodes: Option<&'a [usize]>,
+    j: usize,
+}
+
+impl Layer<'_> {
+    /// Rows `p_lo..=p_hi` whose argmins lie in `q_lo..=q_hi`; `cur` is layer `j`'s values.
+    fn solve(
+        &self,
+        p_lo: usize,
+        p_hi: usize,
+        q_lo: usize,
+        q_hi: usize,
+        cur: &mut [f64],
+        back: &mut [u32],
+    ) {
+        let k = self.prob.budget as usize;
+        let mid = (p_lo + p_hi) / 2;
+        let lo = q_lo.max(self.first[mid]);
+        let hi = q_hi.min(mid);
+        let (v, q) = if lo <= hi {
+            let col = self.costs.ending_at(self.prob.cands[mid] + 1);
+            best_in(self.prev, col, self.col_nodes, lo, hi)
+        } else {
+            (f64::INFINITY, lo.min(q_hi))
+        };
+        cur[mid + 1] = v;
+        back[mid * k + self.j - 1] = q as u32;
+        if mid > p_lo {
+            self.solve(p_lo, mid - 1, q_lo, q.max(q_lo), cur, back);
+        }
+        if mid < p_hi {
+            self.solve(mid + 1, p_hi, q.min(q_hi), q_hi, cur, back);
+        }
+    }
 }
 
 /// All layers of the count DP, candidate by candidate, each cell searched only between the
@@ -331,4 +427,43 @@ fn cost_dp(costs: &SegmentCosts, prob: &Problem) -> Result<Selection, SelectErro
     }
     selected.reverse();
     Ok(Selection { selected, expected_residual_entropy_bits: best })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::hmm::{posterior_chain, sample, Evidence, Hmm};
+    use rand::SeedableRng;
+
+    /// Both fast routes equal the plain DP, with and without required and excluded images,
+    /// whichever one `Search::Fast` would pick.
+    #[test]
+    fn both_fast_routes_match_the_plain_dp() {
+        for seed in 0..6u64 {
+            let hmm = Hmm::symmetric(3, 0.9, 0.75).unwrap();
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let obs = sample(&hmm, 160, &mut rng).unwrap().symbols;
+            let ev = Evidence::from_symbols(&hmm, &obs).unwrap();
+            let costs = SegmentCosts::compute(&posterior_chain(&hmm, &ev).unwrap());
+            let cons = if seed % 2 == 0 {
+                Constraints::default()
+            } else {
+                Constraints { must: vec![3, 40, 41, 150], must_not: vec![0, 7, 100] }
+            };
+            for k in [4, 5, 17, 60, 150] {
+                let b = Budget::Count(k);
+                let plain = solve(&costs, &b, &cons, Search::Exhaustive).unwrap();
+                for search in [Search::KnuthWindows, Search::DivideAndConquer, Search::Fast] {
+                    let fast = solve(&costs, &b, &cons, search).unwrap();
+                    let (x, y) =
+                        (fast.expected_residual_entropy_bits, plain.expected_residual_entropy_bits);
+                    assert!((x - y).abs() < 1e-9, "{search:?} k {k}: {x} vs {y}");
+                    assert_eq!(fast.selected.len(), k);
+                    for m in &cons.must {
+                        assert!(fast.selected.contains(m));
+                    }
+                }
+            }
+        }
+    }
 }

@@ -19,7 +19,8 @@
 //! * [`SegmentCosts`]: every `c(a, b)` in `O(T^2 d^3)` by the Markov identity
 //!   `H(X_t | X_a, X_b, C) = H(X_t | X_a, C) + H(X_b | X_t, C) - H(X_b | X_a, C)`.
 //! * [`optimal`]: the exact optimum for a count budget (`O(T^2 + k T)` after the costs, by the
-//!   Knuth-Yao speed-up on the Monge cost matrix) or a cost budget (`O(B T^2)`);
+//!   Knuth-Yao speed-up on the Monge cost matrix, or `O(k T log T)` by divide and conquer per
+//!   layer when `k` is small) or a cost budget (`O(B T^2)`);
 //!   [`optimal_reference`] is the plain `O(k T^2)` DP kept as an oracle.
 //! * [`optimal_banded`]: the certified route for traverses of any length, in `O(T w)` memory:
 //!   lower bounds [`BandedBounds`] on every segment cost, one DP over them per price per image,
@@ -38,6 +39,8 @@
 //! * D. E. Knuth, "Optimum binary search trees", Acta Informatica 1, 1971, and F. F. Yao,
 //!   "Efficient dynamic programming using quadrangle inequalities", STOC 1980 (argmins
 //!   monotone in both indices under the quadrangle inequality).
+//! * Z. Galil, K. Park, "Dynamic programming with convexity, concavity and sparsity",
+//!   Theoretical Computer Science 92, 1992 (monotone argmins of Monge matrices).
 
 mod banded;
 mod baselines;
