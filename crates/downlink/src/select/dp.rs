@@ -137,7 +137,7 @@ fn count_dp(costs: &SegmentCosts, prob: &Problem, search: Search) -> Selection {
     let end = prob.t_len + 1;
     let first = prob.first_columns();
     let col_nodes: Vec<usize> = (0..=n_cands).map(|q| prob.col_node(q)).collect();
-    // Every image a candidate: column q is node q.
+    // The node of each column, or None when every image is a candidate (column q is node q).
     let gather = (col_nodes.iter().enumerate().any(|(q, &n)| n != q)).then_some(&col_nodes[..]);
     let width = n_cands + 1;
     // value[j * width + q]: least ER of the segments up to column q of a path with j picks whose
