@@ -9,8 +9,12 @@ a CSV (discrete `obs`, or soft `lik_<state>` columns) and planned with
 memory (max RSS), the route, band, gap, the tolerance (1e-6 x prior residual entropy) and whether
 the reported ER equals `evaluate` of the subset.
 
+Then, for each model of the grid at T = 3,000 (k = 300), `--route banded` is set against
+`--route exact`: the banded route's `lower_bound_bits` must not exceed the exact optimum and its
+ER must lie within `gap_bits` of it.
+
 Usage: python3 bench/large_cli.py [--bin target/release/downlink] [--sizes 1e5,1e6] [--quick]
-Needs NumPy. Exits 1 when a check fails (gap above tolerance, ER mismatch).
+Needs NumPy. Exits 1 when a check fails (gap above tolerance, ER mismatch, a bound crossed).
 """
 
 import argparse
@@ -155,6 +159,33 @@ def main():
                     f"{tol:.3g}\t{'yes' if matches else 'NO'}",
                     flush=True,
                 )
+        print("\nT = 3000, k = 300: banded route against the exact optimum")
+        print("d\tstay\taccuracy\tevidence\texact_bits\tbanded_bits\tlower_bound_bits\tgap_bits\tcertified")
+        for d, stay, accuracy, soft in grid:
+            init, trans, emis = draw_model(rng, d, stay, accuracy)
+            _, obs = sample(rng, init, trans, emis, 3000)
+            model = os.path.join(tmp, "model.toml")
+            trav = os.path.join(tmp, "traverse.csv")
+            write_model(model, init, trans, emis)
+            write_traverse(trav, rng, obs, emis, soft)
+            outs = {}
+            for route in ("exact", "banded"):
+                proc = subprocess.run(
+                    [args.bin, "select", trav, "--model", model, "--budget", "300",
+                     "--route", route, "--json"],
+                    capture_output=True, text=True, check=True,
+                )
+                outs[route] = json.loads(proc.stdout)
+            opt = outs["exact"]["expected_residual_entropy_bits"]
+            b = outs["banded"]
+            er, lb, gap = b["expected_residual_entropy_bits"], b["lower_bound_bits"], b["gap_bits"]
+            ok = lb <= opt + 1e-9 and er >= opt - 1e-9 and er - opt <= gap + 1e-9
+            failed |= not ok
+            print(
+                f"{d}\t{stay}\t{accuracy}\t{'soft' if soft else 'discrete'}\t{opt:.6f}\t{er:.6f}\t"
+                f"{lb:.6f}\t{gap:.3g}\t{'yes' if ok else 'NO'}",
+                flush=True,
+            )
     sys.exit(1 if failed else 0)
 
 
