@@ -19,7 +19,14 @@ Single-image times are medians (and minima) over ``--repeats`` runs, on one thre
 BLAS/FFT thread pools are limited to 1 through the environment before NumPy is imported).
 Batch throughput runs ``--batch`` images through a ``multiprocessing`` pool of 1 and 2
 worker processes (``--processes``), median of ``--batch-repeats`` runs.
+
+With ``--downlink PATH`` (the ``downlink`` binary) the two sides are also timed side by side in
+``--rounds`` alternating rounds: each round times ``scipy fftconvolve x38`` 5 times and then runs
+``downlink bench --case mr8 --runs 21 --json`` (one 256x128 image, one thread, plans built
+first), so that both see the same load; the ratio of the medians is printed.
 """
+import json
+import subprocess
 import argparse
 import math
 import multiprocessing
@@ -179,6 +186,8 @@ def main():
     ap.add_argument("--batch", type=int, default=64)
     ap.add_argument("--processes", default="1,2", help="comma-separated pool sizes")
     ap.add_argument("--batch-repeats", type=int, default=3)
+    ap.add_argument("--downlink", help="downlink binary: also time its mr8 bench case, alternating")
+    ap.add_argument("--rounds", type=int, default=6, help="alternating rounds with --downlink")
     args = ap.parse_args()
 
     print(f"python {sys.version.split()[0]}, numpy {np.__version__}, scipy {scipy.__version__}")
@@ -199,6 +208,27 @@ def main():
         t, best = times_of(fn, args.repeats)
         print(f"{name:24s} {size}: {t * 1e3:8.2f} ms/image  {1 / t:8.1f} images/s "
               f"(median of {args.repeats}, 1 thread; best {best * 1e3:.2f} ms)")
+
+    if args.downlink:
+        if (args.width, args.height) != (256, 128):
+            sys.exit("--downlink compares the 256x128 case of `downlink bench` only")
+        scipy_times, rust_medians = [], []
+        for _ in range(args.rounds):
+            mr8_scipy(img, bank)  # warm-up after the other side ran
+            for _ in range(5):
+                t0 = time.perf_counter()
+                mr8_scipy(img, bank)
+                scipy_times.append(time.perf_counter() - t0)
+            out = subprocess.run(
+                [args.downlink, "bench", "--case", "mr8", "--runs", "21", "--json"],
+                capture_output=True, text=True, check=True,
+            )
+            rust_medians.append(json.loads(out.stdout)[0]["median_seconds"])
+        ts, tr = statistics.median(scipy_times), statistics.median(rust_medians)
+        print(f"side by side, {args.rounds} alternating rounds: scipy fftconvolve x38 median "
+              f"{ts * 1e3:.2f} ms ({len(scipy_times)} calls, best {min(scipy_times) * 1e3:.2f}); "
+              f"downlink bench mr8 median of round medians {tr * 1e3:.2f} ms "
+              f"(best round {min(rust_medians) * 1e3:.2f}); ratio {ts / tr:.1f}x")
 
     imgs = [rng.random((args.height, args.width)) for _ in range(args.batch)]
     for p in [int(p) for p in args.processes.split(",") if p]:

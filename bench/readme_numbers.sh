@@ -238,8 +238,8 @@ sec_python() {
   echo "\$ python bench/hmm_hmmlearn.py"
   "${PY[@]}" bench/hmm_hmmlearn.py --downlink "$D"
   show "$D" bench --runs 5
-  echo "\$ python bench/mr8_scipy.py --data DATA"
-  "${PY[@]}" bench/mr8_scipy.py --data "$DATA"
+  echo "\$ python bench/mr8_scipy.py --data DATA --downlink target/release/downlink"
+  "${PY[@]}" bench/mr8_scipy.py --data "$DATA" --downlink "$D"
   # The Rust MR8 right after the SciPy one, so that the two see the same load.
   criterion mr8
   cargo build --release -q -p downlink --example select_time
