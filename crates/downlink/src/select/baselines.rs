@@ -14,16 +14,9 @@ fn fill_in_order(
     order: impl Iterator<Item = usize>,
 ) -> Vec<usize> {
     let mut chosen = prob.must();
-    let mut spent: u64 = match budget {
-        Budget::Count(_) => chosen.len() as u64,
-        Budget::Cost { costs, .. } => chosen.iter().map(|&t| costs[t]).sum(),
-    };
+    let mut spent: u64 = chosen.iter().map(|&t| budget.image_cost(t)).sum();
     for t in order {
-        let c = match budget {
-            Budget::Count(_) => 1,
-            Budget::Cost { costs, .. } => costs[t],
-        };
-        if let Some(s) = within(spent, c, prob.budget) {
+        if let Some(s) = within(spent, budget.image_cost(t), prob.budget) {
             chosen.push(t);
             spent = s;
         }
@@ -150,16 +143,12 @@ pub fn greedy(
 ) -> Result<Selection, SelectError> {
     let prob = Problem::new(costs.known(), budget, constraints)?;
     let t_len = prob.t_len;
-    let cost_of = |t: usize| match budget {
-        Budget::Count(_) => 1,
-        Budget::Cost { costs, .. } => costs[t],
-    };
     let mut selected = vec![false; t_len];
     // Problem::new checked that the required images fit, so this sum cannot wrap.
     let mut spent: u64 = 0;
     for t in prob.must() {
         selected[t] = true;
-        spent += cost_of(t);
+        spent += budget.image_cost(t);
     }
     let free = free_candidates(&prob);
     let mut next = vec![0usize; t_len];
@@ -178,7 +167,7 @@ pub fn greedy(
         for t in 0..t_len {
             if fi < free.len() && free[fi] == t {
                 fi += 1;
-                let c = cost_of(t);
+                let c = budget.image_cost(t);
                 if !selected[t] && within(spent, c, prob.budget).is_some() {
                     let (l, j, r) = (prev_node, t + 1, next[t]);
                     let drop =
@@ -196,7 +185,7 @@ pub fn greedy(
         match best {
             Some((_, t)) => {
                 selected[t] = true;
-                spent += cost_of(t); // checked to fit above
+                spent += budget.image_cost(t); // checked to fit above
             }
             None => break,
         }
@@ -207,10 +196,10 @@ pub fn greedy(
     if !prob.is_count {
         let mut base = prob.must();
         // Problem::new checked that the required images fit, so this sum cannot wrap.
-        let base_cost: u64 = base.iter().map(|&t| cost_of(t)).sum();
+        let base_cost: u64 = base.iter().map(|&t| budget.image_cost(t)).sum();
         let mut best_single: Option<Selection> = None;
         for &t in &free {
-            if within(base_cost, cost_of(t), prob.budget).is_some() {
+            if within(base_cost, budget.image_cost(t), prob.budget).is_some() {
                 base.push(t);
                 let mut s = base.clone();
                 s.sort_unstable();
@@ -264,17 +253,13 @@ pub fn greedy_banded(
 ) -> Result<Selection, SelectError> {
     let prob = Problem::new(chain.known(), budget, constraints)?;
     let t_len = prob.t_len;
-    let cost_of = |t: usize| match budget {
-        Budget::Count(_) => 1,
-        Budget::Cost { costs, .. } => costs[t],
-    };
     let mut free = vec![false; t_len];
     for t in free_candidates(&prob) {
         free[t] = true;
     }
     let must = prob.must();
     // Problem::new checked that the required images fit, so this sum cannot wrap.
-    let mut spent: u64 = must.iter().map(|&t| cost_of(t)).sum();
+    let mut spent: u64 = must.iter().map(|&t| budget.image_cost(t)).sum();
     // next[n]: the selected node after node n (0 = start, t + 1 = image t, T + 1 = end).
     let mut next = vec![usize::MAX; t_len + 2];
     let mut prev_node = 0;
@@ -289,11 +274,11 @@ pub fn greedy_banded(
         let mut best: Option<(f64, usize)> = None;
         for n in l + 1..r {
             let t = n - 1;
-            if !free[t] || cost_of(t) > room {
+            if !free[t] || budget.image_cost(t) > room {
                 continue;
             }
             let drop = whole - bounds.node_bound(l, n) - bounds.node_bound(n, r);
-            let score = if per_cost { drop / cost_of(t) as f64 } else { drop };
+            let score = if per_cost { drop / budget.image_cost(t) as f64 } else { drop };
             if best.is_none_or(|(b, _)| score > b) {
                 best = Some((score, t));
             }
@@ -325,7 +310,7 @@ pub fn greedy_banded(
         if next[l] != r {
             continue; // the segment was split since
         }
-        let c = cost_of(t);
+        let c = budget.image_cost(t);
         if within(spent, c, prob.budget).is_none() {
             push(&mut heap, l, r, prob.budget - spent);
             continue;

@@ -171,6 +171,7 @@ fn count_dp(costs: &SegmentCosts, prob: &Problem, search: Search) -> Selection {
                     prev: &done[(j - 1) * width..],
                     col_nodes: gather,
                     j,
+                    k,
                 };
                 // Row p (candidate p as the j-th pick) needs j - 1 candidates before and
                 // k - j after.
@@ -221,6 +222,8 @@ struct Layer<'a> {
     prev: &'a [f64],
     col_nodes: Option<&'a [usize]>,
     j: usize,
+    /// Layers in all (the stride of `back`).
+    k: usize,
 }
 
 impl Layer<'_> {
@@ -234,7 +237,6 @@ impl Layer<'_> {
         cur: &mut [f64],
         back: &mut [u32],
     ) {
-        let k = self.prob.budget as usize;
         let mid = (p_lo + p_hi) / 2;
         let lo = q_lo.max(self.first[mid]);
         let hi = q_hi.min(mid);
@@ -245,7 +247,7 @@ impl Layer<'_> {
             (f64::INFINITY, lo.min(q_hi))
         };
         cur[mid + 1] = v;
-        back[mid * k + self.j - 1] = q as u32;
+        back[mid * self.k + self.j - 1] = q as u32;
         if mid > p_lo {
             self.solve(p_lo, mid - 1, q_lo, q.max(q_lo), cur, back);
         }

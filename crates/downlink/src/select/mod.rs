@@ -78,6 +78,16 @@ pub enum Budget {
     },
 }
 
+impl Budget {
+    /// What image `t` spends of this budget: 1 for a count budget, its size for a cost budget.
+    pub(crate) fn image_cost(&self, t: usize) -> u64 {
+        match self {
+            Budget::Count(_) => 1,
+            Budget::Cost { costs, .. } => costs[t],
+        }
+    }
+}
+
 /// Images that must or must not be returned. Images whose label is already known (see
 /// [`crate::hmm::Evidence::set_known`]) are never candidates: returning them would tell
 /// nothing new.
