@@ -39,7 +39,7 @@ pub fn predict_grey_images(
     images: &[GreyImage],
 ) -> Result<Vec<(usize, Vec<f64>)>, PipelineError> {
     let crop = clf.crop()?;
-    images
+    let results = images
         .par_iter()
         .enumerate()
         .map(|(i, img)| {
@@ -52,7 +52,8 @@ pub fn predict_grey_images(
             let v = clf.features_of(&histogram(&r.data, clf.textons()));
             Ok((clf.svm().predict(&v)?, clf.svm().predict_proba(&v)?))
         })
-        .collect()
+        .collect::<Vec<_>>();
+    super::first_error_in_order(results)
 }
 
 #[cfg(test)]

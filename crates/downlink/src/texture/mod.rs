@@ -39,3 +39,11 @@ pub use error::TextureError;
 pub use filters::{FilterBank, FilterKind};
 pub use image::{image_size_allowed, Crop, GreyImage, MAX_IMAGE_PIXELS, MAX_IMAGE_SIDE};
 pub use mr8::{contrast_normalise, convolve_direct, Mr8, Responses, MR8_CHANNELS};
+
+/// The per-image results of a parallel map, in input order, or the error of the first image in
+/// input order that failed. Collecting a parallel iterator straight into a `Result` stops at
+/// whichever error a thread meets first, so which file an error names would depend on
+/// scheduling; this waits for every image and reports the first.
+pub(crate) fn first_error_in_order<T, E>(results: Vec<Result<T, E>>) -> Result<Vec<T>, E> {
+    results.into_iter().collect()
+}

@@ -307,7 +307,7 @@ impl Mr8 {
     /// values do not depend on the number of threads.
     ///
     /// # Errors
-    /// The error of one of the images that failed.
+    /// The error of the first image (in input order) that failed.
     ///
     /// ```
     /// use downlink::texture::{GreyImage, Mr8};
@@ -319,7 +319,7 @@ impl Mr8 {
     /// assert_eq!(batch[2], mr8.responses(&imgs[2]).unwrap());
     /// ```
     pub fn responses_batch(&self, images: &[GreyImage]) -> Result<Vec<Responses>, TextureError> {
-        images.par_iter().map(|img| self.responses(img)).collect()
+        super::first_error_in_order(images.par_iter().map(|img| self.responses(img)).collect())
     }
 
     /// The 38 raw filter responses of `img` **as given** (not normalised), each a row-major image

@@ -338,7 +338,7 @@ pub fn learn_texton_sets(
     chosen.sort_unstable();
     // One seed per image, drawn up front, so the samples do not depend on scheduling.
     let seeds: Vec<u64> = chosen.iter().map(|_| rng.gen()).collect();
-    let samples: Vec<Vec<f64>> = chosen
+    let samples = chosen
         .par_iter()
         .zip(&seeds)
         .map(|(&i, &s)| {
@@ -353,7 +353,8 @@ pub fn learn_texton_sets(
             progress(1);
             Ok(out)
         })
-        .collect::<Result<_, PipelineError>>()?;
+        .collect::<Vec<Result<Vec<f64>, PipelineError>>>();
+    let samples = super::first_error_in_order(samples)?;
     let points: Vec<f64> = samples.concat();
     counts
         .iter()
@@ -389,14 +390,15 @@ pub fn histogram_sets(
     images: &[PathBuf],
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<Vec<Vec<Vec<f64>>>, PipelineError> {
-    let per_image: Vec<Vec<Vec<f64>>> = images
+    let per_image = images
         .par_iter()
         .map(|p| {
             let r = responses_of(mr8, p, crop)?;
             progress(1);
             Ok(sets.iter().map(|t| histogram(&r.data, t)).collect())
         })
-        .collect::<Result<_, PipelineError>>()?;
+        .collect::<Vec<Result<Vec<Vec<f64>>, PipelineError>>>();
+    let per_image = super::first_error_in_order(per_image)?;
     let mut out: Vec<Vec<Vec<f64>>> =
         sets.iter().map(|_| Vec::with_capacity(images.len())).collect();
     for hs in per_image {
