@@ -78,8 +78,8 @@ def write_traverse(path, rng, obs, emis, soft):
     d = emis.shape[0]
     with open(path, "w") as f:
         if soft:
-            # Soft evidence: the likelihood of each state given a noisy view of the image, a
-            # Dirichlet draw centred on the emission column of the observed symbol.
+            # Soft evidence: the emission column of the observed symbol, each entry times
+            # independent Gamma(4, 1/4) noise (mean 1), floored at 1e-6.
             lik = emis[:, obs].T * rng.gamma(4.0, 0.25, size=(len(obs), d))
             lik = np.maximum(lik, 1e-6)
             f.write(",".join(f"lik_s{i}" for i in range(d)) + "\n")
