@@ -242,10 +242,10 @@ fn mr8_row(a: &BenchArgs, runs: usize) -> Result<BenchRow> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
     let img = GreyImage::new(w, h, (0..w * h).map(|_| rng.gen::<f64>()).collect())?;
     let mr8 = Mr8::rfs();
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
-    pool.install(|| mr8.responses(&img))?;
+    // `Mr8::responses` is sequential: it runs on this thread alone (no rayon pool involved).
+    mr8.responses(&img)?;
     let mr8_runs = if a.quick { runs } else { runs.max(21) };
-    let (times, result) = timed(mr8_runs, || Ok(pool.install(|| mr8.responses(&img))?.data[0]))?;
+    let (times, result) = timed(mr8_runs, || Ok(mr8.responses(&img)?.data[0]))?;
     let case = Case { name: "mr8".into(), kind: Kind::Posterior, t_len: 1, d: 8, k: None };
     let mut mr8_row = row(&case, mr8_runs, &times, result);
     mr8_row.threads = 1;

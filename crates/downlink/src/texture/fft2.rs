@@ -18,6 +18,7 @@
 //! `n`-long signal with an `s`-long filter at the `'valid'` indices, which are all that is kept.
 
 use super::filters::FilterBank;
+use super::product::{mul, mul_and_mirror, simd_available};
 use realfft::{RealFftPlanner, RealToComplex};
 use rustfft::num_complex::Complex;
 use rustfft::{Fft, FftPlanner};
@@ -258,60 +259,93 @@ impl Plan {
         debug_assert!(y0 + ny <= ph && x0 + nx <= pw);
         let PairSpectrum { g, sign } = &self.pairs[pair];
         let half = pw / 2 + 1;
-        // Multiply by the pair spectrum and transform along y, a block of BLOCK columns at a
-        // time (the block stays in L1; the full product plane is never stored), and copy the
-        // kept rows of the block into their place in the row-major plane `t`. Only the half
-        // plane kx <= pw / 2 of the image spectrum is stored; the other half is X(kx, ky) =
+        // Multiply by the pair spectrum and transform along y, a block of columns at a time
+        // (the block stays in L1/L2; the full product plane is never stored), and copy the kept
+        // rows of the block into their place in the row-major plane `t`. Only the half plane
+        // kx <= pw / 2 of the image spectrum is stored; the other half is X(kx, ky) =
         // conj X(pw - kx, -ky), and likewise G(kx, ky) = sign G(pw - kx, -ky) when G is stored
-        // as a half plane.
-        const BLOCK: usize = 16;
-        work.z.resize(ph * BLOCK, C::default());
+        // as a half plane. A block holds up to HALF stored columns m = m0..m1 and their mirror
+        // images pw - m (in increasing order), so that each stored column of X and G is read
+        // once for both.
+        const HALF: usize = 8;
+        // The pair spectrum is streamed from memory once per image: ask for it this many
+        // columns (a block and a half) before it is needed.
+        const PREFETCH_COLUMNS: usize = 12;
+        let simd = simd_available();
+        work.z.resize(ph * 2 * HALF, C::default());
         work.t.resize(ny * pw, C::default());
-        for kx0 in (0..pw).step_by(BLOCK) {
-            let kx1 = (kx0 + BLOCK).min(pw);
-            let block = &mut work.z[..(kx1 - kx0) * ph];
-            for (kx, z) in (kx0..kx1).zip(block.chunks_exact_mut(ph)) {
-                if kx < half {
-                    let x = &work.spectrum[kx * ph..(kx + 1) * ph];
-                    for ((z, x), g) in z.iter_mut().zip(x).zip(&g[kx * ph..(kx + 1) * ph]) {
-                        *z = x * g;
+        for m0 in (0..half).step_by(HALF) {
+            let m1 = (m0 + HALF).min(half);
+            // Mirror images kx = pw - m for the m in m0..m1 with pw - m >= half, i.e. the
+            // columns kx in lo..hi of the second half.
+            let (lo, hi) = ((pw + 1 - m1).max(half), (pw + 1 - m0.max(1)).max(half));
+            let (direct, mirrored) =
+                work.z[..(m1 - m0 + hi - lo) * ph].split_at_mut((m1 - m0) * ph);
+            for (m, z) in (m0..m1).zip(direct.chunks_exact_mut(ph)) {
+                let ahead = (m + PREFETCH_COLUMNS) * ph;
+                if let Some(ahead) = g.get(ahead..ahead + ph) {
+                    prefetch(ahead);
+                }
+                let x = &work.spectrum[m * ph..(m + 1) * ph];
+                let kx = pw - m;
+                let zm = (lo..hi).contains(&kx).then(|| {
+                    let i = kx - lo;
+                    &mut mirrored[i * ph..(i + 1) * ph]
+                });
+                match (sign, zm) {
+                    (Some(sign), Some(zm)) => {
+                        mul_and_mirror(z, zm, x, &g[m * ph..(m + 1) * ph], *sign, simd)
                     }
-                } else {
-                    let m = pw - kx;
-                    let x = &work.spectrum[m * ph..(m + 1) * ph];
-                    match sign {
-                        Some(sign) => {
-                            let g = &g[m * ph..(m + 1) * ph];
-                            z[0] = x[0].conj() * g[0] * sign;
-                            let xg = x[1..].iter().rev().zip(g[1..].iter().rev());
-                            for (z, (x, g)) in z[1..].iter_mut().zip(xg) {
-                                *z = x.conj() * g * sign;
-                            }
-                        }
-                        None => {
+                    (_, zm) => {
+                        mul(z, x, &g[m * ph..(m + 1) * ph], simd);
+                        if let Some(zm) = zm {
+                            // Full-plane G: G(kx) is stored; only X is read at -k.
                             let g = &g[kx * ph..(kx + 1) * ph];
-                            z[0] = x[0].conj() * g[0];
+                            zm[0] = x[0].conj() * g[0];
                             let xg = x[1..].iter().rev().zip(&g[1..]);
-                            for (z, (x, g)) in z[1..].iter_mut().zip(xg) {
+                            for (z, (x, g)) in zm[1..].iter_mut().zip(xg) {
                                 *z = x.conj() * g;
                             }
                         }
                     }
                 }
             }
+            let block = &mut work.z[..(m1 - m0 + hi - lo) * ph];
             self.col_inv.process_with_scratch(block, &mut work.scratch);
+            let (direct, mirrored) = block.split_at((m1 - m0) * ph);
             for (r, t) in work.t.chunks_exact_mut(pw).enumerate() {
-                for (t, col) in t[kx0..kx1].iter_mut().zip(block.chunks_exact(ph)) {
+                for (t, col) in t[m0..m1].iter_mut().zip(direct.chunks_exact(ph)) {
+                    *t = col[y0 + r];
+                }
+                for (t, col) in t[lo..hi].iter_mut().zip(mirrored.chunks_exact(ph)) {
                     *t = col[y0 + r];
                 }
             }
         }
         // Transform the kept rows along x, a block at a time, each handed on while in cache.
-        for (b, rows) in work.t.chunks_mut(BLOCK * pw).enumerate() {
+        const ROWS: usize = 16;
+        for (b, rows) in work.t.chunks_mut(ROWS * pw).enumerate() {
             self.row_inv.process_with_scratch(rows, &mut work.scratch);
             for (i, row) in rows.chunks_exact(pw).enumerate() {
-                sink(&mut work.planes, b * BLOCK + i, &row[x0..x0 + nx]);
+                sink(&mut work.planes, b * ROWS + i, &row[x0..x0 + nx]);
             }
         }
     }
+}
+
+/// Asks the processor to bring `data` into the caches (a hint: no effect on any value).
+#[inline]
+fn prefetch(data: &[C]) {
+    #[cfg(target_arch = "x86_64")]
+    for line in data.chunks(4) {
+        // SAFETY: a prefetch only hints the cache; it reads nothing into the program and
+        // cannot fault, and the pointer is in bounds anyway.
+        unsafe {
+            std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T1 }>(
+                line.as_ptr().cast(),
+            )
+        };
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = data;
 }

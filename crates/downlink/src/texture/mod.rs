@@ -29,6 +29,7 @@ mod fft2;
 pub mod filters;
 pub mod image;
 pub mod mr8;
+mod product;
 // (textons, histogram, pipeline: added by the pipeline work)
 pub mod histogram;
 pub mod pipeline;

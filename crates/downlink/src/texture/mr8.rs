@@ -265,6 +265,7 @@ impl Mr8 {
         // Pairs (2p, 2p + 1) never straddle two channels: 6 orientations per channel.
         let n_pairs_per_channel = super::filters::RFS_ORIENTATIONS / 2;
         let n_oriented_pairs = 2 * super::filters::RFS_SCALES.len() * n_pairs_per_channel;
+        let simd = super::product::simd_available();
         let on_row = |planes: &mut Vec<f64>, pair: usize, r: usize, row: &[Complex<f64>]| {
             if planes.len() != n * MR8_CHANNELS {
                 planes.clear();
@@ -274,11 +275,7 @@ impl Mr8 {
                 // Channels 0..6: max |response| (unscaled; the scale is positive).
                 let k = pair / n_pairs_per_channel;
                 let plane = &mut planes[k * n + r * w..k * n + (r + 1) * w];
-                let first = pair % n_pairs_per_channel == 0;
-                for (m, v) in plane.iter_mut().zip(row) {
-                    let a = v.re.abs().max(v.im.abs());
-                    *m = if first || a > *m { a } else { *m };
-                }
+                super::product::abs_max(plane, row, pair % n_pairs_per_channel == 0, simd);
             } else {
                 // Pair 18: the Gaussian (real part) and the LoG (imaginary part).
                 let (g, l) = planes[6 * n..].split_at_mut(n);

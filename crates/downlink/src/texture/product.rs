@@ -1,0 +1,373 @@
+//! The element-wise loops of the FFT convolution: spectrum products and the MR8 maxima.
+//!
+//! Each loop has a plain version and, on x86-64 processors with AVX2 (detected at run time), a
+//! vectorised one that works on two complex numbers per instruction. The vectorised versions do
+//! **the same floating-point operations in the same order** as the plain ones (no fused
+//! multiply-add, which would round once instead of twice), so both give bit-identical results;
+//! the tests below check this on random data. The plain versions are the reference:
+//!
+//! ```text
+//! mul:                z[i] = x[i] g[i]
+//! mul_conj_reversed:  z[0] = s conj(x[0]) g[0],   z[j] = s conj(x[n - j]) g[n - j]   (j >= 1)
+//! abs_max:            m[i] = max(|Re v[i]|, |Im v[i]|)              (first orientation)
+//!                     m[i] = max(m[i], |Re v[i]|, |Im v[i]|)        (the others)
+//! ```
+//!
+//! with the complex product `(a + ib)(c + id) = (ac - bd) + i(ad + bc)` rounded after each
+//! multiplication and each addition (`num_complex`'s `Mul`). `mul_conj_reversed` reads the
+//! half-plane spectra of real signals at `-k` (`X(-k) = conj X(k)`), `s = +-1` the parity of the
+//! filter pair. Each is `O(n)`; they are memory bound once vectorised.
+
+use rustfft::num_complex::Complex;
+
+type C = Complex<f64>;
+
+/// Whether the vectorised loops can run here (checked once by the standard library, then a
+/// cached flag).
+#[inline]
+pub(crate) fn simd_available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// `z[i] = x[i] g[i]` for `i < z.len()` (`x` and `g` at least as long).
+#[inline]
+pub(crate) fn mul(z: &mut [C], x: &[C], g: &[C], simd: bool) {
+    let (x, g) = (&x[..z.len()], &g[..z.len()]);
+    #[cfg(target_arch = "x86_64")]
+    if simd {
+        // SAFETY: `simd` is true only when `simd_available()` found AVX2; the lengths match.
+        unsafe { avx::mul(z, x, g) };
+        return;
+    }
+    let _ = simd;
+    for ((z, x), g) in z.iter_mut().zip(x).zip(g) {
+        *z = x * g;
+    }
+}
+
+/// `z[0] = s conj(x[0]) g[0]`, `z[j] = s conj(x[n - j]) g[n - j]` for `j = 1..n`, `n = z.len()`
+/// (`x` and `g` of length `n` too), `s` = `sign`.
+#[inline]
+pub(crate) fn mul_conj_reversed(z: &mut [C], x: &[C], g: &[C], sign: f64, simd: bool) {
+    let n = z.len();
+    assert!(x.len() == n && g.len() == n, "mul_conj_reversed: lengths differ");
+    if n == 0 {
+        return;
+    }
+    z[0] = x[0].conj() * g[0] * sign;
+    #[cfg(target_arch = "x86_64")]
+    if simd {
+        // SAFETY: `simd` is true only when `simd_available()` found AVX2; the lengths match.
+        unsafe { avx::mul_conj_reversed_tail(z, x, g, sign) };
+        return;
+    }
+    let _ = simd;
+    let xg = x[1..].iter().rev().zip(g[1..].iter().rev());
+    for (z, (x, g)) in z[1..].iter_mut().zip(xg) {
+        *z = x.conj() * g * sign;
+    }
+}
+
+/// Both products of a column and its mirror image in one pass over `x` and `g`:
+/// `direct[i] = x[i] g[i]` ([`mul`]) and `mirror[j] = s conj(x[n - j]) g[n - j]`
+/// ([`mul_conj_reversed`]), all of length `n`. Each input is read once for the two outputs.
+#[inline]
+pub(crate) fn mul_and_mirror(
+    direct: &mut [C],
+    mirror: &mut [C],
+    x: &[C],
+    g: &[C],
+    sign: f64,
+    simd: bool,
+) {
+    let n = direct.len();
+    assert!(mirror.len() == n && x.len() == n && g.len() == n, "mul_and_mirror: lengths differ");
+    #[cfg(target_arch = "x86_64")]
+    if simd && n > 0 {
+        mirror[0] = x[0].conj() * g[0] * sign;
+        direct[0] = x[0] * g[0];
+        // SAFETY: `simd` is true only when `simd_available()` found AVX2; the lengths match.
+        unsafe { avx::mul_and_mirror_tail(direct, mirror, x, g, sign) };
+        return;
+    }
+    mul(direct, x, g, simd);
+    mul_conj_reversed(mirror, x, g, sign, simd);
+}
+
+/// The running MR8 maximum over orientations: `m[i] = max(|Re v[i]|, |Im v[i]|)` when `first`,
+/// else `m[i] = max(m[i], |Re v[i]|, |Im v[i]|)` (`m` and `v` of the same length).
+#[inline]
+pub(crate) fn abs_max(m: &mut [f64], v: &[C], first: bool, simd: bool) {
+    assert_eq!(m.len(), v.len(), "abs_max: lengths differ");
+    #[cfg(target_arch = "x86_64")]
+    if simd {
+        // SAFETY: `simd` is true only when `simd_available()` found AVX2; the lengths match.
+        unsafe { avx::abs_max(m, v, first) };
+        return;
+    }
+    let _ = simd;
+    for (m, v) in m.iter_mut().zip(v) {
+        let a = v.re.abs().max(v.im.abs());
+        *m = if first || a > *m { a } else { *m };
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx {
+    //! AVX2 versions: one 256-bit register holds two complex numbers `[re0, im0, re1, im1]`.
+    use super::C;
+    use std::arch::x86_64::*;
+
+    /// `x g` for two complex numbers per register, with the operations of `num_complex`:
+    /// `[xr gr - xi gi, xi gr + xr gi]` (the second sum in the other order: addition commutes
+    /// exactly).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn cmul(x: __m256d, g: __m256d) -> __m256d {
+        let g_re = _mm256_movedup_pd(g); // [gr, gr]
+        let g_im = _mm256_permute_pd::<0b1111>(g); // [gi, gi]
+        let x_swap = _mm256_permute_pd::<0b0101>(x); // [xi, xr]
+        _mm256_addsub_pd(_mm256_mul_pd(x, g_re), _mm256_mul_pd(x_swap, g_im))
+    }
+
+    /// # Safety
+    /// AVX2 must be available; `x` and `g` at least as long as `z`.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn mul(z: &mut [C], x: &[C], g: &[C]) {
+        let n = z.len();
+        debug_assert!(x.len() >= n && g.len() >= n);
+        let (zp, xp, gp) =
+            (z.as_mut_ptr() as *mut f64, x.as_ptr() as *const f64, g.as_ptr() as *const f64);
+        let mut i = 0;
+        while i + 2 <= n {
+            // SAFETY: elements i and i + 1 are in bounds of all three slices.
+            unsafe {
+                let v = cmul(_mm256_loadu_pd(xp.add(2 * i)), _mm256_loadu_pd(gp.add(2 * i)));
+                _mm256_storeu_pd(zp.add(2 * i), v);
+            }
+            i += 2;
+        }
+        if i < n {
+            z[i] = x[i] * g[i];
+        }
+    }
+
+    /// `z[j] = s conj(x[n - j]) g[n - j]` for `j = 1..n`.
+    ///
+    /// # Safety
+    /// AVX2 must be available; `x` and `g` as long as `z`.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn mul_conj_reversed_tail(z: &mut [C], x: &[C], g: &[C], sign: f64) {
+        let n = z.len();
+        debug_assert!(x.len() == n && g.len() == n);
+        let (zp, xp, gp) =
+            (z.as_mut_ptr() as *mut f64, x.as_ptr() as *const f64, g.as_ptr() as *const f64);
+        let s = _mm256_set1_pd(sign);
+        // Flips the sign of the imaginary parts: conj (exact).
+        let conj = _mm256_set_pd(-0.0, 0.0, -0.0, 0.0);
+        let mut j = 1;
+        while j + 2 <= n {
+            // SAFETY: z[j], z[j + 1] and x, g at n - j - 1, n - j are in bounds (j >= 1).
+            unsafe {
+                let src = 2 * (n - j - 1);
+                // [v(n - j - 1), v(n - j)] -> [v(n - j), v(n - j - 1)]
+                let xv = _mm256_loadu_pd(xp.add(src));
+                let gv = _mm256_loadu_pd(gp.add(src));
+                let xv = _mm256_xor_pd(_mm256_permute2f128_pd::<1>(xv, xv), conj);
+                let gv = _mm256_permute2f128_pd::<1>(gv, gv);
+                _mm256_storeu_pd(zp.add(2 * j), _mm256_mul_pd(cmul(xv, gv), s));
+            }
+            j += 2;
+        }
+        if j < n {
+            z[j] = x[n - j].conj() * g[n - j] * sign;
+        }
+    }
+
+    /// `direct[i] = x[i] g[i]` and `mirror[n - i] = s conj(x[i]) g[i]` for `i = 1..n`.
+    ///
+    /// # Safety
+    /// AVX2 must be available; all four slices of the same length.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn mul_and_mirror_tail(
+        direct: &mut [C],
+        mirror: &mut [C],
+        x: &[C],
+        g: &[C],
+        sign: f64,
+    ) {
+        let n = direct.len();
+        debug_assert!(mirror.len() == n && x.len() == n && g.len() == n);
+        let dp = direct.as_mut_ptr() as *mut f64;
+        let mp = mirror.as_mut_ptr() as *mut f64;
+        let (xp, gp) = (x.as_ptr() as *const f64, g.as_ptr() as *const f64);
+        let s = _mm256_set1_pd(sign);
+        let conj = _mm256_set_pd(-0.0, 0.0, -0.0, 0.0);
+        let mut i = 1;
+        while i + 2 <= n {
+            // SAFETY: elements i, i + 1 of every slice and mirror[n - i - 1], mirror[n - i] are
+            // in bounds (1 <= i, i + 1 < n).
+            unsafe {
+                let xv = _mm256_loadu_pd(xp.add(2 * i));
+                let gv = _mm256_loadu_pd(gp.add(2 * i));
+                _mm256_storeu_pd(dp.add(2 * i), cmul(xv, gv));
+                let q = _mm256_mul_pd(cmul(_mm256_xor_pd(xv, conj), gv), s);
+                // [q(i), q(i + 1)] go to mirror[n - i], mirror[n - i - 1]: swap and store at
+                // n - i - 1.
+                _mm256_storeu_pd(mp.add(2 * (n - i - 1)), _mm256_permute2f128_pd::<1>(q, q));
+            }
+            i += 2;
+        }
+        if i < n {
+            direct[i] = x[i] * g[i];
+            mirror[n - i] = x[i].conj() * g[i] * sign;
+        }
+    }
+
+    /// # Safety
+    /// AVX2 must be available; `m` and `v` of the same length.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn abs_max(m: &mut [f64], v: &[C], first: bool) {
+        let n = m.len();
+        debug_assert_eq!(v.len(), n);
+        let (mp, vp) = (m.as_mut_ptr(), v.as_ptr() as *const f64);
+        let abs = _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX));
+        let mut i = 0;
+        while i + 4 <= n {
+            // SAFETY: v[i..i + 4] and m[i..i + 4] are in bounds.
+            unsafe {
+                let a = _mm256_and_pd(_mm256_loadu_pd(vp.add(2 * i)), abs);
+                let b = _mm256_and_pd(_mm256_loadu_pd(vp.add(2 * i + 4)), abs);
+                // max(|re|, |im|): exact (one of the two operands).
+                let a = _mm256_max_pd(_mm256_permute_pd::<0b0101>(a), a); // [a0, a0, a1, a1]
+                let b = _mm256_max_pd(_mm256_permute_pd::<0b0101>(b), b); // [a2, a2, a3, a3]
+                                                                          // [a0, a2, a1, a3] -> [a0, a1, a2, a3]
+                let v4 = _mm256_permute4x64_pd::<0b11_01_10_00>(_mm256_unpacklo_pd(a, b));
+                let out = if first {
+                    v4
+                } else {
+                    // maxpd(v, m) is `v > m ? v : m`, the plain version's rule.
+                    _mm256_max_pd(v4, _mm256_loadu_pd(mp.add(i)))
+                };
+                _mm256_storeu_pd(mp.add(i), out);
+            }
+            i += 4;
+        }
+        for (m, v) in m[i..].iter_mut().zip(&v[i..]) {
+            let a = v.re.abs().max(v.im.abs());
+            *m = if first || a > *m { a } else { *m };
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    fn random(n: usize, seed: u64) -> Vec<C> {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        // Mixed magnitudes, signs and exact zeros, so that rounding differences would show.
+        (0..n)
+            .map(|i| {
+                let mut v = || {
+                    let e: i32 = rng.gen_range(-40..40);
+                    let x: f64 = rng.gen_range(-1.0..1.0) * 2f64.powi(e);
+                    if i % 17 == 0 {
+                        0.0
+                    } else {
+                        x
+                    }
+                };
+                C::new(v(), v())
+            })
+            .collect()
+    }
+
+    fn bits(v: &[C]) -> Vec<(u64, u64)> {
+        v.iter().map(|c| (c.re.to_bits(), c.im.to_bits())).collect()
+    }
+
+    #[test]
+    fn vectorised_products_are_bit_identical_to_plain_ones() {
+        if !simd_available() {
+            eprintln!("AVX2 not available: only the plain loops run here");
+            return;
+        }
+        for n in [0, 1, 2, 3, 4, 5, 17, 180, 181] {
+            let (x, g) = (random(n, 1 + n as u64), random(n, 100 + n as u64));
+            let (mut a, mut b) = (vec![C::default(); n], vec![C::default(); n]);
+            mul(&mut a, &x, &g, false);
+            mul(&mut b, &x, &g, true);
+            assert_eq!(bits(&a), bits(&b), "mul, n = {n}");
+            for sign in [1.0, -1.0] {
+                mul_conj_reversed(&mut a, &x, &g, sign, false);
+                mul_conj_reversed(&mut b, &x, &g, sign, true);
+                assert_eq!(bits(&a), bits(&b), "mul_conj_reversed, n = {n}, sign {sign}");
+            }
+        }
+    }
+
+    #[test]
+    fn fused_products_equal_the_separate_ones() {
+        for n in [0, 1, 2, 3, 4, 5, 180, 181] {
+            let (x, g) = (random(n, 3 + n as u64), random(n, 30 + n as u64));
+            for sign in [1.0, -1.0] {
+                let (mut a, mut b) = (vec![C::default(); n], vec![C::default(); n]);
+                mul(&mut a, &x, &g, false);
+                mul_conj_reversed(&mut b, &x, &g, sign, false);
+                for simd in [false, simd_available()] {
+                    let (mut c, mut d) = (vec![C::default(); n], vec![C::default(); n]);
+                    mul_and_mirror(&mut c, &mut d, &x, &g, sign, simd);
+                    assert_eq!(bits(&a), bits(&c), "direct, n = {n}, simd {simd}");
+                    assert_eq!(bits(&b), bits(&d), "mirror, n = {n}, simd {simd}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn plain_products_follow_their_definitions() {
+        // Oracle: the formulas of the module docs, term by term.
+        let (x, g) = (random(7, 5), random(7, 6));
+        let mut z = vec![C::default(); 7];
+        mul_conj_reversed(&mut z, &x, &g, -1.0, false);
+        for j in 0..7 {
+            let k = (7 - j) % 7;
+            let (xr, xi, gr, gi) = (x[k].re, -x[k].im, g[k].re, g[k].im);
+            assert_eq!(z[j], C::new(-(xr * gr - xi * gi), -(xr * gi + xi * gr)), "j = {j}");
+        }
+        mul(&mut z, &x, &g, false);
+        for i in 0..7 {
+            let (xr, xi, gr, gi) = (x[i].re, x[i].im, g[i].re, g[i].im);
+            assert_eq!(z[i], C::new(xr * gr - xi * gi, xr * gi + xi * gr));
+        }
+    }
+
+    #[test]
+    fn vectorised_maxima_are_identical_to_plain_ones() {
+        for n in [0, 1, 3, 4, 5, 8, 255, 256] {
+            let v = random(n, 7 + n as u64);
+            let start: Vec<f64> = random(n, 50 + n as u64).iter().map(|c| c.re.abs()).collect();
+            for first in [true, false] {
+                let (mut a, mut b) = (start.clone(), start.clone());
+                abs_max(&mut a, &v, first, false);
+                abs_max(&mut b, &v, first, simd_available());
+                let bits = |m: &[f64]| m.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&a), bits(&b), "n = {n}, first = {first}");
+                for i in 0..n {
+                    let want = v[i].re.abs().max(v[i].im.abs());
+                    let want = if first { want } else { want.max(start[i]) };
+                    assert_eq!(a[i].to_bits(), want.to_bits());
+                }
+            }
+        }
+    }
+}
