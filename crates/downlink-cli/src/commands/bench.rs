@@ -236,14 +236,19 @@ pub fn run(a: BenchArgs) -> Result<()> {
     emit(&Bench(rows), a.json)
 }
 
-/// MR8 responses of one 256x128 image (seeded noise) on one thread; plans built first.
+/// MR8 responses of one 256x128 image (seeded noise) on one thread; plans built and ten
+/// warm-up calls first.
 fn mr8_row(a: &BenchArgs, runs: usize) -> Result<BenchRow> {
     let (w, h) = (256, 128);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
     let img = GreyImage::new(w, h, (0..w * h).map(|_| rng.gen::<f64>()).collect())?;
     let mr8 = Mr8::rfs();
     // `Mr8::responses` is sequential: it runs on this thread alone (no rayon pool involved).
-    mr8.responses(&img)?;
+    // The first call builds the plans and filter spectra; a few more bring the buffers, the
+    // allocator and the caches to the steady state of an image stream (as criterion's warm-up).
+    for _ in 0..if a.quick { 1 } else { 10 } {
+        mr8.responses(&img)?;
+    }
     let mr8_runs = if a.quick { runs } else { runs.max(21) };
     let (times, result) = timed(mr8_runs, || Ok(mr8.responses(&img)?.data[0]))?;
     let case = Case { name: "mr8".into(), kind: Kind::Posterior, t_len: 1, d: 8, k: None };

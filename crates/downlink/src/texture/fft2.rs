@@ -18,7 +18,7 @@
 //! `n`-long signal with an `s`-long filter at the `'valid'` indices, which are all that is kept.
 
 use super::filters::FilterBank;
-use super::product::{mul, mul_and_mirror, simd_available};
+use super::product::{mul, mul_and_mirror, simd_available, transpose_rows};
 use realfft::{RealFftPlanner, RealToComplex};
 use rustfft::num_complex::Complex;
 use rustfft::{Fft, FftPlanner};
@@ -268,9 +268,6 @@ impl Plan {
         // images pw - m (in increasing order), so that each stored column of X and G is read
         // once for both.
         const HALF: usize = 8;
-        // The pair spectrum is streamed from memory once per image: ask for it this many
-        // columns (a block and a half) before it is needed.
-        const PREFETCH_COLUMNS: usize = 12;
         let simd = simd_available();
         work.z.resize(ph * 2 * HALF, C::default());
         work.t.resize(ny * pw, C::default());
@@ -282,10 +279,6 @@ impl Plan {
             let (direct, mirrored) =
                 work.z[..(m1 - m0 + hi - lo) * ph].split_at_mut((m1 - m0) * ph);
             for (m, z) in (m0..m1).zip(direct.chunks_exact_mut(ph)) {
-                let ahead = (m + PREFETCH_COLUMNS) * ph;
-                if let Some(ahead) = g.get(ahead..ahead + ph) {
-                    prefetch(ahead);
-                }
                 let x = &work.spectrum[m * ph..(m + 1) * ph];
                 let kx = pw - m;
                 let zm = (lo..hi).contains(&kx).then(|| {
@@ -313,14 +306,8 @@ impl Plan {
             let block = &mut work.z[..(m1 - m0 + hi - lo) * ph];
             self.col_inv.process_with_scratch(block, &mut work.scratch);
             let (direct, mirrored) = block.split_at((m1 - m0) * ph);
-            for (r, t) in work.t.chunks_exact_mut(pw).enumerate() {
-                for (t, col) in t[m0..m1].iter_mut().zip(direct.chunks_exact(ph)) {
-                    *t = col[y0 + r];
-                }
-                for (t, col) in t[lo..hi].iter_mut().zip(mirrored.chunks_exact(ph)) {
-                    *t = col[y0 + r];
-                }
-            }
+            transpose_rows(&mut work.t, pw, m0, direct, ph, (y0, ny));
+            transpose_rows(&mut work.t, pw, lo, mirrored, ph, (y0, ny));
         }
         // Transform the kept rows along x, a block at a time, each handed on while in cache.
         const ROWS: usize = 16;
@@ -331,21 +318,4 @@ impl Plan {
             }
         }
     }
-}
-
-/// Asks the processor to bring `data` into the caches (a hint: no effect on any value).
-#[inline]
-fn prefetch(data: &[C]) {
-    #[cfg(target_arch = "x86_64")]
-    for line in data.chunks(4) {
-        // SAFETY: a prefetch only hints the cache; it reads nothing into the program and
-        // cannot fault, and the pointer is in bounds anyway.
-        unsafe {
-            std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T1 }>(
-                line.as_ptr().cast(),
-            )
-        };
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    let _ = data;
 }

@@ -131,13 +131,19 @@ impl Responses {
 pub fn contrast_normalise(f: &mut [f64]) {
     let l = f.iter().map(|v| v * v).sum::<f64>().sqrt();
     if l > 0.0 {
-        let x = l / WEBER_L0;
-        // ln(1 + x) directly is accurate to 1e-14 relative for x >= 0.01 and faster than ln_1p.
-        let k = if x < 0.01 { x.ln_1p() } else { (1.0 + x).ln() } / l;
+        let k = weber_factor(l);
         f.iter_mut().for_each(|v| *v *= k);
     } else {
         f.fill(0.0);
     }
+}
+
+/// `log(1 + L / 0.03) / L`, for `L > 0`.
+#[inline]
+pub(crate) fn weber_factor(l: f64) -> f64 {
+    let x = l / WEBER_L0;
+    // ln(1 + x) directly is accurate to 1e-14 relative for x >= 0.01 and faster than ln_1p.
+    (if x < 0.01 { x.ln_1p() } else { (1.0 + x).ln() }) / l
 }
 
 /// The MR8 filter (bank, FFT plans and filter spectra), shareable between threads.
@@ -286,16 +292,7 @@ impl Mr8 {
             }
         };
         let data = self.filter_pairs(&normalised, on_row, |planes, scale| {
-            let mut data = Vec::with_capacity(n * MR8_CHANNELS);
-            for p in 0..n {
-                let mut f = [0.0; MR8_CHANNELS];
-                for (k, v) in f.iter_mut().enumerate() {
-                    *v = planes[k * n + p] * scale;
-                }
-                contrast_normalise(&mut f);
-                data.extend_from_slice(&f);
-            }
-            data
+            super::product::weber_interleave(planes, n, scale, simd)
         })?;
         Ok(Responses { width: w, height: h, data })
     }

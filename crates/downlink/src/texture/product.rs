@@ -119,6 +119,90 @@ pub(crate) fn abs_max(m: &mut [f64], v: &[C], first: bool, simd: bool) {
     }
 }
 
+/// Copies rows `y0..y0 + ny` of `cols` (`ncols` columns of length `ph`, one after another)
+/// into columns `kx..kx + ncols` of the row-major plane `t` (rows of length `pw`):
+/// `t[r pw + kx + c] = cols[c ph + y0 + r]`. `O(ny ncols)`. (A vectorised version that moved
+/// 2x2 blocks of complex numbers was no faster: the loop is bound by the caches.)
+pub(crate) fn transpose_rows(
+    t: &mut [C],
+    pw: usize,
+    kx: usize,
+    cols: &[C],
+    ph: usize,
+    (y0, ny): (usize, usize),
+) {
+    let ncols = cols.len() / ph;
+    assert!(cols.len() == ncols * ph && y0 + ny <= ph, "transpose_rows: column shape");
+    assert!(kx + ncols <= pw && t.len() >= ny * pw, "transpose_rows: plane shape");
+    for (r, row) in t.chunks_exact_mut(pw).take(ny).enumerate() {
+        for (t, col) in row[kx..kx + ncols].iter_mut().zip(cols.chunks_exact(ph)) {
+            *t = col[y0 + r];
+        }
+    }
+}
+
+/// The scaled, Weber-normalised MR8 vectors from the 8 channel planes (`planes[k n + p]`,
+/// `n` pixels): `out[8 p + k] = F_k` with `F = contrast_normalise(scale planes[. n + p])`,
+/// pixel-major. Computes exactly what [`super::mr8::contrast_normalise`] computes, four pixels
+/// at a time (the same operations in the same order in each lane, so the vectorised build gives
+/// the same bits). `O(8 n)`.
+pub(crate) fn weber_interleave(planes: &[f64], n: usize, scale: f64, simd: bool) -> Vec<f64> {
+    const K: usize = super::MR8_CHANNELS;
+    assert_eq!(planes.len(), K * n, "weber_interleave: plane shape");
+    let mut out = vec![0.0; K * n];
+    #[cfg(target_arch = "x86_64")]
+    if simd {
+        // SAFETY: `simd` is true only when `simd_available()` found AVX2.
+        unsafe { avx::weber_interleave(planes, n, scale, &mut out) };
+        return out;
+    }
+    let _ = simd;
+    weber_body(planes, n, scale, &mut out);
+    out
+}
+
+/// The loop of [`weber_interleave`], written in blocks of four pixels so that it vectorises.
+#[inline(always)]
+fn weber_body(planes: &[f64], n: usize, scale: f64, out: &mut [f64]) {
+    const K: usize = super::MR8_CHANNELS;
+    const L: usize = 4;
+    let full = n / L * L;
+    for p0 in (0..full).step_by(L) {
+        let mut f = [[0.0; L]; K];
+        let mut ss = [-0.0; L];
+        for (k, fk) in f.iter_mut().enumerate() {
+            let plane = &planes[k * n + p0..k * n + p0 + L];
+            for l in 0..L {
+                fk[l] = plane[l] * scale;
+                ss[l] += fk[l] * fk[l];
+            }
+        }
+        // A vector of length 0 becomes +0 (not `f * 0`, which could be -0).
+        let mut factor = [0.0; L];
+        let mut keep = [0.0; L];
+        for l in 0..L {
+            let len = ss[l].sqrt();
+            if len > 0.0 {
+                factor[l] = super::mr8::weber_factor(len);
+                keep[l] = 1.0;
+            }
+        }
+        let block = &mut out[K * p0..K * (p0 + L)];
+        for (l, v) in block.chunks_exact_mut(K).enumerate() {
+            for k in 0..K {
+                v[k] = if keep[l] > 0.0 { f[k][l] * factor[l] } else { 0.0 };
+            }
+        }
+    }
+    for p in full..n {
+        let v = &mut out[K * p..K * (p + 1)];
+        for (k, v) in v.iter_mut().enumerate() {
+            *v = planes[k * n + p] * scale;
+        }
+        super::mr8::contrast_normalise(v);
+    }
+}
+
 #[cfg(target_arch = "x86_64")]
 mod avx {
     //! AVX2 versions: one 256-bit register holds two complex numbers `[re0, im0, re1, im1]`.
@@ -231,6 +315,16 @@ mod avx {
         }
     }
 
+    /// [`super::weber_body`] compiled for AVX2 (the compiler vectorises the lanes; the values
+    /// are those of the plain build).
+    ///
+    /// # Safety
+    /// AVX2 must be available.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn weber_interleave(planes: &[f64], n: usize, scale: f64, out: &mut [f64]) {
+        super::weber_body(planes, n, scale, out)
+    }
+
     /// # Safety
     /// AVX2 must be available; `m` and `v` of the same length.
     #[target_feature(enable = "avx2")]
@@ -329,6 +423,57 @@ mod tests {
                     assert_eq!(bits(&a), bits(&c), "direct, n = {n}, simd {simd}");
                     assert_eq!(bits(&b), bits(&d), "mirror, n = {n}, simd {simd}");
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn transposes_agree_with_the_definition() {
+        let (ph, pw, ncols) = (9, 13, 5);
+        let cols = random(ph * ncols, 11);
+        for (y0, ny) in [(0, 9), (2, 5), (3, 4), (1, 0)] {
+            {
+                let mut t = vec![C::new(7.0, 7.0); ny * pw];
+                transpose_rows(&mut t, pw, 6, &cols, ph, (y0, ny));
+                for r in 0..ny {
+                    for kx in 0..pw {
+                        let want = if (6..11).contains(&kx) {
+                            cols[(kx - 6) * ph + y0 + r]
+                        } else {
+                            C::new(7.0, 7.0)
+                        };
+                        assert_eq!(t[r * pw + kx], want, "r {r} kx {kx}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn weber_blocks_match_contrast_normalise_bit_for_bit() {
+        // Oracle: `contrast_normalise` pixel by pixel. Planes include all-zero pixels (L = 0)
+        // and tiny ones (the ln_1p branch).
+        for n in [0, 1, 3, 4, 9, 64] {
+            let mut planes: Vec<f64> =
+                random(4 * n, 40 + n as u64).iter().flat_map(|c| [c.re, c.im]).collect();
+            for p in (0..n).step_by(5) {
+                for k in 0..8 {
+                    planes[k * n + p] =
+                        if p % 2 == 0 { 0.0 } else { 1e-6 * planes[k * n + p].signum() };
+                }
+            }
+            let scale = 1.0 / 57_600.0;
+            let mut want = vec![0.0; 8 * n];
+            for p in 0..n {
+                for k in 0..8 {
+                    want[8 * p + k] = planes[k * n + p] * scale;
+                }
+                crate::texture::contrast_normalise(&mut want[8 * p..8 * p + 8]);
+            }
+            let bits = |v: &[f64]| v.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            for simd in [false, simd_available()] {
+                let got = weber_interleave(&planes, n, scale, simd);
+                assert_eq!(bits(&got), bits(&want), "n = {n}, simd {simd}");
             }
         }
     }
