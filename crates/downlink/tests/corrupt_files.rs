@@ -21,10 +21,9 @@ use std::sync::OnceLock;
 
 const FILE: &str = "classifier.json";
 
-fn tempdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("downlink-corrupt-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
+/// A fresh folder under the system temporary folder, removed with its files when dropped.
+fn tempdir(name: &str) -> tempfile::TempDir {
+    tempfile::Builder::new().prefix(&format!("downlink-corrupt-{name}-")).tempdir().unwrap()
 }
 
 /// A 32x32 grey PNG: class 0 stripes of random period and phase, class 1 uniform noise.
@@ -54,7 +53,8 @@ struct Fixture {
 fn fixture() -> &'static Fixture {
     static F: OnceLock<Fixture> = OnceLock::new();
     F.get_or_init(|| {
-        let dir = tempdir("train");
+        let tmp = tempdir("train");
+        let dir = tmp.path();
         let mut rng = ChaCha8Rng::seed_from_u64(8);
         let (mut paths, mut labels) = (Vec::new(), Vec::new());
         for c in 0..2 {
@@ -86,7 +86,10 @@ fn fixture() -> &'static Fixture {
         let (clf, _, _) =
             pipeline::train(&mr8, &paths, &labels, &classes, None, &features, &cv, &|_| {})
                 .unwrap();
-        let image = dir.join("fresh.png");
+        // The training images go with `tmp` here; the fixture lives in a static, which is never
+        // dropped, so its one fresh image stays in the temporary folder after the run.
+        let keep = tempdir("fresh").keep();
+        let image = keep.join("fresh.png");
         texture(&image, 0, &mut rng);
         Fixture { json: serde_json::to_value(&clf).unwrap(), image, mr8 }
     })
@@ -233,7 +236,8 @@ fn unknown_fields_and_broken_text_are_errors_with_their_place() {
 
 #[test]
 fn loading_names_the_file() {
-    let dir = tempdir("load");
+    let tmp = tempdir("load");
+    let dir = tmp.path();
     let path = dir.join("bad.json");
     let mut v = fixture().json.clone();
     set(&mut v, "/textons/dim", Some(json!(0)));

@@ -201,23 +201,20 @@ proptest! {
     #[test]
     fn images_never_panic(edits in prop::collection::vec(edit(), 1..6), jpeg in any::<bool>()) {
         let bytes = mutate(&images()[usize::from(jpeg)], &edits);
-        let dir = std::env::temp_dir().join(format!("downlink-fuzz-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let path = dir.join(format!("{:?}.img", std::thread::current().id()));
+        let dir = tempfile::Builder::new().prefix("downlink-fuzz-").tempdir().unwrap();
+        let path = dir.path().join("mutated.img");
         std::fs::write(&path, &bytes).unwrap();
         if let Err(e) = GreyImage::load(&path) {
             assert_one_line("image", &e.to_string());
         }
-        let _ = std::fs::remove_file(&path);
     }
 }
 
 /// Image headers that claim a huge size are refused before any pixel is decoded.
 #[test]
 fn huge_image_headers_are_refused_before_decoding() {
-    let dir = std::env::temp_dir().join(format!("downlink-bomb-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("bomb.png");
+    let dir = tempfile::Builder::new().prefix("downlink-bomb-").tempdir().unwrap();
+    let path = dir.path().join("bomb.png");
     std::fs::write(&path, png_claiming(20_000, 20_000)).unwrap();
     match GreyImage::load(&path) {
         Err(downlink::texture::TextureError::ImageDimensions { width, height, .. }) => {

@@ -47,15 +47,15 @@ fn synth(dir: &Path, class: usize, n: usize, rng: &mut ChaCha8Rng) -> Vec<PathBu
         .collect()
 }
 
-fn tempdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("downlink-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
+/// A fresh folder under the system temporary folder, removed with its files when dropped.
+fn tempdir(name: &str) -> tempfile::TempDir {
+    tempfile::Builder::new().prefix(&format!("downlink-{name}-")).tempdir().unwrap()
 }
 
 #[test]
 fn synthetic_textures_are_told_apart() {
-    let dir = tempdir("synth");
+    let tmp = tempdir("synth");
+    let dir = tmp.path();
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     let (mut paths, mut labels) = (Vec::new(), Vec::new());
     for c in 0..3 {
@@ -95,8 +95,9 @@ fn synthetic_textures_are_told_apart() {
     // Fresh images of each class.
     let mut test = Vec::new();
     let mut truth = Vec::new();
+    let test_dir = tempdir("synth-test");
     for c in 0..3 {
-        let p: Vec<PathBuf> = synth(&tempdir(&format!("synth-test-{c}")), c, 8, &mut rng);
+        let p: Vec<PathBuf> = synth(test_dir.path(), c, 8, &mut rng);
         truth.extend(std::iter::repeat_n(c, p.len()));
         test.extend(p);
     }
@@ -110,7 +111,8 @@ fn synthetic_textures_are_told_apart() {
 
 #[test]
 fn bad_images_are_errors_naming_the_file() {
-    let dir = tempdir("bad");
+    let tmp = tempdir("bad");
+    let dir = tmp.path();
     let corrupt = dir.join("corrupt.png");
     std::fs::write(&corrupt, b"\x89PNG\r\n\x1a\nnot really").unwrap();
     let missing = dir.join("missing.png");
