@@ -59,7 +59,7 @@ fn synthetic_textures_are_told_apart() {
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     let (mut paths, mut labels) = (Vec::new(), Vec::new());
     for c in 0..3 {
-        let p = synth(&dir, c, 24, &mut rng);
+        let p = synth(dir, c, 24, &mut rng);
         labels.extend(std::iter::repeat_n(c, p.len()));
         paths.extend(p);
     }
