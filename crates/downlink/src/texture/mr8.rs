@@ -261,9 +261,11 @@ impl Mr8 {
     /// With `P = ph * pw` the padded size: `O(P log P)` for the image spectrum and 19 paired
     /// inverse transforms, `O(38 P)` multiplications, `O(N)` for the maxima; `O(P)` extra memory.
     /// Plans and filter spectra for a new size cost about 38 more forward transforms, once.
-    /// Measured (`cargo bench -p downlink --bench mr8`, one core of an AMD EPYC with AVX2):
-    /// about 6 ms for a 256x128 image (padded to 180x320), about 25 ms for the first image of a
-    /// new size.
+    /// The element-wise loops (spectrum products, maxima, Weber normalisation) run vectorised
+    /// with AVX2 when the processor has it, with the same results bit for bit. Measured
+    /// (`cargo bench -p downlink --bench mr8`, one core of the 2-core Intel Xeon development
+    /// machine): about 5.5 ms for a 256x128 image (padded to 180x320), of which the 19 inverse
+    /// FFTs (`rustfft`) are about 2.9 ms; about 25 ms for the first image of a new size.
     pub fn responses(&self, img: &GreyImage) -> Result<Responses, TextureError> {
         let (w, h) = (img.width(), img.height());
         let n = w * h;
@@ -272,10 +274,15 @@ impl Mr8 {
         let n_pairs_per_channel = super::filters::RFS_ORIENTATIONS / 2;
         let n_oriented_pairs = 2 * super::filters::RFS_SCALES.len() * n_pairs_per_channel;
         let simd = super::product::simd_available();
+        let scale = self.scale(img)?;
+        // Filled row by row when the last pair (the Gaussian and the LoG) arrives: by then the
+        // six maxima of the row are final, so each output row is written once, while in cache.
+        let mut data = vec![0.0; n * MR8_CHANNELS];
         let on_row = |planes: &mut Vec<f64>, pair: usize, r: usize, row: &[Complex<f64>]| {
-            if planes.len() != n * MR8_CHANNELS {
+            let n_max = 6 * n;
+            if planes.len() != n_max {
                 planes.clear();
-                planes.resize(n * MR8_CHANNELS, 0.0);
+                planes.resize(n_max, 0.0);
             }
             if pair < n_oriented_pairs {
                 // Channels 0..6: max |response| (unscaled; the scale is positive).
@@ -283,17 +290,13 @@ impl Mr8 {
                 let plane = &mut planes[k * n + r * w..k * n + (r + 1) * w];
                 super::product::abs_max(plane, row, pair % n_pairs_per_channel == 0, simd);
             } else {
-                // Pair 18: the Gaussian (real part) and the LoG (imaginary part).
-                let (g, l) = planes[6 * n..].split_at_mut(n);
-                for (c, v) in row.iter().enumerate() {
-                    g[r * w + c] = v.re;
-                    l[r * w + c] = v.im;
-                }
+                // Pair 18: the Gaussian (real part) and the LoG (imaginary part) of row r.
+                let maxima: [&[f64]; 6] = std::array::from_fn(|k| &planes[k * n + r * w..][..w]);
+                let out = &mut data[r * w * MR8_CHANNELS..(r + 1) * w * MR8_CHANNELS];
+                super::product::weber_row(maxima, row, scale, out, simd);
             }
         };
-        let data = self.filter_pairs(&normalised, on_row, |planes, scale| {
-            super::product::weber_interleave(planes, n, scale, simd)
-        })?;
+        self.filter_pairs(&normalised, on_row, |_, _| ())?;
         Ok(Responses { width: w, height: h, data })
     }
 

@@ -141,39 +141,43 @@ pub(crate) fn transpose_rows(
     }
 }
 
-/// The scaled, Weber-normalised MR8 vectors from the 8 channel planes (`planes[k n + p]`,
-/// `n` pixels): `out[8 p + k] = F_k` with `F = contrast_normalise(scale planes[. n + p])`,
-/// pixel-major. Computes exactly what [`super::mr8::contrast_normalise`] computes, four pixels
-/// at a time (the same operations in the same order in each lane, so the vectorised build gives
-/// the same bits). `O(8 n)`.
-pub(crate) fn weber_interleave(planes: &[f64], n: usize, scale: f64, simd: bool) -> Vec<f64> {
-    const K: usize = super::MR8_CHANNELS;
-    assert_eq!(planes.len(), K * n, "weber_interleave: plane shape");
-    let mut out = vec![0.0; K * n];
+/// One row of Weber-normalised MR8 vectors: `out[8 c + k] = F_k` for pixel `c`, with
+/// `F = contrast_normalise(scale [maxima[0][c], ..., maxima[5][c], Re gl[c], Im gl[c]])`
+/// (the six orientation maxima, then the Gaussian and LoG responses of the pair packed as one
+/// complex number). Computes exactly what [`super::mr8::contrast_normalise`] computes, four
+/// pixels at a time (the same operations in the same order in each lane, so the vectorised
+/// build gives the same bits). `O(w)` for `w` pixels.
+pub(crate) fn weber_row(maxima: [&[f64]; 6], gl: &[C], scale: f64, out: &mut [f64], simd: bool) {
+    let w = gl.len();
+    assert!(maxima.iter().all(|m| m.len() == w), "weber_row: maxima shape");
+    assert_eq!(out.len(), super::MR8_CHANNELS * w, "weber_row: output shape");
     #[cfg(target_arch = "x86_64")]
     if simd {
         // SAFETY: `simd` is true only when `simd_available()` found AVX2.
-        unsafe { avx::weber_interleave(planes, n, scale, &mut out) };
-        return out;
+        unsafe { avx::weber_row(maxima, gl, scale, out) };
+        return;
     }
     let _ = simd;
-    weber_body(planes, n, scale, &mut out);
-    out
+    weber_body(maxima, gl, scale, out);
 }
 
-/// The loop of [`weber_interleave`], written in blocks of four pixels so that it vectorises.
+/// The loop of [`weber_row`], written in blocks of four pixels so that it vectorises.
 #[inline(always)]
-fn weber_body(planes: &[f64], n: usize, scale: f64, out: &mut [f64]) {
+fn weber_body(maxima: [&[f64]; 6], gl: &[C], scale: f64, out: &mut [f64]) {
     const K: usize = super::MR8_CHANNELS;
     const L: usize = 4;
-    let full = n / L * L;
+    let w = gl.len();
+    let full = w / L * L;
     for p0 in (0..full).step_by(L) {
         let mut f = [[0.0; L]; K];
         let mut ss = [-0.0; L];
         for (k, fk) in f.iter_mut().enumerate() {
-            let plane = &planes[k * n + p0..k * n + p0 + L];
             for l in 0..L {
-                fk[l] = plane[l] * scale;
+                fk[l] = match k {
+                    6 => gl[p0 + l].re,
+                    7 => gl[p0 + l].im,
+                    _ => maxima[k][p0 + l],
+                } * scale;
                 ss[l] += fk[l] * fk[l];
             }
         }
@@ -194,10 +198,14 @@ fn weber_body(planes: &[f64], n: usize, scale: f64, out: &mut [f64]) {
             }
         }
     }
-    for p in full..n {
-        let v = &mut out[K * p..K * (p + 1)];
+    for c in full..w {
+        let v = &mut out[K * c..K * (c + 1)];
         for (k, v) in v.iter_mut().enumerate() {
-            *v = planes[k * n + p] * scale;
+            *v = match k {
+                6 => gl[c].re,
+                7 => gl[c].im,
+                _ => maxima[k][c],
+            } * scale;
         }
         super::mr8::contrast_normalise(v);
     }
@@ -321,8 +329,8 @@ mod avx {
     /// # Safety
     /// AVX2 must be available.
     #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn weber_interleave(planes: &[f64], n: usize, scale: f64, out: &mut [f64]) {
-        super::weber_body(planes, n, scale, out)
+    pub(super) unsafe fn weber_row(maxima: [&[f64]; 6], gl: &[C], scale: f64, out: &mut [f64]) {
+        super::weber_body(maxima, gl, scale, out)
     }
 
     /// # Safety
@@ -450,30 +458,35 @@ mod tests {
     }
 
     #[test]
-    fn weber_blocks_match_contrast_normalise_bit_for_bit() {
-        // Oracle: `contrast_normalise` pixel by pixel. Planes include all-zero pixels (L = 0)
+    fn weber_rows_match_contrast_normalise_bit_for_bit() {
+        // Oracle: `contrast_normalise` pixel by pixel. Rows include all-zero pixels (L = 0)
         // and tiny ones (the ln_1p branch).
-        for n in [0, 1, 3, 4, 9, 64] {
-            let mut planes: Vec<f64> =
-                random(4 * n, 40 + n as u64).iter().flat_map(|c| [c.re, c.im]).collect();
-            for p in (0..n).step_by(5) {
-                for k in 0..8 {
-                    planes[k * n + p] =
-                        if p % 2 == 0 { 0.0 } else { 1e-6 * planes[k * n + p].signum() };
-                }
+        for w in [0, 1, 3, 4, 9, 64] {
+            let mut maxima: Vec<Vec<f64>> = (0..6)
+                .map(|k| random(w, 40 + (6 * w + k) as u64).iter().map(|c| c.re.abs()).collect())
+                .collect();
+            let mut gl = random(w, 90 + w as u64);
+            for c in (0..w).step_by(5) {
+                let tiny = if c % 2 == 0 { 0.0 } else { 1e-6 };
+                maxima.iter_mut().for_each(|m| m[c] = tiny);
+                gl[c] = C::new(tiny, -tiny);
             }
             let scale = 1.0 / 57_600.0;
-            let mut want = vec![0.0; 8 * n];
-            for p in 0..n {
-                for k in 0..8 {
-                    want[8 * p + k] = planes[k * n + p] * scale;
+            let mut want = vec![0.0; 8 * w];
+            for c in 0..w {
+                for k in 0..6 {
+                    want[8 * c + k] = maxima[k][c] * scale;
                 }
-                crate::texture::contrast_normalise(&mut want[8 * p..8 * p + 8]);
+                want[8 * c + 6] = gl[c].re * scale;
+                want[8 * c + 7] = gl[c].im * scale;
+                crate::texture::contrast_normalise(&mut want[8 * c..8 * c + 8]);
             }
             let bits = |v: &[f64]| v.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
             for simd in [false, simd_available()] {
-                let got = weber_interleave(&planes, n, scale, simd);
-                assert_eq!(bits(&got), bits(&want), "n = {n}, simd {simd}");
+                let mut got = vec![f64::NAN; 8 * w];
+                let rows: [&[f64]; 6] = std::array::from_fn(|k| maxima[k].as_slice());
+                weber_row(rows, &gl, scale, &mut got, simd);
+                assert_eq!(bits(&got), bits(&want), "w = {w}, simd {simd}");
             }
         }
     }
