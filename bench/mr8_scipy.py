@@ -21,9 +21,10 @@ Batch throughput runs ``--batch`` images through a ``multiprocessing`` pool of 1
 worker processes (``--processes``), median of ``--batch-repeats`` runs.
 
 With ``--downlink PATH`` (the ``downlink`` binary) the two sides are also timed side by side in
-``--rounds`` alternating rounds: each round times ``scipy fftconvolve x38`` 5 times and then runs
+``--rounds`` alternating rounds (10 by default): each round times ``scipy fftconvolve x38`` 5 times and then runs
 ``downlink bench --case mr8 --runs 21 --json`` (one 256x128 image, one thread, plans built
-first), so that both see the same load; the ratio of the medians is printed.
+first), so that both see the same load; the ratio of the medians is printed, and the
+spread of the ratio measured within each round.
 """
 import json
 import subprocess
@@ -187,7 +188,7 @@ def main():
     ap.add_argument("--processes", default="1,2", help="comma-separated pool sizes")
     ap.add_argument("--batch-repeats", type=int, default=3)
     ap.add_argument("--downlink", help="downlink binary: also time its mr8 bench case, alternating")
-    ap.add_argument("--rounds", type=int, default=6, help="alternating rounds with --downlink")
+    ap.add_argument("--rounds", type=int, default=10, help="alternating rounds with --downlink")
     args = ap.parse_args()
 
     print(f"python {sys.version.split()[0]}, numpy {np.__version__}, scipy {scipy.__version__}")
@@ -212,23 +213,29 @@ def main():
     if args.downlink:
         if (args.width, args.height) != (256, 128):
             sys.exit("--downlink compares the 256x128 case of `downlink bench` only")
-        scipy_times, rust_medians = [], []
+        scipy_times, rust_medians, round_ratios = [], [], []
         for _ in range(args.rounds):
             mr8_scipy(img, bank)  # warm-up after the other side ran
+            this_round = []
             for _ in range(5):
                 t0 = time.perf_counter()
                 mr8_scipy(img, bank)
-                scipy_times.append(time.perf_counter() - t0)
+                this_round.append(time.perf_counter() - t0)
+            scipy_times.extend(this_round)
             out = subprocess.run(
                 [args.downlink, "bench", "--case", "mr8", "--runs", "21", "--json"],
                 capture_output=True, text=True, check=True,
             )
             rust_medians.append(json.loads(out.stdout)[0]["median_seconds"])
+            round_ratios.append(statistics.median(this_round) / rust_medians[-1])
         ts, tr = statistics.median(scipy_times), statistics.median(rust_medians)
         print(f"side by side, {args.rounds} alternating rounds: scipy fftconvolve x38 median "
               f"{ts * 1e3:.2f} ms ({len(scipy_times)} calls, best {min(scipy_times) * 1e3:.2f}); "
               f"downlink bench mr8 median of round medians {tr * 1e3:.2f} ms "
               f"(best round {min(rust_medians) * 1e3:.2f}); ratio {ts / tr:.1f}x")
+        print(f"ratio within each round (scipy median of 5 / downlink median of 21): min "
+              f"{min(round_ratios):.1f}x, median {statistics.median(round_ratios):.1f}x, max "
+              f"{max(round_ratios):.1f}x")
 
     imgs = [rng.random((args.height, args.width)) for _ in range(args.batch)]
     for p in [int(p) for p in args.processes.split(",") if p]:
