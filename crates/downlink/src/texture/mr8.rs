@@ -141,9 +141,18 @@ pub fn contrast_normalise(f: &mut [f64]) {
 /// `log(1 + L / 0.03) / L`, for `L > 0`.
 #[inline]
 pub(crate) fn weber_factor(l: f64) -> f64 {
-    let x = l / WEBER_L0;
-    // ln(1 + x) directly is accurate to 1e-14 relative for x >= 0.01 and faster than ln_1p.
-    (if x < 0.01 { x.ln_1p() } else { (1.0 + x).ln() }) / l
+    weber_log(l / WEBER_L0) / l
+}
+
+/// `ln(1 + x)`: directly for `x >= 0.01` (accurate to 1e-14 relative there, and faster than
+/// `ln_1p`), by `ln_1p` below.
+#[inline]
+pub(crate) fn weber_log(x: f64) -> f64 {
+    if x < 0.01 {
+        x.ln_1p()
+    } else {
+        (1.0 + x).ln()
+    }
 }
 
 /// The MR8 filter (bank, FFT plans and filter spectra), shareable between threads.
@@ -277,7 +286,8 @@ impl Mr8 {
         let scale = self.scale(img)?;
         // Filled row by row when the last pair (the Gaussian and the LoG) arrives: by then the
         // six maxima of the row are final, so each output row is written once, while in cache.
-        let mut data = vec![0.0; n * MR8_CHANNELS];
+        // Rows are appended in order as they are finished (no zero-fill of the whole output).
+        let mut data = Vec::with_capacity(n * MR8_CHANNELS);
         let on_row = |planes: &mut Vec<f64>, pair: usize, r: usize, row: &[Complex<f64>]| {
             let n_max = 6 * n;
             if planes.len() != n_max {
@@ -292,7 +302,9 @@ impl Mr8 {
             } else {
                 // Pair 18: the Gaussian (real part) and the LoG (imaginary part) of row r.
                 let maxima: [&[f64]; 6] = std::array::from_fn(|k| &planes[k * n + r * w..][..w]);
-                let out = &mut data[r * w * MR8_CHANNELS..(r + 1) * w * MR8_CHANNELS];
+                debug_assert_eq!(data.len(), r * w * MR8_CHANNELS, "rows arrive in order");
+                data.resize((r + 1) * w * MR8_CHANNELS, 0.0);
+                let out = &mut data[r * w * MR8_CHANNELS..];
                 super::product::weber_row(maxima, row, scale, out, simd);
             }
         };

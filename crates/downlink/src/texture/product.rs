@@ -181,20 +181,26 @@ fn weber_body(maxima: [&[f64]; 6], gl: &[C], scale: f64, out: &mut [f64]) {
                 ss[l] += fk[l] * fk[l];
             }
         }
-        // A vector of length 0 becomes +0 (not `f * 0`, which could be -0).
-        let mut factor = [0.0; L];
-        let mut keep = [0.0; L];
+        // `weber_factor` lane by lane, its square root and divisions as whole-block operations
+        // (correctly rounded either way) and only the logarithm per lane.
+        let mut len = [0.0; L];
+        let mut x = [0.0; L];
         for l in 0..L {
-            let len = ss[l].sqrt();
-            if len > 0.0 {
-                factor[l] = super::mr8::weber_factor(len);
-                keep[l] = 1.0;
-            }
+            len[l] = ss[l].sqrt();
+            x[l] = len[l] / super::mr8::WEBER_L0;
         }
+        let mut factor = [0.0; L];
+        for l in 0..L {
+            factor[l] = super::mr8::weber_log(x[l]);
+        }
+        for l in 0..L {
+            factor[l] /= len[l];
+        }
+        // A vector of length 0 becomes +0 (its factor is 0 / 0; not `f * 0`, which could be -0).
         let block = &mut out[K * p0..K * (p0 + L)];
         for (l, v) in block.chunks_exact_mut(K).enumerate() {
             for k in 0..K {
-                v[k] = if keep[l] > 0.0 { f[k][l] * factor[l] } else { 0.0 };
+                v[k] = if len[l] > 0.0 { f[k][l] * factor[l] } else { 0.0 };
             }
         }
     }
