@@ -167,6 +167,13 @@ def test_bad_hmm_argument():
     raises(downlink.evaluate, None, [0], obs=OBS, match="expected a downlink.Hmm")
 
 
+def test_bad_sample_lengths():
+    # An absurd length is refused before allocation, not an abort of the interpreter.
+    raises(HMM.sample, 10**12, match="at most 100000000 images")
+    raises(HMM.sample, 0, match="empty sequence")
+    raises(HMM.sample, -1, match="non-negative")
+
+
 def test_bad_subsets():
     raises(downlink.evaluate, HMM, [1, 1], obs=OBS, match="image 1 is listed more than once")
     raises(downlink.evaluate, HMM, [6], obs=OBS, match="image index 6 is out of range")

@@ -40,7 +40,7 @@ pub use error::HmmError;
 pub use evidence::Evidence;
 pub use forward_backward::{forward_backward, posterior, ForwardBackward, Posterior};
 pub use model::{Hmm, MAX_SYMMETRIC_STATES};
-pub use sample::{sample, Sample};
+pub use sample::{sample, Sample, MAX_SAMPLE_LENGTH};
 pub use viterbi::{viterbi, ViterbiPath};
 
 /// Tolerance on the row sums of stochastic matrices and on the sum of the initial distribution.

@@ -13,6 +13,11 @@ pub struct Sample {
     pub symbols: Vec<usize>,
 }
 
+/// The longest traverse [`sample`] draws: 10^8 images (its two index vectors take 0.75 GiB
+/// each). Longer requests are refused with [`HmmError::InvalidParameter`] before any memory is
+/// allocated, instead of aborting the process when the allocation fails.
+pub const MAX_SAMPLE_LENGTH: usize = 100_000_000;
+
 /// Draws a sequence of `len` images from `hmm`:
 ///
 /// ```text
@@ -28,7 +33,8 @@ pub struct Sample {
 ///
 /// # Errors
 /// [`HmmError::NoEmission`] when the model has no emission matrix `B`;
-/// [`HmmError::EmptySequence`] when `len == 0`.
+/// [`HmmError::EmptySequence`] when `len == 0`; [`HmmError::InvalidParameter`] when
+/// `len >` [`MAX_SAMPLE_LENGTH`].
 ///
 /// # Complexity
 /// `O(T (d + m))` time for `T = len`, `d` states and `m` symbols; `O(T)` memory.
@@ -48,11 +54,23 @@ pub struct Sample {
 /// assert_eq!(s.states, vec![0, 1, 0, 1, 0]);
 /// assert_eq!(s.symbols, s.states);
 /// assert!(sample(&hmm, 0, &mut rng).is_err());
+/// // Absurd lengths are refused before anything is allocated.
+/// assert!(sample(&hmm, usize::MAX, &mut rng).unwrap_err().to_string().contains("at most"));
 /// ```
 pub fn sample<R: Rng + ?Sized>(hmm: &Hmm, len: usize, rng: &mut R) -> Result<Sample, HmmError> {
     let b = hmm.emission().ok_or(HmmError::NoEmission)?;
     if len == 0 {
         return Err(HmmError::EmptySequence);
+    }
+    if len > MAX_SAMPLE_LENGTH {
+        return Err(HmmError::InvalidParameter {
+            name: "length",
+            reason: format!(
+                "at most {MAX_SAMPLE_LENGTH} images can be drawn (two index vectors of {:.1} GiB \
+                 each), got {len}",
+                (MAX_SAMPLE_LENGTH * std::mem::size_of::<usize>()) as f64 / (1u64 << 30) as f64
+            ),
+        });
     }
     let a = hmm.transition();
     let mut states = Vec::with_capacity(len);
