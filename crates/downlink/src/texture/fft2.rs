@@ -236,16 +236,11 @@ impl Plan {
         }
     }
 
-    /// `1 / (ph pw)`: the inverse transforms are unnormalised, so every value handed to the sink
-    /// of [`Plan::inverse_pair`] must be multiplied by this.
-    pub(crate) fn scale(&self) -> f64 {
-        1.0 / (self.ph * self.pw) as f64
-    }
-
     /// Convolves the plane whose spectrum is in `work.spectrum` with filter pair `pair` and hands
     /// rows `y0..y0 + ny`, columns `x0..x0 + nx` of the result to `sink(&mut work.planes, r,
     /// values)`, `r = 0..ny`: the real parts are the convolution with filter `2 pair`, the
-    /// imaginary parts with filter `2 pair + 1`, both still to be multiplied by [`Plan::scale`].
+    /// imaginary parts with filter `2 pair + 1`, both still to be multiplied by `1 / (ph pw)`
+    /// (the inverse transforms are unnormalised).
     /// The filters are centred, so output `(y, x)` is the response centred on input `(y, x)`.
     pub(crate) fn inverse_pair(
         &self,

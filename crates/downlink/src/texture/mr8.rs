@@ -308,7 +308,7 @@ impl Mr8 {
                 super::product::weber_row(maxima, row, scale, out, simd);
             }
         };
-        self.filter_pairs(&normalised, on_row, |_, _| ())?;
+        self.filter_pairs(&normalised, on_row)?;
         Ok(Responses { width: w, height: h, data })
     }
 
@@ -356,18 +356,14 @@ impl Mr8 {
         let (w, n) = (img.width(), img.width() * img.height());
         let mut out = vec![vec![0.0; n]; self.bank.len()];
         let scale = self.scale(img)?;
-        self.filter_pairs(
-            img,
-            |_, pair, r, row| {
-                let (a, b) = out.split_at_mut(2 * pair + 1);
-                let (a, b) = (&mut a[2 * pair][r * w..(r + 1) * w], &mut b[0][r * w..(r + 1) * w]);
-                for ((a, b), v) in a.iter_mut().zip(b.iter_mut()).zip(row) {
-                    *a = v.re * scale;
-                    *b = v.im * scale;
-                }
-            },
-            |_, _| (),
-        )?;
+        self.filter_pairs(img, |_, pair, r, row| {
+            let (a, b) = out.split_at_mut(2 * pair + 1);
+            let (a, b) = (&mut a[2 * pair][r * w..(r + 1) * w], &mut b[0][r * w..(r + 1) * w]);
+            for ((a, b), v) in a.iter_mut().zip(b.iter_mut()).zip(row) {
+                *a = v.re * scale;
+                *b = v.im * scale;
+            }
+        })?;
         Ok(out)
     }
 
@@ -381,15 +377,13 @@ impl Mr8 {
 
     /// Filters `img` with every filter pair of the bank: `on_row(planes, pair, r, values)` gets
     /// row `r` of the pair's output (real part: filter `2 pair`, imaginary part: filter
-    /// `2 pair + 1`, unscaled), pairs in order; then `finish(planes, scale)` with the scale
-    /// `1 / (ph pw)` to apply. `planes` is a buffer reused across calls (its content on entry is
-    /// arbitrary).
-    fn filter_pairs<R>(
+    /// `2 pair + 1`, unscaled: multiply by [`Mr8::scale`]), pairs in order. `planes` is a buffer
+    /// reused across calls (its content on entry is arbitrary).
+    fn filter_pairs(
         &self,
         img: &GreyImage,
         mut on_row: impl FnMut(&mut Vec<f64>, usize, usize, &[Complex<f64>]),
-        finish: impl FnOnce(&mut Vec<f64>, f64) -> R,
-    ) -> Result<R, TextureError> {
+    ) -> Result<(), TextureError> {
         let (w, h) = (img.width(), img.height());
         let too_large = || TextureError::ImageTooLarge { width: w, height: h };
         let (ph, pw) = self.fft_size(w, h).ok_or_else(too_large)?;
@@ -408,9 +402,8 @@ impl Mr8 {
                 on_row(planes, p, r, row)
             });
         }
-        let result = finish(&mut work.planes, plan.scale());
         plan.give_back(work);
-        Ok(result)
+        Ok(())
     }
 
     /// The cache cell for a padded size; the caller builds the plan on first use with

@@ -1,4 +1,5 @@
-//! The element-wise loops of the FFT convolution: spectrum products and the MR8 maxima.
+//! The element-wise loops of the FFT convolution: spectrum products, the MR8 maxima and the
+//! Weber normalisation of output rows.
 //!
 //! Each loop has a plain version and, on x86-64 processors with AVX2 (detected at run time), a
 //! vectorised one that works on two complex numbers per instruction. The vectorised versions do
@@ -9,6 +10,7 @@
 //! ```text
 //! mul:                z[i] = x[i] g[i]
 //! mul_conj_reversed:  z[0] = s conj(x[0]) g[0],   z[j] = s conj(x[n - j]) g[n - j]   (j >= 1)
+//! mul_and_mirror:     both of the above from one pass over x and g
 //! abs_max:            m[i] = max(|Re v[i]|, |Im v[i]|)              (first orientation)
 //!                     m[i] = max(m[i], |Re v[i]|, |Im v[i]|)        (the others)
 //! ```
@@ -53,22 +55,16 @@ pub(crate) fn mul(z: &mut [C], x: &[C], g: &[C], simd: bool) {
 }
 
 /// `z[0] = s conj(x[0]) g[0]`, `z[j] = s conj(x[n - j]) g[n - j]` for `j = 1..n`, `n = z.len()`
-/// (`x` and `g` of length `n` too), `s` = `sign`.
+/// (`x` and `g` of length `n` too), `s` = `sign`. Plain only: the vectorised path computes it
+/// inside [`mul_and_mirror`], and this is its reference.
 #[inline]
-pub(crate) fn mul_conj_reversed(z: &mut [C], x: &[C], g: &[C], sign: f64, simd: bool) {
+pub(crate) fn mul_conj_reversed(z: &mut [C], x: &[C], g: &[C], sign: f64) {
     let n = z.len();
     assert!(x.len() == n && g.len() == n, "mul_conj_reversed: lengths differ");
     if n == 0 {
         return;
     }
     z[0] = x[0].conj() * g[0] * sign;
-    #[cfg(target_arch = "x86_64")]
-    if simd {
-        // SAFETY: `simd` is true only when `simd_available()` found AVX2; the lengths match.
-        unsafe { avx::mul_conj_reversed_tail(z, x, g, sign) };
-        return;
-    }
-    let _ = simd;
     let xg = x[1..].iter().rev().zip(g[1..].iter().rev());
     for (z, (x, g)) in z[1..].iter_mut().zip(xg) {
         *z = x.conj() * g * sign;
@@ -98,7 +94,7 @@ pub(crate) fn mul_and_mirror(
         return;
     }
     mul(direct, x, g, simd);
-    mul_conj_reversed(mirror, x, g, sign, simd);
+    mul_conj_reversed(mirror, x, g, sign);
 }
 
 /// The running MR8 maximum over orientations: `m[i] = max(|Re v[i]|, |Im v[i]|)` when `first`,
@@ -257,38 +253,6 @@ mod avx {
         }
     }
 
-    /// `z[j] = s conj(x[n - j]) g[n - j]` for `j = 1..n`.
-    ///
-    /// # Safety
-    /// AVX2 must be available; `x` and `g` as long as `z`.
-    #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn mul_conj_reversed_tail(z: &mut [C], x: &[C], g: &[C], sign: f64) {
-        let n = z.len();
-        debug_assert!(x.len() == n && g.len() == n);
-        let (zp, xp, gp) =
-            (z.as_mut_ptr() as *mut f64, x.as_ptr() as *const f64, g.as_ptr() as *const f64);
-        let s = _mm256_set1_pd(sign);
-        // Flips the sign of the imaginary parts: conj (exact).
-        let conj = _mm256_set_pd(-0.0, 0.0, -0.0, 0.0);
-        let mut j = 1;
-        while j + 2 <= n {
-            // SAFETY: z[j], z[j + 1] and x, g at n - j - 1, n - j are in bounds (j >= 1).
-            unsafe {
-                let src = 2 * (n - j - 1);
-                // [v(n - j - 1), v(n - j)] -> [v(n - j), v(n - j - 1)]
-                let xv = _mm256_loadu_pd(xp.add(src));
-                let gv = _mm256_loadu_pd(gp.add(src));
-                let xv = _mm256_xor_pd(_mm256_permute2f128_pd::<1>(xv, xv), conj);
-                let gv = _mm256_permute2f128_pd::<1>(gv, gv);
-                _mm256_storeu_pd(zp.add(2 * j), _mm256_mul_pd(cmul(xv, gv), s));
-            }
-            j += 2;
-        }
-        if j < n {
-            z[j] = x[n - j].conj() * g[n - j] * sign;
-        }
-    }
-
     /// `direct[i] = x[i] g[i]` and `mirror[n - i] = s conj(x[i]) g[i]` for `i = 1..n`.
     ///
     /// # Safety
@@ -415,11 +379,6 @@ mod tests {
             mul(&mut a, &x, &g, false);
             mul(&mut b, &x, &g, true);
             assert_eq!(bits(&a), bits(&b), "mul, n = {n}");
-            for sign in [1.0, -1.0] {
-                mul_conj_reversed(&mut a, &x, &g, sign, false);
-                mul_conj_reversed(&mut b, &x, &g, sign, true);
-                assert_eq!(bits(&a), bits(&b), "mul_conj_reversed, n = {n}, sign {sign}");
-            }
         }
     }
 
@@ -430,7 +389,7 @@ mod tests {
             for sign in [1.0, -1.0] {
                 let (mut a, mut b) = (vec![C::default(); n], vec![C::default(); n]);
                 mul(&mut a, &x, &g, false);
-                mul_conj_reversed(&mut b, &x, &g, sign, false);
+                mul_conj_reversed(&mut b, &x, &g, sign);
                 for simd in [false, simd_available()] {
                     let (mut c, mut d) = (vec![C::default(); n], vec![C::default(); n]);
                     mul_and_mirror(&mut c, &mut d, &x, &g, sign, simd);
@@ -502,7 +461,7 @@ mod tests {
         // Oracle: the formulas of the module docs, term by term.
         let (x, g) = (random(7, 5), random(7, 6));
         let mut z = vec![C::default(); 7];
-        mul_conj_reversed(&mut z, &x, &g, -1.0, false);
+        mul_conj_reversed(&mut z, &x, &g, -1.0);
         for j in 0..7 {
             let k = (7 - j) % 7;
             let (xr, xi, gr, gi) = (x[k].re, -x[k].im, g[k].re, g[k].im);
