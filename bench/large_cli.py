@@ -99,6 +99,18 @@ def timed(cmd):
     return proc, seconds, rss / 1024.0
 
 
+def write_case(tmp, rng, d, stay, accuracy, soft, length):
+    """Draws a model and a traverse of `length` images from it and writes both into `tmp`:
+    the paths of MODEL.toml and the traverse CSV."""
+    init, trans, emis = draw_model(rng, d, stay, accuracy)
+    _, obs = sample(rng, init, trans, emis, length)
+    model = os.path.join(tmp, "model.toml")
+    trav = os.path.join(tmp, "traverse.csv")
+    write_model(model, init, trans, emis)
+    write_traverse(trav, rng, obs, emis, soft)
+    return model, trav
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--bin", default="target/release/downlink")
@@ -124,12 +136,7 @@ def main():
             if length >= 1_000_000 and not args.quick:
                 cases = [grid[2], grid[3], grid[5]]
             for d, stay, accuracy, soft in cases:
-                init, trans, emis = draw_model(rng, d, stay, accuracy)
-                _, obs = sample(rng, init, trans, emis, length)
-                model = os.path.join(tmp, "model.toml")
-                trav = os.path.join(tmp, "traverse.csv")
-                write_model(model, init, trans, emis)
-                write_traverse(trav, rng, obs, emis, soft)
+                model, trav = write_case(tmp, rng, d, stay, accuracy, soft, length)
                 k = length // 10
                 proc, seconds, peak = timed(
                     [args.bin, "select", trav, "--model", model, "--budget", str(k), "--json"]
@@ -162,12 +169,7 @@ def main():
         print("\nT = 3000, k = 300: banded route against the exact optimum")
         print("d\tstay\taccuracy\tevidence\texact_bits\tbanded_bits\tlower_bound_bits\tgap_bits\tcertified")
         for d, stay, accuracy, soft in grid:
-            init, trans, emis = draw_model(rng, d, stay, accuracy)
-            _, obs = sample(rng, init, trans, emis, 3000)
-            model = os.path.join(tmp, "model.toml")
-            trav = os.path.join(tmp, "traverse.csv")
-            write_model(model, init, trans, emis)
-            write_traverse(trav, rng, obs, emis, soft)
+            model, trav = write_case(tmp, rng, d, stay, accuracy, soft, 3000)
             outs = {}
             for route in ("exact", "banded"):
                 proc = subprocess.run(
