@@ -270,8 +270,13 @@ mod avx {
         let dp = direct.as_mut_ptr() as *mut f64;
         let mp = mirror.as_mut_ptr() as *mut f64;
         let (xp, gp) = (x.as_ptr() as *const f64, g.as_ptr() as *const f64);
+        // With P1 = [xr gr, xi gr] and P2 = [xi gi, xr gi] (the two products of `cmul`), the
+        // direct product is addsub(P1, P2) and the conjugate one `conj(x) g = [xr gr + xi gi,
+        // xr gi - xi gr]` is addsub(P2, -P1): from the same four multiplications, with the
+        // roundings and signed zeros of `num_complex` (`a - (-b)` is `a + b` and `a + (-b)` is
+        // `a - b` exactly, and addition commutes).
         let s = _mm256_set1_pd(sign);
-        let conj = _mm256_set_pd(-0.0, 0.0, -0.0, 0.0);
+        let neg = _mm256_set1_pd(-0.0);
         let mut i = 1;
         while i + 2 <= n {
             // SAFETY: elements i, i + 1 of every slice and mirror[n - i - 1], mirror[n - i] are
@@ -279,8 +284,11 @@ mod avx {
             unsafe {
                 let xv = _mm256_loadu_pd(xp.add(2 * i));
                 let gv = _mm256_loadu_pd(gp.add(2 * i));
-                _mm256_storeu_pd(dp.add(2 * i), cmul(xv, gv));
-                let q = _mm256_mul_pd(cmul(_mm256_xor_pd(xv, conj), gv), s);
+                let p1 = _mm256_mul_pd(xv, _mm256_movedup_pd(gv));
+                let p2 =
+                    _mm256_mul_pd(_mm256_permute_pd::<0b0101>(xv), _mm256_permute_pd::<0b1111>(gv));
+                _mm256_storeu_pd(dp.add(2 * i), _mm256_addsub_pd(p1, p2));
+                let q = _mm256_mul_pd(_mm256_addsub_pd(p2, _mm256_xor_pd(p1, neg)), s);
                 // [q(i), q(i + 1)] go to mirror[n - i], mirror[n - i - 1]: swap and store at
                 // n - i - 1.
                 _mm256_storeu_pd(mp.add(2 * (n - i - 1)), _mm256_permute2f128_pd::<1>(q, q));
