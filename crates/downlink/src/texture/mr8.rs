@@ -303,9 +303,12 @@ impl Mr8 {
                 // Pair 18: the Gaussian (real part) and the LoG (imaginary part) of row r.
                 let maxima: [&[f64]; 6] = std::array::from_fn(|k| &planes[k * n + r * w..][..w]);
                 debug_assert_eq!(data.len(), r * w * MR8_CHANNELS, "rows arrive in order");
-                data.resize((r + 1) * w * MR8_CHANNELS, 0.0);
-                let out = &mut data[r * w * MR8_CHANNELS..];
+                let len = (r + 1) * w * MR8_CHANNELS;
+                let out = &mut data.spare_capacity_mut()[..w * MR8_CHANNELS];
                 super::product::weber_row(maxima, row, scale, out, simd);
+                // SAFETY: `weber_row` wrote every value of `out`, the next `w * 8` values of the
+                // capacity reserved above (`n * 8` in all).
+                unsafe { data.set_len(len) };
             }
         };
         self.filter_pairs(&normalised, on_row)?;

@@ -21,6 +21,7 @@
 //! filter pair. Each is `O(n)`; they are memory bound once vectorised.
 
 use rustfft::num_complex::Complex;
+use std::mem::MaybeUninit;
 
 type C = Complex<f64>;
 
@@ -142,8 +143,15 @@ pub(crate) fn transpose_rows(
 /// (the six orientation maxima, then the Gaussian and LoG responses of the pair packed as one
 /// complex number). Computes exactly what [`super::mr8::contrast_normalise`] computes, four
 /// pixels at a time (the same operations in the same order in each lane, so the vectorised
-/// build gives the same bits). `O(w)` for `w` pixels.
-pub(crate) fn weber_row(maxima: [&[f64]; 6], gl: &[C], scale: f64, out: &mut [f64], simd: bool) {
+/// build gives the same bits). Every element of `out` is written (it may start uninitialised, so
+/// that the caller need not zero-fill the output first). `O(w)` for `w` pixels.
+pub(crate) fn weber_row(
+    maxima: [&[f64]; 6],
+    gl: &[C],
+    scale: f64,
+    out: &mut [MaybeUninit<f64>],
+    simd: bool,
+) {
     let w = gl.len();
     assert!(maxima.iter().all(|m| m.len() == w), "weber_row: maxima shape");
     assert_eq!(out.len(), super::MR8_CHANNELS * w, "weber_row: output shape");
@@ -159,7 +167,7 @@ pub(crate) fn weber_row(maxima: [&[f64]; 6], gl: &[C], scale: f64, out: &mut [f6
 
 /// The loop of [`weber_row`], written in blocks of four pixels so that it vectorises.
 #[inline(always)]
-fn weber_body(maxima: [&[f64]; 6], gl: &[C], scale: f64, out: &mut [f64]) {
+fn weber_body(maxima: [&[f64]; 6], gl: &[C], scale: f64, out: &mut [MaybeUninit<f64>]) {
     const K: usize = super::MR8_CHANNELS;
     const L: usize = 4;
     let w = gl.len();
@@ -196,20 +204,23 @@ fn weber_body(maxima: [&[f64]; 6], gl: &[C], scale: f64, out: &mut [f64]) {
         let block = &mut out[K * p0..K * (p0 + L)];
         for (l, v) in block.chunks_exact_mut(K).enumerate() {
             for k in 0..K {
-                v[k] = if len[l] > 0.0 { f[k][l] * factor[l] } else { 0.0 };
+                v[k].write(if len[l] > 0.0 { f[k][l] * factor[l] } else { 0.0 });
             }
         }
     }
     for c in full..w {
-        let v = &mut out[K * c..K * (c + 1)];
-        for (k, v) in v.iter_mut().enumerate() {
-            *v = match k {
+        let mut v: [f64; K] = std::array::from_fn(|k| {
+            let raw = match k {
                 6 => gl[c].re,
                 7 => gl[c].im,
                 _ => maxima[k][c],
-            } * scale;
+            };
+            raw * scale
+        });
+        super::mr8::contrast_normalise(&mut v);
+        for (o, v) in out[K * c..K * (c + 1)].iter_mut().zip(v) {
+            o.write(v);
         }
-        super::mr8::contrast_normalise(v);
     }
 }
 
@@ -307,7 +318,12 @@ mod avx {
     /// # Safety
     /// AVX2 must be available.
     #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn weber_row(maxima: [&[f64]; 6], gl: &[C], scale: f64, out: &mut [f64]) {
+    pub(super) unsafe fn weber_row(
+        maxima: [&[f64]; 6],
+        gl: &[C],
+        scale: f64,
+        out: &mut [std::mem::MaybeUninit<f64>],
+    ) {
         super::weber_body(maxima, gl, scale, out)
     }
 
@@ -456,9 +472,12 @@ mod tests {
             }
             let bits = |v: &[f64]| v.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
             for simd in [false, simd_available()] {
-                let mut got = vec![f64::NAN; 8 * w];
+                // Written into uninitialised spare capacity, as `Mr8::responses` does.
+                let mut got = Vec::with_capacity(8 * w);
                 let rows: [&[f64]; 6] = std::array::from_fn(|k| maxima[k].as_slice());
-                weber_row(rows, &gl, scale, &mut got, simd);
+                weber_row(rows, &gl, scale, &mut got.spare_capacity_mut()[..8 * w], simd);
+                // SAFETY: weber_row wrote all 8 w values.
+                unsafe { got.set_len(8 * w) };
                 assert_eq!(bits(&got), bits(&want), "w = {w}, simd {simd}");
             }
         }
