@@ -139,6 +139,10 @@ class Selection:
     @property
     def band(self) -> Optional[int]:
         """For "optimal" on the banded route: the band half-width w; else None."""
+    @property
+    def band_stop(self) -> Optional[str]:
+        """For "optimal" on the banded route: why the band stopped widening ("tolerance",
+        "memory" or "stalled"); else None."""
 
 def select(
     hmm: Hmm,

@@ -42,6 +42,12 @@ pub struct Selection {
     /// For "optimal" on the banded route: the band half-width w it ended with; else None.
     #[pyo3(get)]
     band: Option<usize>,
+    /// For "optimal" on the banded route: why the band stopped widening, "tolerance" (the gap is
+    /// within it), "memory" (max_memory allows no wider band) or "stalled" (a wider band no
+    /// longer shrank the gap: the rest is the gap of the price relaxation, common with cost
+    /// budgets); else None.
+    #[pyo3(get)]
+    band_stop: Option<&'static str>,
 }
 
 #[pymethods]
@@ -161,6 +167,7 @@ pub fn select(
         lower_bound_bits: cert.as_ref().map(|c| c.lower_bound_bits),
         gap_bits: cert.as_ref().map(|c| c.gap_bits),
         band: cert.as_ref().and_then(|c| c.band),
+        band_stop: cert.as_ref().and_then(|c| c.band_stop).map(|s| s.name()),
         selected: indices_out(py, &sel.selected).unbind(),
         expected_residual_entropy_bits: sel.expected_residual_entropy_bits,
         prior_residual_entropy_bits: prior,

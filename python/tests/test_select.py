@@ -116,12 +116,30 @@ def test_routes_report_their_certificate():
     assert exact.lower_bound_bits == exact.expected_residual_entropy_bits
     banded = downlink.select(hmm, obs=obs, budget=40, route="banded", tolerance=1e-9)
     assert banded.exact is False and banded.band >= 1
+    assert exact.band_stop is None and banded.band_stop in ("tolerance", "stalled", "memory")
+    if banded.band_stop == "tolerance":
+        assert banded.gap_bits <= 1e-9
     assert banded.lower_bound_bits <= exact.expected_residual_entropy_bits + 1e-9
     assert banded.expected_residual_entropy_bits <= exact.expected_residual_entropy_bits + banded.gap_bits + 1e-9
     er = downlink.evaluate(hmm, banded.selected, obs=obs)
     assert abs(er - banded.expected_residual_entropy_bits) < 1e-9
     greedy = downlink.select(hmm, obs=obs, budget=40, method="greedy")
     assert greedy.exact is None and greedy.gap_bits is None
+
+
+def test_byte_budgets_take_the_banded_route():
+    """Sizes in bytes over 2,000 images: the exact cost DP would need 2.5e11 cells, so "auto"
+    answers on the certified banded route instead of refusing; a forced exact route refuses."""
+    hmm = downlink.Hmm.symmetric(2, 0.95, 0.85)
+    rng = np.random.default_rng(8)
+    obs = rng.integers(0, 2, 2000)
+    costs = rng.integers(50_000, 200_000, 2000)
+    sel = downlink.select(hmm, obs=obs, cost_budget=25_000_000, costs=costs)
+    assert sel.exact is False and sel.band_stop in ("tolerance", "stalled")
+    assert costs[sel.selected].sum() <= 25_000_000
+    assert sel.lower_bound_bits <= sel.expected_residual_entropy_bits
+    with pytest.raises(downlink.DownlinkError, match="coarser unit"):
+        downlink.select(hmm, obs=obs, cost_budget=25_000_000, costs=costs, route="exact")
 
 
 def test_auto_route_goes_banded_beyond_max_memory():

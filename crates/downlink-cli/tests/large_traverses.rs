@@ -145,9 +145,50 @@ fn a_gap_above_the_tolerance_is_warned_about() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     if gap > 0.0 {
         assert_eq!(stderr.lines().count(), 1, "{stderr}");
-        assert!(stderr.starts_with("downlink: warning: the banded route stopped"), "{stderr}");
+        assert!(stderr.starts_with("downlink: warning: the banded route's gap"), "{stderr}");
+        // The warning names the reason the JSON gives.
+        let why = match v["band_stop"].as_str().unwrap() {
+            "memory" => "raise --max-memory",
+            "stalled" => "price relaxation",
+            other => panic!("band_stop {other} with a gap above the tolerance"),
+        };
+        assert!(stderr.contains(why), "{stderr}");
     } else {
         assert!(stderr.is_empty(), "{stderr}");
     }
     assert_eq!(v["exact"], Value::Bool(false));
+}
+
+/// A budget in bytes over 2,000 images needs a cost DP far above the exact route's cell limit:
+/// `auto` answers on the certified banded route (the JSON says why the band stopped) instead of
+/// refusing, and `periodic` finds its count by bisection.
+#[test]
+fn byte_budgets_plan_on_the_banded_route() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut s = String::from("obs,bytes\n");
+    for t in 0..2_000usize {
+        let unit = (t / 13 + t / 29) % 3;
+        s.push_str(&format!("{unit},{}\n", 50_000 + (t * 7_919) % 150_000));
+    }
+    let tr = tmp.path().join("bytes.csv");
+    std::fs::write(&tr, s).unwrap();
+    for method in ["optimal", "periodic", "greedy"] {
+        let out = downlink()
+            .arg("select")
+            .args(MODEL)
+            .args(["--cost-budget", "25000000", "--cost-column", "bytes", "--json"])
+            .args(["--method", method])
+            .arg(&tr)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{method}: {}", String::from_utf8_lossy(&out.stderr));
+        let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert!(v["total_cost"].as_u64().unwrap() <= 25_000_000, "{method}: {v}");
+        if method == "optimal" {
+            assert_eq!(v["exact"], Value::Bool(false));
+            assert!(["tolerance", "stalled"].contains(&v["band_stop"].as_str().unwrap()), "{v}");
+        } else {
+            assert_eq!(v["band_stop"], Value::Null);
+        }
+    }
 }

@@ -193,3 +193,68 @@ fn route_chooser_respects_the_memory_limit() {
         Err(SelectError::BadOption(_))
     ));
 }
+
+/// A cost budget in fine units (bytes) over a few thousand images needs a cost DP table above
+/// the exact route's cell limit: `auto` takes the certified banded route instead of refusing,
+/// a forced `exact` still refuses, and greedy keeps the exact segment table it only reads.
+#[test]
+fn fine_cost_budgets_take_the_banded_route_under_auto() {
+    let (hmm, ev) = chain_of(9, 2, 2, 2_000);
+    let chain = posterior_chain(&hmm, &ev).unwrap();
+    let mut r = rng(9);
+    let sizes: Vec<u64> = (0..2_000).map(|_| r.gen_range(50_000..200_000)).collect();
+    // (B + 1)(T + 1) = 2.5e11 cells, far above the limit of 6e7.
+    let budget = Budget::Cost { costs: sizes.clone(), budget: 125_000_000 };
+    let none = Constraints::default();
+    let auto = Prepared::new(&chain);
+    assert!(!auto.uses_exact(&budget).unwrap());
+    let got = auto.optimal(&budget, &none).unwrap();
+    assert!(!got.exact && got.band.is_some() && got.band_stop.is_some());
+    let spent: u64 = got.selection.selected.iter().map(|&t| sizes[t]).sum();
+    assert!(spent <= 125_000_000);
+    let eval = expected_residual_entropy(&chain, &got.selection.selected).unwrap();
+    assert!((eval - got.selection.expected_residual_entropy_bits).abs() <= 1e-9);
+    assert!(got.lower_bound_bits <= eval);
+    let forced = RouteOptions { route: Route::Exact, ..RouteOptions::default() };
+    let err = Prepared::with_options(&chain, forced).optimal(&budget, &none);
+    assert!(matches!(err, Err(SelectError::CostBudgetTooLarge { .. })), "{err:?}");
+    // The same costs rounded to 10 kB (gcd 10,000): 12,501 x 2,001 cells, within the limit, so
+    // auto answers exactly.
+    let coarse: Vec<u64> = sizes.iter().map(|c| c / 10_000 * 10_000).collect();
+    let coarse = Budget::Cost { costs: coarse, budget: 125_000_000 };
+    assert!(auto.uses_exact(&coarse).unwrap());
+    let g = auto.run(downlink::select::Method::Greedy, &budget, &none, 0).unwrap();
+    assert!(g.selected.iter().map(|&t| sizes[t]).sum::<u64>() <= 125_000_000);
+    assert!(auto.costs_built(), "greedy read the exact segment table");
+}
+
+/// `band_stop` says why the band stopped widening, consistently with the gap and the band.
+#[test]
+fn band_stop_explains_the_certificate() {
+    use downlink::select::BandStop;
+    for seed in 0..12u64 {
+        let (hmm, ev) = chain_of(seed, (seed % 3) as u8, 2 + (seed % 3) as usize, 400);
+        let chain = posterior_chain(&hmm, &ev).unwrap();
+        let none = Constraints::default();
+        let prior: f64 = chain.marginal_entropies().iter().sum();
+        for (o, budget) in [
+            (opts(2, None), Budget::Count(40)),
+            (opts(1, Some(0.0)), Budget::Count(40)),
+            (RouteOptions { max_memory: 40_000, ..opts(1, Some(0.0)) }, Budget::Count(40)),
+        ] {
+            let tol = o.tolerance_for(prior);
+            let got = optimal_banded(&chain, &budget, &none, &o).unwrap();
+            let w = got.band.unwrap();
+            match got.band_stop.unwrap() {
+                BandStop::WithinTolerance => assert!(got.gap_bits <= tol),
+                BandStop::MemoryLimit => {
+                    assert!(got.gap_bits > tol);
+                    assert!(BandedBounds::memory_bytes(400, 2 * w) > o.max_memory);
+                }
+                BandStop::Stalled => assert!(got.gap_bits > tol),
+            }
+        }
+        let exact = Prepared::new(&chain).optimal(&Budget::Count(40), &none).unwrap();
+        assert_eq!(exact.band_stop, None);
+    }
+}

@@ -5,7 +5,7 @@ use crate::output::{emit, Output};
 use crate::render::{self, ImageRow};
 use anyhow::{bail, Result};
 use clap::{Args, ValueEnum};
-use downlink::select::{Method, Prepared, Route, RouteOptions, SelectError};
+use downlink::select::{BandStop, Method, Prepared, Route, RouteOptions, SelectError};
 use serde::Serialize;
 use std::fmt::Write;
 use std::path::PathBuf;
@@ -137,6 +137,9 @@ struct Selected {
     gap_bits: Option<f64>,
     /// Banded route: the final band half-width w (null on the exact route).
     band: Option<usize>,
+    /// Banded route: why the band stopped widening, `tolerance`, `memory` or `stalled` (null on
+    /// the exact route).
+    band_stop: Option<&'static str>,
     model: String,
     traverse: String,
     returned: Vec<ImageRow>,
@@ -218,12 +221,22 @@ pub fn run(a: SelectArgs) -> Result<()> {
     if let Some(c) = cert.as_ref().filter(|c| !c.exact) {
         let tolerance = prepared.options().tolerance_for(prior);
         if c.gap_bits > tolerance {
+            let why = match c.band_stop {
+                Some(BandStop::MemoryLimit) => {
+                    "the widest --max-memory allows (raise --max-memory to narrow it)"
+                }
+                _ => {
+                    "where widening stopped shrinking it: the rest is the gap of the price \
+                     relaxation, which a wider band does not close (common with cost budgets); \
+                     the subset is still within the gap of the optimum"
+                }
+            };
             eprintln!(
-                "downlink: warning: the banded route stopped at band w = {} within --max-memory; \
-                 its gap {:.3e} bits is above the tolerance {:.3e} bits (raise --max-memory)",
-                c.band.unwrap_or(0),
+                "downlink: warning: the banded route's gap {:.3e} bits is above the tolerance \
+                 {:.3e} bits at band w = {}, {why}",
                 c.gap_bits,
-                tolerance
+                tolerance,
+                c.band.unwrap_or(0),
             );
         }
     }
@@ -247,6 +260,7 @@ pub fn run(a: SelectArgs) -> Result<()> {
         lower_bound_bits: cert.as_ref().map(|c| c.lower_bound_bits),
         gap_bits: cert.as_ref().map(|c| c.gap_bits),
         band: cert.as_ref().and_then(|c| c.band),
+        band_stop: cert.as_ref().and_then(|c| c.band_stop).map(BandStop::name),
         model: a.model.describe(),
         traverse: tr.file.clone(),
         returned: render::image_rows(&loaded, &sel.selected),

@@ -311,6 +311,36 @@ pub struct Certified {
     pub gap_bits: f64,
     /// The final band half-width `w` of the banded route (`None` on the exact route).
     pub band: Option<usize>,
+    /// Why the banded route stopped widening the band (`None` on the exact route).
+    #[serde(default)]
+    pub band_stop: Option<BandStop>,
+}
+
+/// Why [`optimal_banded`] stopped widening its band.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BandStop {
+    /// The gap is within the tolerance.
+    WithinTolerance,
+    /// The band reached the widest that `max_memory` allows, below the whole traverse: a larger
+    /// memory limit may shrink the gap.
+    MemoryLimit,
+    /// The band covers the whole traverse, or doubling it no longer shrank the gap: what is left
+    /// is the gap of the price (Lagrangian) relaxation itself, which a wider band does not close.
+    /// Typical of cost budgets, where the sizes of the images rarely add up to the budget at
+    /// any price.
+    Stalled,
+}
+
+impl BandStop {
+    /// Short name for reports and JSON: `tolerance`, `memory` or `stalled`.
+    pub fn name(self) -> &'static str {
+        match self {
+            BandStop::WithinTolerance => "tolerance",
+            BandStop::MemoryLimit => "memory",
+            BandStop::Stalled => "stalled",
+        }
+    }
 }
 
 /// Per-node data of the DP over the bounds.
@@ -563,7 +593,9 @@ fn search_price(bounds: &BandedBounds, nodes: &Nodes, tol: f64, hint: Option<f64
 ///    of exactly `k` images.
 /// 3. The returned subset is scored exactly, `ER(S)` in `O(T d^3)`; `OPT` lies in
 ///    `[LB, ER(S)]`.
-/// 4. While the gap exceeds the tolerance, `w` doubles (up to what `max_memory` allows).
+/// 4. While the gap exceeds the tolerance, `w` doubles (up to what `max_memory` allows, or the
+///    whole traverse), unless doubling stopped shrinking the gap; [`Certified::band_stop`] says
+///    which of these ended the search.
 ///
 /// Required, excluded and known images are handled as in [`super::optimal`].
 ///
@@ -612,7 +644,7 @@ pub fn optimal_banded(
     let mut lb = 0.0f64; // ER >= 0
     let mut hint = None;
     let mut prev_gap = f64::INFINITY;
-    loop {
+    let stop = loop {
         let bounds = BandedBounds::compute(chain, w);
         let out = search_price(&bounds, &nodes, tol, hint);
         hint = Some(out.lam);
@@ -639,12 +671,18 @@ pub fn optimal_banded(
         let gap = (er - lb).max(0.0);
         let slack = er - bounds.subset_bound(sel);
         let stalled = gap > 0.9 * prev_gap && slack < 0.1 * gap;
-        if gap <= tol || w >= w_max || stalled {
-            break;
+        if gap <= tol {
+            break BandStop::WithinTolerance;
+        }
+        if stalled || w >= full {
+            break BandStop::Stalled;
+        }
+        if w >= w_max {
+            break BandStop::MemoryLimit;
         }
         prev_gap = gap;
         w = (2 * w).min(w_max);
-    }
+    };
     let (selected, er) = best.expect("at least one band was tried");
     let lower = lb.min(er);
     Ok(Certified {
@@ -653,5 +691,6 @@ pub fn optimal_banded(
         lower_bound_bits: lower,
         gap_bits: er - lower,
         band: Some(w),
+        band_stop: Some(stop),
     })
 }

@@ -60,12 +60,18 @@ fn evenly_spaced(t_len: usize, free: &[usize], m: usize) -> Vec<usize> {
 }
 
 /// Periodic sampling: evenly spaced images over the traverse (the seed paper's baseline).
-/// For a cost budget, the largest number of evenly spaced images whose total cost fits.
 /// Required images are added to the evenly spaced ones.
 ///
+/// For a count budget `k`, the `k - |required|` evenly spaced images. For a cost budget, the
+/// number `m` of evenly spaced images is found by bisection between 0 and the most images whose
+/// sizes could fit at all (the cheapest ones): `m` evenly spaced images fit and `m + 1` do not.
+/// With equal sizes this is the largest `m` that fits; with varying sizes the cost of `m`
+/// evenly spaced images need not grow with `m`, and a larger count may also fit (this baseline
+/// does not search for it).
+///
 /// # Complexity
-/// `O(k log T)` to place the images (times the number of counts tried for a cost budget),
-/// plus `O(T d^3)` to score; `O(T)` memory.
+/// `O(k log T)` to place the images (`O(log T)` times for a cost budget, after an
+/// `O(T log T)` sort of the sizes), plus `O(T d^3)` to score; `O(T)` memory.
 pub fn periodic(
     chain: &PosteriorChain,
     budget: &Budget,
@@ -73,19 +79,46 @@ pub fn periodic(
 ) -> Result<Selection, SelectError> {
     let prob = Problem::new(chain.known(), budget, constraints)?;
     let free = free_candidates(&prob);
-    let mut chosen = prob.must();
-    let max_free = match budget {
-        Budget::Count(k) => k - prob.n_forced,
-        Budget::Cost { .. } => free.len(),
-    };
-    for m in (0..=max_free.min(free.len())).rev() {
+    let with = |m: usize| {
         let mut trial = prob.must();
         trial.extend(evenly_spaced(prob.t_len, &free, m));
-        if prob.fits(budget, &trial) {
-            chosen = trial;
-            break;
+        trial
+    };
+    let mut chosen = match budget {
+        Budget::Count(k) => with((k - prob.n_forced).min(free.len())),
+        Budget::Cost { .. } => {
+            // Problem::new checked that the required images fit, so neither sum can wrap.
+            let spent: u64 = prob.must().iter().map(|&t| budget.image_cost(t)).sum();
+            let mut sizes: Vec<u64> = free.iter().map(|&t| budget.image_cost(t)).collect();
+            sizes.sort_unstable();
+            let mut room = prob.budget - spent;
+            let most = sizes
+                .iter()
+                .take_while(|&&c| {
+                    let fits = c <= room;
+                    room = room.saturating_sub(c);
+                    fits
+                })
+                .count();
+            let all = with(most);
+            if prob.fits(budget, &all) {
+                all
+            } else {
+                // Invariant: `lo` evenly spaced images fit (0 do: the required ones fit), `hi`
+                // do not.
+                let (mut lo, mut hi) = (0, most);
+                while hi - lo > 1 {
+                    let mid = lo + (hi - lo) / 2;
+                    if prob.fits(budget, &with(mid)) {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                with(lo)
+            }
         }
-    }
+    };
     chosen.sort_unstable();
     scored(chain, chosen)
 }
@@ -356,5 +389,54 @@ impl PartialOrd for Score {
 impl Ord for Score {
     fn cmp(&self, other: &Self) -> std::cmp::Ordering {
         self.0.total_cmp(&other.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::hmm::{posterior_chain, Evidence, Hmm};
+    use rand::SeedableRng;
+
+    /// Periodic under a cost budget: what it returns fits and one more evenly spaced image does
+    /// not; with equal sizes the count is the largest that fits (oracle: every count tried).
+    #[test]
+    fn periodic_cost_budget_is_a_fitting_boundary() {
+        let hmm = Hmm::symmetric(2, 0.9, 0.8).unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        for case in 0..200 {
+            let t_len = rng.gen_range(1..80);
+            let symbols: Vec<usize> = (0..t_len).map(|_| rng.gen_range(0..2)).collect();
+            let chain =
+                posterior_chain(&hmm, &Evidence::from_symbols(&hmm, &symbols).unwrap()).unwrap();
+            let equal = case % 2 == 0;
+            let costs: Vec<u64> =
+                (0..t_len).map(|_| if equal { 7 } else { rng.gen_range(1..20) }).collect();
+            let budget = rng.gen_range(0..costs.iter().sum::<u64>() + 5);
+            let must = if case % 3 == 0 && costs[0] <= budget { vec![0] } else { vec![] };
+            let cons = Constraints { must: must.clone(), must_not: vec![] };
+            let b = Budget::Cost { costs: costs.clone(), budget };
+            let got = periodic(&chain, &b, &cons).unwrap().selected;
+            let cost = |s: &[usize]| s.iter().map(|&t| costs[t]).sum::<u64>();
+            assert!(cost(&got) <= budget, "case {case}");
+            let prob = Problem::new(chain.known(), &b, &cons).unwrap();
+            let free = free_candidates(&prob);
+            let m = got.len() - must.len();
+            let with = |m: usize| {
+                let mut s = must.clone();
+                s.extend(evenly_spaced(t_len, &free, m));
+                s
+            };
+            let mut sorted = with(m);
+            sorted.sort_unstable();
+            assert_eq!(sorted, got, "case {case}");
+            if m < free.len() {
+                assert!(cost(&with(m + 1)) > budget, "case {case}: m + 1 fit");
+            }
+            if equal {
+                let largest = (0..=free.len()).rev().find(|&m| cost(&with(m)) <= budget).unwrap();
+                assert_eq!(m, largest, "case {case}");
+            }
+        }
     }
 }

@@ -353,6 +353,20 @@ fn best_in(
     (best, arg)
 }
 
+/// Whether the exact route's DP table for `budget` is within its size limit: always for a count
+/// budget; for a cost budget when `(B / g + 1)(T + 1)` cells (`g` the gcd of the costs) are at
+/// most 60 million, the limit above which [`optimal`] refuses with
+/// [`SelectError::CostBudgetTooLarge`]. `O(T)`.
+pub(crate) fn exact_table_within_limit(t_len: usize, budget: &Budget) -> bool {
+    match budget {
+        Budget::Count(_) => true,
+        Budget::Cost { costs, budget } => {
+            let g = costs.iter().copied().fold(0, gcd).max(1);
+            (u128::from(budget / g) + 1) * (t_len as u128 + 1) <= MAX_COST_CELLS
+        }
+    }
+}
+
 fn gcd(a: u64, b: u64) -> u64 {
     if b == 0 {
         a

@@ -51,7 +51,7 @@ mod prepared;
 mod problem;
 mod segment_costs;
 
-pub use banded::{optimal_banded, BandedBounds, Certified, Route, RouteOptions};
+pub use banded::{optimal_banded, BandStop, BandedBounds, Certified, Route, RouteOptions};
 pub use baselines::{greedy, greedy_banded, periodic, random, uncertainty};
 pub use dp::{exact_memory_bytes, optimal, optimal_reference};
 pub use error::SelectError;

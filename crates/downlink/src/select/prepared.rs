@@ -1,6 +1,7 @@
 //! A traverse prepared for selection: the posterior chain, with its segment costs built at most
 //! once and shared by every method that needs them.
 
+use super::dp::exact_table_within_limit;
 use super::{exact_memory_bytes, greedy, greedy_banded, optimal, optimal_banded};
 use super::{periodic, random, uncertainty, BandedBounds, Certified, Route, RouteOptions};
 use super::{Budget, Constraints, Method, SegmentCosts, SelectError, Selection};
@@ -90,7 +91,9 @@ impl<'a> Prepared<'a> {
     }
 
     /// Whether the exact route would be used for `budget` under the options' route and memory
-    /// limit (always when the table is already built).
+    /// limit (always when the table is already built). [`Route::Auto`] also takes the banded
+    /// route when a cost budget's DP table would exceed its cell limit (a budget in fine units,
+    /// such as bytes, over many images), which the exact route refuses.
     ///
     /// # Errors
     /// [`SelectError::ExactTooLarge`] when [`Route::Exact`] is forced but does not fit.
@@ -98,7 +101,7 @@ impl<'a> Prepared<'a> {
         let needed = exact_memory_bytes(self.chain.len(), budget);
         let fits = self.costs_built() || needed <= self.options.max_memory;
         match self.options.route {
-            Route::Auto => Ok(fits),
+            Route::Auto => Ok(fits && exact_table_within_limit(self.chain.len(), budget)),
             Route::Banded => Ok(false),
             Route::Exact if fits => Ok(true),
             Route::Exact => Err(SelectError::ExactTooLarge {
@@ -106,6 +109,16 @@ impl<'a> Prepared<'a> {
                 images: self.chain.len(),
                 limit: self.options.max_memory,
             }),
+        }
+    }
+
+    /// Whether greedy runs on the exact table: as [`Prepared::uses_exact`], except that the cost
+    /// DP's cell limit does not apply (greedy reads only the table of segment costs).
+    fn greedy_uses_table(&self, budget: &Budget) -> Result<bool, SelectError> {
+        match self.options.route {
+            Route::Auto => Ok(self.costs_built()
+                || exact_memory_bytes(self.chain.len(), budget) <= self.options.max_memory),
+            _ => self.uses_exact(budget),
         }
     }
 
@@ -145,6 +158,7 @@ impl<'a> Prepared<'a> {
                 lower_bound_bits: er,
                 gap_bits: 0.0,
                 band: None,
+                band_stop: None,
             })
         } else {
             optimal_banded(self.chain, budget, constraints, &self.options)
@@ -165,7 +179,9 @@ impl<'a> Prepared<'a> {
     ) -> Result<Selection, SelectError> {
         match method {
             Method::Optimal => Ok(self.optimal(budget, constraints)?.selection),
-            Method::Greedy if self.uses_exact(budget)? => greedy(self.costs(), budget, constraints),
+            Method::Greedy if self.greedy_uses_table(budget)? => {
+                greedy(self.costs(), budget, constraints)
+            }
             Method::Greedy => {
                 let mut w = GREEDY_BAND;
                 while w > 1
