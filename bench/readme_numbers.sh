@@ -253,6 +253,8 @@ sec_large() {
   bench_venv || return 0
   echo "\$ python bench/large_cli.py --sizes 1e5,1e6"
   "$V/bin/python" bench/large_cli.py --bin "$D" --sizes 1e5,1e6
+  echo "\$ python bench/cost_budget_gap.py --sizes 1e4,1e5"
+  "$V/bin/python" bench/cost_budget_gap.py --bin "$D" --sizes 1e4,1e5
 }
 
 for s in "${SECTIONS[@]}"; do
