@@ -143,6 +143,10 @@ class Selection:
     def band_stop(self) -> Optional[str]:
         """For "optimal" on the banded route: why the band stopped widening ("tolerance",
         "memory" or "stalled"); else None."""
+    @property
+    def exact_memory_bytes(self) -> Optional[int]:
+        """For "optimal": the exact route's memory estimate in bytes (the "auto" route takes it
+        when it is at most max_memory); else None."""
 
 def select(
     hmm: Hmm,

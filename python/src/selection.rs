@@ -4,7 +4,8 @@ use crate::convert::{error, evidence, indices, indices_out, str_arg, u64_arg, us
 use crate::model::hmm_arg;
 use downlink::hmm::{posterior_chain, HmmError};
 use downlink::select::{
-    expected_residual_entropy, Budget, Certified, Constraints, Method, Prepared, RouteOptions,
+    exact_memory_bytes, expected_residual_entropy, Budget, Certified, Constraints, Method,
+    Prepared, RouteOptions,
 };
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
@@ -48,6 +49,11 @@ pub struct Selection {
     /// budgets); else None.
     #[pyo3(get)]
     band_stop: Option<&'static str>,
+    /// For "optimal": the exact route's memory estimate in bytes (segment-cost table plus DP),
+    /// whichever route answered; the "auto" route takes the exact route when it is at most
+    /// max_memory. None for the other methods.
+    #[pyo3(get)]
+    exact_memory_bytes: Option<u64>,
 }
 
 #[pymethods]
@@ -146,6 +152,7 @@ pub fn select(
         options.tolerance_bits = Some(t);
     }
     options.validate().map_err(error)?;
+    let exact_bytes = (method == Method::Optimal).then(|| exact_memory_bytes(ev.len(), &budget));
     let (sel, cert, prior) = py
         .detach(|| {
             let chain = posterior_chain(model, &ev).map_err(|e| e.to_string())?;
@@ -168,6 +175,7 @@ pub fn select(
         gap_bits: cert.as_ref().map(|c| c.gap_bits),
         band: cert.as_ref().and_then(|c| c.band),
         band_stop: cert.as_ref().and_then(|c| c.band_stop).map(|s| s.name()),
+        exact_memory_bytes: exact_bytes,
         selected: indices_out(py, &sel.selected).unbind(),
         expected_residual_entropy_bits: sel.expected_residual_entropy_bits,
         prior_residual_entropy_bits: prior,

@@ -147,9 +147,11 @@ def test_auto_route_goes_banded_beyond_max_memory():
     obs = np.random.default_rng(5).integers(0, 2, 3000)
     small = downlink.select(hmm, obs=obs, budget=100, max_memory=4 << 20)
     assert small.exact is False
+    assert small.exact_memory_bytes > 4 << 20
     assert small.gap_bits <= 1e-6 * small.prior_residual_entropy_bits
     big = downlink.select(hmm, obs=obs, budget=100)
     assert big.exact is True
+    assert big.exact_memory_bytes == small.exact_memory_bytes <= 2 << 30
     assert big.expected_residual_entropy_bits <= small.expected_residual_entropy_bits + 1e-9
     assert small.lower_bound_bits <= big.expected_residual_entropy_bits + 1e-9
 

@@ -192,3 +192,29 @@ fn byte_budgets_plan_on_the_banded_route() {
         }
     }
 }
+
+/// When `auto` leaves the exact route for lack of memory, the text output says so with the
+/// estimate, and the JSON carries the estimate (`exact_memory_bytes`) on either route.
+#[test]
+fn auto_prints_the_exact_estimate_it_did_not_fit() {
+    let tmp = tempfile::tempdir().unwrap();
+    let tr = traverse(tmp.path(), 600);
+    let auto = select_json(&tr, &["--max-memory", "64KiB"]);
+    let exact = select_json(&tr, &[]);
+    assert_eq!(auto["exact"], Value::Bool(false));
+    assert_eq!(exact["exact"], Value::Bool(true));
+    let needed = auto["exact_memory_bytes"].as_u64().unwrap();
+    assert!(needed > 64 * 1024, "{needed}");
+    assert_eq!(exact["exact_memory_bytes"].as_u64(), Some(needed));
+    downlink()
+        .arg("select")
+        .args(MODEL)
+        .args(["--budget", "40", "--max-memory", "64KiB"])
+        .arg(&tr)
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("route         banded (the exact table would need about"))
+        .stdout(predicate::str::contains("above --max-memory 64.0 KiB)"));
+    let greedy = select_json(&tr, &["--method", "greedy"]);
+    assert_eq!(greedy["exact_memory_bytes"], Value::Null);
+}

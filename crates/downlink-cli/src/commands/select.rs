@@ -140,6 +140,12 @@ struct Selected {
     /// Banded route: why the band stopped widening, `tolerance`, `memory` or `stalled` (null on
     /// the exact route).
     band_stop: Option<&'static str>,
+    /// Optimal method: the exact route's memory estimate in bytes (segment-cost table plus DP),
+    /// whichever route answered (null for the other methods).
+    exact_memory_bytes: Option<u64>,
+    /// Text output only: why `auto` did not take the exact route.
+    #[serde(skip)]
+    route_reason: Option<String>,
     model: String,
     traverse: String,
     returned: Vec<ImageRow>,
@@ -162,10 +168,15 @@ impl Output for Selected {
         };
         if let (Some(lb), Some(gap)) = (self.lower_bound_bits, self.gap_bits) {
             let _ = match self.band {
-                Some(w) => writeln!(
-                    s,
-                    "route         banded (w = {w}): optimum >= {lb:.6} bits, gap {gap:.3e} bits"
-                ),
+                Some(w) => {
+                    if let Some(why) = &self.route_reason {
+                        let _ = writeln!(s, "route         banded ({why})");
+                    }
+                    writeln!(
+                        s,
+                        "certificate   band w = {w}: optimum >= {lb:.6} bits, gap {gap:.3e} bits"
+                    )
+                }
                 None => writeln!(s, "route         exact"),
             };
         }
@@ -240,6 +251,24 @@ pub fn run(a: SelectArgs) -> Result<()> {
             );
         }
     }
+    let exact_bytes = (a.method.0 == Method::Optimal)
+        .then(|| downlink::select::exact_memory_bytes(tr.len(), &budget));
+    let route_reason = match (&cert, exact_bytes) {
+        (Some(c), Some(needed)) if !c.exact && a.route == RouteName::Auto => {
+            Some(if needed > a.max_memory {
+                format!(
+                    "the exact table would need about {}, above --max-memory {}",
+                    human(needed),
+                    human(a.max_memory)
+                )
+            } else {
+                "the exact cost-budget DP would exceed its table limit (sizes in a fine unit)"
+                    .to_string()
+            })
+        }
+        (Some(c), _) if !c.exact => Some("--route banded".to_string()),
+        _ => None,
+    };
     let costs = match &budget {
         downlink::select::Budget::Cost { costs, .. } => Some(costs),
         _ => None,
@@ -261,6 +290,8 @@ pub fn run(a: SelectArgs) -> Result<()> {
         gap_bits: cert.as_ref().map(|c| c.gap_bits),
         band: cert.as_ref().and_then(|c| c.band),
         band_stop: cert.as_ref().and_then(|c| c.band_stop).map(BandStop::name),
+        exact_memory_bytes: exact_bytes,
+        route_reason,
         model: a.model.describe(),
         traverse: tr.file.clone(),
         returned: render::image_rows(&loaded, &sel.selected),
