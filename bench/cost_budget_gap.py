@@ -7,6 +7,11 @@ with `downlink select --method optimal --cost-budget B --json` (auto route: the 
 would need (B + 1)(T + 1) cells, far above its limit). Prints T, seconds, the route, band,
 band_stop, gap, gap / ER, gap / prior ER and the tolerance; and the periodic baseline's time.
 
+Then, where the exact route can answer (T = 3,000, sizes 1-5, budget 900: 2.7 million DP cells),
+`--route banded` against `--route exact` on models of large_cli.py's kind: how far the banded
+subset is above the optimum (`ER - OPT`) and the bound below it (`OPT - LB`), which splits the
+gap into the subset's part and the bound's part. Exits 1 if a bound crosses the optimum.
+
 Usage: python3 bench/cost_budget_gap.py [--bin target/release/downlink] [--sizes 1e4,1e5]
 Needs NumPy.
 """
@@ -68,6 +73,38 @@ def main():
                           f"{1e-6 * prior:.3g}", flush=True)
                 else:
                     print(f"{t_len}\t{method}\t{seconds:.2f}\t-\t-\t-\t-\t-\t-\t-", flush=True)
+        sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+        import large_cli
+
+        print("\nT = 3000, sizes 1-5, budget 900: banded route against the exact optimum")
+        print("d\tstay\taccuracy\tevidence\texact_bits\tER-OPT\tOPT-LB\tgap_bits\tband_stop\tcertified")
+        failed = False
+        for case in range(8):
+            d, stay = [2, 3, 4][case % 3], [0.8, 0.95, 0.99][case % 3]
+            acc, soft = [0.6, 0.8, 0.9][(case // 3) % 3], case % 2 == 1
+            model, trav = large_cli.write_case(tmp, rng, d, stay, acc, soft, 3000)
+            lines = open(trav).read().splitlines()
+            sizes = rng.integers(1, 6, len(lines) - 1)
+            with open(trav, "w") as f:
+                f.write(lines[0] + ",cost\n")
+                f.write("".join(f"{l},{c}\n" for l, c in zip(lines[1:], sizes)))
+            outs = {}
+            for route in ("exact", "banded"):
+                proc = subprocess.run(
+                    [args.bin, "select", trav, "--model", model, "--cost-budget", "900",
+                     "--route", route, "--json"],
+                    capture_output=True, text=True, check=True,
+                )
+                outs[route] = json.loads(proc.stdout)
+            opt = outs["exact"]["expected_residual_entropy_bits"]
+            b = outs["banded"]
+            er, lb, gap = b["expected_residual_entropy_bits"], b["lower_bound_bits"], b["gap_bits"]
+            ok = lb <= opt + 1e-9 and er >= opt - 1e-9 and er - opt <= gap + 1e-9
+            failed |= not ok
+            print(f"{d}\t{stay}\t{acc}\t{'soft' if soft else 'discrete'}\t{opt:.6f}\t"
+                  f"{er - opt:.3g}\t{opt - lb:.3g}\t{gap:.3g}\t{b['band_stop']}\t"
+                  f"{'yes' if ok else 'NO'}", flush=True)
+        sys.exit(1 if failed else 0)
 
 
 if __name__ == "__main__":

@@ -467,6 +467,49 @@ struct BandOutcome {
 /// For a count budget the use falls by at most one per step, so it hits `target` exactly; on a
 /// Monge cost the splice of two paths optimal at one price is optimal at it too (uncrossing
 /// nested edges does not raise the cost).
+/// Local improvement of a feasible subset (ascending images) under a cost budget, on the
+/// bounds: each image not required in turn moves to the candidate between its two neighbours
+/// that lowers `bound(l, n) + bound(n, r)` most while the budget still holds; passes repeat
+/// until one changes nothing (at most 16). The subset stays feasible and ascending, and its
+/// bound never rises. `O(T)` per pass (each gap between neighbours is scanned twice).
+fn shift_moves(bounds: &BandedBounds, nodes: &Nodes, sel: &mut [usize]) {
+    let end = nodes.prob.t_len + 1;
+    let budget = nodes.prob.budget;
+    let mut spent: u64 = sel.iter().map(|&x| nodes.unit[x + 1]).sum();
+    for _ in 0..16 {
+        let mut changed = false;
+        for i in 0..sel.len() {
+            let n = sel[i] + 1;
+            if nodes.forced[n] {
+                continue;
+            }
+            let l = if i == 0 { 0 } else { sel[i - 1] + 1 };
+            let r = if i + 1 == sel.len() { end } else { sel[i + 1] + 1 };
+            let rest = spent - nodes.unit[n];
+            let current = bounds.node_bound(l, n) + bounds.node_bound(n, r);
+            let mut best = (current, n);
+            for m in l + 1..r {
+                if m == n || !nodes.cand[m] || nodes.unit[m] > budget - rest {
+                    continue;
+                }
+                let v = bounds.node_bound(l, m) + bounds.node_bound(m, r);
+                if v < best.0 {
+                    best = (v, m);
+                }
+            }
+            // Moves that gain less than rounding are not taken (no cycling).
+            if best.1 != n && best.0 < current - 1e-12 * current.abs().max(1.0) {
+                sel[i] = best.1 - 1;
+                spent = rest + nodes.unit[best.1];
+                changed = true;
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+}
+
 fn splice(nodes: &Nodes, few: &[usize], many: &[usize], target: u64) -> Option<Vec<usize>> {
     let unit = |x: usize| nodes.unit[x + 1];
     let mut suffix: u64 = many.iter().map(|&x| unit(x)).sum();
@@ -657,6 +700,20 @@ pub fn optimal_banded(
                 let fill = Constraints { must: c.clone(), must_not: constraints.must_not.clone() };
                 *c = super::greedy_banded(chain, &bounds, budget, &fill)?.selected;
             }
+        } else {
+            // A cost budget: the splice is not optimal even on exact costs (sizes differ), so each
+            // feasible candidate is also improved locally on the bounds (images moved between
+            // their neighbours, the unspent budget filled by greedy, moved again).
+            let mut improved = Vec::new();
+            for c in cands.iter().filter(|c| prob.fits(budget, c)) {
+                let mut c = c.clone();
+                shift_moves(&bounds, &nodes, &mut c);
+                let fill = Constraints { must: c, must_not: constraints.must_not.clone() };
+                let mut c = super::greedy_banded(chain, &bounds, budget, &fill)?.selected;
+                shift_moves(&bounds, &nodes, &mut c);
+                improved.push(c);
+            }
+            cands.extend(improved);
         }
         for cand in cands {
             if !prob.fits(budget, &cand) {
@@ -693,4 +750,53 @@ pub fn optimal_banded(
         band: Some(w),
         band_stop: Some(stop),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::hmm::{posterior_chain, Evidence, Hmm};
+    use rand::{Rng, SeedableRng};
+
+    /// `shift_moves` keeps a subset feasible, ascending, free of excluded images and with its
+    /// required ones, and never raises its bound; on random chains it usually lowers it.
+    #[test]
+    fn shift_moves_only_improve_feasible_subsets() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let mut lowered = 0;
+        for case in 0..60 {
+            let hmm = Hmm::symmetric(2 + case % 3, 0.9, 0.75).unwrap();
+            let t_len = rng.gen_range(5..300);
+            let symbols: Vec<usize> = (0..t_len).map(|_| rng.gen_range(0..2 + case % 3)).collect();
+            let chain =
+                posterior_chain(&hmm, &Evidence::from_symbols(&hmm, &symbols).unwrap()).unwrap();
+            let costs: Vec<u64> = (0..t_len).map(|_| rng.gen_range(1..9)).collect();
+            let budget = Budget::Cost { costs: costs.clone(), budget: 4 * t_len as u64 / 3 };
+            let must = vec![t_len / 2];
+            let must_not = vec![t_len / 3];
+            let cons = Constraints { must: must.clone(), must_not: must_not.clone() };
+            let prob = Problem::new(chain.known(), &budget, &cons).unwrap();
+            let nodes = Nodes::new(&prob);
+            let bounds = BandedBounds::compute(&chain, 1 + case % 5);
+            // A feasible start: the required image, then every third free image while it fits.
+            let mut sel = must.clone();
+            let mut spent = costs[t_len / 2];
+            for t in (0..t_len).step_by(3) {
+                if t != t_len / 2 && t != t_len / 3 && spent + costs[t] <= 4 * t_len as u64 / 3 {
+                    sel.push(t);
+                    spent += costs[t];
+                }
+            }
+            sel.sort_unstable();
+            let before = bounds.subset_bound(&sel);
+            shift_moves(&bounds, &nodes, &mut sel);
+            let after = bounds.subset_bound(&sel);
+            assert!(after <= before + 1e-12, "case {case}: {before} -> {after}");
+            assert!(prob.fits(&budget, &sel), "case {case}");
+            assert!(sel.windows(2).all(|w| w[0] < w[1]), "case {case}");
+            assert!(sel.contains(&must[0]) && !sel.contains(&must_not[0]), "case {case}");
+            lowered += usize::from(after < before - 1e-9);
+        }
+        assert!(lowered > 30, "only {lowered} of 60 lowered");
+    }
 }
