@@ -510,6 +510,88 @@ fn shift_moves(bounds: &BandedBounds, nodes: &Nodes, sel: &mut [usize]) {
     }
 }
 
+/// Exchanges on the bounds under a cost budget: one image (not required) out of its place and
+/// one candidate into a gap elsewhere, when the bound the second saves exceeds what removing
+/// the first costs and the budget still holds; the best such exchange among the 32 best
+/// insertions is applied, round after round, until none gains (at most `max(16, 2e7 / T)`
+/// rounds, at most 1,000). The subset stays feasible and ascending and its bound never rises.
+/// `O(T + 32 k)` per round, `k` the subset's size.
+fn exchange_moves(bounds: &BandedBounds, nodes: &Nodes, sel: &mut Vec<usize>) {
+    let t_len = nodes.prob.t_len;
+    let end = t_len + 1;
+    let budget = nodes.prob.budget;
+    let rounds = (20_000_000 / t_len.max(1)).clamp(16, 1_000);
+    for _ in 0..rounds {
+        let spent: u64 = sel.iter().map(|&x| nodes.unit[x + 1]).sum();
+        let mut path = Vec::with_capacity(sel.len() + 2);
+        path.push(0);
+        path.extend(sel.iter().map(|&x| x + 1));
+        path.push(end);
+        // The largest size an insertion can have: the unspent budget plus the largest size of
+        // an image that may go out.
+        let out_max = sel.iter().filter(|&&x| !nodes.forced[x + 1]).map(|&x| nodes.unit[x + 1]);
+        let cap = (budget - spent).saturating_add(out_max.max().unwrap_or(0));
+        // The best insertion into each gap (gain, node, gap).
+        let mut ins: Vec<(f64, usize, usize)> = Vec::new();
+        for (g, w) in path.windows(2).enumerate() {
+            let (p, q) = (w[0], w[1]);
+            let whole = bounds.node_bound(p, q);
+            let mut best: Option<(f64, usize)> = None;
+            for m in p + 1..q {
+                if !nodes.cand[m] || nodes.unit[m] > cap {
+                    continue;
+                }
+                let gain = whole - bounds.node_bound(p, m) - bounds.node_bound(m, q);
+                if best.is_none_or(|(b, _)| gain > b) {
+                    best = Some((gain, m));
+                }
+            }
+            if let Some((gain, m)) = best.filter(|b| b.0 > 0.0) {
+                ins.push((gain, m, g));
+            }
+        }
+        ins.sort_by(|a, b| b.0.total_cmp(&a.0));
+        ins.truncate(32);
+        // What taking each image out costs: (loss, index in `sel`), cheapest first.
+        let mut outs: Vec<(f64, usize)> = (0..sel.len())
+            .filter(|&i| !nodes.forced[path[i + 1]])
+            .map(|i| {
+                let (p, n, q) = (path[i], path[i + 1], path[i + 2]);
+                let loss =
+                    bounds.node_bound(p, q) - bounds.node_bound(p, n) - bounds.node_bound(n, q);
+                (loss, i)
+            })
+            .collect();
+        outs.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut best: Option<(f64, usize, usize)> = None; // (net gain, out index, in node)
+        for &(gain, m, g) in &ins {
+            for &(loss, i) in &outs {
+                if loss >= gain {
+                    break;
+                }
+                // Gaps g = i and g = i + 1 touch image i: a move within them is a shift.
+                if g == i || g == i + 1 {
+                    continue;
+                }
+                if spent - nodes.unit[path[i + 1]] + nodes.unit[m] <= budget {
+                    if best.is_none_or(|b| gain - loss > b.0) {
+                        best = Some((gain - loss, i, m));
+                    }
+                    break;
+                }
+            }
+        }
+        match best {
+            Some((net, i, m)) if net > 1e-12 * bounds.subset_bound(sel).abs().max(1.0) => {
+                sel.remove(i);
+                let at = sel.partition_point(|&x| x < m - 1);
+                sel.insert(at, m - 1);
+            }
+            _ => break,
+        }
+    }
+}
+
 fn splice(nodes: &Nodes, few: &[usize], many: &[usize], target: u64) -> Option<Vec<usize>> {
     let unit = |x: usize| nodes.unit[x + 1];
     let mut suffix: u64 = many.iter().map(|&x| unit(x)).sum();
@@ -711,6 +793,10 @@ pub fn optimal_banded(
                 let fill = Constraints { must: c, must_not: constraints.must_not.clone() };
                 let mut c = super::greedy_banded(chain, &bounds, budget, &fill)?.selected;
                 shift_moves(&bounds, &nodes, &mut c);
+                exchange_moves(&bounds, &nodes, &mut c);
+                let fill = Constraints { must: c, must_not: constraints.must_not.clone() };
+                let mut c = super::greedy_banded(chain, &bounds, budget, &fill)?.selected;
+                shift_moves(&bounds, &nodes, &mut c);
                 improved.push(c);
             }
             cands.extend(improved);
@@ -758,10 +844,11 @@ mod tests {
     use crate::hmm::{posterior_chain, Evidence, Hmm};
     use rand::{Rng, SeedableRng};
 
-    /// `shift_moves` keeps a subset feasible, ascending, free of excluded images and with its
-    /// required ones, and never raises its bound; on random chains it usually lowers it.
+    /// `shift_moves` and `exchange_moves` keep a subset feasible, ascending, free of excluded
+    /// images and with its required ones, and never raise its bound; on random chains from an
+    /// evenly spaced start they usually lower it.
     #[test]
-    fn shift_moves_only_improve_feasible_subsets() {
+    fn local_moves_only_improve_feasible_subsets() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
         let mut lowered = 0;
         for case in 0..60 {
@@ -789,7 +876,11 @@ mod tests {
             }
             sel.sort_unstable();
             let before = bounds.subset_bound(&sel);
-            shift_moves(&bounds, &nodes, &mut sel);
+            if case % 2 == 0 {
+                shift_moves(&bounds, &nodes, &mut sel);
+            } else {
+                exchange_moves(&bounds, &nodes, &mut sel);
+            }
             let after = bounds.subset_bound(&sel);
             assert!(after <= before + 1e-12, "case {case}: {before} -> {after}");
             assert!(prob.fits(&budget, &sel), "case {case}");
