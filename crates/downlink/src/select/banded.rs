@@ -512,11 +512,14 @@ fn shift_moves(bounds: &BandedBounds, nodes: &Nodes, sel: &mut [usize]) {
 
 /// Exchanges on the bounds under a cost budget: one image (not required) out of its place and
 /// one candidate into a gap elsewhere, when the bound the second saves exceeds what removing
-/// the first costs and the budget still holds; the best such exchange among the 32 best
-/// insertions is applied, round after round, until none gains (at most `max(16, 2e7 / T)`
-/// rounds, at most 1,000). The subset stays feasible and ascending and its bound never rises.
-/// `O(T + 32 k)` per round, `k` the subset's size.
-fn exchange_moves(bounds: &BandedBounds, nodes: &Nodes, sel: &mut Vec<usize>) {
+/// the first costs and the budget still holds. Each round applies the best exchange found and
+/// the rounds repeat until none gains (at most `max(16, 2e7 / T)` rounds, at most 1,000). Two
+/// searches, which end in different local optima: [`Exchange::Pareto`] keeps each gap's
+/// gain-size Pareto front of insertions (so a small image can replace a small one) against the
+/// 64 cheapest removals; [`Exchange::BestPerGap`] only each gap's best insertion, of the 32
+/// best gaps, against every removal. The subset stays feasible and ascending and its bound
+/// never rises. `O(T log T + k log k)` per round plus the pairs scanned.
+fn exchange_moves(bounds: &BandedBounds, nodes: &Nodes, sel: &mut Vec<usize>, how: Exchange) {
     let t_len = nodes.prob.t_len;
     let end = t_len + 1;
     let budget = nodes.prob.budget;
@@ -531,27 +534,47 @@ fn exchange_moves(bounds: &BandedBounds, nodes: &Nodes, sel: &mut Vec<usize>) {
         // an image that may go out.
         let out_max = sel.iter().filter(|&&x| !nodes.forced[x + 1]).map(|&x| nodes.unit[x + 1]);
         let cap = (budget - spent).saturating_add(out_max.max().unwrap_or(0));
-        // The best insertion into each gap (gain, node, gap).
-        let mut ins: Vec<(f64, usize, usize)> = Vec::new();
+        // Insertions (gain, size, node, gap), largest gain first.
+        let mut ins: Vec<(f64, u64, usize, usize)> = Vec::new();
+        let mut gap_ins: Vec<(u64, f64, usize)> = Vec::new();
         for (g, w) in path.windows(2).enumerate() {
             let (p, q) = (w[0], w[1]);
             let whole = bounds.node_bound(p, q);
-            let mut best: Option<(f64, usize)> = None;
+            gap_ins.clear();
             for m in p + 1..q {
-                if !nodes.cand[m] || nodes.unit[m] > cap {
-                    continue;
-                }
-                let gain = whole - bounds.node_bound(p, m) - bounds.node_bound(m, q);
-                if best.is_none_or(|(b, _)| gain > b) {
-                    best = Some((gain, m));
+                if nodes.cand[m] && nodes.unit[m] <= cap {
+                    let gain = whole - bounds.node_bound(p, m) - bounds.node_bound(m, q);
+                    if gain > 0.0 {
+                        gap_ins.push((nodes.unit[m], gain, m));
+                    }
                 }
             }
-            if let Some((gain, m)) = best.filter(|b| b.0 > 0.0) {
-                ins.push((gain, m, g));
+            match how {
+                Exchange::Pareto => {
+                    gap_ins.sort_by(|a, b| a.0.cmp(&b.0).then(b.1.total_cmp(&a.1)));
+                    let mut best_gain = f64::NEG_INFINITY;
+                    for &(size, gain, m) in &gap_ins {
+                        if gain > best_gain {
+                            best_gain = gain;
+                            ins.push((gain, size, m, g));
+                        }
+                    }
+                }
+                Exchange::BestPerGap => {
+                    let best = gap_ins.iter().fold(None, |b: Option<&(u64, f64, usize)>, e| {
+                        if b.is_none_or(|b| e.1 > b.1) {
+                            Some(e)
+                        } else {
+                            b
+                        }
+                    });
+                    if let Some(&(size, gain, m)) = best {
+                        ins.push((gain, size, m, g));
+                    }
+                }
             }
         }
         ins.sort_by(|a, b| b.0.total_cmp(&a.0));
-        ins.truncate(32);
         // What taking each image out costs: (loss, index in `sel`), cheapest first.
         let mut outs: Vec<(f64, usize)> = (0..sel.len())
             .filter(|&i| !nodes.forced[path[i + 1]])
@@ -563,17 +586,20 @@ fn exchange_moves(bounds: &BandedBounds, nodes: &Nodes, sel: &mut Vec<usize>) {
             })
             .collect();
         outs.sort_by(|a, b| a.0.total_cmp(&b.0));
+        match how {
+            Exchange::Pareto => outs.truncate(64),
+            Exchange::BestPerGap => ins.truncate(32),
+        }
+        // For each removal the largest-gain insertion that fits: the best pair overall.
         let mut best: Option<(f64, usize, usize)> = None; // (net gain, out index, in node)
-        for &(gain, m, g) in &ins {
-            for &(loss, i) in &outs {
-                if loss >= gain {
+        for &(loss, i) in &outs {
+            let room = budget - spent + nodes.unit[path[i + 1]];
+            for &(gain, size, m, g) in &ins {
+                if gain <= loss {
                     break;
                 }
                 // Gaps g = i and g = i + 1 touch image i: a move within them is a shift.
-                if g == i || g == i + 1 {
-                    continue;
-                }
-                if spent - nodes.unit[path[i + 1]] + nodes.unit[m] <= budget {
+                if size <= room && g != i && g != i + 1 {
                     if best.is_none_or(|b| gain - loss > b.0) {
                         best = Some((gain - loss, i, m));
                     }
@@ -590,6 +616,13 @@ fn exchange_moves(bounds: &BandedBounds, nodes: &Nodes, sel: &mut Vec<usize>) {
             _ => break,
         }
     }
+}
+
+/// The two searches of [`exchange_moves`].
+#[derive(Clone, Copy)]
+enum Exchange {
+    Pareto,
+    BestPerGap,
 }
 
 fn splice(nodes: &Nodes, few: &[usize], many: &[usize], target: u64) -> Option<Vec<usize>> {
@@ -786,6 +819,7 @@ pub fn optimal_banded(
             // A cost budget: the splice is not optimal even on exact costs (sizes differ), so each
             // feasible candidate is also improved locally on the bounds (images moved between
             // their neighbours, the unspent budget filled by greedy, moved again).
+            // Two exchange searches land in different local optima; both are kept as candidates.
             let mut improved = Vec::new();
             for c in cands.iter().filter(|c| prob.fits(budget, c)) {
                 let mut c = c.clone();
@@ -793,11 +827,14 @@ pub fn optimal_banded(
                 let fill = Constraints { must: c, must_not: constraints.must_not.clone() };
                 let mut c = super::greedy_banded(chain, &bounds, budget, &fill)?.selected;
                 shift_moves(&bounds, &nodes, &mut c);
-                exchange_moves(&bounds, &nodes, &mut c);
-                let fill = Constraints { must: c, must_not: constraints.must_not.clone() };
-                let mut c = super::greedy_banded(chain, &bounds, budget, &fill)?.selected;
-                shift_moves(&bounds, &nodes, &mut c);
-                improved.push(c);
+                for how in [Exchange::Pareto, Exchange::BestPerGap] {
+                    let mut e = c.clone();
+                    exchange_moves(&bounds, &nodes, &mut e, how);
+                    let fill = Constraints { must: e, must_not: constraints.must_not.clone() };
+                    let mut e = super::greedy_banded(chain, &bounds, budget, &fill)?.selected;
+                    shift_moves(&bounds, &nodes, &mut e);
+                    improved.push(e);
+                }
             }
             cands.extend(improved);
         }
@@ -844,7 +881,7 @@ mod tests {
     use crate::hmm::{posterior_chain, Evidence, Hmm};
     use rand::{Rng, SeedableRng};
 
-    /// `shift_moves` and `exchange_moves` keep a subset feasible, ascending, free of excluded
+    /// `shift_moves` and both exchange searches keep a subset feasible, ascending, free of excluded
     /// images and with its required ones, and never raise its bound; on random chains from an
     /// evenly spaced start they usually lower it.
     #[test]
@@ -876,10 +913,10 @@ mod tests {
             }
             sel.sort_unstable();
             let before = bounds.subset_bound(&sel);
-            if case % 2 == 0 {
-                shift_moves(&bounds, &nodes, &mut sel);
-            } else {
-                exchange_moves(&bounds, &nodes, &mut sel);
+            match case % 3 {
+                0 => shift_moves(&bounds, &nodes, &mut sel),
+                1 => exchange_moves(&bounds, &nodes, &mut sel, Exchange::Pareto),
+                _ => exchange_moves(&bounds, &nodes, &mut sel, Exchange::BestPerGap),
             }
             let after = bounds.subset_bound(&sel);
             assert!(after <= before + 1e-12, "case {case}: {before} -> {after}");
