@@ -512,13 +512,14 @@ fn shift_moves(bounds: &BandedBounds, nodes: &Nodes, sel: &mut [usize]) {
 
 /// Exchanges on the bounds under a cost budget: one image (not required) out of its place and
 /// one candidate into a gap elsewhere, when the bound the second saves exceeds what removing
-/// the first costs and the budget still holds. Each round applies the best exchange found and
-/// the rounds repeat until none gains (at most `max(16, 2e7 / T)` rounds, at most 1,000). Two
-/// searches, which end in different local optima: [`Exchange::Pareto`] keeps each gap's
-/// gain-size Pareto front of insertions (so a small image can replace a small one) against the
-/// 64 cheapest removals; [`Exchange::BestPerGap`] only each gap's best insertion, of the 32
-/// best gaps, against every removal. The subset stays feasible and ascending and its bound
-/// never rises. `O(T log T + k log k)` per round plus the pairs scanned.
+/// the first costs and the budget still holds. Each round applies the best exchanges found that
+/// touch disjoint gaps (so their gains add up), and the rounds repeat until none gains (at most `max(16, 2e7 / T)` rounds, at most 1,000). Two
+/// searches, which end in different local optima: [`Exchange::Pareto`] sets every removal
+/// against the best insertion that fits its room, from each gap's gain-size Pareto front (so a
+/// small image can replace a small one anywhere); [`Exchange::BestPerGap`] only each gap's
+/// best insertion, of the 32 best gaps, against every removal. The subset stays feasible and
+/// ascending and its bound never rises. `O(T + (F + k) log F)` per round, `F <= T` the
+/// insertions kept.
 fn exchange_moves(bounds: &BandedBounds, nodes: &Nodes, sel: &mut Vec<usize>, how: Exchange) {
     let t_len = nodes.prob.t_len;
     let end = t_len + 1;
@@ -574,8 +575,7 @@ fn exchange_moves(bounds: &BandedBounds, nodes: &Nodes, sel: &mut Vec<usize>, ho
                 }
             }
         }
-        ins.sort_by(|a, b| b.0.total_cmp(&a.0));
-        // What taking each image out costs: (loss, index in `sel`), cheapest first.
+        // What taking each image out costs: (loss, index in `sel`).
         let mut outs: Vec<(f64, usize)> = (0..sel.len())
             .filter(|&i| !nodes.forced[path[i + 1]])
             .map(|i| {
@@ -585,36 +585,96 @@ fn exchange_moves(bounds: &BandedBounds, nodes: &Nodes, sel: &mut Vec<usize>, ho
                 (loss, i)
             })
             .collect();
-        outs.sort_by(|a, b| a.0.total_cmp(&b.0));
+        // Exchanges that gain more than rounding: (net gain, out index, in node, in gap).
+        let eps = 1e-12 * bounds.subset_bound(sel).abs().max(1.0);
+        let mut found: Vec<(f64, usize, usize, usize)> = Vec::new();
+        let mut consider = |gain: f64, loss: f64, i: usize, m: usize, g: usize| {
+            if gain - loss > eps {
+                found.push((gain - loss, i, m, g));
+            }
+        };
         match how {
-            Exchange::Pareto => outs.truncate(64),
-            Exchange::BestPerGap => ins.truncate(32),
-        }
-        // For each removal the largest-gain insertion that fits: the best pair overall.
-        let mut best: Option<(f64, usize, usize)> = None; // (net gain, out index, in node)
-        for &(loss, i) in &outs {
-            let room = budget - spent + nodes.unit[path[i + 1]];
-            for &(gain, size, m, g) in &ins {
-                if gain <= loss {
-                    break;
-                }
-                // Gaps g = i and g = i + 1 touch image i: a move within them is a shift.
-                if size <= room && g != i && g != i + 1 {
-                    if best.is_none_or(|b| gain - loss > b.0) {
-                        best = Some((gain - loss, i, m));
+            Exchange::Pareto => {
+                // Every removal against the best insertion of size <= its room: the insertions
+                // sorted by size, with the three best of distinct gaps among each prefix (one
+                // of them is not adjacent to the removed image). O((F + k) log F).
+                ins.sort_by_key(|e| e.1);
+                let mut top: Vec<[Option<(f64, usize, usize)>; 3]> = Vec::with_capacity(ins.len());
+                let mut cur: [Option<(f64, usize, usize)>; 3] = [None; 3];
+                for &(gain, _, m, g) in &ins {
+                    if let Some(k) = cur.iter().position(|c| c.is_some_and(|c| c.2 == g)) {
+                        if cur[k].is_some_and(|c| gain > c.0) {
+                            cur[k] = Some((gain, m, g));
+                        }
+                    } else if cur[2].is_none_or(|c| gain > c.0) {
+                        cur[2] = Some((gain, m, g));
                     }
-                    break;
+                    cur.sort_by(|a, b| match (a, b) {
+                        (Some(a), Some(b)) => b.0.total_cmp(&a.0),
+                        (Some(_), None) => std::cmp::Ordering::Less,
+                        (None, Some(_)) => std::cmp::Ordering::Greater,
+                        (None, None) => std::cmp::Ordering::Equal,
+                    });
+                    top.push(cur);
+                }
+                for &(loss, i) in &outs {
+                    let room = budget - spent + nodes.unit[path[i + 1]];
+                    let n_fit = ins.partition_point(|e| e.1 <= room);
+                    if n_fit == 0 {
+                        continue;
+                    }
+                    // Gaps g = i and g = i + 1 touch image i: a move within them is a shift.
+                    let pick = top[n_fit - 1].iter().flatten().find(|c| c.2 != i && c.2 != i + 1);
+                    if let Some(&(gain, m, g)) = pick {
+                        consider(gain, loss, i, m, g);
+                    }
+                }
+            }
+            Exchange::BestPerGap => {
+                ins.sort_by(|a, b| b.0.total_cmp(&a.0));
+                ins.truncate(32);
+                outs.sort_by(|a, b| a.0.total_cmp(&b.0));
+                for &(loss, i) in &outs {
+                    let room = budget - spent + nodes.unit[path[i + 1]];
+                    for &(gain, size, m, g) in &ins {
+                        if gain <= loss {
+                            break;
+                        }
+                        if size <= room && g != i && g != i + 1 {
+                            consider(gain, loss, i, m, g);
+                            break;
+                        }
+                    }
                 }
             }
         }
-        match best {
-            Some((net, i, m)) if net > 1e-12 * bounds.subset_bound(sel).abs().max(1.0) => {
-                sel.remove(i);
-                let at = sel.partition_point(|&x| x < m - 1);
-                sel.insert(at, m - 1);
-            }
-            _ => break,
+        if found.is_empty() {
+            break;
         }
+        // Apply the best exchanges that touch disjoint gaps (removing image i merges gaps i and
+        // i + 1; inserting splits gap g), so that their gains add up, while the budget holds.
+        found.sort_by(|a, b| b.0.total_cmp(&a.0));
+        let mut touched = vec![false; path.len() - 1];
+        let mut out = vec![false; sel.len()];
+        let mut added = Vec::new();
+        let mut spent = spent;
+        for &(_, i, m, g) in &found {
+            let (size_out, size_in) = (nodes.unit[path[i + 1]], nodes.unit[m]);
+            if touched[i] || touched[i + 1] || touched[g] || spent - size_out + size_in > budget {
+                continue;
+            }
+            touched[i] = true;
+            touched[i + 1] = true;
+            touched[g] = true;
+            out[i] = true;
+            added.push(m - 1);
+            spent = spent - size_out + size_in;
+        }
+        let mut next: Vec<usize> =
+            sel.iter().zip(&out).filter(|(_, &o)| !o).map(|(&x, _)| x).collect();
+        next.extend(added);
+        next.sort_unstable();
+        *sel = next;
     }
 }
 
