@@ -88,18 +88,10 @@ def main():
             with open(trav, "w") as f:
                 f.write(lines[0] + ",cost\n")
                 f.write("".join(f"{l},{c}\n" for l, c in zip(lines[1:], sizes)))
-            outs = {}
-            for route in ("exact", "banded"):
-                proc = subprocess.run(
-                    [args.bin, "select", trav, "--model", model, "--cost-budget", "900",
-                     "--route", route, "--json"],
-                    capture_output=True, text=True, check=True,
-                )
-                outs[route] = json.loads(proc.stdout)
-            opt = outs["exact"]["expected_residual_entropy_bits"]
-            b = outs["banded"]
+            opt, b, ok = large_cli.banded_against_exact(
+                args.bin, trav, model, ["--cost-budget", "900"]
+            )
             er, lb, gap = b["expected_residual_entropy_bits"], b["lower_bound_bits"], b["gap_bits"]
-            ok = lb <= opt + 1e-9 and er >= opt - 1e-9 and er - opt <= gap + 1e-9
             failed |= not ok
             print(f"{d}\t{stay}\t{acc}\t{'soft' if soft else 'discrete'}\t{opt:.6f}\t"
                   f"{er - opt:.3g}\t{opt - lb:.3g}\t{gap:.3g}\t{b['band_stop']}\t"

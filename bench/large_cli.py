@@ -111,6 +111,23 @@ def write_case(tmp, rng, d, stay, accuracy, soft, length):
     return model, trav
 
 
+def banded_against_exact(binary, trav, model, budget_args):
+    """Plans `trav` with `--route exact` and `--route banded` under the same budget; returns the
+    exact optimum, the banded route's JSON and whether its certificate holds (lower bound not
+    above the optimum, ER not below it and within gap_bits of it)."""
+    outs = {}
+    for route in ("exact", "banded"):
+        proc = subprocess.run(
+            [binary, "select", trav, "--model", model, *budget_args, "--route", route, "--json"],
+            capture_output=True, text=True, check=True,
+        )
+        outs[route] = json.loads(proc.stdout)
+    opt = outs["exact"]["expected_residual_entropy_bits"]
+    b = outs["banded"]
+    er, lb, gap = b["expected_residual_entropy_bits"], b["lower_bound_bits"], b["gap_bits"]
+    return opt, b, lb <= opt + 1e-9 and er >= opt - 1e-9 and er - opt <= gap + 1e-9
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--bin", default="target/release/downlink")
@@ -170,18 +187,8 @@ def main():
         print("d\tstay\taccuracy\tevidence\texact_bits\tbanded_bits\tlower_bound_bits\tgap_bits\tcertified")
         for d, stay, accuracy, soft in grid:
             model, trav = write_case(tmp, rng, d, stay, accuracy, soft, 3000)
-            outs = {}
-            for route in ("exact", "banded"):
-                proc = subprocess.run(
-                    [args.bin, "select", trav, "--model", model, "--budget", "300",
-                     "--route", route, "--json"],
-                    capture_output=True, text=True, check=True,
-                )
-                outs[route] = json.loads(proc.stdout)
-            opt = outs["exact"]["expected_residual_entropy_bits"]
-            b = outs["banded"]
+            opt, b, ok = banded_against_exact(args.bin, trav, model, ["--budget", "300"])
             er, lb, gap = b["expected_residual_entropy_bits"], b["lower_bound_bits"], b["gap_bits"]
-            ok = lb <= opt + 1e-9 and er >= opt - 1e-9 and er - opt <= gap + 1e-9
             failed |= not ok
             print(
                 f"{d}\t{stay}\t{accuracy}\t{'soft' if soft else 'discrete'}\t{opt:.6f}\t{er:.6f}\t"
