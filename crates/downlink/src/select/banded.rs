@@ -462,11 +462,6 @@ struct BandOutcome {
     lam: f64,
 }
 
-/// Splices `few` (used below the target) and `many` (above it): `few` before `v`, `many` from
-/// `v` on, for the first image `v` of `many` at which the spliced use is within `target`.
-/// For a count budget the use falls by at most one per step, so it hits `target` exactly; on a
-/// Monge cost the splice of two paths optimal at one price is optimal at it too (uncrossing
-/// nested edges does not raise the cost).
 /// Local improvement of a feasible subset (ascending images) under a cost budget, on the
 /// bounds: each image not required in turn moves to the candidate between its two neighbours
 /// that lowers `bound(l, n) + bound(n, r)` most while the budget still holds; passes repeat
@@ -513,8 +508,8 @@ fn shift_moves(bounds: &BandedBounds, nodes: &Nodes, sel: &mut [usize]) {
 /// Exchanges on the bounds under a cost budget: one image (not required) out of its place and
 /// one candidate into a gap elsewhere, when the bound the second saves exceeds what removing
 /// the first costs and the budget still holds. Each round applies the best exchanges found that
-/// touch disjoint gaps (so their gains add up), and the rounds repeat until none gains (at most `max(16, 2e7 / T)` rounds, at most 1,000). Two
-/// searches, which end in different local optima: [`Exchange::Pareto`] sets every removal
+/// touch disjoint gaps (so their gains add up), and the rounds repeat until none gains (at most
+/// `max(16, 2e7 / T)` rounds, at most 1,000). Two searches, which end in different local optima: [`Exchange::Pareto`] sets every removal
 /// against the best insertion that fits its room, from each gap's gain-size Pareto front (so a
 /// small image can replace a small one anywhere); [`Exchange::BestPerGap`] only each gap's
 /// best insertion, of the 32 best gaps, against every removal. The subset stays feasible and
@@ -609,12 +604,9 @@ fn exchange_moves(bounds: &BandedBounds, nodes: &Nodes, sel: &mut Vec<usize>, ho
                     } else if cur[2].is_none_or(|c| gain > c.0) {
                         cur[2] = Some((gain, m, g));
                     }
-                    cur.sort_by(|a, b| match (a, b) {
-                        (Some(a), Some(b)) => b.0.total_cmp(&a.0),
-                        (Some(_), None) => std::cmp::Ordering::Less,
-                        (None, Some(_)) => std::cmp::Ordering::Greater,
-                        (None, None) => std::cmp::Ordering::Equal,
-                    });
+                    let key =
+                        |c: &Option<(f64, usize, usize)>| c.map_or(f64::NEG_INFINITY, |c| c.0);
+                    cur.sort_by(|a, b| key(b).total_cmp(&key(a)));
                     top.push(cur);
                 }
                 for &(loss, i) in &outs {
@@ -685,6 +677,11 @@ enum Exchange {
     BestPerGap,
 }
 
+/// Splices `few` (used below the target) and `many` (above it): `few` before `v`, `many` from
+/// `v` on, for the first image `v` of `many` at which the spliced use is within `target`.
+/// For a count budget the use falls by at most one per step, so it hits `target` exactly; on a
+/// Monge cost the splice of two paths optimal at one price is optimal at it too (uncrossing
+/// nested edges does not raise the cost).
 fn splice(nodes: &Nodes, few: &[usize], many: &[usize], target: u64) -> Option<Vec<usize>> {
     let unit = |x: usize| nodes.unit[x + 1];
     let mut suffix: u64 = many.iter().map(|&x| unit(x)).sum();
@@ -868,30 +865,32 @@ pub fn optimal_banded(
         hint = Some(out.lam);
         lb = lb.max(out.lower_bound);
         let mut cands = out.candidates;
+        // `sel` with images added by greedy on the bounds while they fit the budget.
+        let fill = |sel: Vec<usize>| -> Result<Vec<usize>, SelectError> {
+            let cons = Constraints { must: sel, must_not: constraints.must_not.clone() };
+            Ok(super::greedy_banded(chain, &bounds, budget, &cons)?.selected)
+        };
         if prob.is_count {
             // A count budget returns exactly k images: the side with fewer is completed by
             // greedy on the bounds (more images never raise ER).
             for c in cands.iter_mut().filter(|c| (c.len() as u64) < prob.budget) {
-                let fill = Constraints { must: c.clone(), must_not: constraints.must_not.clone() };
-                *c = super::greedy_banded(chain, &bounds, budget, &fill)?.selected;
+                *c = fill(std::mem::take(c))?;
             }
         } else {
             // A cost budget: the splice is not optimal even on exact costs (sizes differ), so each
-            // feasible candidate is also improved locally on the bounds (images moved between
-            // their neighbours, the unspent budget filled by greedy, moved again).
-            // Two exchange searches land in different local optima; both are kept as candidates.
+            // feasible candidate is also improved locally on the bounds: shifts, a fill, then
+            // each of the two exchange searches (they land in different local optima; both are
+            // kept as candidates) followed by a fill and shifts.
             let mut improved = Vec::new();
             for c in cands.iter().filter(|c| prob.fits(budget, c)) {
                 let mut c = c.clone();
                 shift_moves(&bounds, &nodes, &mut c);
-                let fill = Constraints { must: c, must_not: constraints.must_not.clone() };
-                let mut c = super::greedy_banded(chain, &bounds, budget, &fill)?.selected;
+                let mut c = fill(c)?;
                 shift_moves(&bounds, &nodes, &mut c);
                 for how in [Exchange::Pareto, Exchange::BestPerGap] {
                     let mut e = c.clone();
                     exchange_moves(&bounds, &nodes, &mut e, how);
-                    let fill = Constraints { must: e, must_not: constraints.must_not.clone() };
-                    let mut e = super::greedy_banded(chain, &bounds, budget, &fill)?.selected;
+                    let mut e = fill(e)?;
                     shift_moves(&bounds, &nodes, &mut e);
                     improved.push(e);
                 }
