@@ -325,10 +325,10 @@ pub enum BandStop {
     /// The band reached the widest that `max_memory` allows, below the whole traverse: a larger
     /// memory limit may shrink the gap.
     MemoryLimit,
-    /// The band covers the whole traverse, or doubling it no longer shrank the gap: what is left
-    /// is the gap of the price (Lagrangian) relaxation itself, which a wider band does not close.
-    /// Typical of cost budgets, where the sizes of the images rarely add up to the budget at
-    /// any price.
+    /// The band covers the whole traverse, or doubling it no longer shrank the gap: a wider band
+    /// does not close what is left, which lies between the price (Lagrangian) bound and the best
+    /// subset found from the priced solutions. Typical of cost budgets, where the sizes of the
+    /// images chosen at a price rarely add up to the budget.
     Stalled,
 }
 

@@ -98,14 +98,13 @@ impl<'a> Prepared<'a> {
     /// # Errors
     /// [`SelectError::ExactTooLarge`] when [`Route::Exact`] is forced but does not fit.
     pub fn uses_exact(&self, budget: &Budget) -> Result<bool, SelectError> {
-        let needed = exact_memory_bytes(self.chain.len(), budget);
-        let fits = self.costs_built() || needed <= self.options.max_memory;
+        let fits = self.table_fits(budget);
         match self.options.route {
             Route::Auto => Ok(fits && exact_table_within_limit(self.chain.len(), budget)),
             Route::Banded => Ok(false),
             Route::Exact if fits => Ok(true),
             Route::Exact => Err(SelectError::ExactTooLarge {
-                needed,
+                needed: exact_memory_bytes(self.chain.len(), budget),
                 images: self.chain.len(),
                 limit: self.options.max_memory,
             }),
@@ -116,10 +115,15 @@ impl<'a> Prepared<'a> {
     /// DP's cell limit does not apply (greedy reads only the table of segment costs).
     fn greedy_uses_table(&self, budget: &Budget) -> Result<bool, SelectError> {
         match self.options.route {
-            Route::Auto => Ok(self.costs_built()
-                || exact_memory_bytes(self.chain.len(), budget) <= self.options.max_memory),
+            Route::Auto => Ok(self.table_fits(budget)),
             _ => self.uses_exact(budget),
         }
+    }
+
+    /// Whether the exact route's memory estimate fits `max_memory` (or the table is built).
+    fn table_fits(&self, budget: &Budget) -> bool {
+        self.costs_built()
+            || exact_memory_bytes(self.chain.len(), budget) <= self.options.max_memory
     }
 
     /// The optimal subset with its certificate, on the route the options choose: the exact
