@@ -18,7 +18,8 @@
 //! `n`-long signal with an `s`-long filter at the `'valid'` indices, which are all that is kept.
 
 use super::filters::FilterBank;
-use super::product::{mul, mul_and_mirror, simd_available, transpose_rows};
+use super::product::{mul_strip, mul_strip_mirrored, scatter_rows};
+use super::strip::{Lanes, StripFft, LANES, Z4};
 use realfft::{RealFftPlanner, RealToComplex};
 use rustfft::num_complex::Complex;
 use rustfft::{Fft, FftPlanner};
@@ -52,8 +53,9 @@ pub(crate) struct Plan {
     pw: usize,
     r2c: Arc<dyn RealToComplex<f64>>,
     col_fwd: Arc<dyn Fft<f64>>,
-    col_inv: Arc<dyn Fft<f64>>,
-    row_inv: Arc<dyn Fft<f64>>,
+    /// The inverse transforms along `y` (length `ph`) and `x` (length `pw`), on strips.
+    col_strip: StripFft,
+    row_strip: StripFft,
     scratch_len: usize,
     /// `G_p = F_{2p} + i F_{2p+1}` of the centred filters, column-major.
     pairs: Vec<PairSpectrum>,
@@ -69,9 +71,13 @@ pub(crate) struct Plan {
 /// the half plane `kx <= pw / 2` is stored: `G(-k) = sign G(k)`. This halves the memory that
 /// every image streams through.
 struct PairSpectrum {
-    g: Vec<C>,
-    /// `Some(+1.0)` or `Some(-1.0)` with the half plane stored; `None` with the full plane.
+    /// The stored columns `kx <= pw / 2` as strips of four ([`Plan::to_strips`]).
+    g: Vec<Z4>,
+    /// `Some(+1.0)` or `Some(-1.0)` when the other half follows by symmetry; `None` when it is
+    /// stored in `mirror`.
     sign: Option<f64>,
+    /// With `sign == None`: the columns `pw - m` of the strips' columns `m`, as strips.
+    mirror: Vec<Z4>,
 }
 
 /// `Some(1.0)` if the `s x s` filter is even under the half turn `f(-p) = f(p)`, `Some(-1.0)`
@@ -88,10 +94,16 @@ pub(crate) struct Work {
     /// Free for the caller (the extended image, the MR8 planes).
     pub(crate) ext: Vec<f64>,
     /// Free for the caller.
-    pub(crate) planes: Vec<f64>,
+    pub(crate) planes: Vec<Lanes>,
     spectrum: Vec<C>,
-    z: Vec<C>,
-    t: Vec<C>,
+    /// The image spectrum's stored columns as strips ([`Plan::to_strips`]).
+    strips: Vec<Z4>,
+    /// A column strip and its scratch.
+    za: Vec<Z4>,
+    zb: Vec<Z4>,
+    /// The row blocks of the kept rows, and the scratch of their transforms.
+    t: Vec<Z4>,
+    rb: Vec<Z4>,
     scratch: Vec<C>,
     line: Vec<f64>,
     half: Vec<C>,
@@ -103,21 +115,16 @@ impl Plan {
     pub(crate) fn new(ph: usize, pw: usize, bank: &FilterBank) -> Plan {
         let mut planner = FftPlanner::<f64>::new();
         let col_fwd = planner.plan_fft_forward(ph);
-        let col_inv = planner.plan_fft_inverse(ph);
-        let row_inv = planner.plan_fft_inverse(pw);
         let r2c = RealFftPlanner::<f64>::new().plan_fft_forward(pw);
-        let scratch_len = col_fwd
-            .get_inplace_scratch_len()
-            .max(col_inv.get_inplace_scratch_len())
-            .max(row_inv.get_inplace_scratch_len())
-            .max(r2c.get_scratch_len());
+        let scratch_len = col_fwd.get_inplace_scratch_len().max(r2c.get_scratch_len());
+        let strip = |n| StripFft::new(n, true).expect("padded sizes have factors 2, 3 and 5");
         let mut plan = Plan {
             ph,
             pw,
             r2c,
             col_fwd,
-            col_inv,
-            row_inv,
+            col_strip: strip(ph),
+            row_strip: strip(pw),
             scratch_len,
             pairs: vec![],
             pool: Mutex::new(Vec::new()),
@@ -145,14 +152,12 @@ impl Plan {
                 plan.forward_into(&centred, ph, pw, spectrum, &mut work);
             }
             let sign = if signs[0] == signs[1] { signs[0] } else { None };
-            let stored = if sign.is_some() { (pw / 2 + 1) * ph } else { pw * ph };
             let [fa, fb] = &spectra;
-            let g = fa[..stored]
-                .iter()
-                .zip(&fb[..stored])
-                .map(|(a, b)| C::new(a.re - b.im, a.im + b.re))
-                .collect();
-            plan.pairs.push(PairSpectrum { g, sign });
+            let g: Vec<C> =
+                fa.iter().zip(fb).map(|(a, b)| C::new(a.re - b.im, a.im + b.re)).collect();
+            let mirror = if sign.is_some() { vec![] } else { plan.to_strips(&g, true) };
+            let g = plan.to_strips(&g, false);
+            plan.pairs.push(PairSpectrum { g, sign, mirror });
         }
         plan
     }
@@ -174,8 +179,11 @@ impl Plan {
             ext: Vec::new(),
             planes: Vec::new(),
             spectrum: Vec::new(),
-            z: Vec::new(),
+            strips: Vec::new(),
+            za: Vec::new(),
+            zb: Vec::new(),
             t: Vec::new(),
+            rb: Vec::new(),
             scratch: vec![C::default(); self.scratch_len],
             line: vec![0.0; self.pw],
             half: Vec::new(),
@@ -193,6 +201,7 @@ impl Plan {
         let mut out = std::mem::take(&mut work.spectrum);
         out.resize((self.pw / 2 + 1) * self.ph, C::default());
         self.forward_into(rows, nr, nc, &mut out, work);
+        work.strips = self.to_strips(&out, false);
         work.spectrum = out;
     }
 
@@ -236,9 +245,11 @@ impl Plan {
         }
     }
 
-    /// Convolves the plane whose spectrum is in `work.spectrum` with filter pair `pair` and hands
-    /// rows `y0..y0 + ny`, columns `x0..x0 + nx` of the result to `sink(&mut work.planes, r,
-    /// values)`, `r = 0..ny`: the real parts are the convolution with filter `2 pair`, the
+    /// Convolves the plane whose spectrum is in `work.strips` (see [`Plan::forward`]) with filter
+    /// pair `pair` and hands rows `y0..y0 + ny`, columns `x0..x0 + nx` of the result to
+    /// `sink(&mut work.planes, b, values)`, one *row block* `b = 0..ceil(ny / 4)` at a time:
+    /// `values[c]` holds column `x0 + c` of rows `y0 + 4 b + l` in lane `l` (lanes of rows
+    /// `>= ny` are to be ignored). The real parts are the convolution with filter `2 pair`, the
     /// imaginary parts with filter `2 pair + 1`, both still to be multiplied by `1 / (ph pw)`
     /// (the inverse transforms are unnormalised).
     /// The filters are centred, so output `(y, x)` is the response centred on input `(y, x)`.
@@ -248,69 +259,80 @@ impl Plan {
         (y0, ny): (usize, usize),
         (x0, nx): (usize, usize),
         work: &mut Work,
-        mut sink: impl FnMut(&mut Vec<f64>, usize, &[C]),
+        mut sink: impl FnMut(&mut Vec<Lanes>, usize, &[Z4]),
     ) {
         let (ph, pw) = (self.ph, self.pw);
         debug_assert!(y0 + ny <= ph && x0 + nx <= pw);
-        let PairSpectrum { g, sign } = &self.pairs[pair];
+        let PairSpectrum { g, sign, mirror } = &self.pairs[pair];
         let half = pw / 2 + 1;
-        // Multiply by the pair spectrum and transform along y, a block of columns at a time
-        // (the block stays in L1/L2; the full product plane is never stored), and copy the kept
-        // rows of the block into their place in the row-major plane `t`. Only the half plane
-        // kx <= pw / 2 of the image spectrum is stored; the other half is X(kx, ky) =
-        // conj X(pw - kx, -ky), and likewise G(kx, ky) = sign G(pw - kx, -ky) when G is stored
-        // as a half plane. A block holds up to HALF stored columns m = m0..m1 and their mirror
-        // images pw - m (in increasing order), so that each stored column of X and G is read
-        // once for both.
-        const HALF: usize = 8;
-        let simd = simd_available();
-        work.z.resize(ph * 2 * HALF, C::default());
-        work.t.resize(ny * pw, C::default());
-        for m0 in (0..half).step_by(HALF) {
-            let m1 = (m0 + HALF).min(half);
-            // Mirror images kx = pw - m for the m in m0..m1 with pw - m >= half, i.e. the
-            // columns kx in lo..hi of the second half.
-            let (lo, hi) = ((pw + 1 - m1).max(half), (pw + 1 - m0.max(1)).max(half));
-            let (direct, mirrored) =
-                work.z[..(m1 - m0 + hi - lo) * ph].split_at_mut((m1 - m0) * ph);
-            for (m, z) in (m0..m1).zip(direct.chunks_exact_mut(ph)) {
-                let x = &work.spectrum[m * ph..(m + 1) * ph];
-                let kx = pw - m;
-                let zm = (lo..hi).contains(&kx).then(|| {
-                    let i = kx - lo;
-                    &mut mirrored[i * ph..(i + 1) * ph]
-                });
-                match (sign, zm) {
-                    (Some(sign), Some(zm)) => {
-                        mul_and_mirror(z, zm, x, &g[m * ph..(m + 1) * ph], *sign, simd)
+        let n_blocks = ny.div_ceil(LANES);
+        work.za.resize(ph, Z4::default());
+        work.zb.resize(ph, Z4::default());
+        work.t.resize(n_blocks * pw, Z4::default());
+        // Along y, four stored columns m = 4 s + l at a time (strip s), then their mirror
+        // images pw - m: multiply by the pair spectrum, transform, and transpose the kept rows
+        // into the row blocks of `t`. Only the half plane kx <= pw / 2 of the image spectrum is
+        // stored; the other half is X(kx, ky) = conj X(pw - kx, -ky), and likewise G(kx, ky) =
+        // sign G(pw - kx, -ky) when G is stored as a half plane (else its mirror strips are
+        // stored too).
+        for s in 0..self.n_strips() {
+            let x = &work.strips[s * ph..(s + 1) * ph];
+            let gs = &g[s * ph..(s + 1) * ph];
+            let direct: [Option<usize>; LANES] =
+                std::array::from_fn(|l| Some(LANES * s + l).filter(|&m| m < half));
+            mul_strip(&mut work.za, x, gs);
+            let out = self.col_strip.process(&mut work.za, &mut work.zb);
+            scatter_rows(&mut work.t, pw, direct, out, (y0, ny));
+            let mirrored: [Option<usize>; LANES] = std::array::from_fn(|l| {
+                let m = LANES * s + l;
+                (m >= 1 && m < half && pw - m >= half).then(|| pw - m)
+            });
+            if mirrored.iter().any(Option::is_some) {
+                match sign {
+                    Some(_) => mul_strip_mirrored(&mut work.za, x, gs, *sign),
+                    None => {
+                        mul_strip_mirrored(&mut work.za, x, &mirror[s * ph..(s + 1) * ph], None)
                     }
-                    (_, zm) => {
-                        mul(z, x, &g[m * ph..(m + 1) * ph], simd);
-                        if let Some(zm) = zm {
-                            // Full-plane G: G(kx) is stored; only X is read at -k.
-                            let g = &g[kx * ph..(kx + 1) * ph];
-                            zm[0] = x[0].conj() * g[0];
-                            let xg = x[1..].iter().rev().zip(&g[1..]);
-                            for (z, (x, g)) in zm[1..].iter_mut().zip(xg) {
-                                *z = x.conj() * g;
-                            }
-                        }
+                }
+                let out = self.col_strip.process(&mut work.za, &mut work.zb);
+                scatter_rows(&mut work.t, pw, mirrored, out, (y0, ny));
+            }
+        }
+        // Along x, a row block at a time, each handed on while in cache.
+        work.rb.resize(pw, Z4::default());
+        for (b, block) in work.t.chunks_exact_mut(pw).enumerate() {
+            let out = self.row_strip.process(block, &mut work.rb);
+            sink(&mut work.planes, b, &out[x0..x0 + nx]);
+        }
+    }
+
+    /// Number of strips of four stored columns (`ceil((pw / 2 + 1) / 4)`).
+    fn n_strips(&self) -> usize {
+        (self.pw / 2 + 1).div_ceil(LANES)
+    }
+
+    /// The stored columns `m = 4 s + l` (`l < 4`, zero beyond `pw / 2`) of the column-major
+    /// plane `cols` (columns of length `ph`), as strips; with `mirror`, the columns `pw - m`
+    /// instead (zero where `pw - m` is not in the other half `pw / 2 + 1..pw`).
+    fn to_strips(&self, cols: &[C], mirror: bool) -> Vec<Z4> {
+        let (ph, pw, half) = (self.ph, self.pw, self.pw / 2 + 1);
+        let mut out = vec![Z4::default(); self.n_strips() * ph];
+        for (s, strip) in out.chunks_exact_mut(ph).enumerate() {
+            for l in 0..LANES {
+                let m = LANES * s + l;
+                let kx = if mirror {
+                    (m >= 1 && m < half && pw - m >= half).then(|| pw - m)
+                } else {
+                    (m < half).then_some(m)
+                };
+                if let Some(kx) = kx {
+                    for (z, v) in strip.iter_mut().zip(&cols[kx * ph..(kx + 1) * ph]) {
+                        z.re[l] = v.re;
+                        z.im[l] = v.im;
                     }
                 }
             }
-            let block = &mut work.z[..(m1 - m0 + hi - lo) * ph];
-            self.col_inv.process_with_scratch(block, &mut work.scratch);
-            let (direct, mirrored) = block.split_at((m1 - m0) * ph);
-            transpose_rows(&mut work.t, pw, m0, direct, ph, (y0, ny));
-            transpose_rows(&mut work.t, pw, lo, mirrored, ph, (y0, ny));
         }
-        // Transform the kept rows along x, a block at a time, each handed on while in cache.
-        const ROWS: usize = 16;
-        for (b, rows) in work.t.chunks_mut(ROWS * pw).enumerate() {
-            self.row_inv.process_with_scratch(rows, &mut work.scratch);
-            for (i, row) in rows.chunks_exact(pw).enumerate() {
-                sink(&mut work.planes, b * ROWS + i, &row[x0..x0 + nx]);
-            }
-        }
+        out
     }
 }

@@ -30,6 +30,7 @@ pub mod filters;
 pub mod image;
 pub mod mr8;
 mod product;
+mod strip;
 // (textons, histogram, pipeline: added by the pipeline work)
 pub mod histogram;
 pub mod pipeline;

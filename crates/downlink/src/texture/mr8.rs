@@ -50,9 +50,9 @@
 use super::fft2::{good_size, Plan};
 use super::filters::FilterBank;
 use super::image::GreyImage;
+use super::strip::{Lanes, LANES, Z4};
 use super::TextureError;
 use rayon::prelude::*;
-use rustfft::num_complex::Complex;
 use std::sync::{Arc, Mutex, OnceLock};
 
 /// Number of MR8 values per pixel.
@@ -282,36 +282,39 @@ impl Mr8 {
         // Pairs (2p, 2p + 1) never straddle two channels: 6 orientations per channel.
         let n_pairs_per_channel = super::filters::RFS_ORIENTATIONS / 2;
         let n_oriented_pairs = 2 * super::filters::RFS_SCALES.len() * n_pairs_per_channel;
-        let simd = super::product::simd_available();
         let scale = self.scale(img)?;
-        // Filled row by row when the last pair (the Gaussian and the LoG) arrives: by then the
-        // six maxima of the row are final, so each output row is written once, while in cache.
-        // Rows are appended in order as they are finished (no zero-fill of the whole output).
+        // `planes`: the six running maxima, channel-major, in row blocks of four rows (lane =
+        // row), `[k][b][c]`. Filled block by block when the last pair (the Gaussian and the
+        // LoG) arrives: by then the six maxima of the block are final, so each output row is
+        // written once, while in cache. Rows are appended in order as they are finished (no
+        // zero-fill of the whole output).
+        let n_blocks = h.div_ceil(LANES);
+        let plane_len = n_blocks * w;
         let mut data = Vec::with_capacity(n * MR8_CHANNELS);
-        let on_row = |planes: &mut Vec<f64>, pair: usize, r: usize, row: &[Complex<f64>]| {
-            let n_max = 6 * n;
-            if planes.len() != n_max {
-                planes.clear();
-                planes.resize(n_max, 0.0);
+        let on_block = |lanes: &mut Vec<Lanes>, pair: usize, b: usize, block: &[Z4]| {
+            if lanes.len() != 6 * plane_len {
+                lanes.clear();
+                lanes.resize(6 * plane_len, [0.0; LANES]);
             }
+            let rows = LANES.min(h - b * LANES);
             if pair < n_oriented_pairs {
                 // Channels 0..6: max |response| (unscaled; the scale is positive).
                 let k = pair / n_pairs_per_channel;
-                let plane = &mut planes[k * n + r * w..k * n + (r + 1) * w];
-                super::product::abs_max(plane, row, pair % n_pairs_per_channel == 0, simd);
+                let plane = &mut lanes[(k * n_blocks + b) * w..][..w];
+                super::product::abs_max_block(plane, block, pair % n_pairs_per_channel == 0);
             } else {
-                // Pair 18: the Gaussian (real part) and the LoG (imaginary part) of row r.
-                let maxima: [&[f64]; 6] = std::array::from_fn(|k| &planes[k * n + r * w..][..w]);
-                debug_assert_eq!(data.len(), r * w * MR8_CHANNELS, "rows arrive in order");
-                let len = (r + 1) * w * MR8_CHANNELS;
-                let out = &mut data.spare_capacity_mut()[..w * MR8_CHANNELS];
-                super::product::weber_row(maxima, row, scale, out, simd);
-                // SAFETY: `weber_row` wrote every value of `out`, the next `w * 8` values of the
-                // capacity reserved above (`n * 8` in all).
-                unsafe { data.set_len(len) };
+                // Pair 18: the Gaussian (real part) and the LoG (imaginary part) of the block.
+                let maxima: [&[Lanes]; 6] =
+                    std::array::from_fn(|k| &lanes[(k * n_blocks + b) * w..][..w]);
+                debug_assert_eq!(data.len(), b * LANES * w * MR8_CHANNELS, "blocks in order");
+                let out = &mut data.spare_capacity_mut()[..rows * w * MR8_CHANNELS];
+                super::product::weber_block(maxima, block, scale, rows, out);
+                // SAFETY: `weber_block` wrote every value of `out`, the next `rows w 8` values of
+                // the capacity reserved above (`n 8` in all).
+                unsafe { data.set_len((b * LANES + rows) * w * MR8_CHANNELS) };
             }
         };
-        self.filter_pairs(&normalised, on_row)?;
+        self.filter_pairs(&normalised, on_block)?;
         Ok(Responses { width: w, height: h, data })
     }
 
@@ -359,12 +362,17 @@ impl Mr8 {
         let (w, n) = (img.width(), img.width() * img.height());
         let mut out = vec![vec![0.0; n]; self.bank.len()];
         let scale = self.scale(img)?;
-        self.filter_pairs(img, |_, pair, r, row| {
-            let (a, b) = out.split_at_mut(2 * pair + 1);
-            let (a, b) = (&mut a[2 * pair][r * w..(r + 1) * w], &mut b[0][r * w..(r + 1) * w]);
-            for ((a, b), v) in a.iter_mut().zip(b.iter_mut()).zip(row) {
-                *a = v.re * scale;
-                *b = v.im * scale;
+        let h = img.height();
+        self.filter_pairs(img, |_, pair, b, block| {
+            let (a, rest) = out.split_at_mut(2 * pair + 1);
+            let (a, bb) = (&mut a[2 * pair], &mut rest[0]);
+            for l in 0..LANES.min(h - b * LANES) {
+                let r = b * LANES + l;
+                let (a, bb) = (&mut a[r * w..(r + 1) * w], &mut bb[r * w..(r + 1) * w]);
+                for ((a, bb), v) in a.iter_mut().zip(bb.iter_mut()).zip(block) {
+                    *a = v.re[l] * scale;
+                    *bb = v.im[l] * scale;
+                }
             }
         })?;
         Ok(out)
@@ -378,14 +386,15 @@ impl Mr8 {
         Ok(1.0 / (ph * pw) as f64)
     }
 
-    /// Filters `img` with every filter pair of the bank: `on_row(planes, pair, r, values)` gets
-    /// row `r` of the pair's output (real part: filter `2 pair`, imaginary part: filter
-    /// `2 pair + 1`, unscaled: multiply by [`Mr8::scale`]), pairs in order. `planes` is a buffer
-    /// reused across calls (its content on entry is arbitrary).
+    /// Filters `img` with every filter pair of the bank: `on_block(planes, pair, b, values)` gets
+    /// row block `b` of the pair's output (`values[c]`: column `c` of rows `4 b + l` in lane
+    /// `l`, lanes of rows beyond the image to be ignored; real part: filter `2 pair`, imaginary
+    /// part: filter `2 pair + 1`, unscaled: multiply by [`Mr8::scale`]), pairs in order, blocks
+    /// in order. `planes` is a buffer reused across calls (its content on entry is arbitrary).
     fn filter_pairs(
         &self,
         img: &GreyImage,
-        mut on_row: impl FnMut(&mut Vec<f64>, usize, usize, &[Complex<f64>]),
+        mut on_block: impl FnMut(&mut Vec<Lanes>, usize, usize, &[Z4]),
     ) -> Result<(), TextureError> {
         let (w, h) = (img.width(), img.height());
         let too_large = || TextureError::ImageTooLarge { width: w, height: h };
@@ -401,8 +410,8 @@ impl Mr8 {
         work.ext = ext;
         for p in 0..plan.n_pairs() {
             // Output pixel (r, c) is the response centred on extended pixel (r + h', c + h').
-            plan.inverse_pair(p, (pad / 2, h), (pad / 2, w), &mut work, |planes, r, row| {
-                on_row(planes, p, r, row)
+            plan.inverse_pair(p, (pad / 2, h), (pad / 2, w), &mut work, |planes, b, block| {
+                on_block(planes, p, b, block)
             });
         }
         plan.give_back(work);

@@ -1,0 +1,406 @@
+//! Strip FFTs: four complex transforms of the same length computed side by side.
+//!
+//! A *strip* holds `n` elements [`Z4`], each four complex numbers in split format (four real
+//! parts, then four imaginary parts), one per *lane*. Lane `l` of the strip is one signal
+//! `x_l[0..n]`, and the transform computes
+//!
+//! ```text
+//! X_l[k] = sum_j x_l[j] exp(s 2 pi i j k / n),    s = -1 (forward) or +1 (inverse, unnormalised)
+//! ```
+//!
+//! for the four lanes at once. Every butterfly is then plain lane-wise arithmetic with a
+//! broadcast twiddle factor (no shuffles), which the compiler turns into 256-bit vector
+//! instructions. The MR8 convolution uses it for its inverse transforms: along `y` the lanes are
+//! four columns of the spectrum, along `x` four rows of the output, and the layout change between
+//! the two passes is a 4x4 transpose that replaces the copy into a row-major plane.
+//!
+//! # Algorithm
+//! Stockham autosort, decimation in frequency, with radices 3, 5, 4 and 2 (in this order; `n`
+//! must have no other prime factor, which [`super::fft2::good_size`] guarantees): a pass of
+//! radix `r` on a sub-length `m r` with stride `s` reads `a_j = x[q + s (p + j m)]` and writes
+//! `y[q + s (r p + k)] = w^(p k) sum_j a_j exp(s 2 pi i j k / r)`, `w = exp(s 2 pi i / (m r))`,
+//! for `p < m`, `q < s`, `k < r`; the next pass has sub-length `m` and stride `s r`. The output
+//! is in natural order with no bit reversal. `O(n log n)` operations per lane, `O(n)` scratch.
+//!
+//! # Rounding
+//! The twiddle products and the constant multiplications of the radix-3 and radix-5 butterflies
+//! use fused multiply-add ([`f64::mul_add`], one rounding). The same operations run in the same
+//! order on every processor: on x86-64 with AVX2 and FMA (detected at run time) as vector
+//! instructions, elsewhere as scalar code (where the processor lacks FMA, `mul_add` is computed
+//! exactly in software: slower, the same bits). The error is that of any mixed-radix FFT, about
+//! `1e-16 log n` relative to the largest value (tested against a naive DFT below).
+//!
+//! # References
+//! * T. G. Stockham, "High-speed convolution and correlation", AFIPS 1966 (the autosort
+//!   formulation); C. Van Loan, *Computational Frameworks for the Fast Fourier Transform*, SIAM
+//!   1992, section 1.7.
+//! * Measured (one core of the 2-core AMD EPYC development machine, `/tmp`-built comparison
+//!   against rustfft 6.4's AVX planner on the same data): 320 transforms of 180 points 0.19 ms
+//!   against 0.27 ms, 128 of 320 points 0.15 ms against 0.20 ms.
+
+/// Number of transforms in a strip.
+pub(crate) const LANES: usize = 4;
+
+/// Four real numbers, one per lane.
+pub(crate) type Lanes = [f64; LANES];
+
+/// One element of a strip: lane `l` holds the complex number `re[l] + i im[l]`.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[repr(C, align(64))]
+pub(crate) struct Z4 {
+    /// Real parts.
+    pub(crate) re: Lanes,
+    /// Imaginary parts.
+    pub(crate) im: Lanes,
+}
+
+#[inline(always)]
+fn lanes(f: impl Fn(usize) -> f64) -> Lanes {
+    std::array::from_fn(f)
+}
+
+impl Z4 {
+    #[inline(always)]
+    fn add(self, b: Z4) -> Z4 {
+        Z4 { re: lanes(|l| self.re[l] + b.re[l]), im: lanes(|l| self.im[l] + b.im[l]) }
+    }
+
+    #[inline(always)]
+    fn sub(self, b: Z4) -> Z4 {
+        Z4 { re: lanes(|l| self.re[l] - b.re[l]), im: lanes(|l| self.im[l] - b.im[l]) }
+    }
+
+    #[inline(always)]
+    fn scale(self, c: f64) -> Z4 {
+        Z4 { re: lanes(|l| self.re[l] * c), im: lanes(|l| self.im[l] * c) }
+    }
+
+    /// `self c + b`, one rounding per lane and part.
+    #[inline(always)]
+    fn mul_add(self, c: f64, b: Z4) -> Z4 {
+        Z4 {
+            re: lanes(|l| self.re[l].mul_add(c, b.re[l])),
+            im: lanes(|l| self.im[l].mul_add(c, b.im[l])),
+        }
+    }
+
+    /// `i self`.
+    #[inline(always)]
+    fn times_i(self) -> Z4 {
+        Z4 { re: lanes(|l| -self.im[l]), im: self.re }
+    }
+
+    /// `self (wr + i wi)`: `re = fma(re, wr, -(im wi))`, `im = fma(re, wi, im wr)`.
+    #[inline(always)]
+    fn twiddle(self, (wr, wi): (f64, f64)) -> Z4 {
+        Z4 {
+            re: lanes(|l| self.re[l].mul_add(wr, -(self.im[l] * wi))),
+            im: lanes(|l| self.re[l].mul_add(wi, self.im[l] * wr)),
+        }
+    }
+}
+
+/// One Stockham pass: radix `r`, sub-length `ncur = m r`, stride `s`, and the twiddles
+/// `w^(p k)` for `p < m`, `k = 1..r` (`(r - 1) m` of them, `p`-major).
+#[derive(Debug, Clone)]
+struct Pass {
+    radix: usize,
+    m: usize,
+    stride: usize,
+    twiddles: Vec<(f64, f64)>,
+}
+
+/// A plan for strip transforms of one length and direction.
+#[derive(Debug, Clone)]
+pub(crate) struct StripFft {
+    n: usize,
+    sign: f64,
+    passes: Vec<Pass>,
+}
+
+/// The radices of `n` in the order the passes use them, or `None` if `n` has a prime factor
+/// above 5 (or is 0).
+fn radices(n: usize) -> Option<Vec<usize>> {
+    if n == 0 {
+        return None;
+    }
+    let mut rest = n;
+    let mut out = vec![];
+    for r in [3, 5, 4, 2] {
+        while rest % r == 0 {
+            out.push(r);
+            rest /= r;
+        }
+    }
+    (rest == 1).then_some(out)
+}
+
+impl StripFft {
+    /// A plan for length `n` (factors 2, 3 and 5 only, else `None`); `inverse` selects the sign
+    /// `+1` (unnormalised inverse) over `-1` (forward).
+    pub(crate) fn new(n: usize, inverse: bool) -> Option<StripFft> {
+        let sign = if inverse { 1.0 } else { -1.0 };
+        let mut passes = vec![];
+        let (mut ncur, mut stride) = (n, 1);
+        for radix in radices(n)? {
+            let m = ncur / radix;
+            let mut twiddles = Vec::with_capacity(m * (radix - 1));
+            for p in 0..m {
+                for k in 1..radix {
+                    // The exact angle index p k mod ncur keeps the argument small.
+                    let a = sign * std::f64::consts::TAU * ((p * k) % ncur) as f64 / ncur as f64;
+                    twiddles.push((a.cos(), a.sin()));
+                }
+            }
+            passes.push(Pass { radix, m, stride, twiddles });
+            ncur = m;
+            stride *= radix;
+        }
+        Some(StripFft { n, sign, passes })
+    }
+
+    /// Transforms the strip in `data` (length `n`), using `scratch` (length `n`); returns the
+    /// one of the two that holds the result (the passes alternate between them).
+    pub(crate) fn process<'a>(&self, data: &'a mut [Z4], scratch: &'a mut [Z4]) -> &'a mut [Z4] {
+        assert!(data.len() == self.n && scratch.len() == self.n, "strip length differs from plan");
+        #[cfg(target_arch = "x86_64")]
+        if fma_available() {
+            // SAFETY: AVX2 and FMA were detected; `run` only indexes within the checked lengths.
+            return unsafe { run_avx2_fma(self, data, scratch) };
+        }
+        run(self, data, scratch)
+    }
+}
+
+/// Whether the vectorised build can run here (AVX2 and FMA; checked once, then a cached flag).
+#[inline]
+pub(crate) fn fma_available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn run_avx2_fma<'a>(
+    plan: &StripFft,
+    data: &'a mut [Z4],
+    scratch: &'a mut [Z4],
+) -> &'a mut [Z4] {
+    run(plan, data, scratch)
+}
+
+#[inline(always)]
+fn run<'a>(plan: &StripFft, data: &'a mut [Z4], scratch: &'a mut [Z4]) -> &'a mut [Z4] {
+    let (mut x, mut y) = (data, scratch);
+    for p in &plan.passes {
+        match p.radix {
+            2 => pass::<2>(p, plan.sign, x, y),
+            3 => pass::<3>(p, plan.sign, x, y),
+            4 => pass::<4>(p, plan.sign, x, y),
+            5 => pass::<5>(p, plan.sign, x, y),
+            _ => unreachable!("radices are 2, 3, 4 or 5"),
+        }
+        std::mem::swap(&mut x, &mut y);
+    }
+    x
+}
+
+/// One radix-`R` pass from `x` into `y` (both of length `m R s`).
+#[inline(always)]
+fn pass<const R: usize>(p: &Pass, sign: f64, x: &[Z4], y: &mut [Z4]) {
+    let (m, s) = (p.m, p.stride);
+    let n = m * R * s;
+    assert!(x.len() == n && y.len() == n && p.twiddles.len() == m * (R - 1));
+    let tau = std::f64::consts::TAU;
+    let s3 = sign * 0.75f64.sqrt();
+    let (c1, c2) = ((tau / 5.0).cos(), (2.0 * tau / 5.0).cos());
+    let (s1, s2) = (sign * (tau / 5.0).sin(), sign * (2.0 * tau / 5.0).sin());
+    for pp in 0..m {
+        let tw = &p.twiddles[pp * (R - 1)..(pp + 1) * (R - 1)];
+        for q in 0..s {
+            // SAFETY (both blocks): q + s (pp + j m) < s m R = n and q + s (R pp + k) < n.
+            let a: [Z4; R] =
+                std::array::from_fn(|j| unsafe { *x.get_unchecked(q + s * (pp + j * m)) });
+            let b = butterfly::<R>(a, sign, s3, (c1, c2, s1, s2));
+            let out = |k: usize| q + s * (R * pp + k);
+            unsafe { *y.get_unchecked_mut(out(0)) = b[0] };
+            if m == 1 {
+                // The last pass: every twiddle is 1.
+                for (k, bk) in b.iter().enumerate().skip(1) {
+                    unsafe { *y.get_unchecked_mut(out(k)) = *bk };
+                }
+            } else {
+                for (k, bk) in b.iter().enumerate().skip(1) {
+                    unsafe { *y.get_unchecked_mut(out(k)) = bk.twiddle(tw[k - 1]) };
+                }
+            }
+        }
+    }
+}
+
+/// The `R`-point DFT with kernel `exp(sign 2 pi i j k / R)` of four lanes.
+#[inline(always)]
+fn butterfly<const R: usize>(
+    a: [Z4; R],
+    sign: f64,
+    s3: f64,
+    (c1, c2, s1, s2): (f64, f64, f64, f64),
+) -> [Z4; R] {
+    let mut b = a;
+    match R {
+        2 => {
+            b[0] = a[0].add(a[1]);
+            b[1] = a[0].sub(a[1]);
+        }
+        3 => {
+            // b1,2 = a0 - (a1 + a2) / 2 +- i s (sqrt 3 / 2) (a1 - a2)
+            let t = a[1].add(a[2]);
+            b[0] = a[0].add(t);
+            let u = t.mul_add(-0.5, a[0]);
+            let v = a[1].sub(a[2]).scale(s3).times_i();
+            b[1] = u.add(v);
+            b[2] = u.sub(v);
+        }
+        4 => {
+            let t0 = a[0].add(a[2]);
+            let t1 = a[0].sub(a[2]);
+            let t2 = a[1].add(a[3]);
+            let t3 = a[1].sub(a[3]).times_i();
+            let t3 = if sign > 0.0 { t3 } else { t3.scale(-1.0) };
+            b[0] = t0.add(t2);
+            b[2] = t0.sub(t2);
+            b[1] = t1.add(t3);
+            b[3] = t1.sub(t3);
+        }
+        5 => {
+            // With c_j = cos(2 pi j / 5), s_j = sign sin(2 pi j / 5):
+            // b1,4 = a0 + c1 t1 + c2 t2 +- i (s1 t3 + s2 t4),
+            // b2,3 = a0 + c2 t1 + c1 t2 +- i (s2 t3 - s1 t4).
+            let t1 = a[1].add(a[4]);
+            let t2 = a[2].add(a[3]);
+            let t3 = a[1].sub(a[4]);
+            let t4 = a[2].sub(a[3]);
+            b[0] = a[0].add(t1.add(t2));
+            let r1 = t2.mul_add(c2, t1.mul_add(c1, a[0]));
+            let r2 = t2.mul_add(c1, t1.mul_add(c2, a[0]));
+            let i1 = t4.mul_add(s2, t3.scale(s1)).times_i();
+            let i2 = t4.mul_add(-s1, t3.scale(s2)).times_i();
+            b[1] = r1.add(i1);
+            b[4] = r1.sub(i1);
+            b[2] = r2.add(i2);
+            b[3] = r2.sub(i2);
+        }
+        _ => unreachable!("radices are 2, 3, 4 or 5"),
+    }
+    b
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    fn naive(x: &[Z4], sign: f64) -> Vec<Z4> {
+        let n = x.len();
+        (0..n)
+            .map(|k| {
+                let mut out = Z4::default();
+                for l in 0..LANES {
+                    let (mut re, mut im) = (0.0, 0.0);
+                    for (j, v) in x.iter().enumerate() {
+                        let a = sign * std::f64::consts::TAU * ((j * k) % n) as f64 / n as f64;
+                        let (c, s) = (a.cos(), a.sin());
+                        re += v.re[l] * c - v.im[l] * s;
+                        im += v.re[l] * s + v.im[l] * c;
+                    }
+                    out.re[l] = re;
+                    out.im[l] = im;
+                }
+                out
+            })
+            .collect()
+    }
+
+    fn random(n: usize, seed: u64) -> Vec<Z4> {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        (0..n)
+            .map(|_| Z4 {
+                re: std::array::from_fn(|_| rng.gen_range(-1.0..1.0)),
+                im: std::array::from_fn(|_| rng.gen_range(-1.0..1.0)),
+            })
+            .collect()
+    }
+
+    #[test]
+    fn radices_cover_smooth_lengths_only() {
+        assert_eq!(radices(180), Some(vec![3, 3, 5, 4]));
+        assert_eq!(radices(320), Some(vec![5, 4, 4, 4]));
+        assert_eq!(radices(8), Some(vec![4, 2]));
+        assert_eq!(radices(1), Some(vec![]));
+        assert_eq!(radices(7), None);
+        assert_eq!(radices(0), None);
+        assert!(StripFft::new(14, true).is_none());
+    }
+
+    #[test]
+    fn matches_a_naive_dft_in_both_directions() {
+        // The oracle: the definition summed directly (O(n^2)), in the module docs' convention.
+        for (i, n) in [1usize, 2, 3, 4, 5, 6, 8, 9, 10, 12, 15, 16, 25, 27, 30, 45, 54, 64, 180]
+            .into_iter()
+            .enumerate()
+        {
+            for inverse in [false, true] {
+                let plan = StripFft::new(n, inverse).unwrap();
+                let x = random(n, 7 + i as u64);
+                let want = naive(&x, if inverse { 1.0 } else { -1.0 });
+                let (mut a, mut b) = (x.clone(), vec![Z4::default(); n]);
+                let got = plan.process(&mut a, &mut b).to_vec();
+                let tol = 1e-14 * n as f64;
+                for (g, w) in got.iter().zip(&want) {
+                    for l in 0..LANES {
+                        assert!((g.re[l] - w.re[l]).abs() <= tol, "n = {n}: {g:?} vs {w:?}");
+                        assert!((g.im[l] - w.im[l]).abs() <= tol, "n = {n}: {g:?} vs {w:?}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn inverse_of_forward_is_n_times_the_input() {
+        for n in [60usize, 320, 360] {
+            let x = random(n, n as u64);
+            let (f, i) = (StripFft::new(n, false).unwrap(), StripFft::new(n, true).unwrap());
+            let (mut a, mut b) = (x.clone(), vec![Z4::default(); n]);
+            let mut y = f.process(&mut a, &mut b).to_vec();
+            let mut s = vec![Z4::default(); n];
+            let z = i.process(&mut y, &mut s);
+            for (z, x) in z.iter().zip(&x) {
+                for l in 0..LANES {
+                    approx::assert_abs_diff_eq!(z.re[l] / n as f64, x.re[l], epsilon = 1e-13);
+                    approx::assert_abs_diff_eq!(z.im[l] / n as f64, x.im[l], epsilon = 1e-13);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn vectorised_and_plain_builds_agree_bit_for_bit() {
+        let plan = StripFft::new(180, true).unwrap();
+        let x = random(180, 3);
+        let (mut a, mut b) = (x.clone(), vec![Z4::default(); 180]);
+        let fast = plan.process(&mut a, &mut b).to_vec();
+        let (mut a, mut b) = (x, vec![Z4::default(); 180]);
+        let plain = run(&plan, &mut a, &mut b).to_vec();
+        let bits = |v: &[Z4]| -> Vec<u64> {
+            v.iter().flat_map(|z| z.re.iter().chain(&z.im).map(|v| v.to_bits())).collect()
+        };
+        assert_eq!(bits(&fast), bits(&plain));
+    }
+}
