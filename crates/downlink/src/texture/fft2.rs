@@ -18,7 +18,7 @@
 //! `n`-long signal with an `s`-long filter at the `'valid'` indices, which are all that is kept.
 
 use super::filters::FilterBank;
-use super::product::{mul_strip, mul_strip_mirrored, scatter_rows};
+use super::product::{mul_strips, scatter_rows};
 use super::strip::{Lanes, StripFft, LANES, Z4};
 use realfft::{RealFftPlanner, RealToComplex};
 use rustfft::num_complex::Complex;
@@ -101,6 +101,8 @@ pub(crate) struct Work {
     /// A column strip and its scratch.
     za: Vec<Z4>,
     zb: Vec<Z4>,
+    /// The mirror strip's product.
+    zc: Vec<Z4>,
     /// The row blocks of the kept rows, and the scratch of their transforms.
     t: Vec<Z4>,
     rb: Vec<Z4>,
@@ -182,6 +184,7 @@ impl Plan {
             strips: Vec::new(),
             za: Vec::new(),
             zb: Vec::new(),
+            zc: Vec::new(),
             t: Vec::new(),
             rb: Vec::new(),
             scratch: vec![C::default(); self.scratch_len],
@@ -268,6 +271,7 @@ impl Plan {
         let n_blocks = ny.div_ceil(LANES);
         work.za.resize(ph, Z4::default());
         work.zb.resize(ph, Z4::default());
+        work.zc.resize(ph, Z4::default());
         work.t.resize(n_blocks * pw, Z4::default());
         // Along y, four stored columns m = 4 s + l at a time (strip s), then their mirror
         // images pw - m: multiply by the pair spectrum, transform, and transpose the kept rows
@@ -280,21 +284,18 @@ impl Plan {
             let gs = &g[s * ph..(s + 1) * ph];
             let direct: [Option<usize>; LANES] =
                 std::array::from_fn(|l| Some(LANES * s + l).filter(|&m| m < half));
-            mul_strip(&mut work.za, x, gs);
-            let out = self.col_strip.process(&mut work.za, &mut work.zb);
-            scatter_rows(&mut work.t, pw, direct, out, (y0, ny));
             let mirrored: [Option<usize>; LANES] = std::array::from_fn(|l| {
                 let m = LANES * s + l;
                 (m >= 1 && m < half && pw - m >= half).then(|| pw - m)
             });
-            if mirrored.iter().any(Option::is_some) {
-                match sign {
-                    Some(_) => mul_strip_mirrored(&mut work.za, x, gs, *sign),
-                    None => {
-                        mul_strip_mirrored(&mut work.za, x, &mirror[s * ph..(s + 1) * ph], None)
-                    }
-                }
-                let out = self.col_strip.process(&mut work.za, &mut work.zb);
+            let has_mirror = mirrored.iter().any(Option::is_some);
+            let gm = sign.is_none().then(|| &mirror[s * ph..(s + 1) * ph]);
+            let zm = has_mirror.then_some((&mut work.zc[..], gm));
+            mul_strips(&mut work.za, zm, x, gs, *sign);
+            let out = self.col_strip.process(&mut work.za, &mut work.zb);
+            scatter_rows(&mut work.t, pw, direct, out, (y0, ny));
+            if has_mirror {
+                let out = self.col_strip.process(&mut work.zc, &mut work.zb);
                 scatter_rows(&mut work.t, pw, mirrored, out, (y0, ny));
             }
         }

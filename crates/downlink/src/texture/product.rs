@@ -59,37 +59,48 @@ macro_rules! dispatch {
     }};
 }
 
-/// `z[i] = x[i] g[i]` for `i < z.len()` (`x` and `g` at least as long).
-pub(crate) fn mul_strip(z: &mut [Z4], x: &[Z4], g: &[Z4]) {
-    dispatch!(mul_strip(z: &mut [Z4], x: &[Z4], g: &[Z4]) {
-        let n = z.len();
-        for ((z, x), g) in z.iter_mut().zip(&x[..n]).zip(&g[..n]) {
-            *z = cmul(x, g);
-        }
-    })
-}
-
-/// `z[i] = conj(x[-i]) s g[-i]` (`sign = Some(s)`), or `z[i] = conj(x[-i]) g[i]`
-/// (`sign = None`), indices mod `n`; all three of length `n`.
-pub(crate) fn mul_strip_mirrored(z: &mut [Z4], x: &[Z4], g: &[Z4], sign: Option<f64>) {
-    dispatch!(mul_strip_mirrored(z: &mut [Z4], x: &[Z4], g: &[Z4], sign: Option<f64>) {
-        let n = z.len();
-        assert!(x.len() == n && g.len() == n, "mul_strip_mirrored: lengths differ");
-        for (i, z) in z.iter_mut().enumerate() {
-            let j = if i == 0 { 0 } else { n - i };
-            *z = match sign {
-                // s g is exact (s = +-1).
-                Some(s) => {
-                    let gs = Z4 {
-                        re: std::array::from_fn(|l| s * g[j].re[l]),
-                        im: std::array::from_fn(|l| s * g[j].im[l]),
-                    };
-                    cmul_conj(&x[j], &gs)
-                }
-                None => cmul_conj(&x[j], &g[i]),
+/// Both products of a strip of stored columns, in one pass over `x` and `g`:
+/// `direct[i] = x[i] g[i]` and, when `mirror` is given, `mirror[i] = conj(x[-i]) s g[-i]`
+/// (`sign = Some(s)`) or `mirror[i] = conj(x[-i]) gm[i]` (`sign = None`, `gm` the stored mirror
+/// strip), indices mod `n`; all of length `n`.
+pub(crate) fn mul_strips(
+    direct: &mut [Z4],
+    mirror: Option<(&mut [Z4], Option<&[Z4]>)>,
+    x: &[Z4],
+    g: &[Z4],
+    sign: Option<f64>,
+) {
+    let n = direct.len();
+    assert!(x.len() == n && g.len() == n, "mul_strips: lengths differ");
+    if let Some((m, gm)) = &mirror {
+        assert!(m.len() == n && gm.is_none_or(|gm| gm.len() == n), "mul_strips: lengths differ");
+        assert!(gm.is_some() == sign.is_none(), "mul_strips: a mirror strip or a sign");
+    }
+    #[cfg(target_arch = "x86_64")]
+    if fma_available() {
+        // SAFETY: AVX2 and FMA were detected; the lengths were checked above.
+        unsafe { avx::mul_strips(direct, mirror, x, g, sign) };
+        return;
+    }
+    for ((z, x), g) in direct.iter_mut().zip(x).zip(g) {
+        *z = cmul(x, g);
+    }
+    if let Some((m, gm)) = mirror {
+        for (i, z) in m.iter_mut().enumerate() {
+            let j = (n - i) % n;
+            *z = match (sign, gm) {
+                (Some(s), _) => cmul_conj(&x[j], &signed(&g[j], s)),
+                (None, Some(gm)) => cmul_conj(&x[j], &gm[i]),
+                (None, None) => unreachable!("checked above"),
             };
         }
-    })
+    }
+}
+
+/// `s g` (exact for `s = +-1`).
+#[inline(always)]
+fn signed(g: &Z4, s: f64) -> Z4 {
+    Z4 { re: g.re.map(|v| s * v), im: g.im.map(|v| s * v) }
 }
 
 /// Copies elements `y0..y0 + ny` of the strip `col` (lanes: columns `kx[l]` of the plane;
@@ -103,17 +114,25 @@ pub(crate) fn scatter_rows(
     col: &[Z4],
     rows: (usize, usize),
 ) {
-    dispatch!(scatter_rows(t: &mut [Z4], pw: usize, kx: [Option<usize>; LANES], col: &[Z4],
-        rows: (usize, usize)) {
-        let (y0, ny) = rows;
-        assert!(y0 + ny <= col.len(), "scatter_rows: rows outside the strip");
-        assert!(kx.iter().flatten().all(|&k| k < pw), "scatter_rows: column outside the plane");
-        assert!(t.len() >= ny.div_ceil(LANES) * pw, "scatter_rows: plane too small");
-        for (b, block) in t.chunks_exact_mut(pw).take(ny.div_ceil(LANES)).enumerate() {
+    let (y0, ny) = rows;
+    assert!(y0 + ny <= col.len(), "scatter_rows: rows outside the strip");
+    assert!(kx.iter().flatten().all(|&k| k < pw), "scatter_rows: column outside the plane");
+    assert!(t.len() >= ny.div_ceil(LANES) * pw, "scatter_rows: plane too small");
+    {
+        let full = ny / LANES;
+        #[cfg(target_arch = "x86_64")]
+        for (b, block) in t.chunks_exact_mut(pw).take(full).enumerate() {
+            // SAFETY: SSE2 is part of x86-64; rows y0 + 4 b + 0..4 <= y0 + ny are in `col`.
+            unsafe { sse2::transpose_into(block, kx, &col[y0 + b * LANES..][..LANES]) };
+        }
+        #[cfg(target_arch = "x86_64")]
+        let start = full;
+        #[cfg(not(target_arch = "x86_64"))]
+        let start = 0;
+        for (b, block) in t.chunks_exact_mut(pw).enumerate().take(ny.div_ceil(LANES)).skip(start) {
             let r0 = b * LANES;
-            let rows: [Z4; LANES] = std::array::from_fn(|i| {
-                if r0 + i < ny { col[y0 + r0 + i] } else { Z4::default() }
-            });
+            let rows: [Z4; LANES] =
+                std::array::from_fn(|i| if r0 + i < ny { col[y0 + r0 + i] } else { Z4::default() });
             for (l, k) in kx.iter().enumerate() {
                 if let Some(k) = *k {
                     block[k] = Z4 {
@@ -123,21 +142,25 @@ pub(crate) fn scatter_rows(
                 }
             }
         }
-    })
+    }
 }
 
 /// The running MR8 maximum over orientations, lane by lane: `m[i] = max(|Re v[i]|, |Im v[i]|)`
 /// when `first`, else `m[i] = max(m[i], |Re v[i]|, |Im v[i]|)` (`m` and `v` of the same length).
 pub(crate) fn abs_max_block(m: &mut [Lanes], v: &[Z4], first: bool) {
-    dispatch!(abs_max_block(m: &mut [Lanes], v: &[Z4], first: bool) {
-        assert_eq!(m.len(), v.len(), "abs_max_block: lengths differ");
-        for (m, v) in m.iter_mut().zip(v) {
-            for l in 0..LANES {
-                let a = v.re[l].abs().max(v.im[l].abs());
-                m[l] = if first || a > m[l] { a } else { m[l] };
-            }
+    assert_eq!(m.len(), v.len(), "abs_max_block: lengths differ");
+    #[cfg(target_arch = "x86_64")]
+    if fma_available() {
+        // SAFETY: AVX2 was detected; the lengths match.
+        unsafe { avx::abs_max_block(m, v, first) };
+        return;
+    }
+    for (m, v) in m.iter_mut().zip(v) {
+        for l in 0..LANES {
+            let a = v.re[l].abs().max(v.im[l].abs());
+            m[l] = if first || a > m[l] { a } else { m[l] };
         }
-    })
+    }
 }
 
 /// Weber-normalised MR8 vectors of one row block: for column `c < w` and lane (row) `l < rows`,
@@ -197,6 +220,123 @@ pub(crate) fn weber_block(
             }
         }
     })
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx {
+    //! AVX2 + FMA versions: one 256-bit register holds the four lanes of a real or imaginary
+    //! part. The same operations as the plain code (`_mm256_fmadd_pd` is `mul_add`, exactly).
+    use super::{Lanes, Z4};
+    use std::arch::x86_64::*;
+
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    fn load(v: &Lanes) -> __m256d {
+        // SAFETY: four f64 in bounds.
+        unsafe { _mm256_loadu_pd(v.as_ptr()) }
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    fn store(v: &mut Lanes, x: __m256d) {
+        // SAFETY: four f64 in bounds.
+        unsafe { _mm256_storeu_pd(v.as_mut_ptr(), x) }
+    }
+
+    /// # Safety
+    /// AVX2 and FMA must be available; lengths as checked by [`super::mul_strips`].
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn mul_strips(
+        direct: &mut [Z4],
+        mirror: Option<(&mut [Z4], Option<&[Z4]>)>,
+        x: &[Z4],
+        g: &[Z4],
+        sign: Option<f64>,
+    ) {
+        let n = direct.len();
+        for i in 0..n {
+            let (xr, xi, gr, gi) = (load(&x[i].re), load(&x[i].im), load(&g[i].re), load(&g[i].im));
+            // fma(xr, gr, -(xi gi)) + i fma(xr, gi, xi gr)
+            store(&mut direct[i].re, _mm256_fmsub_pd(xr, gr, _mm256_mul_pd(xi, gi)));
+            store(&mut direct[i].im, _mm256_fmadd_pd(xr, gi, _mm256_mul_pd(xi, gr)));
+        }
+        let Some((m, gm)) = mirror else { return };
+        for i in 0..n {
+            let j = if i == 0 { 0 } else { n - i };
+            let (xr, xi) = (load(&x[j].re), load(&x[j].im));
+            let (gr, gi) = match (sign, gm) {
+                (Some(s), _) => {
+                    let s = _mm256_set1_pd(s);
+                    (_mm256_mul_pd(s, load(&g[j].re)), _mm256_mul_pd(s, load(&g[j].im)))
+                }
+                (None, Some(gm)) => (load(&gm[i].re), load(&gm[i].im)),
+                (None, None) => unreachable!("checked by the caller"),
+            };
+            // conj(x) g = fma(xr, gr, xi gi) + i fma(xr, gi, -(xi gr))
+            store(&mut m[i].re, _mm256_fmadd_pd(xr, gr, _mm256_mul_pd(xi, gi)));
+            store(&mut m[i].im, _mm256_fmsub_pd(xr, gi, _mm256_mul_pd(xi, gr)));
+        }
+    }
+
+    /// # Safety
+    /// AVX2 must be available; `m` and `v` of the same length.
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn abs_max_block(m: &mut [Lanes], v: &[Z4], first: bool) {
+        let abs = _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX));
+        for (m, v) in m.iter_mut().zip(v) {
+            let re = _mm256_and_pd(load(&v.re), abs);
+            let im = _mm256_and_pd(load(&v.im), abs);
+            // maxpd(a, b) is `a > b ? a : b`: f64::max for these (non-NaN, non-negative)
+            // values, and the plain code's rule for the running maximum.
+            let a = _mm256_max_pd(re, im);
+            store(m, if first { a } else { _mm256_max_pd(a, load(m)) });
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod sse2 {
+    //! The 4x4 transposes of [`super::scatter_rows`] with 128-bit moves (exact copies).
+    use super::{LANES, Z4};
+    use std::arch::x86_64::*;
+
+    /// `block[kx[l]].{re,im}[i] = rows[i].{re,im}[l]` for the lanes with a column.
+    ///
+    /// # Safety
+    /// `rows` has four elements and every `kx[l]` is inside `block` (checked by the caller).
+    #[inline]
+    pub(super) unsafe fn transpose_into(block: &mut [Z4], kx: [Option<usize>; LANES], rows: &[Z4]) {
+        debug_assert!(rows.len() == LANES);
+        // SAFETY: every pointer is into `rows[i]` or `block[k]`, four f64 each part.
+        unsafe {
+            let part = |i: usize, im: bool, half: usize| {
+                let z = &rows[i];
+                _mm_loadu_pd(if im { z.im.as_ptr() } else { z.re.as_ptr() }.add(2 * half))
+            };
+            for im in [false, true] {
+                for half in 0..2 {
+                    let (r0, r1, r2, r3) = (
+                        part(0, im, half),
+                        part(1, im, half),
+                        part(2, im, half),
+                        part(3, im, half),
+                    );
+                    for (odd, l) in [(false, 2 * half), (true, 2 * half + 1)] {
+                        let Some(k) = kx[l] else { continue };
+                        let (lo, hi) = if odd {
+                            (_mm_unpackhi_pd(r0, r1), _mm_unpackhi_pd(r2, r3))
+                        } else {
+                            (_mm_unpacklo_pd(r0, r1), _mm_unpacklo_pd(r2, r3))
+                        };
+                        let dst = &mut block[k];
+                        let p = if im { dst.im.as_mut_ptr() } else { dst.re.as_mut_ptr() };
+                        _mm_storeu_pd(p, lo);
+                        _mm_storeu_pd(p.add(2), hi);
+                    }
+                }
+            }
+        }
+    }
 }
 
 #[cfg(test)]
