@@ -18,7 +18,7 @@
 //! `n`-long signal with an `s`-long filter at the `'valid'` indices, which are all that is kept.
 
 use super::filters::FilterBank;
-use super::product::{mul_strips, scatter_rows};
+use super::product::{scatter_rows, Products};
 use super::strip::{Lanes, StripFft, LANES, Z4};
 use realfft::{RealFftPlanner, RealToComplex};
 use rustfft::num_complex::Complex;
@@ -101,11 +101,10 @@ pub(crate) struct Work {
     /// A column strip and its scratch.
     za: Vec<Z4>,
     zb: Vec<Z4>,
-    /// The mirror strip's product.
-    zc: Vec<Z4>,
     /// The row blocks of the kept rows, and the scratch of their transforms.
     t: Vec<Z4>,
     rb: Vec<Z4>,
+    rc: Vec<Z4>,
     scratch: Vec<C>,
     line: Vec<f64>,
     half: Vec<C>,
@@ -184,9 +183,9 @@ impl Plan {
             strips: Vec::new(),
             za: Vec::new(),
             zb: Vec::new(),
-            zc: Vec::new(),
             t: Vec::new(),
             rb: Vec::new(),
+            rc: Vec::new(),
             scratch: vec![C::default(); self.scratch_len],
             line: vec![0.0; self.pw],
             half: Vec::new(),
@@ -271,7 +270,6 @@ impl Plan {
         let n_blocks = ny.div_ceil(LANES);
         work.za.resize(ph, Z4::default());
         work.zb.resize(ph, Z4::default());
-        work.zc.resize(ph, Z4::default());
         work.t.resize(n_blocks * pw, Z4::default());
         // Along y, four stored columns m = 4 s + l at a time (strip s), then their mirror
         // images pw - m: multiply by the pair spectrum, transform, and transpose the kept rows
@@ -290,19 +288,38 @@ impl Plan {
             });
             let has_mirror = mirrored.iter().any(Option::is_some);
             let gm = sign.is_none().then(|| &mirror[s * ph..(s + 1) * ph]);
-            let zm = has_mirror.then_some((&mut work.zc[..], gm));
-            mul_strips(&mut work.za, zm, x, gs, *sign);
-            let out = self.col_strip.process(&mut work.za, &mut work.zb);
+            // The products are computed as the first pass of each transform reads them.
+            // SAFETY (the `unsafe` reads below): `process_with` reads only elements i < ph,
+            // the length of every strip here.
+            let (za, zb) = (&mut work.za[..], &mut work.zb[..]);
+            let direct_products = Products::new(x, gs);
+            let out = self.col_strip.process_with(|i| unsafe { direct_products.direct(i) }, za, zb);
             scatter_rows(&mut work.t, pw, direct, out, (y0, ny));
             if has_mirror {
-                let out = self.col_strip.process(&mut work.zc, &mut work.zb);
+                let out = match (sign, gm) {
+                    (Some(s), _) => {
+                        let p = Products::new(x, gs);
+                        self.col_strip.process_with(|i| unsafe { p.mirrored(*s, i) }, za, zb)
+                    }
+                    (None, Some(gm)) => {
+                        let p = Products::new(x, gm);
+                        self.col_strip.process_with(|i| unsafe { p.mirrored_full(i) }, za, zb)
+                    }
+                    (None, None) => unreachable!("a full-plane pair stores its mirror strips"),
+                };
                 scatter_rows(&mut work.t, pw, mirrored, out, (y0, ny));
             }
         }
         // Along x, a row block at a time, each handed on while in cache.
         work.rb.resize(pw, Z4::default());
-        for (b, block) in work.t.chunks_exact_mut(pw).enumerate() {
-            let out = self.row_strip.process(block, &mut work.rb);
+        work.rc.resize(pw, Z4::default());
+        for (b, block) in work.t.chunks_exact(pw).enumerate() {
+            let out = self.row_strip.process_with(
+                // SAFETY: `process_with` reads only i < pw = block.len().
+                |i| unsafe { *block.get_unchecked(i) },
+                &mut work.rb,
+                &mut work.rc,
+            );
             sink(&mut work.planes, b, &out[x0..x0 + nx]);
         }
     }

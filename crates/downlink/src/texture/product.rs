@@ -27,19 +27,23 @@ pub(crate) use super::strip::fma_available;
 /// `(a + ib)(c + id)` lane by lane: `fma(a, c, -(b d)) + i fma(a, d, b c)`.
 #[inline(always)]
 fn cmul(x: &Z4, g: &Z4) -> Z4 {
-    Z4 {
-        re: std::array::from_fn(|l| x.re[l].mul_add(g.re[l], -(x.im[l] * g.im[l]))),
-        im: std::array::from_fn(|l| x.re[l].mul_add(g.im[l], x.im[l] * g.re[l])),
+    let mut z = Z4::default();
+    for l in 0..LANES {
+        z.re[l] = x.re[l].mul_add(g.re[l], -(x.im[l] * g.im[l]));
+        z.im[l] = x.re[l].mul_add(g.im[l], x.im[l] * g.re[l]);
     }
+    z
 }
 
 /// `conj(a + ib)(c + id) = fma(a, c, b d) + i fma(a, d, -(b c))`.
 #[inline(always)]
 fn cmul_conj(x: &Z4, g: &Z4) -> Z4 {
-    Z4 {
-        re: std::array::from_fn(|l| x.re[l].mul_add(g.re[l], x.im[l] * g.im[l])),
-        im: std::array::from_fn(|l| x.re[l].mul_add(g.im[l], -(x.im[l] * g.re[l]))),
+    let mut z = Z4::default();
+    for l in 0..LANES {
+        z.re[l] = x.re[l].mul_add(g.re[l], x.im[l] * g.im[l]);
+        z.im[l] = x.re[l].mul_add(g.im[l], -(x.im[l] * g.re[l]));
     }
+    z
 }
 
 /// Runs `$body` (an expression over the function's arguments) through a copy compiled for AVX2
@@ -59,48 +63,77 @@ macro_rules! dispatch {
     }};
 }
 
-/// Both products of a strip of stored columns, in one pass over `x` and `g`:
-/// `direct[i] = x[i] g[i]` and, when `mirror` is given, `mirror[i] = conj(x[-i]) s g[-i]`
-/// (`sign = Some(s)`) or `mirror[i] = conj(x[-i]) gm[i]` (`sign = None`, `gm` the stored mirror
-/// strip), indices mod `n`; all of length `n`.
-pub(crate) fn mul_strips(
-    direct: &mut [Z4],
-    mirror: Option<(&mut [Z4], Option<&[Z4]>)>,
-    x: &[Z4],
-    g: &[Z4],
-    sign: Option<f64>,
-) {
-    let n = direct.len();
-    assert!(x.len() == n && g.len() == n, "mul_strips: lengths differ");
-    if let Some((m, gm)) = &mirror {
-        assert!(m.len() == n && gm.is_none_or(|gm| gm.len() == n), "mul_strips: lengths differ");
-        assert!(gm.is_some() == sign.is_none(), "mul_strips: a mirror strip or a sign");
+/// The product strips that the first pass of a column transform reads, element by element
+/// ([`super::strip::StripFft::process_with`]): `x` the image spectrum's strip, `g` the pair's,
+/// all of one length `n` (checked once here, so that the element reads need no checks).
+#[derive(Clone, Copy)]
+pub(crate) struct Products<'a> {
+    x: &'a [Z4],
+    g: &'a [Z4],
+}
+
+impl<'a> Products<'a> {
+    /// The strips `x` and `g` (panics unless of the same length).
+    pub(crate) fn new(x: &'a [Z4], g: &'a [Z4]) -> Products<'a> {
+        assert_eq!(x.len(), g.len(), "product strips of different lengths");
+        Products { x, g }
     }
-    #[cfg(target_arch = "x86_64")]
-    if fma_available() {
-        // SAFETY: AVX2 and FMA were detected; the lengths were checked above.
-        unsafe { avx::mul_strips(direct, mirror, x, g, sign) };
-        return;
+
+    /// # Safety
+    /// `i < n`.
+    #[inline(always)]
+    unsafe fn at(&self, i: usize) -> (&Z4, &Z4) {
+        debug_assert!(i < self.x.len());
+        // SAFETY: i < n = x.len() = g.len() (the caller's contract, and `new`).
+        unsafe { (self.x.get_unchecked(i), self.g.get_unchecked(i)) }
     }
-    for ((z, x), g) in direct.iter_mut().zip(x).zip(g) {
-        *z = cmul(x, g);
+
+    /// `x[i] g[i]`.
+    ///
+    /// # Safety
+    /// `i < n`.
+    #[inline(always)]
+    pub(crate) unsafe fn direct(&self, i: usize) -> Z4 {
+        // SAFETY: the caller's contract.
+        let (x, g) = unsafe { self.at(i) };
+        cmul(x, g)
     }
-    if let Some((m, gm)) = mirror {
-        for (i, z) in m.iter_mut().enumerate() {
-            let j = (n - i) % n;
-            *z = match (sign, gm) {
-                (Some(s), _) => cmul_conj(&x[j], &signed(&g[j], s)),
-                (None, Some(gm)) => cmul_conj(&x[j], &gm[i]),
-                (None, None) => unreachable!("checked above"),
-            };
-        }
+
+    /// `conj(x[-i]) s g[-i]` (index mod `n`, `s = +-1`): the columns `pw - m` of a pair stored
+    /// as a half plane.
+    ///
+    /// # Safety
+    /// `i < n`.
+    #[inline(always)]
+    pub(crate) unsafe fn mirrored(&self, s: f64, i: usize) -> Z4 {
+        // SAFETY: n - i < n for 0 < i < n (the caller's contract).
+        let (x, g) = unsafe { self.at(if i == 0 { 0 } else { self.x.len() - i }) };
+        cmul_conj(x, &signed(g, s))
+    }
+
+    /// `conj(x[-i]) g[i]`: the columns `pw - m` of a pair stored as a full plane (`g` then its
+    /// stored mirror strip).
+    ///
+    /// # Safety
+    /// `i < n`.
+    #[inline(always)]
+    pub(crate) unsafe fn mirrored_full(&self, i: usize) -> Z4 {
+        // SAFETY: i < n and n - i < n for 0 < i < n (the caller's contract).
+        let (x, _) = unsafe { self.at(if i == 0 { 0 } else { self.x.len() - i }) };
+        let (_, g) = unsafe { self.at(i) };
+        cmul_conj(x, g)
     }
 }
 
 /// `s g` (exact for `s = +-1`).
 #[inline(always)]
 fn signed(g: &Z4, s: f64) -> Z4 {
-    Z4 { re: g.re.map(|v| s * v), im: g.im.map(|v| s * v) }
+    let mut z = *g;
+    for l in 0..LANES {
+        z.re[l] *= s;
+        z.im[l] *= s;
+    }
+    z
 }
 
 /// Copies elements `y0..y0 + ny` of the strip `col` (lanes: columns `kx[l]` of the plane;
@@ -244,41 +277,6 @@ mod avx {
     }
 
     /// # Safety
-    /// AVX2 and FMA must be available; lengths as checked by [`super::mul_strips`].
-    #[target_feature(enable = "avx2,fma")]
-    pub(super) unsafe fn mul_strips(
-        direct: &mut [Z4],
-        mirror: Option<(&mut [Z4], Option<&[Z4]>)>,
-        x: &[Z4],
-        g: &[Z4],
-        sign: Option<f64>,
-    ) {
-        let n = direct.len();
-        for i in 0..n {
-            let (xr, xi, gr, gi) = (load(&x[i].re), load(&x[i].im), load(&g[i].re), load(&g[i].im));
-            // fma(xr, gr, -(xi gi)) + i fma(xr, gi, xi gr)
-            store(&mut direct[i].re, _mm256_fmsub_pd(xr, gr, _mm256_mul_pd(xi, gi)));
-            store(&mut direct[i].im, _mm256_fmadd_pd(xr, gi, _mm256_mul_pd(xi, gr)));
-        }
-        let Some((m, gm)) = mirror else { return };
-        for i in 0..n {
-            let j = if i == 0 { 0 } else { n - i };
-            let (xr, xi) = (load(&x[j].re), load(&x[j].im));
-            let (gr, gi) = match (sign, gm) {
-                (Some(s), _) => {
-                    let s = _mm256_set1_pd(s);
-                    (_mm256_mul_pd(s, load(&g[j].re)), _mm256_mul_pd(s, load(&g[j].im)))
-                }
-                (None, Some(gm)) => (load(&gm[i].re), load(&gm[i].im)),
-                (None, None) => unreachable!("checked by the caller"),
-            };
-            // conj(x) g = fma(xr, gr, xi gi) + i fma(xr, gi, -(xi gr))
-            store(&mut m[i].re, _mm256_fmadd_pd(xr, gr, _mm256_mul_pd(xi, gi)));
-            store(&mut m[i].im, _mm256_fmsub_pd(xr, gi, _mm256_mul_pd(xi, gr)));
-        }
-    }
-
-    /// # Safety
     /// AVX2 must be available; `m` and `v` of the same length.
     #[target_feature(enable = "avx2,fma")]
     pub(super) unsafe fn abs_max_block(m: &mut [Lanes], v: &[Z4], first: bool) {
@@ -350,10 +348,6 @@ mod tests {
         (0..n).map(|_| Z4 { re: lane(), im: lane() }).collect()
     }
 
-    fn bits(v: &[Z4]) -> Vec<u64> {
-        v.iter().flat_map(|z| z.re.iter().chain(&z.im).map(|v| v.to_bits())).collect()
-    }
-
     type C = rustfft::num_complex::Complex<f64>;
     fn lane(z: &Z4, l: usize) -> C {
         C::new(z.re[l], z.im[l])
@@ -364,22 +358,18 @@ mod tests {
         // The oracle: num_complex's products (two roundings per part; ours fuse one).
         let n = 37;
         let (x, g) = (random(n, 1), random(n, 2));
-        let mut z = vec![Z4::default(); n];
-        mul_strip(&mut z, &x, &g);
-        for sign in [Some(1.0), Some(-1.0), None] {
-            let mut zm = vec![Z4::default(); n];
-            mul_strip_mirrored(&mut zm, &x, &g, sign);
-            for i in 0..n {
-                let j = (n - i) % n;
-                for l in 0..LANES {
-                    let d = lane(&x[i], l) * lane(&g[i], l);
-                    assert!((lane(&z[i], l) - d).norm() <= 1e-15 * 8.0);
-                    let m = match sign {
-                        Some(s) => lane(&x[j], l).conj() * lane(&g[j], l) * s,
-                        None => lane(&x[j], l).conj() * lane(&g[i], l),
-                    };
-                    assert!((lane(&zm[i], l) - m).norm() <= 1e-15 * 8.0, "{sign:?}");
-                }
+        let p = Products::new(&x, &g);
+        for i in 0..n {
+            let j = (n - i) % n;
+            // SAFETY: i < n.
+            let (d, mp, mm, mf) =
+                unsafe { (p.direct(i), p.mirrored(1.0, i), p.mirrored(-1.0, i), p.mirrored_full(i)) };
+            for l in 0..LANES {
+                let close = |a: C, b: C| (a - b).norm() <= 1e-15 * 8.0;
+                assert!(close(lane(&d, l), lane(&x[i], l) * lane(&g[i], l)));
+                let m = lane(&x[j], l).conj() * lane(&g[j], l);
+                assert!(close(lane(&mp, l), m) && close(lane(&mm, l), -m));
+                assert!(close(lane(&mf, l), lane(&x[j], l).conj() * lane(&g[i], l)));
             }
         }
     }
@@ -410,24 +400,10 @@ mod tests {
     }
 
     #[test]
-    fn vectorised_and_plain_builds_agree_bit_for_bit() {
-        // The plain bodies called directly (the macro's fallback is the same code).
+    fn vectorised_and_plain_maxima_agree_bit_for_bit() {
+        // The strip FFT's test checks the products read through its first pass.
         let n = 29;
-        let (x, g) = (random(n, 5), random(n, 6));
-        let mut fast = vec![Z4::default(); n];
-        mul_strip(&mut fast, &x, &g);
-        let plain: Vec<Z4> = x.iter().zip(&g).map(|(x, g)| cmul(x, g)).collect();
-        assert_eq!(bits(&fast), bits(&plain));
-        let mut fast = vec![Z4::default(); n];
-        mul_strip_mirrored(&mut fast, &x, &g, Some(-1.0));
-        let plain: Vec<Z4> = (0..n)
-            .map(|i| {
-                let j = (n - i) % n;
-                let gs = Z4 { re: g[j].re.map(|v| -v), im: g[j].im.map(|v| -v) };
-                cmul_conj(&x[j], &gs)
-            })
-            .collect();
-        assert_eq!(bits(&fast), bits(&plain));
+        let x = random(n, 5);
         let mut m: Vec<Lanes> = random(n, 7).iter().map(|z| z.re).collect();
         let want: Vec<Lanes> = m
             .iter()

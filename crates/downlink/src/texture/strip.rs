@@ -56,7 +56,11 @@ pub(crate) struct Z4 {
 
 #[inline(always)]
 fn lanes(f: impl Fn(usize) -> f64) -> Lanes {
-    std::array::from_fn(f)
+    let mut v = [0.0; LANES];
+    for (l, v) in v.iter_mut().enumerate() {
+        *v = f(l);
+    }
+    v
 }
 
 impl Z4 {
@@ -159,16 +163,33 @@ impl StripFft {
         Some(StripFft { n, sign, passes })
     }
 
-    /// Transforms the strip in `data` (length `n`), using `scratch` (length `n`); returns the
-    /// one of the two that holds the result (the passes alternate between them).
-    pub(crate) fn process<'a>(&self, data: &'a mut [Z4], scratch: &'a mut [Z4]) -> &'a mut [Z4] {
-        assert!(data.len() == self.n && scratch.len() == self.n, "strip length differs from plan");
+    /// Transforms the strip whose element `i` is `at(i)` (called only with `i < n`, which
+    /// callers may rely on for unchecked reads), using the two buffers
+    /// `a` and `b` (length `n`); returns the one that holds the result (the first pass reads
+    /// through `at` and writes into `a`, then the passes alternate). Reading the input through
+    /// a function lets the caller compute it on the fly (the spectrum products), without
+    /// storing it first.
+    pub(crate) fn process_with<'a>(
+        &self,
+        at: impl Fn(usize) -> Z4 + Copy,
+        a: &'a mut [Z4],
+        b: &'a mut [Z4],
+    ) -> &'a mut [Z4] {
+        assert!(a.len() == self.n && b.len() == self.n, "strip length differs from plan");
         #[cfg(target_arch = "x86_64")]
         if fma_available() {
             // SAFETY: AVX2 and FMA were detected; `run` only indexes within the checked lengths.
-            return unsafe { run_avx2_fma(self, data, scratch) };
+            return unsafe { run_avx2_fma(self, at, a, b) };
         }
-        run(self, data, scratch)
+        run(self, at, a, b)
+    }
+
+    /// Transforms the strip in `data` (length `n`), using `scratch` (length `n`); returns the
+    /// one of the two that holds the result.
+    #[cfg(test)]
+    pub(crate) fn process<'a>(&self, data: &'a mut [Z4], scratch: &'a mut [Z4]) -> &'a mut [Z4] {
+        let input = data.to_vec();
+        self.process_with(|i| input[i], data, scratch)
     }
 }
 
@@ -189,34 +210,53 @@ pub(crate) fn fma_available() -> bool {
 #[target_feature(enable = "avx2,fma")]
 unsafe fn run_avx2_fma<'a>(
     plan: &StripFft,
-    data: &'a mut [Z4],
-    scratch: &'a mut [Z4],
+    at: impl Fn(usize) -> Z4 + Copy,
+    a: &'a mut [Z4],
+    b: &'a mut [Z4],
 ) -> &'a mut [Z4] {
-    run(plan, data, scratch)
+    run(plan, at, a, b)
 }
 
 #[inline(always)]
-fn run<'a>(plan: &StripFft, data: &'a mut [Z4], scratch: &'a mut [Z4]) -> &'a mut [Z4] {
-    let (mut x, mut y) = (data, scratch);
-    for p in &plan.passes {
-        match p.radix {
-            2 => pass::<2>(p, plan.sign, x, y),
-            3 => pass::<3>(p, plan.sign, x, y),
-            4 => pass::<4>(p, plan.sign, x, y),
-            5 => pass::<5>(p, plan.sign, x, y),
-            _ => unreachable!("radices are 2, 3, 4 or 5"),
-        }
+fn run<'a>(
+    plan: &StripFft,
+    at: impl Fn(usize) -> Z4 + Copy,
+    a: &'a mut [Z4],
+    b: &'a mut [Z4],
+) -> &'a mut [Z4] {
+    let Some((first, rest)) = plan.passes.split_first() else {
+        // n = 1: the transform is the identity.
+        a[0] = at(0);
+        return a;
+    };
+    one_pass(first, plan.sign, at, a);
+    let (mut x, mut y) = (a, b);
+    for p in rest {
+        let src: &[Z4] = x;
+        // SAFETY: `x` has length n (checked by the caller).
+        one_pass(p, plan.sign, |i| unsafe { *src.get_unchecked(i) }, y);
         std::mem::swap(&mut x, &mut y);
     }
     x
 }
 
-/// One radix-`R` pass from `x` into `y` (both of length `m R s`).
 #[inline(always)]
-fn pass<const R: usize>(p: &Pass, sign: f64, x: &[Z4], y: &mut [Z4]) {
+fn one_pass(p: &Pass, sign: f64, at: impl Fn(usize) -> Z4 + Copy, y: &mut [Z4]) {
+    match p.radix {
+        2 => pass::<2>(p, sign, at, y),
+        3 => pass::<3>(p, sign, at, y),
+        4 => pass::<4>(p, sign, at, y),
+        5 => pass::<5>(p, sign, at, y),
+        _ => unreachable!("radices are 2, 3, 4 or 5"),
+    }
+}
+
+/// One radix-`R` pass from the strip read through `x` into `y` (both of length `m R s`).
+#[inline(always)]
+fn pass<const R: usize>(p: &Pass, sign: f64, x: impl Fn(usize) -> Z4, y: &mut [Z4]) {
     let (m, s) = (p.m, p.stride);
     let n = m * R * s;
-    assert!(x.len() == n && y.len() == n && p.twiddles.len() == m * (R - 1));
+    assert!(y.len() == n && p.twiddles.len() == m * (R - 1));
     let tau = std::f64::consts::TAU;
     let s3 = sign * 0.75f64.sqrt();
     let (c1, c2) = ((tau / 5.0).cos(), (2.0 * tau / 5.0).cos());
@@ -224,9 +264,11 @@ fn pass<const R: usize>(p: &Pass, sign: f64, x: &[Z4], y: &mut [Z4]) {
     for pp in 0..m {
         let tw = &p.twiddles[pp * (R - 1)..(pp + 1) * (R - 1)];
         for q in 0..s {
-            // SAFETY (both blocks): q + s (pp + j m) < s m R = n and q + s (R pp + k) < n.
-            let a: [Z4; R] =
-                std::array::from_fn(|j| unsafe { *x.get_unchecked(q + s * (pp + j * m)) });
+            // SAFETY (the stores): q + s (R pp + k) < s m R = n. The reads q + s (pp + j m) < n too.
+            let mut a = [Z4::default(); R];
+            for (j, a) in a.iter_mut().enumerate() {
+                *a = x(q + s * (pp + j * m));
+            }
             let b = butterfly::<R>(a, sign, s3, (c1, c2, s1, s2));
             let out = |k: usize| q + s * (R * pp + k);
             unsafe { *y.get_unchecked_mut(out(0)) = b[0] };
@@ -392,15 +434,25 @@ mod tests {
 
     #[test]
     fn vectorised_and_plain_builds_agree_bit_for_bit() {
+        // Plain and strip inputs, and the spectrum products read through the first pass.
         let plan = StripFft::new(180, true).unwrap();
-        let x = random(180, 3);
-        let (mut a, mut b) = (x.clone(), vec![Z4::default(); 180]);
-        let fast = plan.process(&mut a, &mut b).to_vec();
-        let (mut a, mut b) = (x, vec![Z4::default(); 180]);
-        let plain = run(&plan, &mut a, &mut b).to_vec();
+        let (x, g) = (random(180, 3), random(180, 4));
+        let p = super::super::product::Products::new(&x, &g);
         let bits = |v: &[Z4]| -> Vec<u64> {
             v.iter().flat_map(|z| z.re.iter().chain(&z.im).map(|v| v.to_bits())).collect()
         };
-        assert_eq!(bits(&fast), bits(&plain));
+        let mut b = vec![Z4::default(); 180];
+        let mut c = vec![Z4::default(); 180];
+        let inputs: [&dyn Fn(usize) -> Z4; 3] = [
+            &|i| x[i],
+            // SAFETY: the transform reads only i < 180.
+            &|i| unsafe { p.direct(i) },
+            &|i| unsafe { p.mirrored(-1.0, i) },
+        ];
+        for at in inputs {
+            let fast = plan.process_with(at, &mut b, &mut c).to_vec();
+            let plain = run(&plan, at, &mut b, &mut c).to_vec();
+            assert_eq!(bits(&fast), bits(&plain));
+        }
     }
 }
