@@ -88,10 +88,16 @@ impl Z4 {
         }
     }
 
-    /// `i self`.
+    /// `self + i b`.
     #[inline(always)]
-    fn times_i(self) -> Z4 {
-        Z4 { re: lanes(|l| -self.im[l]), im: self.re }
+    fn add_i(self, b: Z4) -> Z4 {
+        Z4 { re: lanes(|l| self.re[l] - b.im[l]), im: lanes(|l| self.im[l] + b.re[l]) }
+    }
+
+    /// `self - i b`.
+    #[inline(always)]
+    fn sub_i(self, b: Z4) -> Z4 {
+        Z4 { re: lanes(|l| self.re[l] + b.im[l]), im: lanes(|l| self.im[l] - b.re[l]) }
     }
 
     /// `self (wr + i wi)`: `re = fma(re, wr, -(im wi))`, `im = fma(re, wi, im wr)`.
@@ -305,20 +311,20 @@ fn butterfly<const R: usize>(
             let t = a[1].add(a[2]);
             b[0] = a[0].add(t);
             let u = t.mul_add(-0.5, a[0]);
-            let v = a[1].sub(a[2]).scale(s3).times_i();
-            b[1] = u.add(v);
-            b[2] = u.sub(v);
+            let v = a[1].sub(a[2]).scale(s3);
+            b[1] = u.add_i(v);
+            b[2] = u.sub_i(v);
         }
         4 => {
             let t0 = a[0].add(a[2]);
             let t1 = a[0].sub(a[2]);
             let t2 = a[1].add(a[3]);
-            let t3 = a[1].sub(a[3]).times_i();
-            let t3 = if sign > 0.0 { t3 } else { t3.scale(-1.0) };
+            // b1,3 = t1 +- sign i (a1 - a3)
+            let t3 = a[1].sub(a[3]);
             b[0] = t0.add(t2);
             b[2] = t0.sub(t2);
-            b[1] = t1.add(t3);
-            b[3] = t1.sub(t3);
+            let (plus, minus) = (t1.add_i(t3), t1.sub_i(t3));
+            (b[1], b[3]) = if sign > 0.0 { (plus, minus) } else { (minus, plus) };
         }
         5 => {
             // With c_j = cos(2 pi j / 5), s_j = sign sin(2 pi j / 5):
@@ -331,12 +337,12 @@ fn butterfly<const R: usize>(
             b[0] = a[0].add(t1.add(t2));
             let r1 = t2.mul_add(c2, t1.mul_add(c1, a[0]));
             let r2 = t2.mul_add(c1, t1.mul_add(c2, a[0]));
-            let i1 = t4.mul_add(s2, t3.scale(s1)).times_i();
-            let i2 = t4.mul_add(-s1, t3.scale(s2)).times_i();
-            b[1] = r1.add(i1);
-            b[4] = r1.sub(i1);
-            b[2] = r2.add(i2);
-            b[3] = r2.sub(i2);
+            let i1 = t4.mul_add(s2, t3.scale(s1));
+            let i2 = t4.mul_add(-s1, t3.scale(s2));
+            b[1] = r1.add_i(i1);
+            b[4] = r1.sub_i(i1);
+            b[2] = r2.add_i(i2);
+            b[3] = r2.sub_i(i2);
         }
         _ => unreachable!("radices are 2, 3, 4 or 5"),
     }
