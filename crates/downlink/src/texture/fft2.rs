@@ -14,6 +14,13 @@
 //! stored as a half plane too. Only the output rows that are kept are transposed and
 //! transformed along `x`.
 //!
+//! The inverse transforms work on strips ([`super::strip`]): four stored columns of `X G` at a
+//! time along `y` (the products computed as the transform's first pass reads them, so the
+//! product plane is never stored), then their mirror images, each strip's kept rows
+//! transposed 4x4 into *row blocks* (four output rows side by side, the lanes of the second
+//! pass), then each row block along `x`, handed to the caller while in cache. The forward
+//! transform of the image (once per image) stays with `rustfft`/`realfft`.
+//!
 //! Circular convolution of size `P >= n + s - 1` along an axis equals the linear convolution of an
 //! `n`-long signal with an `s`-long filter at the `'valid'` indices, which are all that is kept.
 
@@ -156,8 +163,13 @@ impl Plan {
             let [fa, fb] = &spectra;
             let g: Vec<C> =
                 fa.iter().zip(fb).map(|(a, b)| C::new(a.re - b.im, a.im + b.re)).collect();
-            let mirror = if sign.is_some() { vec![] } else { plan.to_strips(&g, true) };
-            let g = plan.to_strips(&g, false);
+            let mut mirror = vec![];
+            if sign.is_none() {
+                plan.to_strips(&g, true, &mut mirror);
+            }
+            let mut strips = vec![];
+            plan.to_strips(&g, false, &mut strips);
+            let g = strips;
             plan.pairs.push(PairSpectrum { g, sign, mirror });
         }
         plan
@@ -203,7 +215,7 @@ impl Plan {
         let mut out = std::mem::take(&mut work.spectrum);
         out.resize((self.pw / 2 + 1) * self.ph, C::default());
         self.forward_into(rows, nr, nc, &mut out, work);
-        work.strips = self.to_strips(&out, false);
+        self.to_strips(&out, false, &mut work.strips);
         work.spectrum = out;
     }
 
@@ -282,10 +294,8 @@ impl Plan {
             let gs = &g[s * ph..(s + 1) * ph];
             let direct: [Option<usize>; LANES] =
                 std::array::from_fn(|l| Some(LANES * s + l).filter(|&m| m < half));
-            let mirrored: [Option<usize>; LANES] = std::array::from_fn(|l| {
-                let m = LANES * s + l;
-                (m >= 1 && m < half && pw - m >= half).then(|| pw - m)
-            });
+            let mirrored: [Option<usize>; LANES] =
+                std::array::from_fn(|l| self.mirror_column(LANES * s + l));
             let has_mirror = mirrored.iter().any(Option::is_some);
             let gm = sign.is_none().then(|| &mirror[s * ph..(s + 1) * ph]);
             // The products are computed as the first pass of each transform reads them.
@@ -324,6 +334,13 @@ impl Plan {
         }
     }
 
+    /// The column `pw - m` of the other half (`pw / 2 + 1..pw`) that mirrors stored column `m`,
+    /// if there is one (not for `m = 0` and, with `pw` even, `m = pw / 2`).
+    fn mirror_column(&self, m: usize) -> Option<usize> {
+        let (pw, half) = (self.pw, self.pw / 2 + 1);
+        (m >= 1 && m < half && pw - m >= half).then(|| pw - m)
+    }
+
     /// Number of strips of four stored columns (`ceil((pw / 2 + 1) / 4)`).
     fn n_strips(&self) -> usize {
         (self.pw / 2 + 1).div_ceil(LANES)
@@ -332,17 +349,14 @@ impl Plan {
     /// The stored columns `m = 4 s + l` (`l < 4`, zero beyond `pw / 2`) of the column-major
     /// plane `cols` (columns of length `ph`), as strips; with `mirror`, the columns `pw - m`
     /// instead (zero where `pw - m` is not in the other half `pw / 2 + 1..pw`).
-    fn to_strips(&self, cols: &[C], mirror: bool) -> Vec<Z4> {
-        let (ph, pw, half) = (self.ph, self.pw, self.pw / 2 + 1);
-        let mut out = vec![Z4::default(); self.n_strips() * ph];
+    fn to_strips(&self, cols: &[C], mirror: bool, out: &mut Vec<Z4>) {
+        let (ph, half) = (self.ph, self.pw / 2 + 1);
+        out.clear();
+        out.resize(self.n_strips() * ph, Z4::default());
         for (s, strip) in out.chunks_exact_mut(ph).enumerate() {
             for l in 0..LANES {
                 let m = LANES * s + l;
-                let kx = if mirror {
-                    (m >= 1 && m < half && pw - m >= half).then(|| pw - m)
-                } else {
-                    (m < half).then_some(m)
-                };
+                let kx = if mirror { self.mirror_column(m) } else { (m < half).then_some(m) };
                 if let Some(kx) = kx {
                     for (z, v) in strip.iter_mut().zip(&cols[kx * ph..(kx + 1) * ph]) {
                         z.re[l] = v.re;
@@ -351,6 +365,5 @@ impl Plan {
                 }
             }
         }
-        out
     }
 }

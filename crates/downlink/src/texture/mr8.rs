@@ -34,8 +34,11 @@
 //! part of the circular convolution to equal the linear one); its spectrum is computed once;
 //! filters are paired so that two real outputs come from one complex inverse transform (real
 //! part = filter `2p`, imaginary part = filter `2p + 1`); only the kept rows are transformed
-//! along `x`. The image spectrum is kept as a half plane (it is Hermitian), and so are the pair
-//! spectra, since the filters, centred at the origin, are exactly even (bars, Gaussian, LoG) or
+//! along `x`. The inverse transforms run on strips of four columns (then four rows) side by
+//! side, with the spectrum products computed as the first pass reads them, in the same
+//! floating-point operations on every processor (fused multiply-adds included), so the
+//! responses are the same bits everywhere. The image spectrum is kept as a half plane (it is
+//! Hermitian), and so are the pair spectra, since the filters, centred at the origin, are exactly even (bars, Gaussian, LoG) or
 //! odd (edges). FFT plans and the 19 pair spectra are cached per padded size in the [`Mr8`], so
 //! they are computed once for a run of same-size images and shared by all threads, and each
 //! thread's work buffers are pooled and reused. All arithmetic is `f64`: the FFT path agrees
@@ -270,11 +273,12 @@ impl Mr8 {
     /// With `P = ph * pw` the padded size: `O(P log P)` for the image spectrum and 19 paired
     /// inverse transforms, `O(38 P)` multiplications, `O(N)` for the maxima; `O(P)` extra memory.
     /// Plans and filter spectra for a new size cost about 38 more forward transforms, once.
-    /// The element-wise loops (spectrum products, maxima, Weber normalisation) run vectorised
-    /// with AVX2 when the processor has it, with the same results bit for bit. Measured
-    /// (`cargo bench -p downlink --bench mr8`, one core of the 2-core Intel Xeon development
-    /// machine): about 5.5 ms for a 256x128 image (padded to 180x320), of which the 19 inverse
-    /// FFTs (`rustfft`) are about 2.9 ms; about 25 ms for the first image of a new size.
+    /// The inverse transforms and the element-wise loops run vectorised with AVX2 and FMA when
+    /// the processor has them, with the same results bit for bit (see `texture/strip.rs`).
+    /// Measured (`cargo bench -p downlink --bench mr8`, one core of the 2-core AMD EPYC (Zen 1)
+    /// development machine): about 11.5 ms for a 256x128 image (padded to 180x320), of which
+    /// the 19 inverse transforms with their products are about 8 ms; about 40 ms for the first
+    /// image of a new size.
     pub fn responses(&self, img: &GreyImage) -> Result<Responses, TextureError> {
         let (w, h) = (img.width(), img.height());
         let n = w * h;

@@ -362,8 +362,9 @@ mod tests {
         for i in 0..n {
             let j = (n - i) % n;
             // SAFETY: i < n.
-            let (d, mp, mm, mf) =
-                unsafe { (p.direct(i), p.mirrored(1.0, i), p.mirrored(-1.0, i), p.mirrored_full(i)) };
+            let (d, mp, mm, mf) = unsafe {
+                (p.direct(i), p.mirrored(1.0, i), p.mirrored(-1.0, i), p.mirrored_full(i))
+            };
             for l in 0..LANES {
                 let close = |a: C, b: C| (a - b).norm() <= 1e-15 * 8.0;
                 assert!(close(lane(&d, l), lane(&x[i], l) * lane(&g[i], l)));
