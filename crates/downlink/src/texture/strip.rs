@@ -34,9 +34,8 @@
 //! * T. G. Stockham, "High-speed convolution and correlation", AFIPS 1966 (the autosort
 //!   formulation); C. Van Loan, *Computational Frameworks for the Fast Fourier Transform*, SIAM
 //!   1992, section 1.7.
-//! * Measured (one core of the 2-core AMD EPYC development machine, `/tmp`-built comparison
-//!   against rustfft 6.4's AVX planner on the same data): 320 transforms of 180 points 0.19 ms
-//!   against 0.27 ms, 128 of 320 points 0.15 ms against 0.20 ms.
+//!
+//! Measured against rustfft's planner on the development machines: `docs/design/mr8.md`.
 
 /// Number of transforms in a strip.
 pub(crate) const LANES: usize = 4;
