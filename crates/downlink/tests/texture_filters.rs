@@ -278,6 +278,28 @@ fn fft_matches_direct_convolution_on_odd_non_square_images() {
 }
 
 #[test]
+fn fft_matches_direct_convolution_with_filters_of_no_parity() {
+    // A bank of random 49x49 filters: no pair is even or odd under the half turn, so every pair
+    // spectrum is stored as a full plane with its mirror strips (the route the RFS bank never
+    // takes); a few filters made even or odd give pairs of mixed parity too.
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    let mut coefficients: Vec<f64> = (0..38 * 49 * 49).map(|_| rng.gen_range(-1.0..1.0)).collect();
+    for (f, sign) in [(0usize, 1.0), (3, -1.0), (36, 1.0)] {
+        let filter = &mut coefficients[f * 2401..(f + 1) * 2401];
+        for i in 0..2401 / 2 {
+            filter[2400 - i] = sign * filter[i];
+        }
+        if sign < 0.0 {
+            filter[1200] = 0.0;
+        }
+    }
+    let bytes: Vec<u8> = coefficients.iter().flat_map(|v| v.to_le_bytes()).collect();
+    let mr8 = Mr8::new(FilterBank::from_f64le(&bytes).unwrap());
+    assert_fft_matches_direct(&random_image(30, 21, 12), &mr8);
+    assert_fft_matches_direct(&random_image(7, 40, 13), &mr8);
+}
+
+#[test]
 fn fft_error_is_far_below_the_tolerance() {
     // Not just 1e-6: f64 FFT convolution should be accurate to ~1e-13 of the largest response.
     let img = random_image(40, 56, 5);
