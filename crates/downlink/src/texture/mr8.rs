@@ -36,10 +36,10 @@
 //! part = filter `2p`, imaginary part = filter `2p + 1`); only the kept rows are transformed
 //! along `x`. The inverse transforms run on strips of four columns (then four rows) side by
 //! side, with the spectrum products computed as the first pass reads them, in the same
-//! floating-point operations on every processor (fused multiply-adds included), so the
-//! responses are the same bits everywhere. The image spectrum is kept as a half plane (it is
-//! Hermitian), and so are the pair spectra, since the filters, centred at the origin, are exactly even (bars, Gaussian, LoG) or
-//! odd (edges). FFT plans and the 19 pair spectra are cached per padded size in the [`Mr8`], so
+//! floating-point operations on every processor (fused multiply-adds included; the forward
+//! transforms are `rustfft`'s, whose kernels differ by processor in the last bits). The image
+//! spectrum is kept as a half plane (it is Hermitian), and so are the pair spectra, since the
+//! filters, centred at the origin, are exactly even (bars, Gaussian, LoG) or odd (edges). FFT plans and the 19 pair spectra are cached per padded size in the [`Mr8`], so
 //! they are computed once for a run of same-size images and shared by all threads, and each
 //! thread's work buffers are pooled and reused. All arithmetic is `f64`: the FFT path agrees
 //! with direct summation to about `2e-14` of the largest response.
