@@ -64,7 +64,7 @@ pub(crate) struct Plan {
     col_strip: StripFft,
     row_strip: StripFft,
     scratch_len: usize,
-    /// `G_p = F_{2p} + i F_{2p+1}` of the centred filters, column-major.
+    /// `G_p = F_{2p} + i F_{2p+1}` of the centred filters, as strips.
     pairs: Vec<PairSpectrum>,
     /// Buffers returned by finished calls, reused by the next ones (at most one per thread that
     /// ran concurrently), so that a call does not allocate and fault in fresh pages.
@@ -163,14 +163,12 @@ impl Plan {
             let [fa, fb] = &spectra;
             let g: Vec<C> =
                 fa.iter().zip(fb).map(|(a, b)| C::new(a.re - b.im, a.im + b.re)).collect();
-            let mut mirror = vec![];
+            let (mut strips, mut mirror) = (vec![], vec![]);
+            plan.to_strips(&g, false, &mut strips);
             if sign.is_none() {
                 plan.to_strips(&g, true, &mut mirror);
             }
-            let mut strips = vec![];
-            plan.to_strips(&g, false, &mut strips);
-            let g = strips;
-            plan.pairs.push(PairSpectrum { g, sign, mirror });
+            plan.pairs.push(PairSpectrum { g: strips, sign, mirror });
         }
         plan
     }
@@ -296,26 +294,24 @@ impl Plan {
                 std::array::from_fn(|l| Some(LANES * s + l).filter(|&m| m < half));
             let mirrored: [Option<usize>; LANES] =
                 std::array::from_fn(|l| self.mirror_column(LANES * s + l));
-            let has_mirror = mirrored.iter().any(Option::is_some);
-            let gm = sign.is_none().then(|| &mirror[s * ph..(s + 1) * ph]);
             // The products are computed as the first pass of each transform reads them.
             // SAFETY (the `unsafe` reads below): `process_with` reads only elements i < ph,
             // the length of every strip here.
             let (za, zb) = (&mut work.za[..], &mut work.zb[..]);
-            let direct_products = Products::new(x, gs);
-            let out = self.col_strip.process_with(|i| unsafe { direct_products.direct(i) }, za, zb);
+            let products = Products::new(x, gs);
+            let out = self.col_strip.process_with(|i| unsafe { products.direct(i) }, za, zb);
             scatter_rows(&mut work.t, pw, direct, out, (y0, ny));
-            if has_mirror {
-                let out = match (sign, gm) {
-                    (Some(s), _) => {
-                        let p = Products::new(x, gs);
-                        self.col_strip.process_with(|i| unsafe { p.mirrored(*s, i) }, za, zb)
-                    }
-                    (None, Some(gm)) => {
-                        let p = Products::new(x, gm);
+            if mirrored.iter().any(Option::is_some) {
+                let out = match sign {
+                    Some(parity) => self.col_strip.process_with(
+                        |i| unsafe { products.mirrored(*parity, i) },
+                        za,
+                        zb,
+                    ),
+                    None => {
+                        let p = Products::new(x, &mirror[s * ph..(s + 1) * ph]);
                         self.col_strip.process_with(|i| unsafe { p.mirrored_full(i) }, za, zb)
                     }
-                    (None, None) => unreachable!("a full-plane pair stores its mirror strips"),
                 };
                 scatter_rows(&mut work.t, pw, mirrored, out, (y0, ny));
             }

@@ -39,7 +39,8 @@
 //! floating-point operations on every processor (fused multiply-adds included; the forward
 //! transforms are `rustfft`'s, whose kernels differ by processor in the last bits). The image
 //! spectrum is kept as a half plane (it is Hermitian), and so are the pair spectra, since the
-//! filters, centred at the origin, are exactly even (bars, Gaussian, LoG) or odd (edges). FFT plans and the 19 pair spectra are cached per padded size in the [`Mr8`], so
+//! filters, centred at the origin, are exactly even (bars, Gaussian, LoG) or odd (edges). FFT
+//! plans and the 19 pair spectra are cached per padded size in the [`Mr8`], so
 //! they are computed once for a run of same-size images and shared by all threads, and each
 //! thread's work buffers are pooled and reused. All arithmetic is `f64`: the FFT path agrees
 //! with direct summation to about `2e-14` of the largest response.

@@ -8,11 +8,11 @@
 //! the same order**, so they give the same bits (the tests below check this on random data):
 //!
 //! ```text
-//! mul_strip:           z[i] = x[i] g[i]
-//! mul_strip_mirrored:  z[i] = conj(x[-i]) s g[-i]     (index mod n; s = +-1, the pair's parity)
-//!                      z[i] = conj(x[-i]) g[i]        (a full-plane pair: g already mirrored)
-//! abs_max_block:       m[i] = max(|Re v[i]|, |Im v[i]|)            (first orientation)
-//!                      m[i] = max(m[i], |Re v[i]|, |Im v[i]|)      (the others)
+//! Products::direct:         z[i] = x[i] g[i]
+//! Products::mirrored:       z[i] = conj(x[-i]) s g[-i]   (index mod n; s = +-1, the pair's parity)
+//! Products::mirrored_full:  z[i] = conj(x[-i]) g[i]      (a full-plane pair: g its mirror strip)
+//! abs_max_block:            m[i] = max(|Re v[i]|, |Im v[i]|)            (first orientation)
+//!                           m[i] = max(m[i], |Re v[i]|, |Im v[i]|)      (the others)
 //! ```
 //!
 //! with the complex product `(a + ib)(c + id) = fma(a, c, -(b d)) + i fma(a, d, b c)` (one
@@ -22,7 +22,7 @@
 use super::strip::{Lanes, LANES, Z4};
 use std::mem::MaybeUninit;
 
-pub(crate) use super::strip::fma_available;
+use super::strip::fma_available;
 
 /// `(a + ib)(c + id)` lane by lane: `fma(a, c, -(b d)) + i fma(a, d, b c)`.
 #[inline(always)]
@@ -44,23 +44,6 @@ fn cmul_conj(x: &Z4, g: &Z4) -> Z4 {
         z.im[l] = x.re[l].mul_add(g.im[l], -(x.im[l] * g.re[l]));
     }
     z
-}
-
-/// Runs `$body` (an expression over the function's arguments) through a copy compiled for AVX2
-/// and FMA when the processor has them, else plainly.
-macro_rules! dispatch {
-    ($name:ident($($arg:ident: $ty:ty),*) $body:block) => {{
-        #[cfg(target_arch = "x86_64")]
-        {
-            #[target_feature(enable = "avx2,fma")]
-            unsafe fn $name($($arg: $ty),*) $body
-            if fma_available() {
-                // SAFETY: AVX2 and FMA were detected; the body is safe code.
-                return unsafe { $name($($arg),*) };
-            }
-        }
-        $body
-    }};
 }
 
 /// The product strips that the first pass of a column transform reads, element by element
@@ -151,28 +134,22 @@ pub(crate) fn scatter_rows(
     assert!(y0 + ny <= col.len(), "scatter_rows: rows outside the strip");
     assert!(kx.iter().flatten().all(|&k| k < pw), "scatter_rows: column outside the plane");
     assert!(t.len() >= ny.div_ceil(LANES) * pw, "scatter_rows: plane too small");
-    {
-        let full = ny / LANES;
+    for (b, block) in t.chunks_exact_mut(pw).take(ny.div_ceil(LANES)).enumerate() {
+        let r0 = b * LANES;
         #[cfg(target_arch = "x86_64")]
-        for (b, block) in t.chunks_exact_mut(pw).take(full).enumerate() {
-            // SAFETY: SSE2 is part of x86-64; rows y0 + 4 b + 0..4 <= y0 + ny are in `col`.
-            unsafe { sse2::transpose_into(block, kx, &col[y0 + b * LANES..][..LANES]) };
+        if r0 + LANES <= ny {
+            // SAFETY: SSE2 is part of x86-64; rows y0 + r0 + 0..4 <= y0 + ny are in `col`.
+            unsafe { sse2::transpose_into(block, kx, &col[y0 + r0..][..LANES]) };
+            continue;
         }
-        #[cfg(target_arch = "x86_64")]
-        let start = full;
-        #[cfg(not(target_arch = "x86_64"))]
-        let start = 0;
-        for (b, block) in t.chunks_exact_mut(pw).enumerate().take(ny.div_ceil(LANES)).skip(start) {
-            let r0 = b * LANES;
-            let rows: [Z4; LANES] =
-                std::array::from_fn(|i| if r0 + i < ny { col[y0 + r0 + i] } else { Z4::default() });
-            for (l, k) in kx.iter().enumerate() {
-                if let Some(k) = *k {
-                    block[k] = Z4 {
-                        re: std::array::from_fn(|i| rows[i].re[l]),
-                        im: std::array::from_fn(|i| rows[i].im[l]),
-                    };
-                }
+        let rows: [Z4; LANES] =
+            std::array::from_fn(|i| if r0 + i < ny { col[y0 + r0 + i] } else { Z4::default() });
+        for (l, k) in kx.iter().enumerate() {
+            if let Some(k) = *k {
+                block[k] = Z4 {
+                    re: std::array::from_fn(|i| rows[i].re[l]),
+                    im: std::array::from_fn(|i| rows[i].im[l]),
+                };
             }
         }
     }
@@ -210,49 +187,64 @@ pub(crate) fn weber_block(
     rows: usize,
     out: &mut [MaybeUninit<f64>],
 ) {
-    dispatch!(weber_block(maxima: [&[Lanes]; 6], gl: &[Z4], scale: f64, rows: usize,
-        out: &mut [MaybeUninit<f64>]) {
-        const K: usize = super::MR8_CHANNELS;
-        let w = gl.len();
-        assert!(maxima.iter().all(|m| m.len() == w), "weber_block: maxima shape");
-        assert!(rows <= LANES && out.len() == rows * w * K, "weber_block: output shape");
-        for c in 0..w {
-            let mut f = [[0.0; LANES]; K];
-            let mut ss = [-0.0; LANES];
-            for (k, fk) in f.iter_mut().enumerate() {
-                for l in 0..LANES {
-                    fk[l] = match k {
-                        6 => gl[c].re[l],
-                        7 => gl[c].im[l],
-                        _ => maxima[k][c][l],
-                    } * scale;
-                    ss[l] += fk[l] * fk[l];
-                }
-            }
-            // `weber_factor` lane by lane: its square root and divisions as whole-block
-            // operations (correctly rounded either way) and only the logarithm per lane.
-            let mut len = [0.0; LANES];
-            let mut x = [0.0; LANES];
+    #[cfg(target_arch = "x86_64")]
+    if fma_available() {
+        // SAFETY: AVX2 and FMA were detected.
+        unsafe { avx::weber_block(maxima, gl, scale, rows, out) };
+        return;
+    }
+    weber_body(maxima, gl, scale, rows, out);
+}
+
+/// The loop of [`weber_block`], lane by lane so that it vectorises.
+#[inline(always)]
+fn weber_body(
+    maxima: [&[Lanes]; 6],
+    gl: &[Z4],
+    scale: f64,
+    rows: usize,
+    out: &mut [MaybeUninit<f64>],
+) {
+    const K: usize = super::MR8_CHANNELS;
+    let w = gl.len();
+    assert!(maxima.iter().all(|m| m.len() == w), "weber_block: maxima shape");
+    assert!(rows <= LANES && out.len() == rows * w * K, "weber_block: output shape");
+    for c in 0..w {
+        let mut f = [[0.0; LANES]; K];
+        let mut ss = [-0.0; LANES];
+        for (k, fk) in f.iter_mut().enumerate() {
             for l in 0..LANES {
-                len[l] = ss[l].sqrt();
-                x[l] = len[l] / super::mr8::WEBER_L0;
-            }
-            let mut factor = [0.0; LANES];
-            for l in 0..rows {
-                factor[l] = super::mr8::weber_log(x[l]);
-            }
-            for l in 0..LANES {
-                factor[l] /= len[l];
-            }
-            // A vector of length 0 becomes +0 (its factor is 0 / 0; not `f * 0`, could be -0).
-            for l in 0..rows {
-                let v = &mut out[(l * w + c) * K..(l * w + c + 1) * K];
-                for k in 0..K {
-                    v[k].write(if len[l] > 0.0 { f[k][l] * factor[l] } else { 0.0 });
-                }
+                fk[l] = match k {
+                    6 => gl[c].re[l],
+                    7 => gl[c].im[l],
+                    _ => maxima[k][c][l],
+                } * scale;
+                ss[l] += fk[l] * fk[l];
             }
         }
-    })
+        // `weber_factor` lane by lane: its square root and divisions as whole-block
+        // operations (correctly rounded either way) and only the logarithm per lane.
+        let mut len = [0.0; LANES];
+        let mut x = [0.0; LANES];
+        for l in 0..LANES {
+            len[l] = ss[l].sqrt();
+            x[l] = len[l] / super::mr8::WEBER_L0;
+        }
+        let mut factor = [0.0; LANES];
+        for l in 0..rows {
+            factor[l] = super::mr8::weber_log(x[l]);
+        }
+        for l in 0..LANES {
+            factor[l] /= len[l];
+        }
+        // A vector of length 0 becomes +0 (its factor is 0 / 0; not `f * 0`, could be -0).
+        for l in 0..rows {
+            let v = &mut out[(l * w + c) * K..(l * w + c + 1) * K];
+            for k in 0..K {
+                v[k].write(if len[l] > 0.0 { f[k][l] * factor[l] } else { 0.0 });
+            }
+        }
+    }
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -274,6 +266,22 @@ mod avx {
     fn store(v: &mut Lanes, x: __m256d) {
         // SAFETY: four f64 in bounds.
         unsafe { _mm256_storeu_pd(v.as_mut_ptr(), x) }
+    }
+
+    /// [`super::weber_body`] compiled for AVX2 and FMA (the compiler vectorises the lanes; the
+    /// values are those of the plain build).
+    ///
+    /// # Safety
+    /// AVX2 and FMA must be available.
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn weber_block(
+        maxima: [&[Lanes]; 6],
+        gl: &[Z4],
+        scale: f64,
+        rows: usize,
+        out: &mut [std::mem::MaybeUninit<f64>],
+    ) {
+        super::weber_body(maxima, gl, scale, rows, out)
     }
 
     /// # Safety
