@@ -1,6 +1,6 @@
 //! Steady-state timing of one MR8 call (development aid): `cargo run --release -p downlink
-//! --example mr8_time [runs] [pool]`; prints min, p25 and median over `runs` calls (1,000 by
-//! default), on the calling thread or (`pool`) inside a 1-thread rayon pool as `downlink bench`.
+//! --example mr8_time [runs] [pool|thread] [width] [height]`; prints min, p25 and median over `runs` calls (1,000 by
+//! default) on a `width x height` image (256 x 128), on the calling thread or (`pool`) inside a 1-thread rayon pool as `downlink bench`.
 use downlink::texture::{GreyImage, Mr8};
 use rand::{Rng, SeedableRng};
 use std::time::Instant;
@@ -9,7 +9,8 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let runs: usize = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(1000);
     let in_pool = args.get(2).is_some_and(|a| a == "pool");
-    let (w, h) = (256, 128);
+    let dim = |i: usize, d: usize| args.get(i).and_then(|a| a.parse().ok()).unwrap_or(d);
+    let (w, h) = (dim(3, 256), dim(4, 128));
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
     let img = GreyImage::new(w, h, (0..w * h).map(|_| rng.gen::<f64>()).collect()).unwrap();
     let mr8 = Mr8::rfs();

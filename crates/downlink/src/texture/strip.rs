@@ -9,8 +9,8 @@
 //! ```
 //!
 //! for the four lanes at once. Every butterfly is then plain lane-wise arithmetic with a
-//! broadcast twiddle factor (no shuffles), which the compiler turns into 256-bit vector
-//! instructions. The MR8 convolution uses it for its inverse transforms: along `y` the lanes are
+//! broadcast twiddle factor (no shuffles): 256-bit AVX2/FMA instructions where the processor has
+//! them, portable code elsewhere. The MR8 convolution uses it for its inverse transforms: along `y` the lanes are
 //! four columns of the spectrum, along `x` four rows of the output, and the layout change between
 //! the two passes is a 4x4 transpose that replaces the copy into a row-major plane.
 //!
@@ -62,61 +62,109 @@ fn lanes(f: impl Fn(usize) -> f64) -> Lanes {
     v
 }
 
+/// Lane-wise `a + b`, `a - b`, `a b`, `fma(a, b, c)` and `fma(a, b, -c)`. With `V = true` as
+/// AVX2/FMA intrinsics (instantiated only inside [`run_avx2_fma`], where the processor has
+/// been checked to have them), else portable code: the same IEEE operations, the same bits.
+/// Written out with intrinsics because the compiler's own vectorisation of the portable code
+/// mixed 128- and 256-bit operations and spilled more (6-8 % slower strips on Zen 1).
+mod ops {
+    use super::{lanes, Lanes};
+    #[cfg(target_arch = "x86_64")]
+    use std::arch::x86_64::{
+        __m256d, _mm256_add_pd, _mm256_fmadd_pd, _mm256_fmsub_pd, _mm256_mul_pd, _mm256_sub_pd,
+    };
+
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn v(a: Lanes) -> __m256d {
+        // SAFETY: both are 32 bytes of four f64, every bit pattern valid.
+        unsafe { std::mem::transmute::<Lanes, __m256d>(a) }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn l(a: __m256d) -> Lanes {
+        // SAFETY: as in `v`.
+        unsafe { std::mem::transmute::<__m256d, Lanes>(a) }
+    }
+
+    macro_rules! lane_op {
+        ($name:ident, ($($arg:ident),*), $intr:ident, $portable:expr) => {
+            #[inline(always)]
+            pub(super) fn $name<const V: bool>($($arg: Lanes),*) -> Lanes {
+                #[cfg(target_arch = "x86_64")]
+                if V {
+                    // SAFETY: V = true is instantiated only where AVX2 and FMA were detected.
+                    return l(unsafe { $intr($(v($arg)),*) });
+                }
+                lanes($portable)
+            }
+        };
+    }
+
+    lane_op!(add, (a, b), _mm256_add_pd, |i| a[i] + b[i]);
+    lane_op!(sub, (a, b), _mm256_sub_pd, |i| a[i] - b[i]);
+    lane_op!(mul, (a, b), _mm256_mul_pd, |i| a[i] * b[i]);
+    lane_op!(fma, (a, b, c), _mm256_fmadd_pd, |i| a[i].mul_add(b[i], c[i]));
+    lane_op!(fms, (a, b, c), _mm256_fmsub_pd, |i| a[i].mul_add(b[i], -c[i]));
+}
+
 impl Z4 {
     #[inline(always)]
-    fn add(self, b: Z4) -> Z4 {
-        Z4 { re: lanes(|l| self.re[l] + b.re[l]), im: lanes(|l| self.im[l] + b.im[l]) }
+    fn add<const V: bool>(self, b: Z4) -> Z4 {
+        Z4 { re: ops::add::<V>(self.re, b.re), im: ops::add::<V>(self.im, b.im) }
     }
 
     #[inline(always)]
-    fn sub(self, b: Z4) -> Z4 {
-        Z4 { re: lanes(|l| self.re[l] - b.re[l]), im: lanes(|l| self.im[l] - b.im[l]) }
+    fn sub<const V: bool>(self, b: Z4) -> Z4 {
+        Z4 { re: ops::sub::<V>(self.re, b.re), im: ops::sub::<V>(self.im, b.im) }
     }
 
     #[inline(always)]
-    fn scale(self, c: f64) -> Z4 {
-        Z4 { re: lanes(|l| self.re[l] * c), im: lanes(|l| self.im[l] * c) }
+    fn scale<const V: bool>(self, c: f64) -> Z4 {
+        let c = [c; LANES];
+        Z4 { re: ops::mul::<V>(self.re, c), im: ops::mul::<V>(self.im, c) }
     }
 
     /// `self c + b`, one rounding per lane and part.
     #[inline(always)]
-    fn mul_add(self, c: f64, b: Z4) -> Z4 {
-        Z4 {
-            re: lanes(|l| self.re[l].mul_add(c, b.re[l])),
-            im: lanes(|l| self.im[l].mul_add(c, b.im[l])),
-        }
+    fn mul_add<const V: bool>(self, c: f64, b: Z4) -> Z4 {
+        let c = [c; LANES];
+        Z4 { re: ops::fma::<V>(self.re, c, b.re), im: ops::fma::<V>(self.im, c, b.im) }
     }
 
     /// `self + i b`.
     #[inline(always)]
-    fn add_i(self, b: Z4) -> Z4 {
-        Z4 { re: lanes(|l| self.re[l] - b.im[l]), im: lanes(|l| self.im[l] + b.re[l]) }
+    fn add_i<const V: bool>(self, b: Z4) -> Z4 {
+        Z4 { re: ops::sub::<V>(self.re, b.im), im: ops::add::<V>(self.im, b.re) }
     }
 
     /// `self - i b`.
     #[inline(always)]
-    fn sub_i(self, b: Z4) -> Z4 {
-        Z4 { re: lanes(|l| self.re[l] + b.im[l]), im: lanes(|l| self.im[l] - b.re[l]) }
+    fn sub_i<const V: bool>(self, b: Z4) -> Z4 {
+        Z4 { re: ops::add::<V>(self.re, b.im), im: ops::sub::<V>(self.im, b.re) }
     }
 
-    /// `self (wr + i wi)`: `re = fma(re, wr, -(im wi))`, `im = fma(re, wi, im wr)`.
+    /// `self w` for a twiddle `w` given in every lane (`wr + i wi`):
+    /// `re = fma(re, wr, -(im wi))`, `im = fma(re, wi, im wr)`.
     #[inline(always)]
-    fn twiddle(self, (wr, wi): (f64, f64)) -> Z4 {
+    fn twiddle<const V: bool>(self, w: &Z4) -> Z4 {
         Z4 {
-            re: lanes(|l| self.re[l].mul_add(wr, -(self.im[l] * wi))),
-            im: lanes(|l| self.re[l].mul_add(wi, self.im[l] * wr)),
+            re: ops::fms::<V>(self.re, w.re, ops::mul::<V>(self.im, w.im)),
+            im: ops::fma::<V>(self.re, w.im, ops::mul::<V>(self.im, w.re)),
         }
     }
 }
 
 /// One Stockham pass: radix `r`, sub-length `ncur = m r`, stride `s`, and the twiddles
-/// `w^(p k)` for `p < m`, `k = 1..r` (`(r - 1) m` of them, `p`-major).
+/// `w^(p k)` for `p < m`, `k = 1..r` (`(r - 1) m` of them, `p`-major), each stored in all four
+/// lanes so that the products read it as a vector operand.
 #[derive(Debug, Clone)]
 struct Pass {
     radix: usize,
     m: usize,
     stride: usize,
-    twiddles: Vec<(f64, f64)>,
+    twiddles: Vec<Z4>,
 }
 
 /// A plan for strip transforms of one length and direction.
@@ -158,7 +206,7 @@ impl StripFft {
                 for k in 1..radix {
                     // The exact angle index p k mod ncur keeps the argument small.
                     let a = sign * std::f64::consts::TAU * ((p * k) % ncur) as f64 / ncur as f64;
-                    twiddles.push((a.cos(), a.sin()));
+                    twiddles.push(Z4 { re: [a.cos(); LANES], im: [a.sin(); LANES] });
                 }
             }
             passes.push(Pass { radix, m, stride, twiddles });
@@ -186,7 +234,7 @@ impl StripFft {
             // SAFETY: AVX2 and FMA were detected; `run` only indexes within the checked lengths.
             return unsafe { run_avx2_fma(self, at, a, b) };
         }
-        run(self, at, a, b)
+        run::<false>(self, at, a, b)
     }
 
     /// Transforms the strip in `data` (length `n`), using `scratch` (length `n`); returns the
@@ -219,11 +267,11 @@ unsafe fn run_avx2_fma<'a>(
     a: &'a mut [Z4],
     b: &'a mut [Z4],
 ) -> &'a mut [Z4] {
-    run(plan, at, a, b)
+    run::<true>(plan, at, a, b)
 }
 
 #[inline(always)]
-fn run<'a>(
+fn run<'a, const V: bool>(
     plan: &StripFft,
     at: impl Fn(usize) -> Z4 + Copy,
     a: &'a mut [Z4],
@@ -234,31 +282,31 @@ fn run<'a>(
         a[0] = at(0);
         return a;
     };
-    one_pass(first, plan.sign, at, a);
+    one_pass::<V>(first, plan.sign, at, a);
     let (mut x, mut y) = (a, b);
     for p in rest {
         let src: &[Z4] = x;
         // SAFETY: `x` has length n (checked by the caller).
-        one_pass(p, plan.sign, |i| unsafe { *src.get_unchecked(i) }, y);
+        one_pass::<V>(p, plan.sign, |i| unsafe { *src.get_unchecked(i) }, y);
         std::mem::swap(&mut x, &mut y);
     }
     x
 }
 
 #[inline(always)]
-fn one_pass(p: &Pass, sign: f64, at: impl Fn(usize) -> Z4 + Copy, y: &mut [Z4]) {
+fn one_pass<const V: bool>(p: &Pass, sign: f64, at: impl Fn(usize) -> Z4 + Copy, y: &mut [Z4]) {
     match p.radix {
-        2 => pass::<2>(p, sign, at, y),
-        3 => pass::<3>(p, sign, at, y),
-        4 => pass::<4>(p, sign, at, y),
-        5 => pass::<5>(p, sign, at, y),
+        2 => pass::<2, V>(p, sign, at, y),
+        3 => pass::<3, V>(p, sign, at, y),
+        4 => pass::<4, V>(p, sign, at, y),
+        5 => pass::<5, V>(p, sign, at, y),
         _ => unreachable!("radices are 2, 3, 4 or 5"),
     }
 }
 
 /// One radix-`R` pass from the strip read through `x` into `y` (both of length `m R s`).
 #[inline(always)]
-fn pass<const R: usize>(p: &Pass, sign: f64, x: impl Fn(usize) -> Z4, y: &mut [Z4]) {
+fn pass<const R: usize, const V: bool>(p: &Pass, sign: f64, x: impl Fn(usize) -> Z4, y: &mut [Z4]) {
     let (m, s) = (p.m, p.stride);
     let n = m * R * s;
     assert!(y.len() == n && p.twiddles.len() == m * (R - 1));
@@ -266,6 +314,21 @@ fn pass<const R: usize>(p: &Pass, sign: f64, x: impl Fn(usize) -> Z4, y: &mut [Z
     let s3 = sign * 0.75f64.sqrt();
     let (c1, c2) = ((tau / 5.0).cos(), (2.0 * tau / 5.0).cos());
     let (s1, s2) = (sign * (tau / 5.0).sin(), sign * (2.0 * tau / 5.0).sin());
+    if m == 1 {
+        // The last pass: every twiddle is 1.
+        for q in 0..s {
+            let mut a = [Z4::default(); R];
+            for (j, a) in a.iter_mut().enumerate() {
+                *a = x(q + s * j);
+            }
+            let b = butterfly::<R, V>(a, sign, s3, (c1, c2, s1, s2));
+            for (k, bk) in b.iter().enumerate() {
+                // SAFETY: q + s k < s R = n.
+                unsafe { *y.get_unchecked_mut(q + s * k) = *bk };
+            }
+        }
+        return;
+    }
     for pp in 0..m {
         let tw = &p.twiddles[pp * (R - 1)..(pp + 1) * (R - 1)];
         for q in 0..s {
@@ -274,18 +337,11 @@ fn pass<const R: usize>(p: &Pass, sign: f64, x: impl Fn(usize) -> Z4, y: &mut [Z
             for (j, a) in a.iter_mut().enumerate() {
                 *a = x(q + s * (pp + j * m));
             }
-            let b = butterfly::<R>(a, sign, s3, (c1, c2, s1, s2));
+            let b = butterfly::<R, V>(a, sign, s3, (c1, c2, s1, s2));
             let out = |k: usize| q + s * (R * pp + k);
             unsafe { *y.get_unchecked_mut(out(0)) = b[0] };
-            if m == 1 {
-                // The last pass: every twiddle is 1.
-                for (k, bk) in b.iter().enumerate().skip(1) {
-                    unsafe { *y.get_unchecked_mut(out(k)) = *bk };
-                }
-            } else {
-                for (k, bk) in b.iter().enumerate().skip(1) {
-                    unsafe { *y.get_unchecked_mut(out(k)) = bk.twiddle(tw[k - 1]) };
-                }
+            for (k, bk) in b.iter().enumerate().skip(1) {
+                unsafe { *y.get_unchecked_mut(out(k)) = bk.twiddle::<V>(&tw[k - 1]) };
             }
         }
     }
@@ -293,7 +349,7 @@ fn pass<const R: usize>(p: &Pass, sign: f64, x: impl Fn(usize) -> Z4, y: &mut [Z
 
 /// The `R`-point DFT with kernel `exp(sign 2 pi i j k / R)` of four lanes.
 #[inline(always)]
-fn butterfly<const R: usize>(
+fn butterfly<const R: usize, const V: bool>(
     a: [Z4; R],
     sign: f64,
     s3: f64,
@@ -302,46 +358,46 @@ fn butterfly<const R: usize>(
     let mut b = a;
     match R {
         2 => {
-            b[0] = a[0].add(a[1]);
-            b[1] = a[0].sub(a[1]);
+            b[0] = a[0].add::<V>(a[1]);
+            b[1] = a[0].sub::<V>(a[1]);
         }
         3 => {
             // b1,2 = a0 - (a1 + a2) / 2 +- i s (sqrt 3 / 2) (a1 - a2)
-            let t = a[1].add(a[2]);
-            b[0] = a[0].add(t);
-            let u = t.mul_add(-0.5, a[0]);
-            let v = a[1].sub(a[2]).scale(s3);
-            b[1] = u.add_i(v);
-            b[2] = u.sub_i(v);
+            let t = a[1].add::<V>(a[2]);
+            b[0] = a[0].add::<V>(t);
+            let u = t.mul_add::<V>(-0.5, a[0]);
+            let v = a[1].sub::<V>(a[2]).scale::<V>(s3);
+            b[1] = u.add_i::<V>(v);
+            b[2] = u.sub_i::<V>(v);
         }
         4 => {
-            let t0 = a[0].add(a[2]);
-            let t1 = a[0].sub(a[2]);
-            let t2 = a[1].add(a[3]);
+            let t0 = a[0].add::<V>(a[2]);
+            let t1 = a[0].sub::<V>(a[2]);
+            let t2 = a[1].add::<V>(a[3]);
             // b1,3 = t1 +- sign i (a1 - a3)
-            let t3 = a[1].sub(a[3]);
-            b[0] = t0.add(t2);
-            b[2] = t0.sub(t2);
-            let (plus, minus) = (t1.add_i(t3), t1.sub_i(t3));
+            let t3 = a[1].sub::<V>(a[3]);
+            b[0] = t0.add::<V>(t2);
+            b[2] = t0.sub::<V>(t2);
+            let (plus, minus) = (t1.add_i::<V>(t3), t1.sub_i::<V>(t3));
             (b[1], b[3]) = if sign > 0.0 { (plus, minus) } else { (minus, plus) };
         }
         5 => {
             // With c_j = cos(2 pi j / 5), s_j = sign sin(2 pi j / 5):
             // b1,4 = a0 + c1 t1 + c2 t2 +- i (s1 t3 + s2 t4),
             // b2,3 = a0 + c2 t1 + c1 t2 +- i (s2 t3 - s1 t4).
-            let t1 = a[1].add(a[4]);
-            let t2 = a[2].add(a[3]);
-            let t3 = a[1].sub(a[4]);
-            let t4 = a[2].sub(a[3]);
-            b[0] = a[0].add(t1.add(t2));
-            let r1 = t2.mul_add(c2, t1.mul_add(c1, a[0]));
-            let r2 = t2.mul_add(c1, t1.mul_add(c2, a[0]));
-            let i1 = t4.mul_add(s2, t3.scale(s1));
-            let i2 = t4.mul_add(-s1, t3.scale(s2));
-            b[1] = r1.add_i(i1);
-            b[4] = r1.sub_i(i1);
-            b[2] = r2.add_i(i2);
-            b[3] = r2.sub_i(i2);
+            let t1 = a[1].add::<V>(a[4]);
+            let t2 = a[2].add::<V>(a[3]);
+            let t3 = a[1].sub::<V>(a[4]);
+            let t4 = a[2].sub::<V>(a[3]);
+            b[0] = a[0].add::<V>(t1.add::<V>(t2));
+            let r1 = t2.mul_add::<V>(c2, t1.mul_add::<V>(c1, a[0]));
+            let r2 = t2.mul_add::<V>(c1, t1.mul_add::<V>(c2, a[0]));
+            let i1 = t4.mul_add::<V>(s2, t3.scale::<V>(s1));
+            let i2 = t4.mul_add::<V>(-s1, t3.scale::<V>(s2));
+            b[1] = r1.add_i::<V>(i1);
+            b[4] = r1.sub_i::<V>(i1);
+            b[2] = r2.add_i::<V>(i2);
+            b[3] = r2.sub_i::<V>(i2);
         }
         _ => unreachable!("radices are 2, 3, 4 or 5"),
     }
@@ -456,7 +512,7 @@ mod tests {
         ];
         for at in inputs {
             let fast = plan.process_with(at, &mut b, &mut c).to_vec();
-            let plain = run(&plan, at, &mut b, &mut c).to_vec();
+            let plain = run::<false>(&plan, at, &mut b, &mut c).to_vec();
             assert_eq!(bits(&fast), bits(&plain));
         }
     }
