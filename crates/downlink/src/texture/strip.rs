@@ -10,9 +10,10 @@
 //!
 //! for the four lanes at once. Every butterfly is then plain lane-wise arithmetic with a
 //! broadcast twiddle factor (no shuffles): 256-bit AVX2/FMA instructions where the processor has
-//! them, portable code elsewhere. The MR8 convolution uses it for its inverse transforms: along `y` the lanes are
-//! four columns of the spectrum, along `x` four rows of the output, and the layout change between
-//! the two passes is a 4x4 transpose that replaces the copy into a row-major plane.
+//! them, portable code elsewhere. The MR8 convolution uses it for its inverse transforms: along
+//! `y` the lanes are four columns of the spectrum, along `x` four rows of the output, and the
+//! layout change between the two passes is a 4x4 transpose that replaces the copy into a
+//! row-major plane.
 //!
 //! # Algorithm
 //! Stockham autosort, decimation in frequency, with radices 3, 5, 4 and 2 (in this order; `n`
