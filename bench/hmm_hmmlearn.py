@@ -7,9 +7,12 @@ traverse with NumPy (seeded), and
 * agreement: runs `downlink posterior --json` on the same classifications (T = 20,000) and
   compares the log-likelihood and every posterior marginal with hmmlearn's CategoricalHMM;
 * speed, side by side in one run: hmmlearn's `score_samples` (log-likelihood and posteriors)
-  for T = 1,000,000 with its fast `implementation="scaling"` and its default `"log"`, median of
-  --repeats runs each, then `downlink bench --case posterior --runs N` (forward-backward with
-  marginals, T = 1,000,000, the same model), and the ratios.
+  for T = 1,000,000 with its fast `implementation="scaling"` and `downlink bench --case
+  posterior --runs N` (forward-backward with marginals, T = 1,000,000, the same model) in
+  --rounds alternating rounds of --repeats runs each, so that both sides see the same load (the
+  shared development machine's speed changes within minutes); the median of the round
+  medians, and the ratio within each round; then hmmlearn's default `"log"` implementation
+  against our median.
 
 Usage: python bench/hmm_hmmlearn.py [--downlink target/release/downlink]
 (venv: python3 -m venv /tmp/mr8-bench-venv && /tmp/mr8-bench-venv/bin/pip install numpy hmmlearn)
@@ -43,6 +46,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--downlink", default="target/release/downlink")
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--rounds", type=int, default=5, help="alternating rounds (scaling vs ours)")
     args = ap.parse_args()
     m = model()
     obs, _ = m.sample(20_000, random_state=1)
@@ -60,24 +64,40 @@ def main():
     print(f"T = 20,000: ln P(Y) downlink {ours['log_likelihood']:.10f}, hmmlearn {ll:.10f}, "
           f"difference {abs(ours['log_likelihood'] - ll):.2e}; max |marginal difference| {diff:.2e}")
     big, _ = m.sample(1_000_000, random_state=2)
-    medians = {}
-    for impl in ("scaling", "log"):
+    def hmmlearn_median(impl):
         mi = model(implementation=impl)
         times = []
         for _ in range(args.repeats):
             t0 = time.perf_counter()
             mi.score_samples(big)
             times.append(time.perf_counter() - t0)
-        medians[impl] = statistics.median(times)
-        print(f"hmmlearn score_samples ({impl}), T = 1,000,000, 3 states: median "
-              f"{medians[impl]:.3f} s (best {min(times):.3f} s, {args.repeats} runs)")
-    out = subprocess.run(
-        [args.downlink, "bench", "--case", "posterior", "--runs", str(args.repeats), "--json"],
-        check=True, capture_output=True, text=True).stdout
-    ours = json.loads(out)[0]["median_seconds"]
-    print(f"downlink forward-backward + marginals, T = 1,000,000, 3 states: median {ours:.3f} s "
-          f"({args.repeats} runs); hmmlearn/downlink: {medians['scaling'] / ours:.2f}x (scaling), "
-          f"{medians['log'] / ours:.2f}x (log)")
+        return statistics.median(times), min(times)
+
+    def ours_median():
+        out = subprocess.run(
+            [args.downlink, "bench", "--case", "posterior", "--runs", str(args.repeats),
+             "--json"], check=True, capture_output=True, text=True).stdout
+        return json.loads(out)[0]["median_seconds"]
+
+    rounds = []
+    for _ in range(args.rounds):
+        theirs, best = hmmlearn_median("scaling")
+        rounds.append((theirs, best, ours_median()))
+    scaling = statistics.median(r[0] for r in rounds)
+    ours = statistics.median(r[2] for r in rounds)
+    print(f"hmmlearn score_samples (scaling), T = 1,000,000, 3 states: median of round medians "
+          f"{scaling:.3f} s (best {min(r[1] for r in rounds):.3f} s, {args.rounds} rounds of "
+          f"{args.repeats} runs)")
+    log, log_best = hmmlearn_median("log")
+    print(f"hmmlearn score_samples (log), T = 1,000,000, 3 states: median {log:.3f} s "
+          f"(best {log_best:.3f} s, {args.repeats} runs)")
+    print(f"downlink forward-backward + marginals, T = 1,000,000, 3 states: median of round "
+          f"medians {ours:.3f} s ({args.rounds} rounds of {args.repeats} runs); hmmlearn/downlink: "
+          f"{scaling / ours:.2f}x (scaling), {log / ours:.2f}x (log)")
+    ratios = sorted(r[0] / r[2] for r in rounds)
+    print(f"ratio within each round (scaling / downlink): min {ratios[0]:.2f}x, median "
+          f"{statistics.median(ratios):.2f}x, max {ratios[-1]:.2f}x")
+
 
 if __name__ == "__main__":
     main()
