@@ -15,25 +15,16 @@
 //!                           m[i] = max(m[i], |Re v[i]|, |Im v[i]|)      (the others)
 //! ```
 //!
-//! with the complex product `(a + ib)(c + id) = fma(a, c, -(b d)) + i fma(a, d, b c)` (one
-//! rounding less than `num_complex`'s `Mul`). The mirrored product reads the half-plane spectra
-//! of real signals at `-k` (`X(-k) = conj X(k)`). Each is `O(n)`; they are memory bound.
+//! with the complex product [`Z4::mul`] (the strip FFTs' twiddle product),
+//! `(a + ib)(c + id) = fma(a, c, -(b d)) + i fma(a, d, b c)`, one rounding less than
+//! `num_complex`'s `Mul`, and its conjugate form `conj(a + ib)(c + id) = fma(a, c, b d) +
+//! i fma(a, d, -(b c))`. The mirrored product reads the half-plane spectra of real signals at
+//! `-k` (`X(-k) = conj X(k)`). Each is `O(n)`; they are memory bound.
 
 use super::strip::{Lanes, LANES, Z4};
 use std::mem::MaybeUninit;
 
 use super::strip::fma_available;
-
-/// `(a + ib)(c + id)` lane by lane: `fma(a, c, -(b d)) + i fma(a, d, b c)`.
-#[inline(always)]
-fn cmul(x: &Z4, g: &Z4) -> Z4 {
-    let mut z = Z4::default();
-    for l in 0..LANES {
-        z.re[l] = x.re[l].mul_add(g.re[l], -(x.im[l] * g.im[l]));
-        z.im[l] = x.re[l].mul_add(g.im[l], x.im[l] * g.re[l]);
-    }
-    z
-}
 
 /// `conj(a + ib)(c + id) = fma(a, c, b d) + i fma(a, d, -(b c))`.
 #[inline(always)]
@@ -79,7 +70,8 @@ impl<'a> Products<'a> {
     pub(crate) unsafe fn direct(&self, i: usize) -> Z4 {
         // SAFETY: the caller's contract.
         let (x, g) = unsafe { self.at(i) };
-        cmul(x, g)
+        // The portable lane code, vectorised by the compiler in the AVX2 build of the transform.
+        x.mul::<false>(g)
     }
 
     /// `conj(x[-i]) s g[-i]` (index mod `n`, `s = +-1`): the columns `pw - m` of a pair stored

@@ -54,22 +54,13 @@ pub(crate) struct Z4 {
     pub(crate) im: Lanes,
 }
 
-#[inline(always)]
-fn lanes(f: impl Fn(usize) -> f64) -> Lanes {
-    let mut v = [0.0; LANES];
-    for (l, v) in v.iter_mut().enumerate() {
-        *v = f(l);
-    }
-    v
-}
-
 /// Lane-wise `a + b`, `a - b`, `a b`, `fma(a, b, c)` and `fma(a, b, -c)`. With `V = true` as
 /// AVX2/FMA intrinsics (instantiated only inside [`run_avx2_fma`], where the processor has
 /// been checked to have them), else portable code: the same IEEE operations, the same bits.
 /// Written out with intrinsics because the compiler's own vectorisation of the portable code
 /// mixed 128- and 256-bit operations and spilled more (6-8 % slower strips on Zen 1).
 mod ops {
-    use super::{lanes, Lanes};
+    use super::{Lanes, LANES};
     #[cfg(target_arch = "x86_64")]
     use std::arch::x86_64::{
         __m256d, _mm256_add_pd, _mm256_fmadd_pd, _mm256_fmsub_pd, _mm256_mul_pd, _mm256_sub_pd,
@@ -87,6 +78,15 @@ mod ops {
     fn l(a: __m256d) -> Lanes {
         // SAFETY: as in `v`.
         unsafe { std::mem::transmute::<__m256d, Lanes>(a) }
+    }
+
+    #[inline(always)]
+    fn lanes(f: impl Fn(usize) -> f64) -> Lanes {
+        let mut v = [0.0; LANES];
+        for (l, v) in v.iter_mut().enumerate() {
+            *v = f(l);
+        }
+        v
     }
 
     macro_rules! lane_op {
@@ -146,10 +146,11 @@ impl Z4 {
         Z4 { re: ops::add::<V>(self.re, b.im), im: ops::sub::<V>(self.im, b.re) }
     }
 
-    /// `self w` for a twiddle `w` given in every lane (`wr + i wi`):
-    /// `re = fma(re, wr, -(im wi))`, `im = fma(re, wi, im wr)`.
+    /// The complex product `self w` lane by lane (a twiddle has the same `w` in every lane):
+    /// `(a + ib)(c + id) = fma(a, c, -(b d)) + i fma(a, d, b c)`, one rounding less than
+    /// `num_complex`'s `Mul`.
     #[inline(always)]
-    fn twiddle<const V: bool>(self, w: &Z4) -> Z4 {
+    pub(crate) fn mul<const V: bool>(self, w: &Z4) -> Z4 {
         Z4 {
             re: ops::fms::<V>(self.re, w.re, ops::mul::<V>(self.im, w.im)),
             im: ops::fma::<V>(self.re, w.im, ops::mul::<V>(self.im, w.re)),
@@ -315,8 +316,10 @@ fn pass<const R: usize, const V: bool>(p: &Pass, sign: f64, x: impl Fn(usize) ->
     let s3 = sign * 0.75f64.sqrt();
     let (c1, c2) = ((tau / 5.0).cos(), (2.0 * tau / 5.0).cos());
     let (s1, s2) = (sign * (tau / 5.0).sin(), sign * (2.0 * tau / 5.0).sin());
+    // The last pass (m = 1): every twiddle is 1. The inputs are gathered in a plain loop in
+    // both loops below: through a shared closure or `std::array::from_fn` the strips ran two
+    // to six times slower (measured in place with `examples/mr8_time`).
     if m == 1 {
-        // The last pass: every twiddle is 1.
         for q in 0..s {
             let mut a = [Z4::default(); R];
             for (j, a) in a.iter_mut().enumerate() {
@@ -342,7 +345,7 @@ fn pass<const R: usize, const V: bool>(p: &Pass, sign: f64, x: impl Fn(usize) ->
             let out = |k: usize| q + s * (R * pp + k);
             unsafe { *y.get_unchecked_mut(out(0)) = b[0] };
             for (k, bk) in b.iter().enumerate().skip(1) {
-                unsafe { *y.get_unchecked_mut(out(k)) = bk.twiddle::<V>(&tw[k - 1]) };
+                unsafe { *y.get_unchecked_mut(out(k)) = bk.mul::<V>(&tw[k - 1]) };
             }
         }
     }
