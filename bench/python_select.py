@@ -10,7 +10,7 @@ costs, the exact optimum and the prior residual entropy.
 * Python: `downlink.select(hmm, obs=obs, budget=200)` (arguments converted, the interpreter
   released during the call), `--runs` times per round;
 * the library: `target/release/examples/select_time` (built with
-  `cargo build --release -p downlink --example select_time`), `--runs` times per round, in its
+  `cargo build --release -p downlink-core --example select_time`), `--runs` times per round, in its
   own process.
 
 Rounds alternate the two so that a change of load on the machine hits both. Prints the median of
@@ -42,7 +42,7 @@ def main():
     ap.add_argument("-d", type=int, default=3)
     args = ap.parse_args()
     if not pathlib.Path(args.example).is_file():
-        subprocess.run(["cargo", "build", "--release", "-p", "downlink", "--example",
+        subprocess.run(["cargo", "build", "--release", "-p", "downlink-core", "--example",
                         "select_time"], cwd=ROOT, check=True)
     hmm = downlink.Hmm.symmetric(args.d, 0.95, 0.8)
     _, obs = hmm.sample(args.T, seed=1)

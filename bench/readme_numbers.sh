@@ -72,18 +72,18 @@ sec_bench() {
   show "$D" bench --runs 3
 }
 
-# Criterion's own summary lines of `cargo bench -p downlink --bench $1`: benchmark name and
+# Criterion's own summary lines of `cargo bench -p downlink-$2 --bench $1`: benchmark name and
 # [low estimate high] time (the lines with the change since an earlier run are left out).
 criterion() {
-  echo "\$ cargo bench -p downlink --bench $1"
-  cargo bench -q -p downlink --bench "$1" 2>/dev/null \
+  echo "\$ cargo bench -p downlink-$2 --bench $1"
+  cargo bench -q -p "downlink-$2" --bench "$1" 2>/dev/null \
     | grep -E '^[A-Za-z0-9_/]+ *time:|^[A-Za-z0-9_/]+$|^ +time:|^ +thrpt:' \
     | grep -v '%' | sed -E 's/ +/ /g'
 }
 
 sec_criterion() {
-  criterion select
-  criterion mr8
+  criterion select core
+  criterion mr8 texture
 }
 
 sec_sweep() {
@@ -126,7 +126,7 @@ sec_defaults() {
   mkdir -p "$W/imgs"
   cp "$(ls -d "$DATA"/ai4mars/images/* | head -n 1)" "$W/imgs/"
   show "$D" texture classify --images "$W/imgs" --out "$W/pred.csv" --json
-  python3 - "$ROOT/crates/downlink/models/ai4mars-navcam/classifier.json" <<'EOF'
+  python3 - "$ROOT/crates/downlink-texture/models/ai4mars-navcam/classifier.json" <<'EOF'
 import json, sys
 c = json.load(open(sys.argv[1]))
 cv = c["cv"]
@@ -154,10 +154,10 @@ sec_train() {
   t1=$(date +%s.%N)
   echo "wall time of texture train (default search, $(($(wc -l < "$DATA/ai4mars/manifest.csv") - 1)) manifest rows): $(python3 -c "print(f'{$t1 - $t0:.1f}')") s"
   sed -i -e "s#$DATA#DATA#g" "$W/classifier.json"
-  if cmp -s "$W/classifier.json" "$ROOT/crates/downlink/models/ai4mars-navcam/classifier.json"; then
-    echo "identical to the shipped crates/downlink/models/ai4mars-navcam/classifier.json"
+  if cmp -s "$W/classifier.json" "$ROOT/crates/downlink-texture/models/ai4mars-navcam/classifier.json"; then
+    echo "identical to the shipped crates/downlink-texture/models/ai4mars-navcam/classifier.json"
   else
-    echo "DIFFERS from the shipped crates/downlink/models/ai4mars-navcam/classifier.json"
+    echo "DIFFERS from the shipped crates/downlink-texture/models/ai4mars-navcam/classifier.json"
   fi
 }
 
@@ -241,8 +241,8 @@ sec_python() {
   echo "\$ python bench/mr8_scipy.py --data DATA --downlink target/release/downlink"
   "${PY[@]}" bench/mr8_scipy.py --data "$DATA" --downlink "$D"
   # The Rust MR8 right after the SciPy one, so that the two see the same load.
-  criterion mr8
-  cargo build --release -q -p downlink --example select_time
+  criterion mr8 texture
+  cargo build --release -q -p downlink-core --example select_time
   echo "\$ python bench/python_select.py --runs 2 --rounds 20"
   "${PY[@]}" bench/python_select.py --runs 2 --rounds 20
 }
@@ -268,7 +268,7 @@ for s in "${SECTIONS[@]}"; do
   start=$(date +%s)
   {
     echo "#### $s"
-    echo "# $(date -u +%Y-%m-%dT%H:%M:%SZ), commit $(git rev-parse --short HEAD)$(git diff --quiet HEAD -- crates/downlink/src crates/downlink-cli/src crates/downlink/benches || echo '+changes'), $(nproc) cores, load average at start $(cut -d' ' -f1-3 /proc/loadavg)"
+    echo "# $(date -u +%Y-%m-%dT%H:%M:%SZ), commit $(git rev-parse --short HEAD)$(git diff --quiet HEAD -- crates/*/src crates/*/benches crates/*/examples || echo '+changes'), $(nproc) cores, load average at start $(cut -d' ' -f1-3 /proc/loadavg)"
     "sec_$s" 2>&1 | sed -e "s#$WORK#WORK#g" -e "s#$DATA#DATA#g" -e "s#$ROOT/##g"
     echo "# section $s took $(( $(date +%s) - start )) s"
     echo

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Trains the classifier and model that ship inside downlink (crates/downlink/models/ai4mars-navcam/)
+# Trains the classifier and model that ship inside downlink (crates/downlink-texture/models/ai4mars-navcam/)
 # from the AI4Mars Curiosity Navcam data: every site, every class with at least 20 images
 # (big_rock, 2 images, is left out and named in classifier.json's provenance below).
 #
@@ -10,7 +10,7 @@ cd "$(dirname "$0")/.."
 DATA="${1:-${DOWNLINK_DATA:-../shared/data}}"
 A="$DATA/ai4mars"
 [ -f "$A/manifest.csv" ] || { echo "no $A/manifest.csv: give the shared data folder" >&2; exit 2; }
-OUT=crates/downlink/models/ai4mars-navcam
+OUT=crates/downlink-texture/models/ai4mars-navcam
 W="$(mktemp -d)"
 trap 'rm -rf "$W"' EXIT
 cargo build --release -q

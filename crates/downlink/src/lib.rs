@@ -16,6 +16,11 @@
 //! exactly, by a dynamic program over segment costs (Krause and Guestrin 2005) that is exact on a
 //! chain. All entropies are in **bits**.
 //!
+//! This crate is the facade over the layers, each its own crate with the dependencies of its
+//! role: `downlink-core` (the model: [`hmm`], [`select`], [`eval`], [`sim`], [`io`]; no image,
+//! FFT or plotting crate), `downlink-texture` ([`texture`], [`classify`], [`defaults`]) and
+//! `downlink-report` ([`plan`], [`chart`], [`report`], and `plot` with the feature `plot`).
+//!
 //! ```
 //! use downlink::hmm::{Hmm, Evidence};
 //! use downlink::select::{self, Budget, Constraints, SegmentCosts};
@@ -33,26 +38,10 @@
 //! assert!(plan.expected_residual_entropy_bits < costs.prior_residual_entropy_bits());
 //! ```
 #![deny(missing_docs)]
-#![warn(clippy::float_cmp)]
-// Index loops mirror the recurrences in the docs (alpha_t(v) = sum_u ...).
-#![allow(clippy::needless_range_loop)]
 
-pub mod chart;
-pub mod classify;
-pub mod defaults;
-pub mod entropy;
-pub mod eval;
-pub mod field;
-pub mod hmm;
-pub mod io;
-pub mod matrix;
-pub mod plan;
+pub use downlink_core::{entropy, eval, field, hmm, io, matrix, select, sim};
+pub use downlink_core::{FieldError, Matrix};
 #[cfg(feature = "plot")]
-pub mod plot;
-pub mod report;
-pub mod select;
-pub mod sim;
-pub mod texture;
-
-pub use field::FieldError;
-pub use matrix::Matrix;
+pub use downlink_report::plot;
+pub use downlink_report::{chart, plan, report};
+pub use downlink_texture::{classify, defaults, texture};

@@ -98,7 +98,10 @@ const MODEL: &str = "states = [\"soil\", \"rock\"]\nsymbols = [\"soil\", \"rock\
 fn classifier_json() -> &'static [u8] {
     static TEXT: OnceLock<Vec<u8>> = OnceLock::new();
     TEXT.get_or_init(|| {
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/models/ai4mars-navcam/classifier.json");
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../downlink-texture/models/ai4mars-navcam/classifier.json"
+        );
         std::fs::read(path).unwrap()
     })
 }

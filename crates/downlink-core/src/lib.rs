@@ -1,0 +1,52 @@
+//! # downlink-core
+//!
+//! The model layer of `downlink`: everything that needs no image, FFT or plotting crate.
+//!
+//! Information-optimal selective data return on a hidden Markov chain, after
+//! D. R. Thompson, T. Smith and D. Wettergreen, "Information-optimal selective data return
+//! for autonomous rover traverse science and survey", ICRA 2008 (the *seed paper*).
+//!
+//! An explorer collects an ordered sequence of images `t = 0..T`; each has a hidden unit label
+//! `X_t` (one of `d` states) and an onboard, noisy classification `Y_t`. The sequence is a
+//! hidden Markov model ([`hmm`]). Returning a subset `S` of the images reveals their true labels on
+//! the ground; [`select`] chooses `S` to minimise the *expected residual entropy*
+//!
+//! ```text
+//! ER(S) = E_{x_S ~ P(X_S | C)} [ sum_{t not in S} H(X_t | X_S = x_S, C) ],   C = all Y,
+//! ```
+//!
+//! exactly, by a dynamic program over segment costs (Krause and Guestrin 2005) that is exact on a
+//! chain. All entropies are in **bits**.
+//!
+//! ```
+//! use downlink_core::hmm::{Hmm, Evidence};
+//! use downlink_core::select::{self, Budget, Constraints, SegmentCosts};
+//!
+//! // The seed paper's symmetric binary model: stay with probability 0.9, classifier right 90%.
+//! let hmm = Hmm::symmetric(2, 0.9, 0.9).unwrap();
+//! let obs = [0, 0, 0, 0, 1, 1, 1, 1];
+//! let evidence = Evidence::from_symbols(&hmm, &obs).unwrap();
+//! let chain = downlink_core::hmm::posterior_chain(&hmm, &evidence).unwrap();
+//! let costs = SegmentCosts::compute(&chain);
+//! let plan = select::optimal(&costs, &Budget::Count(2), &Constraints::default()).unwrap();
+//! // The two returned images straddle the likely boundary between images 3 and 4.
+//! assert_eq!(plan.selected, vec![3, 4]);
+//! // Returning them can only lower the expected entropy left over.
+//! assert!(plan.expected_residual_entropy_bits < costs.prior_residual_entropy_bits());
+//! ```
+#![deny(missing_docs)]
+#![warn(clippy::float_cmp)]
+// Index loops mirror the recurrences in the docs (alpha_t(v) = sum_u ...).
+#![allow(clippy::needless_range_loop)]
+
+pub mod entropy;
+pub mod eval;
+pub mod field;
+pub mod hmm;
+pub mod io;
+pub mod matrix;
+pub mod select;
+pub mod sim;
+
+pub use field::FieldError;
+pub use matrix::Matrix;

@@ -1,0 +1,71 @@
+//! The texture classifier and the traverse model that ship with downlink, so that a folder of
+//! Navcam images plans with no training at all.
+//!
+//! Both are trained by the committed script `bench/train_default.sh` from the AI4Mars
+//! Curiosity Navcam terrain labels (Swan et al., "AI4MARS: A Dataset for Terrain-Aware
+//! Autonomous Driving on Mars", CVPR Workshops 2021): every site, the classes with at least 20
+//! images (bedrock, sand, soil; `big_rock`, 2 images, is left out). The classifier is the
+//! configuration of [`crate::texture::search`] (textons, histogram normalisation, kernel, C and
+//! gamma) with the best 10-fold cross-validated accuracy, folds grouped by site; the model's emissions are its cross-validated confusion matrix and its
+//! transitions are counted over the label sequences of the sites (in spacecraft-clock order).
+//! The files are compiled into the library (`crates/downlink-texture/models/ai4mars-navcam/`), read and
+//! checked like any other file on first use.
+//!
+//! ```
+//! let clf = downlink_texture::defaults::classifier().unwrap();
+//! let hmm = downlink_texture::defaults::model().unwrap();
+//! assert_eq!(clf.classes(), hmm.states()); // one state per class, in the same order
+//! assert_eq!(clf.classes(), ["bedrock", "sand", "soil"]);
+//! let about = downlink_texture::defaults::provenance(&clf);
+//! assert!(about.iter().any(|(k, v)| k == "classifier" && v.starts_with(downlink_texture::defaults::NAME)));
+//! ```
+
+use crate::texture::pipeline::{PipelineError, TextureClassifier};
+use downlink_core::hmm::Hmm;
+use downlink_core::io::{parse_model, IoError};
+
+/// Name of the shipped classifier and model.
+pub const NAME: &str = "ai4mars-navcam";
+
+/// Version of the shipped pair; raised whenever `bench/train_default.sh` is rerun with other
+/// data or settings.
+pub const VERSION: &str = "2";
+
+/// What the shipped pair was trained on.
+pub const TRAINING_DATA: &str = "AI4Mars Curiosity Navcam terrain labels (Swan et al. 2021): \
+     2,600 images of 64 sites, classes bedrock, sand, soil (big_rock, 2 images, excluded)";
+
+const CLASSIFIER_JSON: &str = include_str!("../models/ai4mars-navcam/classifier.json");
+const MODEL_TOML: &str = include_str!("../models/ai4mars-navcam/model.toml");
+
+/// The shipped texture classifier.
+///
+/// # Errors
+/// Only if the compiled-in file were corrupt (a test reads it).
+pub fn classifier() -> Result<TextureClassifier, PipelineError> {
+    TextureClassifier::from_json(CLASSIFIER_JSON, "built-in classifier")
+}
+
+/// The shipped traverse model: its states and symbols are the classifier's classes.
+///
+/// # Errors
+/// Only if the compiled-in file were corrupt (a test reads it).
+pub fn model() -> Result<Hmm, IoError> {
+    parse_model(MODEL_TOML, "built-in model")
+}
+
+/// How outputs name the shipped classifier or model: `ai4mars-navcam vN (built in)`.
+pub fn label() -> String {
+    format!("{NAME} v{VERSION} (built in)")
+}
+
+/// The provenance of the shipped pair for plans and reports: `classifier` (name and version),
+/// `training data`, and the classifier's cross-validated accuracy.
+pub fn provenance(clf: &TextureClassifier) -> Vec<(String, String)> {
+    vec![
+        ("classifier".into(), label()),
+        ("model".into(), label()),
+        ("training data".into(), TRAINING_DATA.into()),
+        ("cross-validated accuracy".into(), format!("{:.4}", clf.cv().accuracy())),
+    ]
+}

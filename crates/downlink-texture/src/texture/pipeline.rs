@@ -1,0 +1,882 @@
+//! The seed paper's onboard classifier, end to end: foreground crop -> MR8 responses -> texton
+//! map -> texton histogram (L1, or its square root: [`Normalisation`]) -> SVM (RBF,
+//! chi-squared or intersection kernel) -> noisy label `Y_t` with class probabilities. The
+//! number of textons, the normalisation, the kernel and `(C, gamma)` can be chosen together by
+//! grouped cross-validation ([`super::search`]).
+//!
+//! * [`learn_textons`]: k-means++ over pixels sampled from the responses of a seeded subset of
+//!   the training images.
+//! * [`histograms`]: the descriptor of every image, in parallel, in input order.
+//! * [`train`]: textons, cross-validated choice of `(C, gamma)` (folds optionally grouped, e.g.
+//!   by site), the final SVM, and the cross-validated confusion matrix `P(predicted | true)`,
+//!   which is the HMM emission matrix.
+//! * [`TextureClassifier`]: everything needed to classify new images; serialisable (the
+//!   `classifier.json` of the CLI).
+//!
+//! # Complexity
+//! Per image `O(N log N)` for the MR8 responses (`N` padded pixels, 19 complex FFTs) and
+//! `O(N k)` for the texton map; k-means `O(n k I)` over `n` sampled pixels; the SVM grid search
+//! as in [`crate::classify::cross_validate`].
+//!
+//! # References
+//! * M. Varma, A. Zisserman, IJCV 62(1-2), 2005 (MR8, textons, histograms).
+//! * D. R. Thompson, T. Smith, D. Wettergreen, ICRA 2008 (bottom half of each navigation image,
+//!   16 textons, RBF SVM; the confusion matrix as the emission model).
+
+use super::histogram::histogram;
+use super::search::{self, SearchResultRaw};
+pub use super::search::{ExcludedClass, SearchResult, SearchSpace};
+use super::textons::{kmeans, KMeansError, KMeansParams, Textons, TextonsRaw};
+use super::{Crop, GreyImage, Mr8, TextureError, MR8_CHANNELS};
+use crate::classify::{ClassifyError, ConfusionMatrix, ConfusionRaw, CvParams, CvReport};
+use crate::classify::{Svm, SvmRaw};
+use downlink_core::field::{positive, stochastic_rows, unit_interval, FieldError};
+use downlink_core::hmm::STOCHASTIC_TOLERANCE;
+use downlink_core::io::{one_line, quoted_list};
+use rand::seq::SliceRandom;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// Errors of the texture pipeline.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum PipelineError {
+    /// An image could not be read or filtered (the message names the file).
+    #[error(transparent)]
+    Texture(#[from] TextureError),
+    /// An image failed further down, with its file.
+    #[error("{}: {message}", .path.display())]
+    Image {
+        /// The image file.
+        path: PathBuf,
+        /// What went wrong.
+        message: String,
+    },
+    /// Texton learning failed.
+    #[error(transparent)]
+    KMeans(#[from] KMeansError),
+    /// Training or applying the SVM failed.
+    #[error(transparent)]
+    Classify(#[from] ClassifyError),
+    /// Invalid parameters.
+    #[error("invalid parameter {name}: {reason}")]
+    InvalidParameter {
+        /// Parameter name.
+        name: &'static str,
+        /// What was wrong.
+        reason: String,
+    },
+    /// An invalid field of a parameter struct ([`FeatureParams`]), with its path.
+    #[error("invalid parameter {0}")]
+    Invalid(#[source] FieldError),
+    /// A classifier file that the operating system cannot read.
+    #[error("{file}: cannot read: {source}")]
+    ClassifierRead {
+        /// The file, as given by the caller.
+        file: String,
+        /// The underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A classifier file that is not JSON of the classifier's layout (a syntax error, a missing
+    /// or unknown field, a value of the wrong type): the field path and the line and column.
+    #[error("{file}: {message}")]
+    ClassifierSyntax {
+        /// The file, as given by the caller.
+        file: String,
+        /// `path: what serde_json said, at line L column C`.
+        message: String,
+    },
+    /// A classifier file whose values break an invariant of the classifier (see
+    /// [`TextureClassifier`]), with the field path.
+    #[error("{file}: {source}")]
+    ClassifierInvalid {
+        /// The file, as given by the caller.
+        file: String,
+        /// The field at fault and what was expected.
+        #[source]
+        source: FieldError,
+    },
+}
+
+/// The foreground crop as stored in a classifier file: `"full"`, `"bottom:F"` (the bottom
+/// fraction `F` of the rows, `0 < F <= 1`) or `"rows:TOP:BOTTOM"` (`TOP < BOTTOM`).
+///
+/// ```
+/// use downlink_texture::texture::pipeline::{crop_from_spec, crop_to_spec};
+/// use downlink_texture::texture::Crop;
+/// assert_eq!(crop_from_spec("bottom:0.5").unwrap(), Crop::BottomFraction(0.5));
+/// assert_eq!(crop_to_spec(&Crop::Rows { top: 3, bottom: 9 }), "rows:3:9");
+/// assert!(crop_from_spec("middle").is_err());
+/// assert!(crop_from_spec("rows:9:3").is_err());
+/// ```
+pub fn crop_from_spec(spec: &str) -> Result<Crop, PipelineError> {
+    let bad = || PipelineError::InvalidParameter {
+        name: "crop",
+        reason: format!("expected full, bottom:FRACTION or rows:TOP:BOTTOM, got {spec:?}"),
+    };
+    let parts: Vec<&str> = spec.trim().split(':').collect();
+    let crop = match parts.as_slice() {
+        ["full"] => Crop::Full,
+        ["bottom", f] => Crop::BottomFraction(f.parse().map_err(|_| bad())?),
+        ["rows", t, b] => {
+            Crop::Rows { top: t.parse().map_err(|_| bad())?, bottom: b.parse().map_err(|_| bad())? }
+        }
+        _ => return Err(bad()),
+    };
+    match crop {
+        Crop::BottomFraction(f) if !(f > 0.0 && f <= 1.0) => Err(bad()),
+        Crop::Rows { top, bottom } if top >= bottom => Err(bad()),
+        _ => Ok(crop),
+    }
+}
+
+/// The inverse of [`crop_from_spec`].
+pub fn crop_to_spec(crop: &Crop) -> String {
+    match crop {
+        Crop::Full => "full".into(),
+        Crop::BottomFraction(f) => format!("bottom:{f}"),
+        Crop::Rows { top, bottom } => format!("rows:{top}:{bottom}"),
+    }
+}
+
+/// Parameters of the feature stage.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FeatureParams {
+    /// Foreground crop (default `"bottom:0.5"`, the seed paper's bottom half).
+    pub crop: String,
+    /// Number of textons and k-means iteration cap (default 16 textons, 100 iterations).
+    pub kmeans: KMeansParams,
+    /// Training images whose responses feed k-means (default 200, drawn with the seed).
+    pub texton_images: usize,
+    /// Pixels sampled per such image (default 2,000).
+    pub samples_per_image: usize,
+    /// Seed of the image and pixel draws and of k-means++.
+    pub seed: u64,
+    /// How a texton histogram becomes the SVM's feature vector (default [`Normalisation::L1`];
+    /// also when the field is missing from a file written before it existed).
+    #[serde(default)]
+    pub normalisation: Normalisation,
+}
+
+/// How a texton histogram (counts) becomes the SVM's feature vector.
+///
+/// * `L1`: `h_j = n_j / sum_i n_i` (the seed paper's histogram; serialised `"l1"`).
+/// * `Hellinger`: `sqrt(h_j)` of the L1 histogram (serialised `"hellinger"`): the Hellinger
+///   (Bhattacharyya) map, under which the linear kernel is the Bhattacharyya coefficient
+///   `sum_j sqrt(h_j g_j)` and `||sqrt(h) - sqrt(g)||^2 = 2 - 2 sum_j sqrt(h_j g_j)`, so the RBF on
+///   it compares histograms by the Hellinger distance, which, like chi-squared, weighs
+///   differences in rare bins more than the Euclidean distance (Arandjelovic and Zisserman,
+///   "Three things everyone should know to improve object retrieval", CVPR 2012; Vedaldi and
+///   Zisserman, "Efficient additive kernels via explicit feature maps", PAMI 34(3), 2012).
+///
+/// ```
+/// use downlink_texture::texture::pipeline::Normalisation;
+/// let mut h = vec![0.25, 0.75, 0.0];
+/// Normalisation::Hellinger.apply(&mut h);
+/// assert_eq!(h, vec![0.5, 0.75f64.sqrt(), 0.0]);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Normalisation {
+    /// The L1-normalised histogram.
+    #[default]
+    L1,
+    /// The square root of the L1-normalised histogram.
+    Hellinger,
+}
+
+impl Normalisation {
+    /// Both, in the order of the variants.
+    pub const ALL: [Normalisation; 2] = [Normalisation::L1, Normalisation::Hellinger];
+
+    /// The name used in files and on the command line: `l1`, `hellinger`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Normalisation::L1 => "l1",
+            Normalisation::Hellinger => "hellinger",
+        }
+    }
+
+    /// Maps an L1-normalised histogram in place (`O(k)`).
+    pub fn apply(self, h: &mut [f64]) {
+        if self == Normalisation::Hellinger {
+            h.iter_mut().for_each(|v| *v = v.sqrt());
+        }
+    }
+}
+
+impl std::fmt::Display for Normalisation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Normalisation {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        Normalisation::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| format!("expected l1 or hellinger, got {s:?}"))
+    }
+}
+
+impl Default for FeatureParams {
+    fn default() -> Self {
+        Self {
+            crop: "bottom:0.5".into(),
+            kmeans: KMeansParams::default(),
+            texton_images: 200,
+            samples_per_image: 2000,
+            seed: 0,
+            normalisation: Normalisation::L1,
+        }
+    }
+}
+
+impl FeatureParams {
+    /// Checks every field (the one place where they are checked, for training and for a
+    /// classifier file alike): 2 to 65535 textons, at least one texton image and one sample per
+    /// image, and a crop that [`crop_from_spec`] accepts. Returns the crop.
+    ///
+    /// ```
+    /// use downlink_texture::texture::pipeline::FeatureParams;
+    /// let mut p = FeatureParams::default();
+    /// assert!(p.validate().is_ok());
+    /// p.kmeans.k = 1;
+    /// let e = p.validate().unwrap_err();
+    /// assert_eq!(e.to_string(), "invalid parameter kmeans.k: expected 2 to 65535 textons, got 1");
+    /// ```
+    pub fn validate(&self) -> Result<Crop, PipelineError> {
+        self.check().map_err(PipelineError::Invalid)
+    }
+
+    fn check(&self) -> Result<Crop, FieldError> {
+        if self.kmeans.k < 2 || self.kmeans.k > u16::MAX as usize {
+            return Err(FieldError::expected("kmeans.k", "2 to 65535 textons", self.kmeans.k));
+        }
+        for (name, v) in
+            [("texton_images", self.texton_images), ("samples_per_image", self.samples_per_image)]
+        {
+            if v == 0 {
+                return Err(FieldError::expected(name, "at least 1", 0));
+            }
+        }
+        crop_from_spec(&self.crop).map_err(|_| {
+            FieldError::expected(
+                "crop",
+                "full, bottom:FRACTION (0 < FRACTION <= 1) or rows:TOP:BOTTOM (TOP < BOTTOM)",
+                format!("{:?}", self.crop),
+            )
+        })
+    }
+}
+
+/// The cropped foreground of an image file.
+pub fn load_foreground(path: &Path, crop: Crop) -> Result<GreyImage, PipelineError> {
+    let img = GreyImage::load(path)?;
+    img.crop(crop)
+        .map_err(|e| PipelineError::Image { path: path.to_owned(), message: e.to_string() })
+}
+
+fn responses_of(mr8: &Mr8, path: &Path, crop: Crop) -> Result<super::Responses, PipelineError> {
+    let fg = load_foreground(path, crop)?;
+    mr8.responses(&fg)
+        .map_err(|e| PipelineError::Image { path: path.to_owned(), message: e.to_string() })
+}
+
+/// Learns textons from pixels sampled (seeded) from up to `texton_images` of `images`.
+/// `progress` is called once per image processed.
+pub fn learn_textons(
+    mr8: &Mr8,
+    images: &[PathBuf],
+    params: &FeatureParams,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Textons, PipelineError> {
+    let mut sets = learn_texton_sets(mr8, images, params, &[params.kmeans.k], progress)?;
+    sets.pop().ok_or_else(|| PipelineError::InvalidParameter {
+        name: "textons",
+        reason: "no texton count given".into(),
+    })
+}
+
+/// Learns one set of textons per entry of `counts` from the same pixel sample (the responses
+/// of each sampled image are computed once): the pixels are drawn as in [`learn_textons`], and
+/// every k-means++ run starts from the random state left after the draw, so the set of count
+/// `params.kmeans.k` is exactly the one [`learn_textons`] returns. `progress` is called once per
+/// image processed.
+///
+/// # Complexity
+/// One MR8 pass over at most `texton_images` images, then `O(n k D I)` per count `k`.
+pub fn learn_texton_sets(
+    mr8: &Mr8,
+    images: &[PathBuf],
+    params: &FeatureParams,
+    counts: &[usize],
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Vec<Textons>, PipelineError> {
+    let crop = params.validate()?;
+    for &k in counts {
+        FeatureParams { kmeans: KMeansParams { k, ..params.kmeans }, ..params.clone() }
+            .validate()?;
+    }
+    if images.is_empty() {
+        return Err(PipelineError::InvalidParameter {
+            name: "images",
+            reason: "no training images".into(),
+        });
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
+    let mut chosen: Vec<usize> = (0..images.len()).collect();
+    chosen.shuffle(&mut rng);
+    chosen.truncate(params.texton_images);
+    chosen.sort_unstable();
+    // One seed per image, drawn up front, so the samples do not depend on scheduling.
+    let seeds: Vec<u64> = chosen.iter().map(|_| rng.gen()).collect();
+    let samples = chosen
+        .par_iter()
+        .zip(&seeds)
+        .map(|(&i, &s)| {
+            let r = responses_of(mr8, &images[i], crop)?;
+            let n = r.width * r.height;
+            let mut prng = ChaCha8Rng::seed_from_u64(s);
+            let m = params.samples_per_image.min(n);
+            let mut out = Vec::with_capacity(m * 8);
+            for p in rand::seq::index::sample(&mut prng, n, m) {
+                out.extend_from_slice(&r.data[p * 8..p * 8 + 8]);
+            }
+            progress(1);
+            Ok(out)
+        })
+        .collect::<Vec<Result<Vec<f64>, PipelineError>>>();
+    let samples = super::first_error_in_order(samples)?;
+    let points: Vec<f64> = samples.concat();
+    counts
+        .iter()
+        .map(|&k| {
+            let mut r = rng.clone();
+            Ok(kmeans(&points, 8, &KMeansParams { k, ..params.kmeans }, &mut r)?)
+        })
+        .collect()
+}
+
+/// Texton histograms of `images` (parallel, in input order); `progress` once per image.
+pub fn histograms(
+    mr8: &Mr8,
+    textons: &Textons,
+    crop: Crop,
+    images: &[PathBuf],
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Vec<Vec<f64>>, PipelineError> {
+    let mut sets = histogram_sets(mr8, std::slice::from_ref(textons), crop, images, progress)?;
+    Ok(sets.pop().unwrap_or_default())
+}
+
+/// The texton histograms of `images` under each set of textons, `[set][image]`, from one MR8
+/// pass: the responses of every image are computed once and assigned to every set (parallel
+/// over images, in input order); `progress` once per image.
+///
+/// # Complexity
+/// `O(N log N)` per image for the responses plus `O(N D sum_s k_s)` for the assignments.
+pub fn histogram_sets(
+    mr8: &Mr8,
+    sets: &[Textons],
+    crop: Crop,
+    images: &[PathBuf],
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Vec<Vec<Vec<f64>>>, PipelineError> {
+    let per_image = images
+        .par_iter()
+        .map(|p| {
+            let r = responses_of(mr8, p, crop)?;
+            progress(1);
+            Ok(sets.iter().map(|t| histogram(&r.data, t)).collect())
+        })
+        .collect::<Vec<Result<Vec<Vec<f64>>, PipelineError>>>();
+    let per_image = super::first_error_in_order(per_image)?;
+    let mut out: Vec<Vec<Vec<f64>>> =
+        sets.iter().map(|_| Vec::with_capacity(images.len())).collect();
+    for hs in per_image {
+        for (o, h) in out.iter_mut().zip(hs) {
+            o.push(h);
+        }
+    }
+    Ok(out)
+}
+
+/// Summary of the cross-validation stored with a classifier: at least 2 folds, accuracies in
+/// `[0, 1]`, `C` and `gamma` finite and `> 0` (at the chosen point and over the grid), and a
+/// valid [`ConfusionMatrix`]. Deserialisation checks all of it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "CvSummaryRaw")]
+pub struct CvSummary {
+    folds: usize,
+    grouped_by: Option<String>,
+    accuracy: f64,
+    c: f64,
+    gamma: f64,
+    grid: Vec<(f64, f64, f64)>,
+    confusion: ConfusionMatrix,
+}
+
+/// The serialised form of a [`CvSummary`].
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CvSummaryRaw {
+    folds: usize,
+    grouped_by: Option<String>,
+    accuracy: f64,
+    c: f64,
+    gamma: f64,
+    grid: Vec<(f64, f64, f64)>,
+    confusion: ConfusionRaw,
+}
+
+impl TryFrom<CvSummaryRaw> for CvSummary {
+    type Error = FieldError;
+
+    fn try_from(r: CvSummaryRaw) -> Result<Self, FieldError> {
+        let cv = CvSummary {
+            folds: r.folds,
+            grouped_by: r.grouped_by,
+            accuracy: r.accuracy,
+            c: r.c,
+            gamma: r.gamma,
+            grid: r.grid,
+            confusion: ConfusionMatrix::try_from(r.confusion).map_err(|e| e.within("confusion"))?,
+        };
+        cv.check()?;
+        Ok(cv)
+    }
+}
+
+impl CvSummary {
+    /// The checks of the type's docs (the confusion matrix is valid by its type).
+    fn check(&self) -> Result<(), FieldError> {
+        if self.folds < 2 {
+            return Err(FieldError::expected("folds", "at least 2", self.folds));
+        }
+        unit_interval("accuracy", self.accuracy)?;
+        positive("c", self.c)?;
+        positive("gamma", self.gamma)?;
+        for (i, &(c, gamma, accuracy)) in self.grid.iter().enumerate() {
+            let at = |e: FieldError| e.within_index(i).within("grid");
+            positive("[0]", c).map_err(at)?;
+            positive("[1]", gamma).map_err(at)?;
+            unit_interval("[2]", accuracy).map_err(at)?;
+        }
+        Ok(())
+    }
+
+    /// Folds used.
+    pub fn folds(&self) -> usize {
+        self.folds
+    }
+
+    /// Column the folds were grouped by, if any.
+    pub fn grouped_by(&self) -> Option<&str> {
+        self.grouped_by.as_deref()
+    }
+
+    /// Cross-validated accuracy at the chosen parameters.
+    pub fn accuracy(&self) -> f64 {
+        self.accuracy
+    }
+
+    /// Chosen `C`.
+    pub fn c(&self) -> f64 {
+        self.c
+    }
+
+    /// Chosen `gamma`.
+    pub fn gamma(&self) -> f64 {
+        self.gamma
+    }
+
+    /// `(C, gamma, accuracy)` over the grid.
+    pub fn grid(&self) -> &[(f64, f64, f64)] {
+        &self.grid
+    }
+
+    /// Out-of-fold confusion counts `[true][predicted]`.
+    pub fn confusion(&self) -> &ConfusionMatrix {
+        &self.confusion
+    }
+}
+
+/// A trained texture classifier: crop, textons, SVM, and the cross-validated confusion
+/// matrix as the HMM emission matrix `emission[true][predicted] = P(predicted | true)`.
+///
+/// Built by [`train`]; read by [`TextureClassifier::from_json`] and [`TextureClassifier::load`]
+/// (or any serde deserialiser), which check what [`train`] guarantees, so that no file content
+/// can make classification panic or fail late:
+///
+/// * `format` is [`FORMAT`]; `features` pass [`FeatureParams::validate`];
+/// * the [`Textons`] are valid, of dimension [`MR8_CHANNELS`] (the responses they are applied
+///   to), and as many as `features.kmeans.k`;
+/// * the [`Svm`] is valid and takes histograms of one bin per texton;
+/// * the [`CvSummary`] is valid and its confusion matrix has the SVM's classes;
+/// * `emission` has one row per class, each of one probability per class (finite, `>= 0`),
+///   summing to 1 within [`STOCHASTIC_TOLERANCE`].
+///
+/// Every error names the field, e.g. `textons.dim: expected at least 1, got 0`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(try_from = "TextureClassifierRaw")]
+pub struct TextureClassifier {
+    pub(super) format: String,
+    pub(super) features: FeatureParams,
+    pub(super) textons: Textons,
+    pub(super) svm: Svm,
+    pub(super) cv: CvSummary,
+    pub(super) emission: Vec<Vec<f64>>,
+    /// Classes left out of training as too rare (empty in files written before the field).
+    #[serde(default)]
+    pub(super) excluded_classes: Vec<ExcludedClass>,
+    /// Every configuration the model search tried (empty in files written before the field).
+    #[serde(default)]
+    pub(super) search: Vec<SearchResult>,
+}
+
+/// The serialised form of a [`TextureClassifier`]; its parts are in their serialised forms too,
+/// so that the checks of each part report the full path of the field at fault.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields, expecting = "a texture classifier (a JSON object)")]
+struct TextureClassifierRaw {
+    format: String,
+    features: FeatureParams,
+    textons: TextonsRaw,
+    svm: SvmRaw,
+    cv: CvSummaryRaw,
+    emission: Vec<Vec<f64>>,
+    #[serde(default)]
+    excluded_classes: Vec<ExcludedClass>,
+    #[serde(default)]
+    search: Vec<SearchResultRaw>,
+}
+
+impl TryFrom<TextureClassifierRaw> for TextureClassifier {
+    type Error = FieldError;
+
+    fn try_from(r: TextureClassifierRaw) -> Result<Self, FieldError> {
+        let clf = TextureClassifier {
+            format: r.format,
+            features: r.features,
+            textons: Textons::try_from(r.textons).map_err(|e| e.within("textons"))?,
+            svm: Svm::try_from(r.svm).map_err(|e| e.within("svm"))?,
+            cv: CvSummary::try_from(r.cv).map_err(|e| e.within("cv"))?,
+            emission: r.emission,
+            excluded_classes: r.excluded_classes,
+            search: r
+                .search
+                .into_iter()
+                .enumerate()
+                .map(|(i, e)| {
+                    SearchResult::try_from(e).map_err(|e| e.within_index(i).within("search"))
+                })
+                .collect::<Result<_, _>>()?,
+        };
+        clf.check()?;
+        Ok(clf)
+    }
+}
+
+/// The format tag of [`TextureClassifier`] files.
+pub const FORMAT: &str = "downlink-texture-classifier/1";
+
+/// Pseudocount added to every confusion cell before normalising it into the emission matrix.
+pub const EMISSION_PSEUDOCOUNT: f64 = 0.5;
+
+impl TextureClassifier {
+    /// The checks across parts listed in the type's docs (each part is valid by its type).
+    fn check(&self) -> Result<(), FieldError> {
+        if self.format != FORMAT {
+            return Err(FieldError::expected(
+                "format",
+                format!("{FORMAT:?}"),
+                format!("{:?}", self.format),
+            ));
+        }
+        self.features.check().map_err(|e| e.within("features"))?;
+        let t = &self.textons;
+        if t.dim() != MR8_CHANNELS {
+            return Err(FieldError::expected(
+                "textons.dim",
+                format!("{MR8_CHANNELS} (the MR8 responses per pixel)"),
+                t.dim(),
+            ));
+        }
+        if t.k() != self.features.kmeans.k {
+            return Err(FieldError::expected(
+                "textons.centres",
+                format!("{} centres (features.kmeans.k)", self.features.kmeans.k),
+                t.k(),
+            ));
+        }
+        if self.svm.dim() != t.k() {
+            return Err(FieldError::expected(
+                "svm.dim",
+                format!("{} (one histogram bin per texton)", t.k()),
+                self.svm.dim(),
+            ));
+        }
+        let classes = self.svm.classes();
+        if self.cv.confusion().classes() != classes {
+            return Err(FieldError::expected(
+                "cv.confusion.classes",
+                format!("the SVM's classes [{}]", quoted_list(classes)),
+                format!("[{}]", quoted_list(self.cv.confusion().classes())),
+            ));
+        }
+        let k = classes.len();
+        stochastic_rows("emission", &self.emission, k, k, STOCHASTIC_TOLERANCE)?;
+        for (i, e) in self.excluded_classes.iter().enumerate() {
+            let at = |f: FieldError| f.within_index(i).within("excluded_classes");
+            if e.class.is_empty() || classes.contains(&e.class) {
+                return Err(at(FieldError::expected(
+                    "class",
+                    "a non-empty name that is not one of the classes",
+                    format!("{:?}", e.class),
+                )));
+            }
+            if self.excluded_classes[..i].iter().any(|o| o.class == e.class) {
+                return Err(at(FieldError::expected(
+                    "class",
+                    "a class excluded once",
+                    format!("{:?} again", e.class),
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// Records classes left out of training (see [`ExcludedClass`]).
+    ///
+    /// # Errors
+    /// [`PipelineError::InvalidParameter`] for an empty name, a name among the classifier's
+    /// classes, or a name given twice.
+    pub fn with_excluded_classes(
+        mut self,
+        excluded: Vec<ExcludedClass>,
+    ) -> Result<Self, PipelineError> {
+        self.excluded_classes = excluded;
+        self.check().map_err(|e| PipelineError::InvalidParameter {
+            name: "excluded_classes",
+            reason: e.to_string(),
+        })?;
+        Ok(self)
+    }
+
+    /// Classes left out of training as too rare.
+    pub fn excluded_classes(&self) -> &[ExcludedClass] {
+        &self.excluded_classes
+    }
+
+    /// The configurations tried by the model search, in the order tried, with their
+    /// cross-validated accuracies (empty for files written before the search existed).
+    pub fn search(&self) -> &[SearchResult] {
+        &self.search
+    }
+
+    /// Reads and checks a classifier from the JSON text of a classifier file; `file` names it in
+    /// error messages.
+    ///
+    /// # Errors
+    /// [`PipelineError::ClassifierSyntax`] for text that is not JSON of the classifier's layout
+    /// (with the field path, line and column), [`PipelineError::ClassifierInvalid`] for values
+    /// that break the invariants of the type's docs (with the field path).
+    ///
+    /// ```
+    /// use downlink_texture::texture::pipeline::TextureClassifier;
+    /// let e = TextureClassifier::from_json("{\"format\": 3}", "classifier.json").unwrap_err();
+    /// assert_eq!(
+    ///     e.to_string(),
+    ///     "classifier.json: format: invalid type: integer `3`, expected a string at line 1 column 12"
+    /// );
+    /// ```
+    pub fn from_json(text: &str, file: &str) -> Result<Self, PipelineError> {
+        let syntax = |message: String| PipelineError::ClassifierSyntax {
+            file: file.to_owned(),
+            message: one_line(&message),
+        };
+        let mut de = serde_json::Deserializer::from_str(text);
+        let raw: TextureClassifierRaw =
+            serde_path_to_error::deserialize(&mut de).map_err(|e| match e.path().to_string() {
+                root if root == "." => syntax(e.inner().to_string()),
+                path => syntax(format!("{path}: {}", e.inner())),
+            })?;
+        de.end().map_err(|e| syntax(e.to_string()))?;
+        TextureClassifier::try_from(raw)
+            .map_err(|source| PipelineError::ClassifierInvalid { file: file.to_owned(), source })
+    }
+
+    /// Reads and checks a classifier file (see [`TextureClassifier::from_json`]); errors name
+    /// the file as given.
+    ///
+    /// # Errors
+    /// [`PipelineError::ClassifierRead`] when the file cannot be read, otherwise as
+    /// [`TextureClassifier::from_json`].
+    pub fn load(path: &Path) -> Result<Self, PipelineError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| PipelineError::ClassifierRead { file: file.clone(), source })?;
+        Self::from_json(&text, &file)
+    }
+
+    /// File format tag ([`FORMAT`]).
+    pub fn format(&self) -> &str {
+        &self.format
+    }
+
+    /// Feature parameters used in training.
+    pub fn features(&self) -> &FeatureParams {
+        &self.features
+    }
+
+    /// The textons.
+    pub fn textons(&self) -> &Textons {
+        &self.textons
+    }
+
+    /// The SVM trained on every training image at the chosen parameters.
+    pub fn svm(&self) -> &Svm {
+        &self.svm
+    }
+
+    /// Cross-validation summary.
+    pub fn cv(&self) -> &CvSummary {
+        &self.cv
+    }
+
+    /// `P(predicted | true)` from the out-of-fold predictions, with a pseudocount of
+    /// [`EMISSION_PSEUDOCOUNT`] per cell so that no confusion is impossible; rows = true class,
+    /// columns = predicted.
+    pub fn emission(&self) -> &[Vec<f64>] {
+        &self.emission
+    }
+
+    /// Class names, in the SVM's order.
+    pub fn classes(&self) -> &[String] {
+        self.svm.classes()
+    }
+
+    /// The foreground crop.
+    pub fn crop(&self) -> Result<Crop, PipelineError> {
+        crop_from_spec(&self.features.crop)
+    }
+
+    /// The SVM's feature vector of an L1 texton histogram (as [`histograms`] gives): the
+    /// histogram under [`FeatureParams::normalisation`].
+    pub fn features_of(&self, h: &[f64]) -> Vec<f64> {
+        let mut v = h.to_vec();
+        self.features.normalisation.apply(&mut v);
+        v
+    }
+
+    /// Class probabilities of one L1 texton histogram (the classifier's normalisation is
+    /// applied first).
+    pub fn classify_histogram(&self, h: &[f64]) -> Result<Vec<f64>, PipelineError> {
+        Ok(self.svm.predict_proba(&self.features_of(h))?)
+    }
+
+    /// The predicted class (the SVM's one-vs-one vote, the decision the cross-validated
+    /// confusion matrix scores) and the class probabilities of images (parallel, in input
+    /// order).
+    pub fn predict_images(
+        &self,
+        mr8: &Mr8,
+        images: &[PathBuf],
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<Vec<(usize, Vec<f64>)>, PipelineError> {
+        let h = histograms(mr8, &self.textons, self.crop()?, images, progress)?;
+        h.iter()
+            .map(|h| {
+                let v = self.features_of(h);
+                Ok((self.svm.predict(&v)?, self.svm.predict_proba(&v)?))
+            })
+            .collect()
+    }
+
+    /// Class probabilities of images (parallel, in input order).
+    pub fn classify_images(
+        &self,
+        mr8: &Mr8,
+        images: &[PathBuf],
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<Vec<Vec<f64>>, PipelineError> {
+        let h = histograms(mr8, &self.textons, self.crop()?, images, progress)?;
+        h.iter().map(|h| self.classify_histogram(h)).collect()
+    }
+}
+
+/// Trains a [`TextureClassifier`]: textons, histograms, cross-validated `(C, gamma)` (folds
+/// grouped by `groups` when given), then the final SVM on all images, with
+/// `features.kmeans.k` textons, `features.normalisation`, the kernel `cv.svm.kernel` and the
+/// grids of `cv`: the [model search](super::search) over that single configuration.
+/// `progress` is called once per image in each of the two image passes. Returns the
+/// classifier, the cross-validation report and the feature vector of every image.
+#[allow(clippy::too_many_arguments)]
+pub fn train(
+    mr8: &Mr8,
+    images: &[PathBuf],
+    labels: &[usize],
+    class_names: &[String],
+    groups: Option<(&str, &[String])>,
+    features: &FeatureParams,
+    cv: &CvParams,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<(TextureClassifier, CvReport, Vec<Vec<f64>>), PipelineError> {
+    let space = SearchSpace::single(features, cv);
+    let found = search::train_search(
+        mr8,
+        images,
+        labels,
+        class_names,
+        groups,
+        features,
+        &space,
+        cv,
+        progress,
+    )?;
+    Ok((found.classifier, found.report, found.features))
+}
+
+/// Builds the classifier from its parts and checks it.
+pub(super) fn assemble(
+    features: FeatureParams,
+    textons: Textons,
+    svm: Svm,
+    report: &CvReport,
+    grouped_by: Option<&str>,
+    search: Vec<SearchResult>,
+) -> Result<TextureClassifier, PipelineError> {
+    let emission = report.confusion.row_normalised(EMISSION_PSEUDOCOUNT)?;
+    let summary = CvSummary {
+        folds: report.folds.iter().max().map_or(0, |m| m + 1),
+        grouped_by: grouped_by.map(str::to_owned),
+        accuracy: report.accuracy,
+        c: report.best.c,
+        gamma: report.best.gamma,
+        grid: report.grid.clone(),
+        confusion: report.confusion.clone(),
+    };
+    let clf = TextureClassifier {
+        format: FORMAT.into(),
+        features,
+        textons,
+        svm,
+        cv: summary,
+        emission,
+        excluded_classes: Vec::new(),
+        search,
+    };
+    clf.check().map_err(|e| PipelineError::InvalidParameter {
+        name: "classifier",
+        reason: format!("training gave an inconsistent classifier: {e}"),
+    })?;
+    Ok(clf)
+}
