@@ -156,3 +156,61 @@ fn invalid_models_are_errors() {
     let lik = Matrix::from_rows(&[[0.0, 0.0]]).unwrap();
     assert!(Evidence::from_likelihoods(&sym, lik).is_err());
 }
+
+/// Multiplying the rows by independent evidence is the same as giving the products directly:
+/// same marginals and log-likelihood, including rows driven below the rescaling threshold.
+#[test]
+fn multiplied_rows_equal_the_products_given_directly() {
+    let hmm = Hmm::symmetric(3, 0.8, 0.7).unwrap();
+    let lik = Matrix::from_rows(&[[0.7, 0.2, 0.1], [0.1, 0.8, 0.1], [0.3, 0.3, 0.4]]).unwrap();
+    let f =
+        Matrix::from_rows(&[[0.5, 0.25, 0.25], [1e-200, 1e-200, 3e-200], [1.0, 0.0, 2.0]]).unwrap();
+    let mut ev = Evidence::from_likelihoods(&hmm, lik.clone()).unwrap();
+    ev.multiply_rows(&f).unwrap();
+    let mut prod = lik.clone();
+    for t in 0..3 {
+        for x in 0..3 {
+            prod.set(t, x, lik.get(t, x) * f.get(t, x));
+        }
+    }
+    let direct = posterior(&hmm, &Evidence::from_likelihoods(&hmm, prod).unwrap()).unwrap();
+    let multiplied = posterior(&hmm, &ev).unwrap();
+    for t in 0..3 {
+        for x in 0..3 {
+            assert_abs_diff_eq!(
+                multiplied.marginals.get(t, x),
+                direct.marginals.get(t, x),
+                epsilon = 1e-12
+            );
+        }
+    }
+    assert_abs_diff_eq!(multiplied.log_likelihood, direct.log_likelihood, epsilon = 1e-9);
+    // Twice more by 1e-200: the row goes below 2^-500 and is rescaled again, exactly.
+    let tiny = Matrix::from_rows(&[[1.0; 3], [1e-200; 3], [1.0; 3]]).unwrap();
+    ev.multiply_rows(&tiny).unwrap();
+    ev.multiply_rows(&tiny).unwrap();
+    let again = posterior(&hmm, &ev).unwrap();
+    assert_abs_diff_eq!(
+        again.log_likelihood,
+        direct.log_likelihood - 400.0 * 10f64.ln(),
+        epsilon = 1e-6
+    );
+}
+
+/// Factors that rule out every state a known label or the evidence allows are an error, and
+/// leave the evidence as it was; so are factors of the wrong shape or sign.
+#[test]
+fn multiplied_rows_refuse_impossible_or_malformed_factors() {
+    let hmm = Hmm::symmetric(2, 0.9, 0.8).unwrap();
+    let mut ev = Evidence::from_symbols(&hmm, &[0, 1, 0]).unwrap().with_known(1, 1).unwrap();
+    let before = ev.clone();
+    let kills_known = Matrix::from_rows(&[[1.0, 1.0], [1.0, 0.0], [1.0, 1.0]]).unwrap();
+    assert!(matches!(ev.multiply_rows(&kills_known), Err(HmmError::BadLikelihood { t: 1 })));
+    let negative = Matrix::from_rows(&[[1.0, 1.0], [1.0, 1.0], [-1.0, 1.0]]).unwrap();
+    assert!(matches!(ev.multiply_rows(&negative), Err(HmmError::BadLikelihood { t: 2 })));
+    let nan = Matrix::from_rows(&[[f64::NAN, 1.0], [1.0, 1.0], [1.0, 1.0]]).unwrap();
+    assert!(matches!(ev.multiply_rows(&nan), Err(HmmError::BadLikelihood { t: 0 })));
+    let short = Matrix::from_rows(&[[1.0, 1.0]]).unwrap();
+    assert!(matches!(ev.multiply_rows(&short), Err(HmmError::Shape { .. })));
+    assert_eq!(ev, before);
+}

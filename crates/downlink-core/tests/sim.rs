@@ -162,3 +162,58 @@ fn seed_paper_claims_hold() {
         assert!(o.label_error_mean < get(0.1, 0.1, m).label_error_mean, "{m}");
     }
 }
+
+/// With images one metre apart, the field protocol's boundary distances in metres are those in
+/// images; stretching the track stretches them.
+#[test]
+fn field_boundary_distance_in_metres_follows_the_track() {
+    use downlink_core::eval::{evaluate_field_data, FieldData, FieldParams, Segment};
+    use downlink_core::hmm::{Evidence, Hmm};
+    use downlink_core::select::Method;
+    let hmm = Hmm::symmetric(2, 0.9, 0.8).unwrap();
+    let truth: Vec<usize> = (0..60).map(|t| usize::from((t / 7) % 2 == 1)).collect();
+    let obs: Vec<usize> =
+        truth.iter().enumerate().map(|(t, &x)| if t % 9 == 4 { 1 - x } else { x }).collect();
+    let ev = Evidence::from_symbols(&hmm, &obs).unwrap();
+    let segments = [Segment { name: "a".into(), rows: 0..60 }];
+    let params = FieldParams {
+        window: 20,
+        budget: 3,
+        methods: vec![Method::Optimal, Method::Periodic],
+        ..Default::default()
+    };
+    let unit: Vec<f64> = (0..60).map(f64::from).collect();
+    let data = FieldData {
+        evidence: &ev,
+        classification: &obs,
+        truth: &truth,
+        segments: &segments,
+        along_track_m: Some(&unit),
+    };
+    let report = evaluate_field_data(&hmm, &data, &params).unwrap();
+    assert!(report.along_track);
+    for w in &report.windows {
+        for o in &w.outcomes {
+            assert_eq!(o.boundary_distance_m, o.boundary_distance);
+        }
+    }
+    let stretched: Vec<f64> = unit.iter().map(|v| 2.5 * v).collect();
+    let data = FieldData { along_track_m: Some(&stretched), ..data };
+    let report2 = evaluate_field_data(&hmm, &data, &params).unwrap();
+    for (w, w2) in report.windows.iter().zip(&report2.windows) {
+        for (o, o2) in w.outcomes.iter().zip(&w2.outcomes) {
+            match (o.boundary_distance, o2.boundary_distance_m) {
+                (Some(a), Some(b)) => assert!((2.5 * a - b).abs() < 1e-9),
+                (None, None) => {}
+                other => panic!("{other:?}"),
+            }
+        }
+    }
+    let csv = String::from_utf8(report2.windows_csv()).unwrap();
+    assert!(csv.lines().next().unwrap().ends_with(",boundary_distance_m"));
+    // A track that runs backwards is refused.
+    let mut back = unit.clone();
+    back[30] = 0.0;
+    let data = FieldData { along_track_m: Some(&back), ..data };
+    assert!(evaluate_field_data(&hmm, &data, &params).is_err());
+}

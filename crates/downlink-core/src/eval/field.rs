@@ -1,6 +1,7 @@
 //! The seed paper's field protocol: windows of consecutive images within each traverse, a budget
 //! returned from each window by every method, every return scored against the true labels.
 
+use super::metrics::boundary_distance_along;
 use super::score::{agreement, check_truth, score_methods, MethodOutcome};
 use super::EvalError;
 use crate::hmm::{adapt_transitions, posterior_chain, viterbi, AdaptParams, Evidence, Hmm};
@@ -129,6 +130,11 @@ pub struct MethodSummary {
     pub boundary_distance: Option<f64>,
     /// Windows with at least one true boundary.
     pub windows_with_boundary: usize,
+    /// Mean boundary distance in metres along the track over the windows with a true
+    /// boundary; `None` without the images' positions ([`FieldData::along_track_m`]) or a
+    /// boundary.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub boundary_distance_m: Option<f64>,
 }
 
 /// The protocol's summary: what `evaluate-traverses --json` prints and `summary.json` holds.
@@ -172,12 +178,32 @@ pub struct FieldReport {
     pub windows: Vec<WindowResult>,
     /// Means over the windows.
     pub summary: FieldSummary,
+    /// Whether the images' along-track positions were given (the boundary distances are then
+    /// also in metres, and `windows.csv` has a `boundary_distance_m` column).
+    pub along_track: bool,
+}
+
+/// A classified, labelled sequence for the field protocol.
+#[derive(Debug, Clone, Copy)]
+pub struct FieldData<'a> {
+    /// Evidence per image (from the classifications, soft or hard, with any known labels).
+    pub evidence: &'a Evidence,
+    /// The classifier's label per image, a state index.
+    pub classification: &'a [usize],
+    /// The true state per image.
+    pub truth: &'a [usize],
+    /// The traverses the sequence is cut into; no window crosses from one to the next.
+    pub segments: &'a [Segment],
+    /// Each image's distance along its track in metres (non-decreasing within a segment), when
+    /// the images' positions are known: the boundary distances are then also given in metres.
+    pub along_track_m: Option<&'a [f64]>,
 }
 
 /// Runs the field protocol on a classified, labelled sequence: `evidence` (from the
 /// classifications, soft or hard, with any known labels), `classification` (the classifier's
 /// label per image, a state index), `truth` (the true state per image), cut into `segments`.
-/// Windows are scored in parallel; the result does not depend on the thread count.
+/// Windows are scored in parallel; the result does not depend on the thread count. The same
+/// as [`evaluate_field_data`] without positions.
 ///
 /// # Errors
 /// [`EvalError::InvalidParameter`] for bad parameters or when no segment holds a whole window;
@@ -194,6 +220,23 @@ pub fn evaluate_field(
     segments: &[Segment],
     params: &FieldParams,
 ) -> Result<FieldReport, EvalError> {
+    let data = FieldData { evidence, classification, truth, segments, along_track_m: None };
+    evaluate_field_data(hmm, &data, params)
+}
+
+/// The field protocol on [`FieldData`]: as [`evaluate_field`], and with
+/// [`FieldData::along_track_m`] every method's boundary distance also in metres along the
+/// track ([`MethodOutcome::boundary_distance_m`]).
+///
+/// # Errors
+/// As [`evaluate_field`]; [`EvalError::Shape`] also for an along-track table of another
+/// length, or one that is not finite and non-decreasing within each segment.
+pub fn evaluate_field_data(
+    hmm: &Hmm,
+    data: &FieldData<'_>,
+    params: &FieldParams,
+) -> Result<FieldReport, EvalError> {
+    let FieldData { evidence, classification, truth, segments, along_track_m } = *data;
     params.validate()?;
     let n = evidence.len();
     check_truth(truth, n, hmm.n_states())?;
@@ -209,6 +252,9 @@ pub fn evaluate_field(
             got: format!("{:?} for {:?}", s.rows, s.name),
         });
     }
+    if let Some(along) = along_track_m {
+        check_along_track(along, n, segments)?;
+    }
     let wins = windows(segments, params.window, params.stride());
     if wins.is_empty() {
         return Err(EvalError::InvalidParameter {
@@ -223,13 +269,52 @@ pub fn evaluate_field(
         .par_iter()
         .enumerate()
         .map(|(wi, (s, rows))| {
-            score_window(hmm, evidence, classification, truth, params, wi, &segments[*s], rows)
+            let mut w = score_window(
+                hmm,
+                evidence,
+                classification,
+                truth,
+                params,
+                wi,
+                &segments[*s],
+                rows,
+            )?;
+            if let Some(along) = along_track_m {
+                for o in &mut w.outcomes {
+                    let local: Vec<usize> = o.selected.iter().map(|s| s - rows.start).collect();
+                    o.boundary_distance_m =
+                        boundary_distance_along(&truth[rows.clone()], &local, &along[rows.clone()]);
+                }
+            }
+            Ok(w)
         })
         .collect::<Result<Vec<_>, EvalError>>()?;
     let mut covered = vec![false; n];
     wins.iter().for_each(|(_, r)| covered[r.clone()].iter_mut().for_each(|c| *c = true));
     let summary = summarise(&results, params, n, covered.iter().filter(|&&c| c).count());
-    Ok(FieldReport { windows: results, summary })
+    Ok(FieldReport { windows: results, summary, along_track: along_track_m.is_some() })
+}
+
+/// Checks one finite along-track distance per image, non-decreasing within each segment.
+fn check_along_track(along: &[f64], n: usize, segments: &[Segment]) -> Result<(), EvalError> {
+    let bad = |got: String| EvalError::Shape {
+        what: "along-track distances",
+        expected: format!("{n} finite metres, non-decreasing within each traverse"),
+        got,
+    };
+    if along.len() != n {
+        return Err(bad(format!("{} values", along.len())));
+    }
+    if let Some(t) = along.iter().position(|v| !v.is_finite()) {
+        return Err(bad(format!("{} at image {t}", along[t])));
+    }
+    for seg in segments {
+        let r = seg.rows.clone();
+        if let Some(t) = (r.start + 1..r.end).find(|&t| along[t] < along[t - 1]) {
+            return Err(bad(format!("{} after {} at image {t}", along[t], along[t - 1])));
+        }
+    }
+    Ok(())
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -293,6 +378,7 @@ fn summarise(
             };
             let avg = |v: Vec<f64>| v.iter().sum::<f64>() / v.len().max(1) as f64;
             let bd = of(|o| o.boundary_distance);
+            let bdm = of(|o| o.boundary_distance_m);
             let summary = MethodSummary {
                 expected_residual_entropy_bits: mean(&|w| {
                     w.outcomes[j].expected_residual_entropy_bits
@@ -301,6 +387,7 @@ fn summarise(
                 label_error: avg(of(|o| o.label_error)),
                 windows_with_boundary: bd.len(),
                 boundary_distance: (!bd.is_empty()).then(|| avg(bd)),
+                boundary_distance_m: (!bdm.is_empty()).then(|| avg(bdm)),
             };
             (m, summary)
         })
@@ -323,11 +410,12 @@ impl FieldReport {
     /// `windows.csv`: one row per window and method (`window, segment, first_row, method,
     /// selected` (space-separated rows), `expected_residual_entropy_bits,
     /// realised_residual_entropy_bits, label_error, boundary_distance` (empty without a
-    /// boundary), `classification_accuracy, viterbi_accuracy`), quoted by the CSV rules, so
-    /// segment names with commas, quotes or any Unicode read back unchanged.
+    /// boundary), `classification_accuracy, viterbi_accuracy`, and with the images' positions
+    /// `boundary_distance_m`), quoted by the CSV rules, so segment names with commas, quotes or
+    /// any Unicode read back unchanged.
     pub fn windows_csv(&self) -> Vec<u8> {
         let mut w = csv::Writer::from_writer(Vec::new());
-        let header = [
+        let mut header = vec![
             "window",
             "segment",
             "first_row",
@@ -340,13 +428,16 @@ impl FieldReport {
             "classification_accuracy",
             "viterbi_accuracy",
         ];
+        if self.along_track {
+            header.push("boundary_distance_m");
+        }
         let opt = |v: Option<f64>| v.map_or(String::new(), |x| x.to_string());
         // Writing to memory cannot fail: errors are I/O errors of the sink.
-        let _ = w.write_record(header);
+        let _ = w.write_record(&header);
         for win in &self.windows {
             for o in &win.outcomes {
                 let sel: Vec<String> = o.selected.iter().map(|s| s.to_string()).collect();
-                let _ = w.write_record([
+                let mut record = vec![
                     win.window.to_string(),
                     win.segment.clone(),
                     win.first_row.to_string(),
@@ -358,7 +449,11 @@ impl FieldReport {
                     opt(o.boundary_distance),
                     win.classification_accuracy.to_string(),
                     win.viterbi_accuracy.to_string(),
-                ]);
+                ];
+                if self.along_track {
+                    record.push(opt(o.boundary_distance_m));
+                }
+                let _ = w.write_record(record);
             }
         }
         w.into_inner().unwrap_or_default()

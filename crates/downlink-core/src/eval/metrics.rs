@@ -7,7 +7,7 @@
 //! * [`label_error`]: the fraction of images whose most probable label after the return
 //!   differs from the truth.
 //! * [`boundary_distance`]: the mean distance from each true unit boundary to the nearest
-//!   returned image.
+//!   returned image; [`boundary_distance_along`] the same in metres along the track.
 
 use crate::entropy::entropy_bits;
 use crate::hmm::{forward_backward, Evidence, Hmm, HmmError};
@@ -125,6 +125,46 @@ pub fn label_error(
 /// # Complexity
 /// `O(T + |S| log |S|)`.
 pub fn boundary_distance(truth: &[usize], selected: &[usize]) -> Option<f64> {
+    boundary_distance_by(truth, selected, |t| t as f64)
+}
+
+/// [`boundary_distance`] along the track, in metres: `along_track_m[t]` is image `t`'s distance
+/// along the track from its start. The distance from a true boundary between images `t - 1`
+/// and `t` to a returned image `s` is `along[t - 1] - along[s]` for `s <= t - 1` and
+/// `along[s] - along[t]` for `s >= t` (0 when `s` is on either side of it), so it is 0 exactly
+/// when [`boundary_distance`] is.
+///
+/// ```
+/// use downlink_core::eval::metrics::boundary_distance_along;
+/// let truth = [0, 0, 1, 1];                        // a boundary between images 1 and 2
+/// let along = [0.0, 4.0, 10.0, 25.0];              // metres along the track
+/// assert_eq!(boundary_distance_along(&truth, &[3], &along), Some(15.0));
+/// assert_eq!(boundary_distance_along(&truth, &[0], &along), Some(4.0));
+/// ```
+///
+/// # Complexity
+/// `O(T + |S| log |S|)`.
+///
+/// # Panics
+/// Never for `along_track_m.len() >= truth.len()`; shorter tables give `None`.
+pub fn boundary_distance_along(
+    truth: &[usize],
+    selected: &[usize],
+    along_track_m: &[f64],
+) -> Option<f64> {
+    if along_track_m.len() < truth.len() || selected.iter().any(|&s| s >= along_track_m.len()) {
+        return None;
+    }
+    boundary_distance_by(truth, selected, |t| along_track_m[t])
+}
+
+/// The mean over true boundaries of the distance to the nearest returned image, distances
+/// measured by the increasing position `at` of each image.
+fn boundary_distance_by(
+    truth: &[usize],
+    selected: &[usize],
+    at: impl Fn(usize) -> f64,
+) -> Option<f64> {
     let mut s = selected.to_vec();
     s.sort_unstable();
     if s.is_empty() {
@@ -138,15 +178,15 @@ pub fn boundary_distance(truth: &[usize], selected: &[usize]) -> Option<f64> {
         }
         // Nearest returned image at or before t - 1, and at or after t.
         let i = s.partition_point(|&x| x < t);
-        let right = s.get(i).map(|&x| x - t);
-        let left = i.checked_sub(1).map(|j| t - 1 - s[j]);
+        let right = s.get(i).map(|&x| at(x) - at(t));
+        let left = i.checked_sub(1).map(|j| at(t - 1) - at(s[j]));
         let d = match (left, right) {
             (Some(l), Some(r)) => l.min(r),
             (Some(l), None) => l,
             (None, Some(r)) => r,
             (None, None) => unreachable!("s is not empty"),
         };
-        total += d as f64;
+        total += d;
         n += 1;
     }
     (n > 0).then(|| total / n as f64)

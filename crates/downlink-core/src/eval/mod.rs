@@ -10,6 +10,8 @@
 //!   Section V): windows of consecutive images inside each traverse, a budget from each, every
 //!   method scored against the truth; [`FieldReport::windows_csv`] and [`FieldSummary`] are its
 //!   outputs.
+//! * [`estimate_crossings`]: where the posterior places each mapped unit boundary along the
+//!   track.
 //!
 //! ```
 //! use downlink_core::eval::{evaluate_field, FieldParams, Segment};
@@ -29,14 +31,16 @@
 //! assert!(opt.expected_residual_entropy_bits <= per.expected_residual_entropy_bits + 1e-12);
 //! ```
 
+mod crossings;
 mod error;
 mod field;
 pub mod metrics;
 mod score;
 
+pub use crossings::{estimate_crossings, CrossingEstimate, MappedCrossing, MIN_CHANGE_WEIGHT};
 pub use error::EvalError;
 pub use field::{
-    evaluate_field, windows, FieldParams, FieldReport, FieldSummary, MethodSummary, Segment,
-    WindowResult,
+    evaluate_field, evaluate_field_data, windows, FieldData, FieldParams, FieldReport,
+    FieldSummary, MethodSummary, Segment, WindowResult,
 };
 pub use score::{agreement, score_methods, MethodOutcome};

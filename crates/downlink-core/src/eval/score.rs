@@ -27,6 +27,11 @@ pub struct MethodOutcome {
     /// Mean distance from each true boundary to the nearest returned image (images); `None`
     /// without the truth or without a boundary.
     pub boundary_distance: Option<f64>,
+    /// [`boundary_distance`] in metres along the track
+    /// ([`boundary_distance_along`](super::metrics::boundary_distance_along)); `None` without
+    /// the truth, a boundary or the images' positions.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub boundary_distance_m: Option<f64>,
 }
 
 /// Runs every method of `methods` on one prepared traverse (the segment costs are built once
@@ -86,6 +91,7 @@ pub fn score_methods(
                 realised_residual_entropy_bits: realised.map(|r| r.0),
                 label_error: realised.map(|r| r.1),
                 boundary_distance: truth.and_then(|t| boundary_distance(t, &sel.selected)),
+                boundary_distance_m: None,
                 selected: sel.selected,
             })
         })

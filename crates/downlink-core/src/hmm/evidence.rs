@@ -253,6 +253,63 @@ impl Evidence {
         !self.starts.is_empty() && self.starts.binary_search(&t).is_ok()
     }
 
+    /// Multiplies every row by a factor per state, `e_t(x) <- e_t(x) f_t(x)`: independent
+    /// evidence about the same images, such as the unit a map gives at each image's position.
+    /// Known labels and segment starts are kept; rows that become tiny are rescaled as in
+    /// [`Evidence::from_likelihoods`] (the log-likelihood stays that of the products).
+    ///
+    /// # Errors
+    /// [`HmmError::Shape`] unless `factors` is `T x d`; [`HmmError::BadLikelihood`] for a
+    /// negative or non-finite factor, or for an image whose effective row (with its known
+    /// label) becomes all zero: the two pieces of evidence rule each other out there. On error
+    /// `self` is unchanged.
+    ///
+    /// # Complexity
+    /// `O(T d)`.
+    ///
+    /// ```
+    /// use downlink_core::hmm::{posterior, Evidence, Hmm};
+    /// use downlink_core::Matrix;
+    /// let hmm = Hmm::symmetric(2, 0.9, 0.8).unwrap();
+    /// let mut ev = Evidence::from_symbols(&hmm, &[0, 1]).unwrap();
+    /// // A second, independent source that favours state 1 four to one at image 0.
+    /// ev.multiply_rows(&Matrix::from_rows(&[[0.2, 0.8], [1.0, 1.0]]).unwrap()).unwrap();
+    /// assert_eq!(ev.likelihoods().row(0), &[0.8 * 0.2, 0.2 * 0.8]);
+    /// ```
+    pub fn multiply_rows(&mut self, factors: &Matrix) -> Result<(), HmmError> {
+        let (n, d) = (self.len(), self.n_states());
+        if factors.rows() != n || factors.cols() != d {
+            return Err(HmmError::Shape {
+                what: "evidence factors",
+                expected: format!("{n} x {d} (one row per image, one column per state)"),
+                got: format!("{} x {}", factors.rows(), factors.cols()),
+            });
+        }
+        for t in 0..n {
+            let f = factors.row(t);
+            if f.iter().any(|v| !v.is_finite() || *v < 0.0) {
+                return Err(HmmError::BadLikelihood { t });
+            }
+            let alive = (0..d).any(|x| self.at(t, x) * f[x] > 0.0);
+            if !alive {
+                return Err(HmmError::BadLikelihood { t });
+            }
+        }
+        for t in 0..n {
+            let f = factors.row(t);
+            self.lik.row_mut(t).iter_mut().zip(f).for_each(|(v, &g)| *v *= g);
+        }
+        // Rows that became tiny are scaled up again; their steps add to any earlier ones.
+        for (t, k) in rescale_tiny_rows(&mut self.lik) {
+            match self.rescaled.iter_mut().find(|(r, _)| *r == t) {
+                Some(entry) => entry.1 += k,
+                None => self.rescaled.push((t, k)),
+            }
+        }
+        self.rescaled.sort_unstable();
+        Ok(())
+    }
+
     /// Builder form of [`Evidence::set_known`].
     pub fn with_known(mut self, t: usize, state: usize) -> Result<Self, HmmError> {
         self.set_known(t, state)?;
