@@ -11,6 +11,8 @@
 //!   track per state, rows, the x of image `t`, pixel columns.
 //! * [`traverse`]: the traverse chart's input ([`TraverseChart`]), its checks, and the chart
 //!   composed as a [`Scene`].
+//! * [`map`]: the map panel ([`MapChart`]): unit polygons, the track, the images and the
+//!   returned ones, boundary crossings, scale bar and north arrow.
 //! * [`scene`]: a drawing as shapes in pixels, written as SVG here and painted as PNG by
 //!   [`crate::plot`].
 //!
@@ -40,6 +42,7 @@ pub mod bin;
 mod error;
 pub mod escape;
 pub mod geometry;
+pub mod map;
 pub mod palette;
 pub mod scene;
 pub mod ticks;
@@ -47,5 +50,6 @@ pub mod traverse;
 
 pub use error::ChartError;
 pub use geometry::{TraverseLayout, WIDTH};
+pub use map::MapChart;
 pub use scene::Scene;
 pub use traverse::{FieldNames, TraverseChart};

@@ -124,6 +124,69 @@ pub enum Item {
         /// The shapes.
         items: Vec<Item>,
     },
+    /// A filled area bounded by several rings (an outer ring and its holes, or several parts),
+    /// filled by the even-odd rule, with an optional outline and tool tip.
+    Area {
+        /// Rings of corners, each closed implicitly.
+        rings: Vec<Vec<(f64, f64)>>,
+        /// Fill colour.
+        fill: Rgb,
+        /// Fill opacity in `[0, 1]`.
+        opacity: f64,
+        /// Outline colour and width in pixels, if any.
+        stroke: Option<(Rgb, f64)>,
+        /// Tool tip (SVG `<title>`).
+        title: Option<String>,
+    },
+    /// A filled circle, with an optional outline and tool tip.
+    Circle {
+        /// Centre, x.
+        x: f64,
+        /// Centre, y.
+        y: f64,
+        /// Radius in pixels.
+        r: f64,
+        /// Fill colour.
+        fill: Rgb,
+        /// Outline colour and width in pixels, if any.
+        stroke: Option<(Rgb, f64)>,
+        /// Tool tip (SVG `<title>`).
+        title: Option<String>,
+    },
+    /// A raster image (e.g. a `data:` URI), drawn in SVG only.
+    Image {
+        /// Left edge.
+        x: f64,
+        /// Upper edge.
+        y: f64,
+        /// Width.
+        w: f64,
+        /// Height.
+        h: f64,
+        /// The image's address.
+        href: String,
+    },
+    /// Shapes with a pop-up shown while the pointer is over them (SVG with the report's style
+    /// sheet: class `reveal`, the pop-up class `pop`); bitmaps draw the shapes only.
+    Reveal {
+        /// The shapes always drawn.
+        items: Vec<Item>,
+        /// The shapes drawn on hover.
+        popup: Vec<Item>,
+    },
+    /// Shapes cut by the edges of a rectangle.
+    Clipped {
+        /// Left edge.
+        x: f64,
+        /// Upper edge.
+        y: f64,
+        /// Width.
+        w: f64,
+        /// Height.
+        h: f64,
+        /// The shapes.
+        items: Vec<Item>,
+    },
     /// Shapes moved down by `dy` pixels.
     Shifted {
         /// Vertical offset.
@@ -225,12 +288,7 @@ fn write_items(out: &mut String, items: &[Item]) {
                     r#"<path d="{d}" fill="{fill}"{}"#,
                     opacity_attr("fill-opacity", *opacity)
                 );
-                match title {
-                    Some(t) => {
-                        let _ = write!(out, "><title>{}</title></path>", xml(t));
-                    }
-                    None => out.push_str("/>"),
-                }
+                close_with_title(out, "path", title.as_deref());
             }
             Item::Line { from, to, stroke, width, opacity, dashed } => {
                 let _ = write!(
@@ -261,12 +319,84 @@ fn write_items(out: &mut String, items: &[Item]) {
                 write_items(out, items);
                 out.push_str("</a>");
             }
+            Item::Area { rings, fill, opacity, stroke, title } => {
+                let mut d = String::new();
+                for ring in rings.iter().filter(|r| !r.is_empty()) {
+                    for (k, (x, y)) in ring.iter().enumerate() {
+                        let _ = write!(d, "{}{} {}", if k == 0 { 'M' } else { 'L' }, c(*x), c(*y));
+                    }
+                    d.push('Z');
+                }
+                let _ = write!(
+                    out,
+                    r#"<path d="{d}" fill="{fill}" fill-rule="evenodd"{}{}"#,
+                    opacity_attr("fill-opacity", *opacity),
+                    stroke_attr(*stroke)
+                );
+                close_with_title(out, "path", title.as_deref());
+            }
+            Item::Circle { x, y, r, fill, stroke, title } => {
+                let _ = write!(
+                    out,
+                    r#"<circle cx="{}" cy="{}" r="{}" fill="{fill}"{}"#,
+                    c(*x),
+                    c(*y),
+                    c(*r),
+                    stroke_attr(*stroke)
+                );
+                close_with_title(out, "circle", title.as_deref());
+            }
+            Item::Image { x, y, w, h, href } => {
+                let _ = write!(
+                    out,
+                    r#"<image x="{}" y="{}" width="{}" height="{}" href="{}"/>"#,
+                    c(*x),
+                    c(*y),
+                    c(*w),
+                    c(*h),
+                    xml(href)
+                );
+            }
+            Item::Reveal { items, popup } => {
+                out.push_str(r#"<g class="reveal">"#);
+                write_items(out, items);
+                out.push_str(r#"<g class="pop">"#);
+                write_items(out, popup);
+                out.push_str("</g></g>");
+            }
+            Item::Clipped { x, y, w, h, items } => {
+                // A nested viewport clips its content; its view box keeps the coordinates.
+                let (x, y, w, h) = (c(*x), c(*y), c(*w), c(*h));
+                let _ = write!(
+                    out,
+                    r#"<svg x="{x}" y="{y}" width="{w}" height="{h}" viewBox="{x} {y} {w} {h}">"#
+                );
+                write_items(out, items);
+                out.push_str("</svg>");
+            }
             Item::Shifted { dy, items } => {
                 let _ = write!(out, r#"<g transform="translate(0 {})">"#, c(*dy));
                 write_items(out, items);
                 out.push_str("</g>");
             }
         }
+    }
+}
+
+/// ` stroke="..." stroke-width="..."`, or nothing.
+fn stroke_attr(stroke: Option<(Rgb, f64)>) -> String {
+    stroke.map_or(String::new(), |(colour, width)| {
+        format!(r#" stroke="{colour}" stroke-width="{}""#, c(width))
+    })
+}
+
+/// Ends an element opened without its `>`: with a `<title>` child, or self-closed.
+fn close_with_title(out: &mut String, element: &str, title: Option<&str>) {
+    match title {
+        Some(t) => {
+            let _ = write!(out, "><title>{}</title></{element}>", xml(t));
+        }
+        None => out.push_str("/>"),
     }
 }
 

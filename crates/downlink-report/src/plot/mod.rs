@@ -131,7 +131,65 @@ where
                 }
                 area.draw_text(&one_line(&t.text), &style, p((t.x, t.y)))
             }
-            Item::Hover { .. } => Ok(()),
+            Item::Area { rings, fill, opacity, stroke, .. } => {
+                let shifted: Vec<Vec<(f64, f64)>> =
+                    rings.iter().map(|r| r.iter().map(|&(x, y)| (x, y + dy)).collect()).collect();
+                for (y, x0, x1) in even_odd_spans(&shifted) {
+                    area.draw(&Rectangle::new(
+                        [(x0, y), (x1, y + 1)],
+                        rgb(*fill).mix(*opacity).filled(),
+                    ))
+                    .map_err(draw_err)?;
+                }
+                if let Some((colour, width)) = stroke {
+                    for ring in rings.iter().filter(|r| !r.is_empty()) {
+                        let mut pts: Vec<_> = ring.iter().map(|&q| p(q)).collect();
+                        pts.push(pts[0]);
+                        area.draw(&PathElement::new(
+                            pts,
+                            rgb(*colour).stroke_width(width.round().max(1.0) as u32),
+                        ))
+                        .map_err(draw_err)?;
+                    }
+                }
+                Ok(())
+            }
+            Item::Circle { x, y, r, fill, stroke, .. } => {
+                let centre = p((*x, *y));
+                let radius = r.round().max(1.0) as i32;
+                area.draw(&Circle::new(centre, radius, rgb(*fill).filled())).map_err(draw_err)?;
+                match stroke {
+                    Some((colour, width)) => area.draw(&Circle::new(
+                        centre,
+                        radius,
+                        rgb(*colour).stroke_width(width.round().max(1.0) as u32),
+                    )),
+                    None => Ok(()),
+                }
+            }
+            Item::Hover { .. } | Item::Image { .. } => Ok(()),
+            Item::Reveal { items, .. } => {
+                paint(area, items, dy)?;
+                Ok(())
+            }
+            Item::Clipped { x, y, w, h, items } => {
+                // Bitmaps paint the shapes, then white over what lies outside the rectangle
+                // (scenes put a clipped group on a white canvas before anything near it).
+                paint(area, items, dy)?;
+                let (width, height) = area.dim_in_pixel();
+                let (width, height) = (f64::from(width), f64::from(height));
+                let white = rgb(crate::chart::palette::WHITE).filled();
+                let bands = [
+                    ((0.0, 0.0), (width, *y)),
+                    ((0.0, y + h), (width, height)),
+                    ((0.0, *y), (*x, y + h)),
+                    ((x + w, *y), (width, y + h)),
+                ];
+                for (a, b) in bands {
+                    area.draw(&Rectangle::new([p(a), p(b)], white)).map_err(draw_err)?;
+                }
+                Ok(())
+            }
             Item::Link { items, .. } => {
                 paint(area, items, dy)?;
                 Ok(())
@@ -144,6 +202,41 @@ where
         .map_err(draw_err)?;
     }
     Ok(())
+}
+
+/// The pixel spans `(row, first column, end column)` inside `rings` by the even-odd rule,
+/// sampled at pixel centres: per row, the crossings of every ring edge with the row's centre
+/// line, sorted, taken in pairs. `O(E H + C log C)` for `E` edges, `H` rows and `C` crossings.
+fn even_odd_spans(rings: &[Vec<(f64, f64)>]) -> Vec<(i32, i32, i32)> {
+    let ys = rings.iter().flatten().map(|q| q.1).filter(|v| v.is_finite());
+    let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+    if !(lo.is_finite() && hi.is_finite()) {
+        return Vec::new();
+    }
+    // Bitmaps are at most a few thousand pixels high; rows far outside are not painted.
+    let (first, last) = (lo.floor().max(-1.0) as i32, hi.ceil().min(1.0e5) as i32);
+    let mut spans = Vec::new();
+    let mut xs = Vec::new();
+    for row in first..=last {
+        let yc = f64::from(row) + 0.5;
+        xs.clear();
+        for ring in rings.iter().filter(|r| r.len() >= 3) {
+            for k in 0..ring.len() {
+                let (a, b) = (ring[k], ring[(k + 1) % ring.len()]);
+                if (a.1 <= yc) != (b.1 <= yc) {
+                    xs.push(a.0 + (yc - a.1) / (b.1 - a.1) * (b.0 - a.0));
+                }
+            }
+        }
+        xs.sort_by(f64::total_cmp);
+        for pair in xs.chunks_exact(2) {
+            let (x0, x1) = ((pair[0] - 0.5).ceil(), (pair[1] - 0.5).ceil());
+            if x1 > x0 {
+                spans.push((row, x0.max(-1.0) as i32, x1.min(1.0e5) as i32));
+            }
+        }
+    }
+    spans
 }
 
 /// Registers DejaVu Sans as `sans-serif` once; every figure calls this before drawing.
@@ -202,4 +295,23 @@ fn render_png(
         .write_image(&rgb, w, h, image::ColorType::Rgb8)
         .map_err(|e| PlotError::Encode { message: e.to_string() })?;
     Ok(png)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::even_odd_spans;
+
+    /// A 10 x 10 square with a 4 x 4 hole: 100 - 16 pixel centres inside, counted by hand.
+    #[test]
+    fn even_odd_spans_leave_holes_out() {
+        let outer = vec![(0.0, 0.0), (10.0, 0.0), (10.0, 10.0), (0.0, 10.0)];
+        let hole = vec![(3.0, 3.0), (7.0, 3.0), (7.0, 7.0), (3.0, 7.0)];
+        let spans = even_odd_spans(&[outer.clone(), hole]);
+        let area: i32 = spans.iter().map(|(_, a, b)| b - a).sum();
+        assert_eq!(area, 84);
+        assert_eq!(spans.iter().filter(|s| s.0 == 5).count(), 2, "row 5 is split by the hole");
+        let area: i32 = even_odd_spans(&[outer]).iter().map(|(_, a, b)| b - a).sum();
+        assert_eq!(area, 100);
+        assert!(even_odd_spans(&[vec![(f64::NAN, 0.0)]]).is_empty());
+    }
 }
