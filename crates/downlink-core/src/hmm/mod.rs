@@ -15,6 +15,8 @@
 //! * [`adapt`]: [`adapt_transitions`], MAP-EM re-estimation of `A` and `pi` on today's
 //!   traverse with a Dirichlet prior centred on the training model; [`choose_prior_strength`]
 //!   picks the prior's strength.
+//! * [`mixing`]: a second source of per-image state probabilities (a map) mixed into the
+//!   evidence with a trust weight, and the weight a traverse supports.
 //!
 //! # References
 //! * L. R. Rabiner, "A tutorial on hidden Markov models and selected applications in speech
@@ -27,6 +29,7 @@ mod error;
 pub mod estimate;
 mod evidence;
 mod forward_backward;
+pub mod mixing;
 mod model;
 mod sample;
 mod viterbi;
@@ -39,6 +42,9 @@ pub use chain::{posterior_chain, PosteriorChain};
 pub use error::HmmError;
 pub use evidence::Evidence;
 pub use forward_backward::{forward_backward, posterior, ForwardBackward, Posterior};
+pub use mixing::{
+    fit_mixing_weight, mixed_factors, mixed_log_likelihood, MixingFit, MixingFitParams,
+};
 pub use model::{Hmm, MAX_SYMMETRIC_STATES};
 pub use sample::{sample, Sample, MAX_SAMPLE_LENGTH};
 pub use viterbi::{viterbi, ViterbiPath};
