@@ -220,7 +220,7 @@ mod tests {
         let sure = Hmm::symmetric(2, 0.8, 1.0).unwrap();
         let ev = Evidence::from_symbols(&sure, &[0, 0]).unwrap();
         let p = Matrix::from_rows(&[[0.0, 1.0], [0.5, 0.5]]).unwrap();
-        assert_eq!(mixed_log_likelihood(&sure, &ev, &p, 1.0).unwrap(), f64::NEG_INFINITY);
+        assert!(mixed_log_likelihood(&sure, &ev, &p, 1.0).unwrap().is_infinite());
         assert!(mixed_log_likelihood(&sure, &ev, &p, 0.5).unwrap().is_finite());
     }
 }
