@@ -12,6 +12,8 @@
 //!   outputs.
 //! * [`estimate_crossings`]: where the posterior places each mapped unit boundary along the
 //!   track.
+//! * [`reasons`](mod@reasons): why each returned image was chosen, one line each, from the
+//!   posterior around it.
 //!
 //! ```
 //! use downlink_core::eval::{evaluate_field, FieldParams, Segment};
@@ -35,6 +37,7 @@ mod crossings;
 mod error;
 mod field;
 pub mod metrics;
+pub mod reasons;
 mod score;
 
 pub use crossings::{estimate_crossings, CrossingEstimate, MappedCrossing, MIN_CHANGE_WEIGHT};
@@ -42,5 +45,8 @@ pub use error::EvalError;
 pub use field::{
     evaluate_field, evaluate_field_data, windows, FieldData, FieldParams, FieldReport,
     FieldSummary, MethodSummary, Segment, WindowResult,
+};
+pub use reasons::{
+    change_probabilities, reasons, Reason, ReasonKind, BOUNDARY_PROBABILITY, UNCERTAIN_FRACTION,
 };
 pub use score::{agreement, score_methods, MethodOutcome};

@@ -30,6 +30,8 @@
 //! * [`expected_residual_entropy`]: ER of any given subset in `O(T d^3)`, the common scale on
 //!   which every method is scored.
 //! * Baselines: [`periodic`], [`random`], [`uncertainty`], [`greedy`].
+//! * [`priority_order`]: the order in which to send a returned set, so that every prefix of it
+//!   has a small `ER`, with the optimum of every prefix size beside it.
 //!
 //! # References
 //! * D. R. Thompson, T. Smith, D. Wettergreen, "Information-optimal selective data return for
@@ -48,6 +50,7 @@ mod dp;
 mod error;
 mod evaluate;
 mod prepared;
+pub mod priority;
 mod problem;
 mod segment_costs;
 
@@ -59,6 +62,9 @@ pub use evaluate::{
     expected_residual_entropy, residual_entropies, segment_cost, segment_entropies,
 };
 pub use prepared::Prepared;
+pub use priority::{
+    priority_order, priority_order_chain, PrefixPoint, PriorityOrder, OPTIMA_MAX_WORK,
+};
 pub use segment_costs::SegmentCosts;
 
 use serde::{Deserialize, Serialize};
