@@ -41,6 +41,7 @@
 
 pub use downlink_core::{entropy, eval, field, hmm, io, matrix, select, sim};
 pub use downlink_core::{FieldError, Matrix};
+pub use downlink_map as map;
 #[cfg(feature = "plot")]
 pub use downlink_report::plot;
 pub use downlink_report::{chart, plan, report};
