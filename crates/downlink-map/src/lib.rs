@@ -25,7 +25,8 @@
 //!    that they meet, giving a [`ProjectedMap`] and [`Positions`].
 //! 4. [`label_from_map`] gives each image's unit, distance to the nearest boundary, label
 //!    probability and label; [`unit_probabilities`] the probability of every unit at a
-//!    point; [`mapped_crossings`] where the track changes unit; [`ProjectedMap::drawing`]
+//!    point; [`state_probabilities`] the map's evidence about a model's states at every
+//!    image; [`mapped_crossings`] where the track changes unit; [`ProjectedMap::drawing`]
 //!    the geometry for a figure.
 //!
 //! ## Rules
@@ -126,6 +127,7 @@
 #![warn(clippy::float_cmp)]
 
 mod error;
+mod evidence;
 pub mod gauss;
 mod labels;
 mod params;
@@ -139,6 +141,7 @@ mod unit_map;
 mod validity;
 
 pub use error::MapError;
+pub use evidence::state_probabilities;
 pub use labels::{
     label_from_map, unit_probabilities, ImageLabel, LabelSummary, MapLabels, DEFAULT_MARGIN,
 };

@@ -1,0 +1,82 @@
+//! The map as evidence about each image's state.
+//!
+//! For the states `x` of a model whose names include every unit of the map,
+//!
+//! ```text
+//! p_t(x) = P(X_t = x | map, position_t, sigma_t) = P_map(unit x | t) + P_map(outside | t) / d,
+//! ```
+//!
+//! the mass of unit `x`'s region under `N(position_t, sigma_t^2 I)` ([`unit_probabilities`])
+//! plus an equal share of the mass off the map (an unmapped place says nothing about the
+//! unit). A state that no unit names gets only its share of the mass off the map. The rows sum
+//! to 1; [`downlink_core::hmm::mixed_factors`] mixes them with uniform by a trust weight before
+//! they multiply the evidence.
+//!
+//! # Complexity
+//! `O(n (log E + k))` for `n` images, as [`unit_probabilities`].
+
+use crate::{unit_probabilities, MapError, Positions, ProjectedMap};
+use downlink_core::Matrix;
+
+/// The state probabilities `p_t(x)` of every image (rows) and state (columns, in the order of
+/// `states`).
+///
+/// # Errors
+/// [`MapError::Document`] naming the map's units that are not among `states` (every unit must
+/// be a state of the model, so that the map's evidence means something); [`MapError::Parameter`]
+/// for a non-finite position or a bad sigma.
+///
+/// ```
+/// use downlink_map::{state_probabilities, MapParams, Positions, Projection, UnitMap};
+/// let text = r#"{"type": "FeatureCollection", "features": [
+///   {"type": "Feature", "properties": {"unit": "sand"}, "geometry": {"type": "Polygon",
+///    "coordinates": [[[0, 0], [100, 0], [100, 100], [0, 100], [0, 0]]]}}]}"#;
+/// let map = UnitMap::from_geojson_str(text, "units.geojson", &MapParams::default()).unwrap();
+/// let map = map.project(&Projection::Identity).unwrap();
+/// // Deep inside the sand polygon, and on its western edge (half of the mass off the map).
+/// let at = Positions::new(vec![[50.0, 50.0], [0.0, 50.0]], vec![1.0, 1.0]).unwrap();
+/// let states = ["bedrock".to_string(), "sand".to_string()];
+/// let p = state_probabilities(&map, &at, &states).unwrap();
+/// assert!((p.get(0, 1) - 1.0).abs() < 1e-12);
+/// assert!((p.get(1, 1) - 0.75).abs() < 1e-9); // 0.5 + 0.5 / 2
+/// assert!((p.get(1, 0) - 0.25).abs() < 1e-9);
+/// ```
+pub fn state_probabilities(
+    map: &ProjectedMap,
+    positions: &Positions,
+    states: &[String],
+) -> Result<Matrix, MapError> {
+    let missing: Vec<&String> = map.units().iter().filter(|u| !states.contains(u)).collect();
+    if !missing.is_empty() {
+        let names: Vec<String> = missing.iter().map(|u| format!("{u:?}")).collect();
+        return Err(MapError::Document {
+            file: map.file().to_owned(),
+            message: format!(
+                "map unit(s) {} are not states of the model [{}]; name every unit as a state, \
+                 or fit a model whose states include them",
+                names.join(", "),
+                states.join(", ")
+            ),
+        });
+    }
+    let d = states.len();
+    let column: Vec<usize> =
+        map.units().iter().map(|u| states.iter().position(|s| s == u).unwrap_or(0)).collect();
+    let mut out = Matrix::zeros(positions.len(), d);
+    for (t, (xy, &sigma)) in positions.xy().iter().zip(positions.sigma_m()).enumerate() {
+        let p = unit_probabilities(map, xy[0], xy[1], sigma)?;
+        let off = p[p.len() - 1] / d as f64;
+        for x in 0..d {
+            out.set(t, x, off);
+        }
+        for (u, &col) in column.iter().enumerate() {
+            out.set(t, col, out.get(t, col) + p[u]);
+        }
+        // Rounding can leave the row a few ulps from 1; the states' rows must sum to 1.
+        let sum: f64 = out.row(t).iter().sum();
+        if sum > 0.0 {
+            out.row_mut(t).iter_mut().for_each(|v| *v /= sum);
+        }
+    }
+    Ok(out)
+}
