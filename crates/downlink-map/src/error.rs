@@ -110,6 +110,15 @@ pub enum MapError {
         /// What was wrong, with a hint.
         message: String,
     },
+    /// The map's evidence cannot be combined with the images' (the map rules out every state
+    /// the images allow at one image, or a bad trust weight).
+    #[error("{}: {}", one(.file), one(.message))]
+    Evidence {
+        /// The map's file.
+        file: String,
+        /// What was wrong.
+        message: String,
+    },
 }
 
 impl MapError {
@@ -121,7 +130,8 @@ impl MapError {
             | MapError::Json { file, .. }
             | MapError::Document { file, .. }
             | MapError::Feature { file, .. }
-            | MapError::Placement { file, .. } => Some(file),
+            | MapError::Placement { file, .. }
+            | MapError::Evidence { file, .. } => Some(file),
             MapError::Table(e) => Some(e.file()),
             MapError::Parameter { .. } => None,
         }

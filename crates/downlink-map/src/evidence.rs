@@ -16,7 +16,9 @@
 //! `O(n (log E + k))` for `n` images, as [`unit_probabilities`].
 
 use crate::{unit_probabilities, MapError, Positions, ProjectedMap};
+use downlink_core::hmm::{fit_mixing_weight, mixed_factors, Evidence, HmmError, MixingFitParams};
 use downlink_core::Matrix;
+use serde::{Deserialize, Serialize};
 
 /// The state probabilities `p_t(x)` of every image (rows) and state (columns, in the order of
 /// `states`).
@@ -79,4 +81,81 @@ pub fn state_probabilities(
         }
     }
     Ok(out)
+}
+
+/// How much the map is trusted: the weight `W` of [`mixed_factors`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum MapTrust {
+    /// A fixed weight in `[0, 1]`.
+    Fixed(f64),
+    /// The weight the traverse supports ([`fit_mixing_weight`], at most 0.95).
+    Auto,
+}
+
+/// The default trust: a fixed 0.5 (see `docs/design/map.md` for the measurements behind it).
+pub const DEFAULT_MAP_TRUST: MapTrust = MapTrust::Fixed(0.5);
+
+impl std::str::FromStr for MapTrust {
+    type Err = String;
+
+    /// `auto`, or a number in `[0, 1]`.
+    fn from_str(s: &str) -> Result<Self, String> {
+        if s == "auto" {
+            return Ok(MapTrust::Auto);
+        }
+        match s.parse::<f64>() {
+            Ok(w) if (0.0..=1.0).contains(&w) => Ok(MapTrust::Fixed(w)),
+            _ => Err(format!("expected a weight in [0, 1] or auto, got {s:?}")),
+        }
+    }
+}
+
+/// The map's evidence as it entered a traverse: the state probabilities and the trust used.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MapEvidence {
+    /// `p_t(x)` per image and state ([`state_probabilities`]).
+    pub probabilities: Matrix,
+    /// The weight used.
+    pub trust: f64,
+    /// Whether the weight was fitted to the traverse ([`MapTrust::Auto`]).
+    pub fitted: bool,
+}
+
+/// Multiplies the map's evidence into `evidence`: `e_t(x) <- e_t(x) m_t(x)` with
+/// `m_t(x) = W p_t(x) + (1 - W) / d` ([`mixed_factors`]), `W` as `trust` says. Returns what
+/// was used.
+///
+/// # Errors
+/// As [`state_probabilities`]; [`MapError::Evidence`] when the map rules out every state the
+/// images allow at an image (possible only with a trust of 1).
+///
+/// # Complexity
+/// [`state_probabilities`] plus `O(T d)`, and `O(G T d)` for [`MapTrust::Auto`].
+pub fn apply_map_evidence(
+    map: &ProjectedMap,
+    positions: &Positions,
+    evidence: &mut Evidence,
+    states: &[String],
+    trust: MapTrust,
+) -> Result<MapEvidence, MapError> {
+    let probabilities = state_probabilities(map, positions, states)?;
+    let wrap = |e: HmmError| {
+        let message = match e {
+            HmmError::BadLikelihood { t } | HmmError::ImpossibleEvidence { t } => format!(
+                "at image {t} the map rules out every state the image allows; lower --map-trust"
+            ),
+            e => e.to_string(),
+        };
+        MapError::Evidence { file: map.file().to_owned(), message }
+    };
+    let (trust, fitted) = match trust {
+        MapTrust::Fixed(w) => (w, false),
+        MapTrust::Auto => {
+            let fit = fit_mixing_weight(evidence, &probabilities, &MixingFitParams::default());
+            (fit.map_err(wrap)?.weight, true)
+        }
+    };
+    let factors = mixed_factors(&probabilities, trust).map_err(wrap)?;
+    evidence.multiply_rows(&factors).map_err(wrap)?;
+    Ok(MapEvidence { probabilities, trust, fitted })
 }

@@ -129,6 +129,7 @@
 mod error;
 mod evidence;
 pub mod gauss;
+mod label_table;
 mod labels;
 mod params;
 mod positions;
@@ -141,7 +142,10 @@ mod unit_map;
 mod validity;
 
 pub use error::MapError;
-pub use evidence::state_probabilities;
+pub use evidence::{
+    apply_map_evidence, state_probabilities, MapEvidence, MapTrust, DEFAULT_MAP_TRUST,
+};
+pub use label_table::{label_table, LabelTableParams, LabelledTable, ADDED_COLUMNS};
 pub use labels::{
     label_from_map, unit_probabilities, ImageLabel, LabelSummary, MapLabels, DEFAULT_MARGIN,
 };
