@@ -50,6 +50,8 @@ enum Command {
     Run(commands::run::RunArgs),
     /// Score every method on windows of labelled held-out traverses (the seed paper's protocol)
     EvaluateTraverses(commands::evaluate_traverses::EvaluateTraversesArgs),
+    /// Label images from the geologists' unit map and the rover's positions
+    LabelFromMap(commands::label_from_map::LabelFromMapArgs),
     /// Time the core algorithms at the sizes the README quotes
     Bench(commands::bench::BenchArgs),
 }
@@ -154,6 +156,7 @@ fn main() -> ExitCode {
         Command::Texture(a) => commands::texture::run(a),
         Command::Run(a) => commands::run::run(a),
         Command::EvaluateTraverses(a) => commands::evaluate_traverses::run(a),
+        Command::LabelFromMap(a) => commands::label_from_map::run(a),
         Command::Bench(a) => commands::bench::run(a),
     };
     match result {

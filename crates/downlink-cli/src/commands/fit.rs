@@ -10,7 +10,7 @@ use downlink::hmm::estimate::{
     baum_welch, fit_supervised, select_n_states, BaumWelchParams, LabelledSequence,
     SupervisedParams,
 };
-use downlink::io::{read_table, Table};
+use downlink::io::{labelled_runs, read_table, Table};
 use rand::SeedableRng;
 use std::collections::BTreeSet;
 use std::path::PathBuf;
@@ -105,6 +105,21 @@ fn coded(tables: &[Table], column: &str) -> Result<(Vec<String>, Vec<Vec<usize>>
     Ok((names, codes))
 }
 
+/// As [`coded`], with empty cells (unlabelled rows) as `None`.
+fn coded_optional(
+    tables: &[Table],
+    column: &str,
+) -> Result<(Vec<String>, Vec<Vec<Option<usize>>>)> {
+    let mut names = BTreeSet::new();
+    for t in tables {
+        names.extend(t.values(column)?.into_iter().filter(|v| !v.is_empty()).map(str::to_owned));
+    }
+    let names: Vec<String> = names.into_iter().collect();
+    let codes =
+        tables.iter().map(|t| t.optional_indices_of(column, &names)).collect::<Result<_, _>>()?;
+    Ok((names, codes))
+}
+
 /// Per table, its segments (runs of --segment-column, or the whole table).
 fn segments(tables: &[Table], column: Option<&str>) -> Result<Vec<Vec<std::ops::Range<usize>>>> {
     tables.iter().map(|t| Ok(t.segments(column)?.into_iter().map(|(_, r)| r).collect())).collect()
@@ -112,7 +127,7 @@ fn segments(tables: &[Table], column: Option<&str>) -> Result<Vec<Vec<std::ops::
 
 fn supervised(a: &FitArgs, tables: &[Table]) -> Result<Fitted> {
     let (symbols, obs) = coded(tables, &a.obs_column)?;
-    let (states, labels) = coded(tables, &a.label_column)?;
+    let (states, labels) = coded_optional(tables, &a.label_column)?;
     if states.len() < 2 {
         bail!(
             "{}: column '{}' has {} distinct label(s); a model needs at least 2",
@@ -123,9 +138,16 @@ fn supervised(a: &FitArgs, tables: &[Table]) -> Result<Fitted> {
     }
     let mut seqs = Vec::new();
     for (i, segs) in segments(tables, a.segment_column.as_deref())?.into_iter().enumerate() {
+        // An unlabelled row (empty label) cuts its segment: no transition is counted across it.
         for r in segs {
-            let (states, symbols) = (labels[i][r.clone()].to_vec(), Some(obs[i][r].to_vec()));
-            seqs.push(LabelledSequence { states, symbols });
+            for run in labelled_runs(&labels[i][r.clone()]) {
+                let run = r.start + run.start..r.start + run.end;
+                let states = labels[i][run.clone()].iter().flatten().copied().collect();
+                seqs.push(LabelledSequence { states, symbols: Some(obs[i][run].to_vec()) });
+            }
+        }
+        if seqs.is_empty() {
+            bail!("{}: column '{}' labels no row", tables[0].file, a.label_column);
         }
     }
     let params = SupervisedParams { pseudocount: a.pseudocount.unwrap_or(1.0) };

@@ -5,7 +5,7 @@ use crate::args::probability;
 use anyhow::{bail, Context, Result};
 use downlink::hmm::estimate::{fit_supervised, LabelledSequence, SupervisedParams};
 use downlink::hmm::Hmm;
-use downlink::io::{read_table, runs};
+use downlink::io::{labelled_runs, read_table, runs};
 use downlink::texture::pipeline::TextureClassifier;
 use downlink::Matrix;
 use std::path::Path;
@@ -31,7 +31,7 @@ fn label_sequences(
     states: &[String],
 ) -> Result<Vec<LabelledSequence>> {
     let table = read_table(labels)?;
-    let codes = table.indices_of(o.label_column, states)?;
+    let codes = table.optional_indices_of(o.label_column, states)?;
     let rows = match o.order_column {
         Some(col) => table.order_by(col)?,
         None => (0..table.len()).collect(),
@@ -43,13 +43,19 @@ fn label_sequences(
         }
         None => vec![""; rows.len()],
     };
-    Ok(runs(&keys)
-        .into_iter()
-        .map(|r| LabelledSequence {
-            states: rows[r].iter().map(|&i| codes[i]).collect(),
-            symbols: None,
-        })
-        .collect())
+    // Unlabelled rows (empty labels) cut their run: no transition is counted across them.
+    let mut seqs = Vec::new();
+    for r in runs(&keys) {
+        let ordered: Vec<Option<usize>> = rows[r].iter().map(|&i| codes[i]).collect();
+        for run in labelled_runs(&ordered) {
+            let states = ordered[run].iter().flatten().copied().collect();
+            seqs.push(LabelledSequence { states, symbols: None });
+        }
+    }
+    if seqs.is_empty() {
+        bail!("{}: column '{}' labels no row", table.file, o.label_column);
+    }
+    Ok(seqs)
 }
 
 pub fn run(o: &FromClassifier<'_>) -> Result<Fitted> {

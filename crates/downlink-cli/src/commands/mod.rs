@@ -7,6 +7,8 @@ pub mod evaluate_traverses;
 pub mod fit;
 pub mod fit_classifier;
 pub mod fitted;
+pub mod label_from_map;
+pub mod map;
 pub mod plot;
 pub mod posterior;
 pub mod run;

@@ -239,7 +239,9 @@ mod tests {
         let c = MappedCrossing { after_image: 0, along_track_m: 0.0, from: Some(2), to: None };
         assert!(estimate_crossings(&ch, &[0.0, 1.0, 2.0], &[], std::slice::from_ref(&c)).is_err());
         let c = MappedCrossing { from: None, ..c };
-        assert!(estimate_crossings(&ch, &[0.0, f64::NAN, 2.0], &[], std::slice::from_ref(&c)).is_err());
+        assert!(
+            estimate_crossings(&ch, &[0.0, f64::NAN, 2.0], &[], std::slice::from_ref(&c)).is_err()
+        );
         assert!(estimate_crossings(&ch, &[0.0, 1.0], &[], &[c]).is_err());
     }
 }

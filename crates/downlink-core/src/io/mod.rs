@@ -33,5 +33,5 @@ pub use model_file::{
     model_to_toml, model_to_toml_with_comment, parse_model, read_model, write_model,
     write_model_with_comment,
 };
-pub use table::{is_image, parse_table, read_table, runs, Table};
+pub use table::{is_image, labelled_runs, parse_table, read_table, runs, Table};
 pub use traverse::{locate_hmm_error, parse_traverse, read_traverse, Traverse};

@@ -159,6 +159,63 @@ impl Table {
     }
 }
 
+impl Table {
+    /// As [`Table::indices_of`], with an empty cell read as `None` (an unlabelled row, e.g. an
+    /// image too close to a mapped boundary to be labelled).
+    ///
+    /// ```
+    /// use downlink_core::io::parse_table;
+    /// let t = parse_table("file,label\na,rock\nb,\nc,sand\n".as_bytes(), "m.csv").unwrap();
+    /// let names = ["rock".to_string(), "sand".to_string()];
+    /// assert_eq!(t.optional_indices_of("label", &names).unwrap(), [Some(0), None, Some(1)]);
+    /// ```
+    ///
+    /// # Errors
+    /// As [`Table::indices_of`] for a missing column or a value that is not among `names`.
+    pub fn optional_indices_of(
+        &self,
+        name: &str,
+        names: &[String],
+    ) -> Result<Vec<Option<usize>>, IoError> {
+        let j = self.require(name)?;
+        self.records
+            .iter()
+            .enumerate()
+            .map(|(i, r)| match r[j].as_str() {
+                "" => Ok(None),
+                v => names.iter().position(|n| n == v).map(Some).ok_or_else(|| {
+                    let list = super::error::quoted_list(names);
+                    self.error_at(i, name, format!("{v:?} is not one of {list} (or empty)"))
+                }),
+            })
+            .collect()
+    }
+}
+
+/// The runs of consecutive `Some` entries of `codes`, as ranges: the labelled stretches
+/// between unlabelled rows.
+///
+/// ```
+/// use downlink_core::io::labelled_runs;
+/// assert_eq!(labelled_runs(&[Some(0), Some(1), None, Some(1)]), vec![0..2, 3..4]);
+/// assert!(labelled_runs::<u8>(&[None, None]).is_empty());
+/// ```
+pub fn labelled_runs<T>(codes: &[Option<T>]) -> Vec<Range<usize>> {
+    let mut out = Vec::new();
+    let mut start = None;
+    for i in 0..=codes.len() {
+        match (codes.get(i).is_some_and(Option::is_some), start) {
+            (true, None) => start = Some(i),
+            (false, Some(s)) => {
+                out.push(s..i);
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    out
+}
+
 /// Reads a CSV file into a [`Table`].
 pub fn read_table(path: &Path) -> Result<Table, IoError> {
     let file = path.display().to_string();

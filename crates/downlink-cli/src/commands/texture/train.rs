@@ -156,14 +156,12 @@ impl Output for Trained {
 /// class indices and the class names (sorted when not given).
 fn labelled_rows(a: &TrainArgs, table: &Table) -> Result<(Vec<usize>, Vec<usize>, Vec<String>)> {
     let labels = table.values(&a.label_column)?;
+    // Unlabelled rows (an empty label: e.g. images that label-from-map left ambiguous) are
+    // not trained on.
     let rows: Vec<usize> = (0..table.len())
+        .filter(|&i| !labels[i].is_empty())
         .filter(|&i| a.classes.is_empty() || a.classes.iter().any(|c| c == labels[i]))
         .collect();
-    if let Some(&i) = rows.iter().find(|&&i| labels[i].is_empty()) {
-        return Err(table
-            .error_at(i, &a.label_column, "empty label: expected a class name")
-            .into());
-    }
     let classes: Vec<String> = if a.classes.is_empty() {
         rows.iter().map(|&i| labels[i].to_owned()).collect::<BTreeSet<_>>().into_iter().collect()
     } else {
