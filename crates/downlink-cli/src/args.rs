@@ -1,12 +1,13 @@
 //! Arguments shared by several subcommands, typed by clap, and their validation into library
 //! values. The same concept has the same flag everywhere.
 
+use crate::commands::map::MapEvidenceArgs;
 use anyhow::{bail, Context, Result};
 use clap::builder::PossibleValue;
 use clap::{Args, ValueEnum};
 use downlink::hmm::estimate::Criterion;
 use downlink::hmm::{posterior_chain, Hmm, PosteriorChain};
-use downlink::io::{locate_hmm_error, read_model, read_traverse, Traverse};
+use downlink::io::{locate_hmm_error, read_model, read_traverse, Table, Traverse};
 use downlink::select::{Budget, Constraints, Method};
 use std::path::{Path, PathBuf};
 
@@ -186,17 +187,53 @@ pub struct Loaded {
     pub hmm: Hmm,
     pub traverse: Traverse,
     pub chain: PosteriorChain,
+    /// The map's evidence, when `--map` was given (already in `traverse.evidence`).
+    pub map: Option<MapUsed>,
 }
 
-/// Reads the model and the traverse and runs forward-backward, placing an impossible-evidence
-/// error at its line of the traverse file.
-pub fn load(model: &ModelArgs, traverse: &Path) -> Result<Loaded> {
+/// Reads the model and the traverse, multiplies in the map's evidence (with `--map`) and runs
+/// forward-backward, placing an impossible-evidence error at its line of the traverse file.
+pub fn load(model: &ModelArgs, traverse: &Path, map: &MapEvidenceArgs) -> Result<Loaded> {
     let hmm = model.load()?;
-    let traverse = read_traverse(traverse, &hmm)?;
+    let mut traverse = read_traverse(traverse, &hmm)?;
     check_chain_memory(traverse.len(), hmm.n_states(), &traverse.file)?;
+    let table = Table {
+        file: traverse.file.clone(),
+        header_line: 1,
+        header: traverse.header.clone(),
+        lines: traverse.lines.clone(),
+        records: traverse.records.clone(),
+    };
+    let placed = map.place(&table)?;
+    let used = map.apply(placed.as_ref(), &mut traverse.evidence, hmm.states())?;
     let chain =
         posterior_chain(&hmm, &traverse.evidence).map_err(|e| locate_hmm_error(&traverse, &e))?;
-    Ok(Loaded { hmm, traverse, chain })
+    let map = used.zip(map.map.as_ref()).map(|(u, file)| MapUsed::new(file, &u));
+    Ok(Loaded { hmm, traverse, chain, map })
+}
+
+/// What outputs say of the map's evidence.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct MapUsed {
+    /// The map file.
+    pub file: String,
+    /// The trust weight used.
+    pub trust: f64,
+    /// Whether the weight was fitted to the traverse (`--map-trust auto`).
+    pub fitted: bool,
+}
+
+impl MapUsed {
+    /// The summary of `used`, the evidence of the map at `file`.
+    pub fn new(file: &Path, used: &downlink::map::MapEvidence) -> Self {
+        Self { file: file.display().to_string(), trust: used.trust, fitted: used.fitted }
+    }
+
+    /// One line for text outputs.
+    pub fn line(&self) -> String {
+        let how = if self.fitted { " (fitted to the traverse)" } else { "" };
+        format!("map           {} at trust {:.3}{how}", self.file, self.trust)
+    }
 }
 
 /// Largest posterior chain built from a traverse file: its `T - 1` kernels of `d x d` values

@@ -13,6 +13,8 @@ use std::path::{Path, PathBuf};
 pub struct EvaluateArgs {
     #[command(flatten)]
     pub model: ModelArgs,
+    #[command(flatten)]
+    pub map: crate::commands::map::MapEvidenceArgs,
     /// The returned images (comma-separated 0-based indices; leave out for none)
     #[arg(long, value_name = "LIST", value_delimiter = ',', conflicts_with = "subset_file")]
     pub subset: Vec<usize>,
@@ -35,12 +37,15 @@ struct Evaluated {
     expected_residual_entropy_bits: f64,
     prior_residual_entropy_bits: f64,
     information_gain_bits: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    map: Option<crate::args::MapUsed>,
 }
 
 impl Output for Evaluated {
     fn text(&self) -> String {
+        let map = self.map.as_ref().map_or(String::new(), |m| m.line() + "\n");
         format!(
-            "subset        {:?}\nER(subset)    {:.6} bits\nER(nothing)   {:.6} bits\ngain          {:.6} bits\n",
+            "{map}subset        {:?}\nER(subset)    {:.6} bits\nER(nothing)   {:.6} bits\ngain          {:.6} bits\n",
             self.subset,
             self.expected_residual_entropy_bits,
             self.prior_residual_entropy_bits,
@@ -78,7 +83,7 @@ fn read_subset_file(path: &Path, len: usize) -> Result<Vec<usize>> {
 }
 
 pub fn run(a: EvaluateArgs) -> Result<()> {
-    let loaded = load(&a.model, &a.traverse)?;
+    let loaded = load(&a.model, &a.traverse, &a.map)?;
     check_selection_work(
         loaded.traverse.len(),
         loaded.hmm.n_states(),
@@ -98,6 +103,7 @@ pub fn run(a: EvaluateArgs) -> Result<()> {
         expected_residual_entropy_bits: er,
         prior_residual_entropy_bits: prior,
         information_gain_bits: prior - er,
+        map: loaded.map.clone(),
     };
     emit(&out, a.json)
 }

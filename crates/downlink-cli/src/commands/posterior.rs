@@ -15,6 +15,8 @@ use std::path::PathBuf;
 pub struct PosteriorArgs {
     #[command(flatten)]
     pub model: ModelArgs,
+    #[command(flatten)]
+    pub map: crate::commands::map::MapEvidenceArgs,
     /// Print JSON instead of a table
     #[arg(long)]
     pub json: bool,
@@ -36,12 +38,15 @@ struct Posterior {
     viterbi: Vec<String>,
     viterbi_log_joint: f64,
     prior_residual_entropy_bits: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    map: Option<crate::args::MapUsed>,
 }
 
 impl Output for Posterior {
     fn text(&self) -> String {
+        let map = self.map.as_ref().map_or(String::new(), |m| m.line() + "\n");
         format!(
-            "log-likelihood  {:.6} nats\nsum of H(X_t)   {:.6} bits\n\n{}",
+            "{map}log-likelihood  {:.6} nats\nsum of H(X_t)   {:.6} bits\n\n{}",
             self.log_likelihood,
             self.prior_residual_entropy_bits,
             render::posterior_table(
@@ -57,7 +62,7 @@ impl Output for Posterior {
 }
 
 pub fn run(a: PosteriorArgs) -> Result<()> {
-    let loaded = load(&a.model, &a.traverse)?;
+    let loaded = load(&a.model, &a.traverse, &a.map)?;
     let tr = &loaded.traverse;
     let path = viterbi(&loaded.hmm, &tr.evidence).map_err(|e| locate_hmm_error(tr, &e))?;
     let names = loaded.hmm.states();
@@ -73,6 +78,7 @@ pub fn run(a: PosteriorArgs) -> Result<()> {
         entropy_bits,
         viterbi: path.states.iter().map(|&s| names[s].clone()).collect(),
         viterbi_log_joint: path.log_joint,
+        map: loaded.map.clone(),
     };
     emit(&out, a.json)
 }

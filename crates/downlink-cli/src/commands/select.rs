@@ -88,6 +88,8 @@ pub struct SelectArgs {
     #[command(flatten)]
     pub model: ModelArgs,
     #[command(flatten)]
+    pub map: crate::commands::map::MapEvidenceArgs,
+    #[command(flatten)]
     pub budget: BudgetArgs,
     /// Selection method
     #[arg(long, value_enum, default_value = "optimal")]
@@ -148,6 +150,8 @@ struct Selected {
     route_reason: Option<String>,
     model: String,
     traverse: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    map: Option<crate::args::MapUsed>,
     returned: Vec<ImageRow>,
 }
 
@@ -160,6 +164,9 @@ impl Output for Selected {
             "traverse      {} ({} images, {} with known labels)",
             self.traverse, self.images, self.known
         );
+        if let Some(m) = &self.map {
+            let _ = writeln!(s, "{}", m.line());
+        }
         let _ = match self.total_cost {
             Some(c) if self.budget_unit != "images" => {
                 writeln!(s, "budget        {} {} ({c} used)", self.budget, self.budget_unit)
@@ -197,7 +204,7 @@ pub fn run(a: SelectArgs) -> Result<()> {
             bail!("--tolerance: expected a number of bits >= 0, got {tol}");
         }
     }
-    let loaded = load(&a.model, &a.traverse)?;
+    let loaded = load(&a.model, &a.traverse, &a.map)?;
     check_selection_work(
         loaded.traverse.len(),
         loaded.hmm.n_states(),
@@ -294,6 +301,7 @@ pub fn run(a: SelectArgs) -> Result<()> {
         route_reason,
         model: a.model.describe(),
         traverse: tr.file.clone(),
+        map: loaded.map.clone(),
         returned: render::image_rows(&loaded, &sel.selected),
         selected: sel.selected,
     };
