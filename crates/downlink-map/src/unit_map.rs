@@ -230,7 +230,7 @@ impl UnitMap {
     /// The unit property of feature `i`.
     fn unit_of(&self, i: usize, properties: Option<&Value>) -> Result<String, MapError> {
         let key = &self.params.unit_property;
-        let field = format!("properties.{key}");
+        let field = format!("properties.{}", clip(key));
         let err = |message: String| MapError::feature_error(&self.file, i, &field, message);
         let props: &Map<String, Value> = match properties {
             Some(Value::Object(p)) => p,
