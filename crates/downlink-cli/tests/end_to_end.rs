@@ -129,6 +129,20 @@ fn run_and_evaluate_traverses() {
         csv.starts_with("index,file,classification,p_checks,p_noise,p_stripes,posterior_checks,")
     );
     assert_eq!(csv.lines().filter(|l| l.contains(",yes,")).count(), 8);
+    // The summary lists the returned images in the send order, each with its reason, as the
+    // plan does.
+    let text = String::from_utf8(out.stdout).unwrap();
+    let sent: Vec<&str> = text.lines().skip_while(|l| !l.starts_with("send order")).collect();
+    for p in 1..=8 {
+        let im = plan["images"].as_array().unwrap().iter().find(|im| im["priority"] == p).unwrap();
+        let line = format!(
+            "  {p:>3}. image {} ({}): {}",
+            im["index"],
+            im["file"].as_str().unwrap(),
+            im["reason"].as_str().unwrap()
+        );
+        assert_eq!(sent[p], line, "{text}");
+    }
     let html = std::fs::read_to_string(out_dir.join("report.html")).unwrap();
     assert!(html.contains("data:image/") && !html.contains("src=\"http"));
     // Viterbi beats raw classification on these noisy but persistent units (as in the paper).

@@ -521,6 +521,8 @@ fn report_chart_and_figure_share_the_traverse_geometry() {
                 selected: fig.selected.contains(&t),
                 entropy_before_bits: before[t],
                 entropy_after_bits: after[t],
+                priority: None,
+                reason: None,
             })
             .collect(),
         method: "optimal".into(),
@@ -536,6 +538,8 @@ fn report_chart_and_figure_share_the_traverse_geometry() {
         classification_accuracy: None,
         viterbi_accuracy: None,
         inputs: vec![],
+        priority_curve: vec![],
+        cost_unit: None,
     };
     let html = render_html(&data).unwrap();
     let report = &html[html.find(r#"<svg class="chart""#).unwrap()..];

@@ -11,6 +11,7 @@
 //!   images for a person to look at.
 
 use downlink_core::eval::metrics::realised_outcome;
+use downlink_core::eval::reasons;
 use downlink_core::hmm::{posterior_chain, sample, viterbi, Evidence, Hmm};
 use downlink_core::select::{self, Budget, Constraints, Method};
 use downlink_core::Matrix;
@@ -96,6 +97,13 @@ fn build(
     let chosen = scores[0].selected.clone();
     let before = chain.marginal_entropies();
     let after = select::residual_entropies(&chain, &chosen).unwrap();
+    let order = select::priority_order_chain(&chain, &chosen, &budget, &none).unwrap();
+    let ranks = order.ranks(t_len);
+    let mut why = vec![None; t_len];
+    let names: Vec<String> = STATES.iter().map(|s| s.to_string()).collect();
+    for r in reasons(&chain, &[], symbols, &chosen).unwrap() {
+        why[r.image] = Some(r.describe(&names));
+    }
     let images = (0..t_len)
         .zip(files.into_iter().zip(thumbs))
         .map(|(t, (file, thumbnail))| ReportImage {
@@ -110,6 +118,8 @@ fn build(
             selected: chosen.contains(&t),
             entropy_before_bits: before[t],
             entropy_after_bits: after[t],
+            priority: ranks[t],
+            reason: why[t].clone(),
         })
         .collect();
     let frac =
@@ -128,6 +138,8 @@ fn build(
             ("model".into(), "symmetric, stay 0.9, accuracy 0.8".into()),
             ("downlink".into(), env!("CARGO_PKG_VERSION").into()),
         ],
+        priority_curve: order.prefix,
+        cost_unit: None,
     }
 }
 
@@ -243,6 +255,8 @@ fn edge_cases_render() {
             selected: false,
             entropy_before_bits: 0.0,
             entropy_after_bits: 0.0,
+            priority: None,
+            reason: None,
         }],
         method: "optimal".into(),
         budget: "0 images".into(),
@@ -251,6 +265,8 @@ fn edge_cases_render() {
         classification_accuracy: None,
         viterbi_accuracy: None,
         inputs: vec![],
+        priority_curve: vec![],
+        cost_unit: None,
     };
     let html = render_html(&one).unwrap();
     assert!(html.contains("only.jpg") && html.contains("No images are returned."));
@@ -388,6 +404,71 @@ fn inconsistent_data_is_an_error() {
     assert!(matches!(e, ReportError::InvalidThumbnail { image: 0, .. }), "{e}");
     let e = chart(&|d| d.scores[2].label_error = Some(1.5), "label error above 1");
     assert!(matches!(e, ChartError::InvalidValue { .. }), "{e}");
+}
+
+/// The send order: a section with the prefix curve (`<svg id="priority">`, one point per
+/// prefix, each sent point a link to its row) and a table in send order, a send and a why
+/// column in the table of returned images; broken send orders are errors.
+#[test]
+fn send_order_is_drawn_and_checked() {
+    let data = simulated(40, 5, 3);
+    let html = render_html(&data).unwrap();
+    let start = html.find(r#"<svg id="priority" class="curve""#).expect("the curve");
+    let svg = &html[start..start + html[start..].find("</svg>").unwrap()];
+    // Six points (0 to 5 images), five of them links to the rows of the images sent.
+    assert_eq!(svg.matches("<title>first ").count(), 6);
+    assert_eq!(svg.matches(r##"<a href="#row-"##).count(), 5);
+    let mut rows = Vec::new();
+    for img in data.images.iter().filter(|i| i.selected) {
+        let p = img.priority.unwrap();
+        rows.push((p, img.index));
+        assert!(svg.contains(&format!(r##"<a href="#row-{}">"##, img.index)));
+        let why = img.reason.as_deref().unwrap().replace('>', "&gt;");
+        assert!(html.contains(&format!(r#"<td class="n">{p}</td>"#)));
+        assert!(html.contains(&format!("<td>{why}</td>")), "{why}");
+    }
+    // The table of the section lists the images in send order.
+    rows.sort_unstable();
+    let section = &html[html.find(r#"<section id="send-order">"#).unwrap()..];
+    let section = &section[..section.find("</section>").unwrap()];
+    let mut at = 0;
+    for (p, t) in rows {
+        let row = format!(r##"<tr><td class="n">{p}</td><td class="n"><a href="#row-{t}">"##);
+        let found = section[at..].find(&row).unwrap_or_else(|| panic!("{row}"));
+        at += found + row.len();
+    }
+    // Without a send order there is no section and no column.
+    let mut plain = data.clone();
+    plain.priority_curve.clear();
+    for img in &mut plain.images {
+        img.priority = None;
+        img.reason = None;
+    }
+    let html = render_html(&plain).unwrap();
+    assert!(!html.contains("send-order") && !html.contains("<th>why</th>"));
+    // Broken send orders.
+    let returned: Vec<usize> =
+        (0..data.images.len()).filter(|&i| data.images[i].selected).collect();
+    let other = (0..data.images.len()).find(|&i| !data.images[i].selected).unwrap();
+    type Breakage<'a> = Box<dyn Fn(&mut ReportData) + 'a>;
+    let broken: Vec<(Breakage, &str)> = vec![
+        (Box::new(move |d| d.images[other].priority = Some(2)), "priority"),
+        (Box::new(move |d| d.images[other].reason = Some("x".into())), "reason"),
+        (Box::new(|d| d.images[returned[0]].priority = Some(9)), "priority"),
+        (Box::new(|d| d.images[returned[1]].priority = d.images[returned[0]].priority), "two"),
+        (Box::new(|d| d.images[returned[1]].priority = None), "some returned images only"),
+        (Box::new(|d| d.images[returned[1]].reason = Some("a\nb".into())), "one line"),
+        (Box::new(|d| d.priority_curve.truncate(5)), "priority_curve"),
+        (Box::new(|d| d.priority_curve[2].er_bits = f64::NAN), "priority_curve[2]"),
+        (Box::new(|d| d.priority_curve[3].images = 4), "priority_curve[3].images"),
+    ];
+    for (i, (f, what)) in broken.iter().enumerate() {
+        let mut d = data.clone();
+        f(&mut d);
+        let e = render_html(&d).expect_err(what);
+        assert!(matches!(e, ReportError::SendOrder { .. }), "case {i}: {e}");
+        assert!(e.to_string().contains(what), "case {i}: {e}");
+    }
 }
 
 #[test]

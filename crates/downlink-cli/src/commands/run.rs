@@ -71,7 +71,18 @@ struct Ran {
     classification_accuracy: Option<f64>,
     viterbi_accuracy: Option<f64>,
     skipped_images: Vec<String>,
+    /// The returned images in the order to send them.
+    send_order: Vec<Sent>,
     written: Vec<String>,
+}
+
+/// One returned image in the send order.
+#[derive(Serialize)]
+struct Sent {
+    priority: usize,
+    index: usize,
+    file: String,
+    reason: Option<String>,
 }
 
 impl Output for Ran {
@@ -96,6 +107,13 @@ impl Output for Ran {
             );
         }
         let _ = writeln!(s, "returned: {}", self.selected_files.join(", "));
+        if !self.send_order.is_empty() {
+            let _ = writeln!(s, "send order (first = most informative):");
+        }
+        for r in &self.send_order {
+            let why = r.reason.as_deref().map_or(String::new(), |w| format!(": {w}"));
+            let _ = writeln!(s, "  {:>3}. image {} ({}){why}", r.priority, r.index, r.file);
+        }
         if !self.skipped_images.is_empty() {
             let _ = writeln!(s, "skipped (unreadable): {}", self.skipped_images.join(", "));
         }
@@ -158,6 +176,21 @@ fn plan(a: &RunArgs) -> Result<(Plan, Vec<PathBuf>)> {
     Ok((plan, c.paths))
 }
 
+/// The returned images of `plan` by priority.
+fn send_order(plan: &Plan) -> Vec<Sent> {
+    let mut out: Vec<Sent> = plan
+        .images
+        .iter()
+        .filter_map(|im| {
+            let priority = im.priority?;
+            let reason = im.reason.clone();
+            Some(Sent { priority, index: im.index, file: im.file.clone(), reason })
+        })
+        .collect();
+    out.sort_by_key(|r| r.priority);
+    out
+}
+
 pub fn run(a: RunArgs) -> Result<()> {
     let (plan, _) = plan(&a)?;
     let html = plan.render_report()?;
@@ -181,6 +214,7 @@ pub fn run(a: RunArgs) -> Result<()> {
         classification_accuracy: plan.classification_accuracy,
         viterbi_accuracy: plan.viterbi_accuracy,
         skipped_images: plan.skipped_images.iter().map(|s| s.file.clone()).collect(),
+        send_order: send_order(&plan),
         written: shown(&paths),
     };
     emit(&out, a.json)

@@ -1,3 +1,4 @@
+use super::priority::send_order;
 use super::{Plan, PlanError, PlanImage, PLAN_FORMAT};
 use downlink_core::eval::{agreement, score_methods};
 use downlink_core::hmm::{posterior_chain, viterbi, Evidence, Hmm};
@@ -117,7 +118,9 @@ impl<'a> PlanInput<'a> {
 
 /// Makes the plan: forward-backward, Viterbi, the chosen method and the baselines on one
 /// prepared chain (segment costs built once), the residual entropy of every image after the
-/// return, and, with the truth, the realised figures of every method.
+/// return, the send order of the returned images with a reason for each
+/// ([`Prepared::priority_order`], [`downlink_core::eval::reasons()`]), and, with the truth, the
+/// realised figures of every method.
 ///
 /// # Errors
 /// [`PlanError::Invalid`] for inputs of the wrong length; model, selection and scoring errors
@@ -125,7 +128,9 @@ impl<'a> PlanInput<'a> {
 ///
 /// # Complexity
 /// `O(T^2 d^3)` for the segment costs when `optimal` or `greedy` runs, plus each method's
-/// selection and, with the truth, one `O(T d^2)` pass per method.
+/// selection and, with the truth, one `O(T d^2)` pass per method; the send order costs
+/// `O(k^2)` on the table (plus the optimum of every prefix size, see
+/// [`downlink_core::select::priority`]) or `O(k T d^3)` without it.
 pub fn make_plan(input: &PlanInput<'_>) -> Result<Plan, PlanError> {
     input.check()?;
     let hmm = input.hmm;
@@ -161,6 +166,7 @@ pub fn make_plan(input: &PlanInput<'_>) -> Result<Plan, PlanError> {
         Budget::Cost { costs, .. } => Some(costs),
         Budget::Count(_) => None,
     };
+    let send = send_order(input, &prepared, &chain, ev, &chosen.selected)?;
     let names = hmm.states();
     let images = (0..n)
         .map(|t| PlanImage {
@@ -178,6 +184,8 @@ pub fn make_plan(input: &PlanInput<'_>) -> Result<Plan, PlanError> {
             entropy_before_bits: before[t],
             entropy_after_bits: after[t],
             thumbnail: None,
+            priority: send.priority[t],
+            reason: send.reason[t].clone(),
         })
         .collect();
     let (budget, budget_unit) = match &input.budget {
@@ -213,5 +221,6 @@ pub fn make_plan(input: &PlanInput<'_>) -> Result<Plan, PlanError> {
         images,
         comparison,
         skipped_images: Vec::new(),
+        priority_curve: send.curve,
     })
 }

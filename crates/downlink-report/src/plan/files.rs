@@ -6,7 +6,9 @@ use std::path::Path;
 impl Plan {
     /// `plan.csv`: one row per image with `index, file, classification, p_<state>...,
     /// posterior_<state>..., viterbi, selected` (`yes`/`no`), `entropy_before_bits,
-    /// entropy_after_bits`, then `truth`, `known`, `cost` and `segment` when the plan has them. Written by
+    /// entropy_after_bits`, then `truth`, `known`, `cost` and `segment` when the plan has them,
+    /// then `priority` (1 = send first) and `reason` when it has a send order (both empty for
+    /// images not returned). Written by
     /// `csv::Writer`, so file names with commas or quotes read back unchanged; probabilities
     /// and entropies with 6 decimals (the exact values are in `plan.json`).
     pub fn to_csv(&self) -> Vec<u8> {
@@ -14,6 +16,7 @@ impl Plan {
         let (truth, known, cost) =
             (has(|i| i.truth.is_some()), has(|i| i.known.is_some()), has(|i| i.cost.is_some()));
         let segment = has(|i| i.segment.is_some());
+        let send = !self.priority_curve.is_empty();
         let probs = has(|i| !i.class_probabilities.is_empty());
         let mut header = vec!["index".to_owned(), "file".into(), "classification".into()];
         if probs {
@@ -28,6 +31,9 @@ impl Plan {
             if on {
                 header.push(name.into());
             }
+        }
+        if send {
+            header.extend(["priority", "reason"].map(String::from));
         }
         let name = |x: Option<usize>| x.map_or(String::new(), |x| self.states[x].clone());
         let six = |p: &f64| format!("{p:.6}");
@@ -58,6 +64,10 @@ impl Plan {
             }
             if segment {
                 rec.push(im.segment.clone().unwrap_or_default());
+            }
+            if send {
+                rec.push(im.priority.map_or(String::new(), |p| p.to_string()));
+                rec.push(im.reason.clone().unwrap_or_default());
             }
             let _ = w.write_record(&rec);
         }

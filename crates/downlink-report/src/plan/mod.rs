@@ -3,8 +3,10 @@
 //! A [`Plan`] holds the inputs and their provenance, one row per image (file, classification
 //! and class probabilities, posterior `P(X_t | all Y)`, Viterbi label, the expected entropy
 //! `H(X_t | Y)` before and `E[H(X_t | X_S, Y)]` after the return, whether it is returned, the
-//! truth when known), the chosen subset `S` with `ER(S)`, and the baselines of the same budget
-//! scored the same way ([`downlink_core::eval::score_methods`]). It is made by [`make_plan`], written as
+//! truth when known, and for a returned image its place in the send order and why it was
+//! chosen), the chosen subset `S` with `ER(S)`, the send order's prefix curve (`ER` of the first
+//! `j` images sent beside the best `j` images: [`downlink_core::select::priority`]), and the
+//! baselines of the same budget scored the same way ([`downlink_core::eval::score_methods`]). It is made by [`make_plan`], written as
 //! `plan.csv` ([`Plan::to_csv`]) and `plan.json` ([`Plan::to_json`]), read back with every
 //! field checked ([`Plan::from_json`]), and drawn as the ground report ([`Plan::render_report`])
 //! and the traverse figure ([`Plan::traverse_figure`], feature `plot`). Because the report is
@@ -44,6 +46,7 @@
 mod build;
 mod error;
 mod files;
+mod priority;
 mod render;
 mod thumbnail;
 mod validate;
@@ -53,7 +56,7 @@ pub use error::PlanError;
 
 use crate::report::Thumbnail;
 use downlink_core::eval::MethodOutcome;
-use downlink_core::select::Method;
+use downlink_core::select::{Method, PrefixPoint};
 use serde::{Deserialize, Serialize};
 
 /// The format tag of `plan.json`; [`Plan::from_json`] refuses others.
@@ -90,6 +93,16 @@ pub struct PlanImage {
     pub entropy_after_bits: f64,
     /// A small copy of the image for the report.
     pub thumbnail: Option<Thumbnail>,
+    /// The place of a returned image in the send order (1 = send first;
+    /// [`downlink_core::select::priority`]); `None` for the other images and in plans written
+    /// without a send order.
+    #[serde(default)]
+    pub priority: Option<usize>,
+    /// Why a returned image was chosen, one line ([`downlink_core::eval::reasons()`]; image
+    /// numbers are 0-based indices); `None` for the other images and in plans written without
+    /// a send order.
+    #[serde(default)]
+    pub reason: Option<String>,
 }
 
 macro_rules! plan_struct {
@@ -165,6 +178,12 @@ plan_struct! {
         /// files, otherwise.
         #[serde(default)]
         pub skipped_images: Vec<SkippedImage>,
+        /// The prefix curve of the send order: for `j = 0..=k`, `ER` of the first `j` images
+        /// sent, the least `ER` of any `j` images when known, and their total cost under a cost
+        /// budget ([`PrefixPoint`]); empty, and absent from older plan.json files, in plans
+        /// written without a send order.
+        #[serde(default)]
+        pub priority_curve: Vec<PrefixPoint>,
     }
 }
 

@@ -22,6 +22,8 @@ impl Plan {
                 selected: im.selected,
                 entropy_before_bits: im.entropy_before_bits,
                 entropy_after_bits: im.entropy_after_bits,
+                priority: im.priority,
+                reason: im.reason.clone(),
             })
             .collect();
         let scores = self
@@ -48,6 +50,8 @@ impl Plan {
             classification_accuracy: self.classification_accuracy,
             viterbi_accuracy: self.viterbi_accuracy,
             inputs,
+            priority_curve: self.priority_curve.clone(),
+            cost_unit: self.cost_column.is_some().then(|| self.budget_unit.clone()),
         }
     }
 

@@ -59,7 +59,9 @@ impl Plan {
     /// `[0, log2 d]` with the after-return entropy at most the one before (and 0 for returned
     /// images); the selection ascending, within the budget, equal to the flagged images and to
     /// the first comparison entry; `ER` in `[0, ER({})]`, `ER({})` the sum of the entropies
-    /// before; accuracies and error rates in `[0, 1]`.
+    /// before; the send order, when the plan has one (priorities, reasons and the prefix curve,
+    /// see [`super::PlanImage::priority`] and [`Plan::priority_curve`]); accuracies and error rates in
+    /// `[0, 1]`.
     ///
     /// # Complexity
     /// `O(T d + sum of the comparison subsets)`.
@@ -82,6 +84,7 @@ impl Plan {
             self.check_image(t, im, d, hmax)?;
         }
         self.check_selection()?;
+        self.check_send_order()?;
         let n = self.images.len();
         if self.comparison.is_empty() {
             return fail("comparison", "expected the chosen method at least");

@@ -49,6 +49,14 @@ pub enum ReportError {
         /// The smallest image index in one set and not the other.
         first_difference: usize,
     },
+    /// The send order (priorities, reasons or the prefix curve) is inconsistent.
+    #[error("{field}: {reason}")]
+    SendOrder {
+        /// The field, e.g. `images[3].priority` or `priority_curve[2].images`.
+        field: String,
+        /// What is wrong.
+        reason: String,
+    },
     /// A thumbnail claims a format other than JPEG or PNG, or has no pixels.
     #[error("images[{image}].thumbnail: {reason}")]
     InvalidThumbnail {

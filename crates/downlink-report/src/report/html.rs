@@ -2,6 +2,7 @@
 //! [`super::bars`].
 
 use super::bars;
+use super::priority;
 use super::validate::View;
 use super::{ReportData, ReportError, ReportImage};
 use crate::chart::escape::xml as esc;
@@ -72,6 +73,7 @@ h2 {{ font-size: 17px; margin: 0 0 4px; }}
 svg {{ display: block; }}
 svg.chart {{ width: 100%; height: auto; min-width: 760px; }}
 svg.bars {{ width: 100%; max-width: 540px; height: auto; }}
+svg.curve {{ width: 100%; max-width: 640px; height: auto; }}
 svg text {{ font-family: var(--font); font-variant-numeric: tabular-nums; }}
 svg .hov {{ fill: #000; }}
 svg .hov:hover {{ fill-opacity: .08; }}
@@ -327,6 +329,9 @@ pub(crate) fn page(data: &ReportData, view: &View) -> Result<String, ReportError
         comparison(&mut h, data);
     }
 
+    // Send order.
+    priority::section(&mut h, data);
+
     // Returned images.
     returned_table(&mut h, data, view);
 
@@ -427,13 +432,22 @@ fn comparison(h: &mut String, data: &ReportData) {
 /// The table of returned images.
 fn returned_table(h: &mut String, data: &ReportData, view: &View) {
     let method = esc(&data.method);
+    let send = data.images.iter().any(|i| i.priority.is_some());
+    let why = data.images.iter().any(|i| i.reason.is_some());
     let _ = write!(
         h,
         r#"<section id="returned"><h2>Returned images ({k})</h2>
-<p class="note">The images {method} sends home, in traverse order. Entropy: H(X<sub>t</sub> | classifications) before the return → expected after it (0 for a returned image, whose label becomes known).</p>
-<div class="tablebox"><table class="returned"><thead><tr><th class="n">index</th><th>image</th><th>file</th><th>classification</th><th>posterior</th><th>Viterbi</th>{truth_head}<th class="n">entropy (bits)<br>before → after</th></tr></thead><tbody>"#,
+<p class="note">The images {method} sends home, in traverse order{send_note}. Entropy: H(X<sub>t</sub> | classifications) before the return → expected after it (0 for a returned image, whose label becomes known).</p>
+<div class="tablebox"><table class="returned"><thead><tr><th class="n">index</th>{send_head}<th>image</th><th>file</th><th>classification</th><th>posterior</th><th>Viterbi</th>{truth_head}<th class="n">entropy (bits)<br>before → after</th>{why_head}</tr></thead><tbody>"#,
         k = view.selected.len(),
-        truth_head = if view.has_truth { "<th>truth</th>" } else { "" }
+        truth_head = if view.has_truth { "<th>truth</th>" } else { "" },
+        send_note = if send {
+            "; send: the place in the send order (1 = first), why: what the posterior shows around the image (image numbers are indices)"
+        } else {
+            ""
+        },
+        send_head = if send { r#"<th class="n">send</th>"# } else { "" },
+        why_head = if why { "<th>why</th>" } else { "" },
     );
     if view.selected.is_empty() {
         let _ = write!(h, r#"<tr><td colspan="8">No images are returned.</td></tr>"#);
@@ -480,8 +494,21 @@ fn returned_table(h: &mut String, data: &ReportData, view: &View) {
         };
         let _ = write!(
             h,
-            r##"<tr id="row-{i}"><td class="n"><a href="#img-{i}">{i}</a></td><td style="--c:{vc}">{pic}</td><td class="file">{file}</td><td><span class="lab">{cchip} {class}</span></td><td>{bar}<div class="ptext">{ptext}</div></td><td><span class="lab">{vchip} {vname}</span></td>{truth}<td class="n">{hb:.3} → {ha:.3}</td></tr>"##,
+            r##"<tr id="row-{i}"><td class="n"><a href="#img-{i}">{i}</a></td>{send}<td style="--c:{vc}">{pic}</td><td class="file">{file}</td><td><span class="lab">{cchip} {class}</span></td><td>{bar}<div class="ptext">{ptext}</div></td><td><span class="lab">{vchip} {vname}</span></td>{truth}<td class="n">{hb:.3} → {ha:.3}</td>{why}</tr>"##,
             i = img.index,
+            send = if send {
+                format!(
+                    r#"<td class="n">{}</td>"#,
+                    img.priority.map_or("—".into(), |p| p.to_string())
+                )
+            } else {
+                String::new()
+            },
+            why = if why {
+                format!("<td>{}</td>", img.reason.as_deref().map_or("—".into(), esc))
+            } else {
+                String::new()
+            },
             vc = palette::state(img.viterbi),
             pic = picture(img),
             file = esc(&img.file),

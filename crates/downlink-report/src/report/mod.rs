@@ -17,8 +17,12 @@
 //! * a bar chart and a table comparing the expected residual entropy `ER(S)` of the reported
 //!   method with the other methods at the same budget (and the realised residual entropy and
 //!   label error after the return, when the truth is known);
-//! * a table of the returned images (index, thumbnail, file, classification with its
-//!   probability, posterior, Viterbi state, truth, entropy before and after the return);
+//! * the send order, when given: the expected residual entropy of the first `j` images sent
+//!   against `j` (or their total cost), beside the least that any `j` images could leave, as a
+//!   chart (`<svg id="priority">`) and a table;
+//! * a table of the returned images (index, send order, thumbnail, file, classification with
+//!   its probability, posterior, Viterbi state, truth, entropy before and after the return, and
+//!   why the image was chosen);
 //! * a footer with the inputs and versions.
 //!
 //! Each state keeps one colour (the Okabe-Ito palette of the figures) in the chart, the bands,
@@ -43,6 +47,7 @@
 //! | `validate.rs` | the report's checks; builds the [`crate::chart::TraverseChart`] (checked there) |
 //! | `html.rs` | the page: style sheet, header, thumbnails, tables; the charts as inline SVG |
 //! | `bars.rs` | the bar chart of residual entropies, as a [`crate::chart::Scene`] |
+//! | `priority.rs` | the send order section: its prefix curve as a [`crate::chart::Scene`], its table |
 //! | `thumb.rs` | [`thumbnail()`], [`Thumbnail`], base64 `data:` URLs |
 //! | `error.rs` | [`ReportError`], wrapping [`crate::chart::ChartError`] |
 //!
@@ -65,6 +70,8 @@
 //!     selected,
 //!     entropy_before_bits: 0.5,
 //!     entropy_after_bits: if selected { 0.0 } else { 0.25 },
+//!     priority: selected.then_some(1),
+//!     reason: selected.then(|| "likely bedrock -> sand boundary between images 1 and 2".into()),
 //! };
 //! let data = ReportData {
 //!     title: "Sol 12 drive".into(),
@@ -83,6 +90,8 @@
 //!     classification_accuracy: Some(1.0),
 //!     viterbi_accuracy: Some(1.0),
 //!     inputs: vec![("model".into(), "model.toml".into())],
+//!     priority_curve: vec![],
+//!     cost_unit: None,
 //! };
 //! let html = render_html(&data).unwrap();
 //! assert!(html.starts_with("<!DOCTYPE html>"));
@@ -101,11 +110,13 @@
 mod bars;
 mod error;
 mod html;
+mod priority;
 mod thumb;
 mod validate;
 
 pub use error::ReportError;
 pub(crate) use thumb::base64;
+use downlink_core::select::PrefixPoint;
 pub use thumb::{thumbnail, Thumbnail};
 
 /// One image of the traverse, as the report shows it.
@@ -137,6 +148,10 @@ pub struct ReportImage {
     /// Expected `H(X_t | X_S, Y)` in bits once the returned labels are known (0 for a returned
     /// image).
     pub entropy_after_bits: f64,
+    /// Place of a returned image in the send order (1 = first), if there is one.
+    pub priority: Option<usize>,
+    /// Why a returned image was chosen, one line, if known.
+    pub reason: Option<String>,
 }
 
 /// The score of one selection method at the report's budget.
@@ -162,8 +177,11 @@ pub struct MethodScore {
 /// of the right length holding probabilities that sum to 1 (within `1e-3`, so that rounded
 /// values pass); state indices in range; finite, non-negative entropies of at most
 /// `log2(states)` bits (within `1e-6`); image indices strictly ascending; every selected index of
-/// a score among the images; and, if a score is named [`ReportData::method`], its selection equal
-/// to the images flagged `selected`.
+/// a score among the images; if a score is named [`ReportData::method`], its selection equal
+/// to the images flagged `selected`; priorities and reasons on returned images only, the
+/// priorities, when given, `1..=k` each once, the reasons one line each; and the prefix curve
+/// empty or of `k + 1` points, point `j` for `j` images, with finite, non-negative bits and
+/// costs that never fall.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReportData {
     /// Title of the page, e.g. the traverse's name.
@@ -187,6 +205,13 @@ pub struct ReportData {
     pub viterbi_accuracy: Option<f64>,
     /// Inputs and versions for the footer, e.g. `("classifier", path)`, `("downlink", "0.1.0")`.
     pub inputs: Vec<(String, String)>,
+    /// The prefix curve of the send order, `j = 0..=k` (empty for none): `ER` of the first `j`
+    /// images sent, the least `ER` of any `j` images when known, their total cost under a cost
+    /// budget ([`PrefixPoint`]).
+    pub priority_curve: Vec<PrefixPoint>,
+    /// The unit of [`PrefixPoint::cost`] (e.g. `"bytes"`) under a cost budget: the curve is
+    /// then drawn against the cost sent; `None` draws it against the number of images.
+    pub cost_unit: Option<String>,
 }
 
 /// Renders the report as one self-contained HTML5 page.

@@ -95,6 +95,7 @@ pub(crate) fn check(data: &ReportData) -> Result<View, ReportError> {
             }
         }
     }
+    super::priority::check(data)?;
     chart.comparisons = data
         .scores
         .iter()
@@ -152,7 +153,8 @@ fn classified(img: &ReportImage, states: &[String]) -> (Option<usize>, Option<f6
 }
 
 /// The tool tip of an image (thumbnail and chart column): file, classification, posterior,
-/// Viterbi state, truth, entropy, and whether it is returned. For checked data.
+/// Viterbi state, truth, entropy, whether it is returned (with its place in the send order) and
+/// why. For checked data.
 fn title(data: &ReportData, class_prob: &[Option<f64>], pos: usize) -> String {
     let img = &data.images[pos];
     let name = |s: usize| data.states.get(s).map_or("?", String::as_str);
@@ -170,6 +172,24 @@ fn title(data: &ReportData, class_prob: &[Option<f64>], pos: usize) -> String {
         write!(t, "\nentropy: {:.3} → {:.3} bits", img.entropy_before_bits, img.entropy_after_bits);
     if img.selected {
         let _ = write!(t, "\nRETURNED by {}", data.method);
+        if let Some(p) = img.priority {
+            let _ = write!(t, ", sent {}", ordinal(p));
+        }
+    }
+    if let Some(r) = &img.reason {
+        let _ = write!(t, "\nwhy: {r}");
     }
     t
+}
+
+/// `1st`, `2nd`, `3rd`, `4th`, ..., `11th`, ..., `21st`.
+fn ordinal(n: usize) -> String {
+    let suffix = match (n % 10, n % 100) {
+        (_, 11..=13) => "th",
+        (1, _) => "st",
+        (2, _) => "nd",
+        (3, _) => "rd",
+        _ => "th",
+    };
+    format!("{n}{suffix}")
 }
