@@ -10,7 +10,7 @@ use crate::gauss::edge_term;
 use geo::kernels::{Kernel, Orientation, RobustKernel};
 use geo::{Coord, Polygon};
 use rstar::{PointDistance, RTree, RTreeObject, AABB};
-use std::collections::HashMap;
+use std::collections::BTreeMap;
 use std::f64::consts::PI;
 
 /// Edges farther than this many sigmas from the point are left out of a Gaussian mass:
@@ -61,7 +61,8 @@ struct RingHit {
     on: bool,
 }
 
-/// Polygons with owners, indexed by their edges.
+/// Polygons with owners, indexed by their edges. Sums run in ring order, so every result is
+/// the same from run to run.
 #[derive(Debug, Clone)]
 pub(crate) struct RingSet {
     rings: Vec<Ring>,
@@ -119,8 +120,8 @@ impl RingSet {
 
     /// The winding number of every ring the point is inside or on (rings not listed have
     /// winding 0 and do not hold the point).
-    fn hits(&self, p: [f64; 2]) -> HashMap<u32, RingHit> {
-        let mut hits: HashMap<u32, RingHit> = HashMap::new();
+    fn hits(&self, p: [f64; 2]) -> BTreeMap<u32, RingHit> {
+        let mut hits: BTreeMap<u32, RingHit> = BTreeMap::new();
         if p[0].is_nan() || p[0] > self.max_x {
             return hits;
         }
@@ -190,7 +191,7 @@ impl RingSet {
     /// (each near edge costs two quadratures of 20 to 240 nodes), and the length of any
     /// ring `p` lies on.
     pub fn add_masses(&self, p: [f64; 2], sigma: f64, mass: &mut [f64]) {
-        let mut rings: HashMap<u32, f64> = HashMap::new();
+        let mut rings: BTreeMap<u32, f64> = BTreeMap::new();
         for (r, hit) in self.hits(p) {
             let w = if hit.on {
                 self.subtended_angle(r, p) / (2.0 * PI)

@@ -424,8 +424,8 @@ impl UnitMap {
     /// they meet.
     ///
     /// # Errors
-    /// [`MapError::Placement`] when the track's coordinate system is not the map's, or when
-    /// the bounding boxes of the projected map and track do not meet (the message suggests a
+    /// [`MapError::Placement`] when the track has no positions, when its coordinate system is
+    /// not the map's, or when the bounding boxes of the projected map and track do not meet (the message suggests a
     /// coordinate system mix-up, such as lon/lat degrees read as planar metres).
     ///
     /// ```
@@ -451,6 +451,12 @@ impl UnitMap {
                     self.file,
                     crs_name(self.params.crs)
                 ),
+            });
+        }
+        if track.is_empty() {
+            return Err(MapError::Placement {
+                file: track.file().to_owned(),
+                message: "no positions: expected one per image".into(),
             });
         }
         let projection = self.projection_for(track);

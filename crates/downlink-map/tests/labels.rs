@@ -242,3 +242,12 @@ fn the_drawing_carries_every_ring_and_serialises() {
     assert_eq!(back, labels);
     assert_eq!(fixture_map().crs(), Crs::Planar);
 }
+
+#[test]
+fn an_empty_track_cannot_be_placed() {
+    let track = Track::new("t.csv", Crs::Planar, vec![], vec![]).unwrap();
+    let e = fixture_map().place(&track).unwrap_err();
+    assert_eq!(e.to_string(), "t.csv: no positions: expected one per image");
+    assert!(Track::new("t.csv", Crs::Planar, vec![[0.0, 0.0]], vec![]).is_err());
+    assert!(Positions::new(vec![[f64::NAN, 0.0]], vec![1.0]).is_err());
+}

@@ -1,4 +1,4 @@
-//! The committed fixture (written by `examples/map_fixture.rs`) and helpers shared by the
+//! The committed fixture (written by `examples/map_fixture.rs`) and functions shared by the
 //! tests.
 #![allow(dead_code)]
 
