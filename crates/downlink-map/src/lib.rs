@@ -61,8 +61,9 @@
 //! ## Probabilities
 //!
 //! The regions `R_u` are resolved once per projection into disjoint polygons (only features
-//! that overlap earlier ones are cut, with geo's boolean operations, and the cut vertices put
-//! back exactly on the input). The mass of a ring under `N(p, sigma^2 I)` is, by the
+//! that overlap earlier ones are cut, with geo's boolean operations on their integer grid;
+//! every vertex of a cut is then put back on the input: onto the input vertex it came from,
+//! or onto the crossing point of the two input edges it lies on). The mass of a ring under `N(p, sigma^2 I)` is, by the
 //! signed-triangle decomposition around `p`,
 //!
 //! ```text
@@ -75,7 +76,7 @@
 //! line along direction `theta`; each edge term is a difference of two values of Owen's
 //! `T(h / sigma, s / h)` ([`gauss`]). Edges beyond `10 sigma` change the mass by less than
 //! `1e-22` each and are never visited (R-tree search). Results agree with a fine 2-D
-//! integration and with Monte Carlo in the tests, and sum to 1.
+//! integration (to 2e-14 on the test map) and with Monte Carlo in the tests, and sum to 1.
 //!
 //! ## Complexity
 //!
