@@ -89,9 +89,11 @@ use super::{SelectError, Selection};
 use crate::hmm::PosteriorChain;
 use serde::{Deserialize, Serialize};
 
-/// The most estimated additions spent on the optimum of every prefix size (about a second or
-/// two on one core); above it [`PrefixPoint::optimal_er_bits`] is `None`.
-pub const OPTIMA_MAX_WORK: f64 = 2e9;
+/// The most estimated additions spent on the optimum of every prefix size; above it
+/// [`PrefixPoint::optimal_er_bits`] is `None`. Measured at 3 to 8 ns an estimated addition
+/// (`T` = 2,000 to 10,000), this is about a second on one core: `T = 5,000, k = 50` is within
+/// it (`8e7`), `T = 8,000, k = 100` is not (`5e8`).
+pub const OPTIMA_MAX_WORK: f64 = 2e8;
 
 /// Relative margin within which two scores count as tied (then the smaller index wins).
 const TIE: f64 = 1e-12;
