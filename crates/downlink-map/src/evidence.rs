@@ -16,6 +16,8 @@
 //! `O(n (log E + k))` for `n` images, as [`unit_probabilities`].
 
 use crate::{unit_probabilities, MapError, Positions, ProjectedMap};
+use downlink_core::eval::{estimate_crossings, CrossingEstimate, MappedCrossing};
+use downlink_core::hmm::PosteriorChain;
 use downlink_core::hmm::{fit_mixing_weight, mixed_factors, Evidence, HmmError, MixingFitParams};
 use downlink_core::Matrix;
 use serde::{Deserialize, Serialize};
@@ -158,4 +160,68 @@ pub fn apply_map_evidence(
     let factors = mixed_factors(&probabilities, trust).map_err(wrap)?;
     evidence.multiply_rows(&factors).map_err(wrap)?;
     Ok(MapEvidence { probabilities, trust, fitted })
+}
+
+/// The mapped crossings as the core's [`MappedCrossing`]s, their units as indices of
+/// `states` (`None` off the map, or for a unit that is no state), for
+/// [`downlink_core::eval::estimate_crossings`].
+///
+/// ```
+/// use downlink_map::{state_crossings, Crossing};
+/// let c = Crossing { after_image: 4, from: Some("sand".into()), to: None, along_track_m: 9.0, x: 9.0, y: 0.0 };
+/// let states = ["bedrock".to_string(), "sand".to_string()];
+/// let m = &state_crossings(&[c], &states)[0];
+/// assert_eq!((m.after_image, m.from, m.to), (4, Some(1), None));
+/// ```
+pub fn state_crossings(crossings: &[crate::Crossing], states: &[String]) -> Vec<MappedCrossing> {
+    let index = |u: &Option<String>| u.as_ref().and_then(|u| states.iter().position(|s| s == u));
+    crossings
+        .iter()
+        .map(|c| MappedCrossing {
+            after_image: c.after_image,
+            along_track_m: c.along_track_m,
+            from: index(&c.from),
+            to: index(&c.to),
+        })
+        .collect()
+}
+
+/// A mapped crossing with the posterior's estimate of it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CrossingReport {
+    /// Where the track crosses the mapped boundary (unit names, projected point).
+    pub mapped: crate::Crossing,
+    /// Where the posterior places that change.
+    pub estimate: CrossingEstimate,
+}
+
+/// Every mapped crossing of the track within one traverse (none between the last image of one
+/// traverse and the first of the next, `segment_starts`), with where the posterior `chain`
+/// places it ([`estimate_crossings`]); the chain's states are `states`.
+///
+/// # Errors
+/// [`MapError::Evidence`] when the chain and the positions differ in length.
+///
+/// # Complexity
+/// [`crate::mapped_crossings`] plus `O(T d^2)`.
+pub fn crossing_reports(
+    map: &ProjectedMap,
+    positions: &Positions,
+    chain: &PosteriorChain,
+    segment_starts: &[usize],
+    states: &[String],
+) -> Result<Vec<CrossingReport>, MapError> {
+    let crossings: Vec<crate::Crossing> = crate::mapped_crossings(map, positions)
+        .into_iter()
+        .filter(|c| segment_starts.binary_search(&(c.after_image + 1)).is_err())
+        .collect();
+    let along = crate::track_distances(positions);
+    let mapped = state_crossings(&crossings, states);
+    let estimates = estimate_crossings(chain, &along, segment_starts, &mapped)
+        .map_err(|e| MapError::Evidence { file: map.file().to_owned(), message: e.to_string() })?;
+    Ok(crossings
+        .into_iter()
+        .zip(estimates)
+        .map(|(mapped, estimate)| CrossingReport { mapped, estimate })
+        .collect())
 }

@@ -144,7 +144,8 @@ mod validity;
 
 pub use error::MapError;
 pub use evidence::{
-    apply_map_evidence, state_probabilities, MapEvidence, MapTrust, DEFAULT_MAP_TRUST,
+    apply_map_evidence, crossing_reports, state_crossings, state_probabilities, CrossingReport,
+    MapEvidence, MapTrust, DEFAULT_MAP_TRUST,
 };
 pub use label_table::{label_table, LabelTableParams, LabelledTable, ADDED_COLUMNS};
 pub use labels::{

@@ -1,12 +1,16 @@
 //! `downlink evaluate-traverses`: the seed paper's field protocol on labelled held-out data.
 
+use super::map::MapEvidenceArgs;
 use super::traverse_common::{classify_manifest, ClassifierInputs};
+use crate::args::MapUsed;
 use crate::args::{methods, MethodName};
 use crate::output::{emit, shown, wrote, Output};
 use anyhow::{bail, Result};
 use clap::Args;
-use downlink::eval::{evaluate_field, FieldParams, FieldSummary, Segment};
+use downlink::eval::{evaluate_field_data, FieldData, FieldParams, FieldSummary, Segment};
+use downlink::hmm::posterior_chain;
 use downlink::io::write_set;
+use downlink::map::{crossing_reports, track_distances, CrossingReport};
 use serde::Serialize;
 use std::fmt::Write;
 use std::path::PathBuf;
@@ -50,6 +54,8 @@ pub struct EvaluateTraversesArgs {
     /// Print summary.json instead of a table
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    pub map: MapEvidenceArgs,
 }
 
 /// What `evaluate-traverses` prints and writes as summary.json.
@@ -59,6 +65,12 @@ struct Evaluated {
     summary: FieldSummary,
     #[serde(flatten)]
     inputs: std::collections::BTreeMap<String, String>,
+    /// The map's evidence, with `--map`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    map: Option<MapUsed>,
+    /// Every mapped crossing and where the posterior places it, with `--map`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    crossings: Option<Vec<CrossingReport>>,
     #[serde(skip)]
     written: Vec<String>,
 }
@@ -76,25 +88,62 @@ impl Output for Evaluated {
             100.0 * s.classification_accuracy,
             100.0 * s.viterbi_accuracy
         );
+        if let Some(m) = &self.map {
+            let _ = writeln!(t, "{}", m.line());
+        }
         let _ = writeln!(
             t,
-            "\n{:<12} {:>10} {:>10} {:>11} {:>10}",
-            "method", "ER bits", "realised", "label err", "bdry dist"
+            "\n{:<12} {:>10} {:>10} {:>11} {:>10} {:>10}",
+            "method", "ER bits", "realised", "label err", "bdry dist", "bdry m"
         );
         for (m, x) in &s.methods {
             let bd = x.boundary_distance.map_or("-".into(), |b| format!("{b:.3}"));
+            let bm = x.boundary_distance_m.map_or("-".into(), |b| format!("{b:.2}"));
             let _ = writeln!(
                 t,
-                "{:<12} {:>10.4} {:>10.4} {:>11.4} {:>10}",
+                "{:<12} {:>10.4} {:>10.4} {:>11.4} {:>10} {:>10}",
                 m.name(),
                 x.expected_residual_entropy_bits,
                 x.realised_residual_entropy_bits,
                 x.label_error,
-                bd
+                bd,
+                bm
             );
+        }
+        if let Some(c) = &self.crossings {
+            t.push_str(&crossings_table(c));
         }
         t + &wrote(&self.written)
     }
+}
+
+/// The mapped crossings against the posterior's: one line each.
+pub fn crossings_table(c: &[CrossingReport]) -> String {
+    let mut t = format!(
+        "\n{} mapped boundary crossings: where the posterior places them\n{:<8} {:<24} {:>10} {:>10} {:>10} {:>8}\n",
+        c.len(),
+        "after",
+        "units",
+        "mapped m",
+        "posterior",
+        "offset m",
+        "P(chg)"
+    );
+    let name = |u: &Option<String>| u.clone().unwrap_or_else(|| "(off map)".into());
+    for r in c {
+        let e = &r.estimate;
+        let _ = writeln!(
+            t,
+            "{:<8} {:<24} {:>10.1} {:>10} {:>10} {:>8.3}",
+            r.mapped.after_image,
+            format!("{} -> {}", name(&r.mapped.from), name(&r.mapped.to)),
+            r.mapped.along_track_m,
+            e.expected_along_track_m.map_or("-".into(), |v| format!("{v:.1}")),
+            e.offset_m.map_or("-".into(), |v| format!("{v:+.1}")),
+            e.change_probability
+        );
+    }
+    t
 }
 
 pub fn run(a: EvaluateTraversesArgs) -> Result<()> {
@@ -121,9 +170,28 @@ pub fn run(a: EvaluateTraversesArgs) -> Result<()> {
         .into_iter()
         .map(|(name, rows)| Segment { name, rows })
         .collect();
-    let report =
-        evaluate_field(&c.hmm, &c.evidence(a.inputs.evidence)?, &c.obs, truth, &segments, &params)
-            .map_err(|e| anyhow::anyhow!("{}: {e}", a.manifest.display()))?;
+    let mut evidence = c.evidence(a.inputs.evidence)?;
+    let starts: Vec<usize> = segments.iter().skip(1).map(|s| s.rows.start).collect();
+    evidence.set_segment_starts(&starts)?;
+    let placed = a.map.place(&c.table)?;
+    let used = a.map.apply(placed.as_ref(), &mut evidence, c.hmm.states())?;
+    let along = placed.as_ref().map(|p| track_distances(&p.positions));
+    let data = FieldData {
+        evidence: &evidence,
+        classification: &c.obs,
+        truth,
+        segments: &segments,
+        along_track_m: along.as_deref(),
+    };
+    let report = evaluate_field_data(&c.hmm, &data, &params)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", a.manifest.display()))?;
+    let crossings = match &placed {
+        Some(p) => {
+            let chain = posterior_chain(&c.hmm, &evidence)?;
+            Some(crossing_reports(&p.map, &p.positions, &chain, &starts, c.hmm.states())?)
+        }
+        None => None,
+    };
     let mut out = Evaluated {
         summary: report.summary.clone(),
         inputs: a
@@ -131,6 +199,8 @@ pub fn run(a: EvaluateTraversesArgs) -> Result<()> {
             .provenance(&c.clf, &a.manifest.display().to_string())
             .into_iter()
             .collect(),
+        map: used.zip(a.map.map.as_ref()).map(|(u, f)| MapUsed::new(f, &u)),
+        crossings,
         written: Vec::new(),
     };
     let (csv, json) = (report.windows_csv(), serde_json::to_string_pretty(&out)?);
