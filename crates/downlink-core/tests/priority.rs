@@ -59,8 +59,8 @@ fn assert_greedy(
 }
 
 /// Small random traverses: every prefix value is ER by enumeration, the greedy steps are the
-/// best ones, `OPT(j)` is the best `j`-subset, and the order from the table is at least as good
-/// in total as the plain greedy order.
+/// best ones, `OPT(j)` is the best `j`-subset, both routes agree, and nested optima inside an
+/// optimal set are met at every prefix.
 #[test]
 fn prefixes_steps_and_optima_match_enumeration() {
     let mut r = rng(41);
@@ -113,15 +113,26 @@ fn prefixes_steps_and_optima_match_enumeration() {
         assert!(plain.prefix.iter().all(|p| p.optimal_er_bits.is_none()));
         assert_eq!(plain.optima_nested, None);
         assert_greedy(&plain, &selected, |_| 1.0, 0, |a| er_by_joint(&hmm, &ev, a));
-        // The optimum of every size, and never better than it.
+        // The optimum of every size, and never better than it nor than the best j images of
+        // the set (both by enumeration of all subsets).
         for (j, p) in table.prefix.iter().enumerate() {
             let opt = p.optimal_er_bits.expect("optima on a small table");
             let oracle = best_of_size(&hmm, &ev, t_len, j, &[]);
             assert!((opt - oracle).abs() < EPS, "case {case} j {j}: OPT {opt} vs {oracle}");
-            assert!(p.er_bits >= opt - EPS);
+            let of_set = combinations(k, j)
+                .into_iter()
+                .map(|c| c.iter().map(|&i| selected[i]).collect::<Vec<_>>())
+                .map(|mut a| {
+                    a.sort_unstable();
+                    er_by_joint(&hmm, &ev, &a)
+                })
+                .fold(f64::INFINITY, f64::min);
+            assert!(of_set >= opt - EPS && p.er_bits >= of_set - EPS, "case {case} j {j}");
         }
-        let area = |o: &PriorityOrder| o.prefix.iter().map(|p| p.er_bits).sum::<f64>();
-        assert!(area(&table) <= area(&plain) + EPS);
+        // Both routes take the same steps (to rounding).
+        for (a, b) in table.prefix.iter().zip(&plain.prefix) {
+            assert!((a.er_bits - b.er_bits).abs() < EPS, "case {case}");
+        }
         // Nested optima and an optimal set: every prefix is optimal.
         if table.optima_nested == Some(true) && case % 2 == 0 {
             for p in &table.prefix {

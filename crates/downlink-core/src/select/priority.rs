@@ -34,14 +34,12 @@
 //! beside `ER(P_j)`; `ER(P_j) >= OPT(j)` always, with equality at `j = k` when `S` is the
 //! optimum. The optimal subsets of consecutive sizes are not nested in general (one image is
 //! best in the middle of a run without evidence, two near its quarters), so no order need
-//! reach `OPT(j)` at every `j`; [`PriorityOrder::optima_nested`] says whether they are. When
-//! the optimal subsets are nested for `j = |M| .. m` and lie in `S`, a second order is formed:
-//! the required images as above, the images those subsets add one by one (each of these
-//! prefixes is optimal), then greedy. Of the two orders the one with the smaller
-//! `sum_{j=0..k} ER(P_j)` is returned (the expected `ER` when the pass is cut after a number
-//! of images uniform over `0..=k`; ties to the plain greedy order). When the optimal subsets
-//! are nested up to `m = k` and `S` is the optimum, every prefix of the returned order is
-//! optimal.
+//! reach `OPT(j)` at every `j`; [`PriorityOrder::optima_nested`] says whether they are. Where
+//! they are nested and inside `S`, the greedy order meets them: if `P_{j-1} = A_{j-1}` (the
+//! optimal `(j-1)`-subset) and `A_j = A_{j-1} ∪ {e}` with `e` in `S`, then `e` is the best
+//! single addition to `P_{j-1}` among all images, so among `S` too, and greedy takes it (up to
+//! ties); from `A_{|M|} = M` on, every prefix of such a run is optimal, and all of them are
+//! when the optima are nested up to `k` and `S` is the optimum.
 //!
 //! # Complexity
 //! Greedy: `O(k^2)` segment-cost look-ups. The costs come from the [`SegmentCosts`] table
@@ -268,26 +266,10 @@ impl Setup {
         optima: Option<Vec<Option<Selection>>>,
     ) -> PriorityOrder {
         let k = self.sorted.len();
-        let mut base = Prefix::new(costs, k);
-        let mut steps = Vec::with_capacity(k);
-        self.greedy(&mut base, &mut steps, true);
-        let mut plain = base.clone();
-        let mut plain_steps = steps.clone();
-        self.greedy(&mut plain, &mut plain_steps, false);
-        let increments = optima.as_deref().map(|o| self.nested_increments(o)).unwrap_or_default();
-        let mut best = plain_steps;
-        if !increments.is_empty() {
-            let mut alt = base;
-            for v in increments {
-                steps.push((v, alt.take(v)));
-            }
-            self.greedy(&mut alt, &mut steps, false);
-            let area = |s: &[(usize, f64)]| s.iter().map(|x| x.1).sum::<f64>();
-            let (a, b) = (area(&steps), area(&best));
-            if a < b - TIE * (1.0 + b.abs()) {
-                best = steps;
-            }
-        }
+        let mut taken = Prefix::new(costs, k);
+        let mut best = Vec::with_capacity(k);
+        self.greedy(&mut taken, &mut best, true);
+        self.greedy(&mut taken, &mut best, false);
         let prior = costs.get(0, k + 1);
         let mut prefix = Vec::with_capacity(k + 1);
         let mut spent = 0u64;
@@ -338,28 +320,6 @@ impl Setup {
             let er = prefix.take(v);
             steps.push((v, er));
         }
-    }
-
-    /// The nodes that the nested optimal subsets add one by one after the required images,
-    /// while they stay nested and inside the returned set.
-    fn nested_increments(&self, optima: &[Option<Selection>]) -> Vec<usize> {
-        let mut prev: Vec<usize> = (1..=self.sorted.len())
-            .filter(|&v| self.forced[v])
-            .map(|v| self.sorted[v - 1])
-            .collect();
-        let mut out = Vec::new();
-        for sel in optima.iter().skip(prev.len() + 1) {
-            let Some(sel) = sel else { break };
-            let mut added = sel.selected.iter().filter(|s| prev.binary_search(s).is_err());
-            let (Some(&new), None) = (added.next(), added.next()) else { break };
-            if sel.selected.len() != prev.len() + 1 {
-                break;
-            }
-            let Ok(pos) = self.sorted.binary_search(&new) else { break };
-            out.push(pos + 1);
-            prev = sel.selected.clone();
-        }
-        out
     }
 }
 
@@ -417,7 +377,6 @@ fn packed(u: usize, v: usize) -> usize {
 
 /// A prefix `P` of the order: which nodes it holds, each other node's neighbours in it, and
 /// `ER(P)`.
-#[derive(Clone)]
 struct Prefix<'a> {
     costs: &'a NodeCosts<'a>,
     taken: Vec<bool>,
