@@ -133,7 +133,7 @@ fn run_and_evaluate_traverses() {
     // plan does.
     let text = String::from_utf8(out.stdout).unwrap();
     let sent: Vec<&str> = text.lines().skip_while(|l| !l.starts_with("send order")).collect();
-    for p in 1..=8 {
+    for (p, got) in sent.iter().enumerate().skip(1).take(8) {
         let im = plan["images"].as_array().unwrap().iter().find(|im| im["priority"] == p).unwrap();
         let line = format!(
             "  {p:>3}. image {} ({}): {}",
@@ -141,7 +141,7 @@ fn run_and_evaluate_traverses() {
             im["file"].as_str().unwrap(),
             im["reason"].as_str().unwrap()
         );
-        assert_eq!(sent[p], line, "{text}");
+        assert_eq!(*got, line, "{text}");
     }
     let html = std::fs::read_to_string(out_dir.join("report.html")).unwrap();
     assert!(html.contains("data:image/") && !html.contains("src=\"http"));

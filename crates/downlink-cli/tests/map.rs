@@ -131,7 +131,8 @@ fn malformed_maps_and_positions_are_refused_in_one_line() {
     let ok_props = r#"{"unit": "sand"}"#;
     let points = "file,x,y\na.png,50,50\n";
     // (name, map text, positions text, extra flags, words the message must hold)
-    let cases: Vec<(&str, String, &str, Vec<&str>, Vec<&str>)> = vec![
+    type Case<'a> = (&'a str, String, &'a str, Vec<&'a str>, Vec<&'a str>);
+    let cases: Vec<Case> = vec![
         ("not json", "{oops".into(), points, vec![], vec!["units.geojson", "invalid JSON"]),
         ("not a collection", poly(&format!("[{square}]")), points, vec![], vec!["units.geojson"]),
         (

@@ -540,6 +540,8 @@ fn report_chart_and_figure_share_the_traverse_geometry() {
         inputs: vec![],
         priority_curve: vec![],
         cost_unit: None,
+        map: None,
+        highlights: vec![],
     };
     let html = render_html(&data).unwrap();
     let report = &html[html.find(r#"<svg class="chart""#).unwrap()..];

@@ -140,6 +140,8 @@ fn build(
         ],
         priority_curve: order.prefix,
         cost_unit: None,
+        map: None,
+        highlights: vec![],
     }
 }
 
@@ -267,6 +269,8 @@ fn edge_cases_render() {
         inputs: vec![],
         priority_curve: vec![],
         cost_unit: None,
+        map: None,
+        highlights: vec![],
     };
     let html = render_html(&one).unwrap();
     assert!(html.contains("only.jpg") && html.contains("No images are returned."));

@@ -105,11 +105,11 @@ fn coded(tables: &[Table], column: &str) -> Result<(Vec<String>, Vec<Vec<usize>>
     Ok((names, codes))
 }
 
+/// Per table, a label index per row, `None` for an unlabelled row.
+type OptionalCodes = Vec<Vec<Option<usize>>>;
+
 /// As [`coded`], with empty cells (unlabelled rows) as `None`.
-fn coded_optional(
-    tables: &[Table],
-    column: &str,
-) -> Result<(Vec<String>, Vec<Vec<Option<usize>>>)> {
+fn coded_optional(tables: &[Table], column: &str) -> Result<(Vec<String>, OptionalCodes)> {
     let mut names = BTreeSet::new();
     for t in tables {
         names.extend(t.values(column)?.into_iter().filter(|v| !v.is_empty()).map(str::to_owned));

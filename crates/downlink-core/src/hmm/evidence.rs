@@ -272,9 +272,12 @@ impl Evidence {
     /// use downlink_core::Matrix;
     /// let hmm = Hmm::symmetric(2, 0.9, 0.8).unwrap();
     /// let mut ev = Evidence::from_symbols(&hmm, &[0, 1]).unwrap();
-    /// // A second, independent source that favours state 1 four to one at image 0.
+    /// // A second, independent source that favours state 1 four to one at image 0: with the
+    /// // classifier's 0.8 against 0.2, the two states become equally likely there.
     /// ev.multiply_rows(&Matrix::from_rows(&[[0.2, 0.8], [1.0, 1.0]]).unwrap()).unwrap();
-    /// assert_eq!(ev.likelihoods().row(0), &[0.8 * 0.2, 0.2 * 0.8]);
+    /// let row = ev.likelihoods().row(0);
+    /// approx::assert_abs_diff_eq!(row[0], 0.16, epsilon = 1e-15);
+    /// approx::assert_abs_diff_eq!(row[1], 0.16, epsilon = 1e-15);
     /// ```
     pub fn multiply_rows(&mut self, factors: &Matrix) -> Result<(), HmmError> {
         let (n, d) = (self.len(), self.n_states());

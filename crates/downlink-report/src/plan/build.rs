@@ -1,3 +1,4 @@
+use super::map::PlanMapInput;
 use super::priority::send_order;
 use super::{Plan, PlanError, PlanImage, PLAN_FORMAT};
 use downlink_core::eval::{agreement, score_methods};
@@ -42,6 +43,9 @@ pub struct PlanInput<'a> {
     /// run of equal names is an independent chain ([`Evidence::set_segment_starts`]); one
     /// budget is shared by all.
     pub segments: Vec<String>,
+    /// Where the images were taken, when known (default `None`): the plan then carries the
+    /// map, each image's position and where the posterior places every mapped crossing.
+    pub map: Option<PlanMapInput<'a>>,
 }
 
 impl<'a> PlanInput<'a> {
@@ -69,6 +73,7 @@ impl<'a> PlanInput<'a> {
             title: String::new(),
             inputs: Vec::new(),
             segments: Vec::new(),
+            map: None,
             evidence,
         }
     }
@@ -168,6 +173,13 @@ pub fn make_plan(input: &PlanInput<'_>) -> Result<Plan, PlanError> {
     };
     let send = send_order(input, &prepared, &chain, ev, &chosen.selected)?;
     let names = hmm.states();
+    let (map, on_map) = match &input.map {
+        Some(m) => {
+            let (map, images) = super::map::build(m, &chain, ev.segment_starts(), names)?;
+            (Some(map), images.into_iter().map(Some).collect())
+        }
+        None => (None, vec![None; n]),
+    };
     let images = (0..n)
         .map(|t| PlanImage {
             index: t,
@@ -186,6 +198,11 @@ pub fn make_plan(input: &PlanInput<'_>) -> Result<Plan, PlanError> {
             thumbnail: None,
             priority: send.priority[t],
             reason: send.reason[t].clone(),
+            position: on_map[t].as_ref().map(|m| m.position),
+            position_sigma_m: on_map[t].as_ref().map(|m| m.sigma_m),
+            along_track_m: on_map[t].as_ref().map(|m| m.along_track_m),
+            map_unit: on_map[t].as_ref().and_then(|m| m.unit.clone()),
+            large_thumbnail: None,
         })
         .collect();
     let (budget, budget_unit) = match &input.budget {
@@ -222,5 +239,6 @@ pub fn make_plan(input: &PlanInput<'_>) -> Result<Plan, PlanError> {
         comparison,
         skipped_images: Vec::new(),
         priority_curve: send.curve,
+        map,
     })
 }

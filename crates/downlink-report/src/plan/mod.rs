@@ -46,6 +46,7 @@
 mod build;
 mod error;
 mod files;
+mod map;
 mod priority;
 mod render;
 mod thumbnail;
@@ -53,6 +54,7 @@ mod validate;
 
 pub use build::{make_plan, PlanInput};
 pub use error::PlanError;
+pub use map::{PlanMap, PlanMapInput};
 
 use crate::report::Thumbnail;
 use downlink_core::eval::MethodOutcome;
@@ -103,6 +105,22 @@ pub struct PlanImage {
     /// a send order.
     #[serde(default)]
     pub reason: Option<String>,
+    /// Where the image was taken, in the map's projected metres (`[x east, y north]`); only in
+    /// plans with a map ([`Plan::map`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub position: Option<[f64; 2]>,
+    /// The localisation sigma of that position (metres), with a map.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub position_sigma_m: Option<f64>,
+    /// Distance along the track from the first image (metres), with a map.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub along_track_m: Option<f64>,
+    /// The map's unit at the position (`None` off the map or without a map).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub map_unit: Option<String>,
+    /// A large copy of the image (the report's view of the first and last returned images).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub large_thumbnail: Option<Thumbnail>,
 }
 
 macro_rules! plan_struct {
@@ -184,6 +202,10 @@ plan_struct! {
         /// written without a send order.
         #[serde(default)]
         pub priority_curve: Vec<PrefixPoint>,
+        /// The unit map and every mapped boundary crossing with where the posterior places it
+        /// ([`PlanMap`]); absent without a map.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub map: Option<PlanMap>,
     }
 }
 

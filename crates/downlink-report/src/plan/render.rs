@@ -1,7 +1,7 @@
 //! The report and the traverse figure, drawn from the plan alone.
 
 use super::{Plan, PlanError};
-use crate::report::{render_html, MethodScore, ReportData, ReportImage};
+use crate::report::{render_html, Highlight, MethodScore, ReportData, ReportImage, ReportMap};
 
 impl Plan {
     /// The report's view of the plan: every image, the chosen method and the baselines, the
@@ -52,7 +52,52 @@ impl Plan {
             inputs,
             priority_curve: self.priority_curve.clone(),
             cost_unit: self.cost_column.is_some().then(|| self.budget_unit.clone()),
+            map: self.report_map(),
+            highlights: self.highlights(),
         }
+    }
+
+    /// The report's map section, when the plan has a map.
+    fn report_map(&self) -> Option<ReportMap> {
+        let map = self.map.as_ref()?;
+        let coordinates = match map.crs {
+            downlink_map::Crs::Planar => "planar metres".to_owned(),
+            downlink_map::Crs::LonLat => match map.projection {
+                downlink_map::Projection::AzimuthalEquidistant {
+                    centre_lon_deg,
+                    centre_lat_deg,
+                    radius_m,
+                } => format!(
+                    "longitude and latitude, projected azimuthally about {centre_lat_deg:.5}° N \
+                     {centre_lon_deg:.5}° E on a sphere of {radius_m} m"
+                ),
+                downlink_map::Projection::Identity => "longitude and latitude".to_owned(),
+            },
+        };
+        let trust = if map.trust_fitted {
+            format!("its evidence weighted by a trust of {:.3}, fitted to the traverse", map.trust)
+        } else {
+            format!("its evidence weighted by a trust of {}", map.trust)
+        };
+        Some(ReportMap {
+            chart: self.map_chart()?,
+            about: format!("Unit map {} ({coordinates}), {trust}", map.file),
+            crossings: map.crossings.clone(),
+        })
+    }
+
+    /// The returned images that carry a large copy, in traverse order.
+    fn highlights(&self) -> Vec<Highlight> {
+        self.images
+            .iter()
+            .filter(|im| im.selected)
+            .filter_map(|im| {
+                let thumbnail = im.large_thumbnail.clone()?;
+                let caption =
+                    format!("image {}: {}, classified {}", im.index, im.file, im.classification);
+                Some(Highlight { index: im.index, thumbnail, caption })
+            })
+            .collect()
     }
 
     /// `report.html`, one self-contained page ([`crate::report`]). The same plan gives the same

@@ -85,6 +85,7 @@ impl Plan {
         }
         self.check_selection()?;
         self.check_send_order()?;
+        self.check_map()?;
         let n = self.images.len();
         if self.comparison.is_empty() {
             return fail("comparison", "expected the chosen method at least");

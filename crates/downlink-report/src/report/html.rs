@@ -2,6 +2,7 @@
 //! [`super::bars`].
 
 use super::bars;
+use super::map;
 use super::priority;
 use super::validate::View;
 use super::{ReportData, ReportError, ReportImage};
@@ -74,6 +75,13 @@ svg {{ display: block; }}
 svg.chart {{ width: 100%; height: auto; min-width: 760px; }}
 svg.bars {{ width: 100%; max-width: 540px; height: auto; }}
 svg.curve {{ width: 100%; max-width: 640px; height: auto; }}
+svg.map {{ width: 100%; max-width: 900px; height: auto; }}
+svg .reveal .pop {{ display: none; }}
+svg .reveal:hover .pop {{ display: inline; }}
+.big {{ display: flex; flex-wrap: wrap; gap: 16px; }}
+.big figure {{ margin: 0; }}
+.big img {{ display: block; max-width: 100%; height: auto; border: 3px solid var(--ret); border-radius: 4px; }}
+.big figcaption {{ font-size: 12.5px; color: var(--muted); margin-top: 4px; }}
 svg text {{ font-family: var(--font); font-variant-numeric: tabular-nums; }}
 svg .hov {{ fill: #000; }}
 svg .hov:hover {{ fill-opacity: .08; }}
@@ -323,6 +331,10 @@ pub(crate) fn page(data: &ReportData, view: &View) -> Result<String, ReportError
         ),
         chart = view.chart.scene(WIDTH)?.inline_svg("chart")
     );
+
+    // The map, and the ends of the returned set.
+    map::section(&mut h, data)?;
+    map::first_last(&mut h, &data.highlights);
 
     // Comparison.
     if !data.scores.is_empty() {

@@ -20,6 +20,9 @@
 //! * the send order, when given: the expected residual entropy of the first `j` images sent
 //!   against `j` (or their total cost), beside the least that any `j` images could leave, as a
 //!   chart (`<svg id="priority">`) and a table;
+//! * where the images were taken, when their positions are known: the track over the unit
+//!   map (`<svg id="map">`, [`crate::chart::map`]) and the mapped boundary crossings against
+//!   where the posterior places them; and the first and last returned images, large;
 //! * a table of the returned images (index, send order, thumbnail, file, classification with
 //!   its probability, posterior, Viterbi state, truth, entropy before and after the return, and
 //!   why the image was chosen);
@@ -47,6 +50,7 @@
 //! | `validate.rs` | the report's checks; builds the [`crate::chart::TraverseChart`] (checked there) |
 //! | `html.rs` | the page: style sheet, header, thumbnails, tables; the charts as inline SVG |
 //! | `bars.rs` | the bar chart of residual entropies, as a [`crate::chart::Scene`] |
+//! | `map.rs` | the map section and the first and last returned images |
 //! | `priority.rs` | the send order section: its prefix curve as a [`crate::chart::Scene`], its table |
 //! | `thumb.rs` | [`thumbnail()`], [`Thumbnail`], base64 `data:` URLs |
 //! | `error.rs` | [`ReportError`], wrapping [`crate::chart::ChartError`] |
@@ -92,6 +96,8 @@
 //!     inputs: vec![("model".into(), "model.toml".into())],
 //!     priority_curve: vec![],
 //!     cost_unit: None,
+//!     map: None,
+//!     highlights: vec![],
 //! };
 //! let html = render_html(&data).unwrap();
 //! assert!(html.starts_with("<!DOCTYPE html>"));
@@ -110,13 +116,14 @@
 mod bars;
 mod error;
 mod html;
+mod map;
 mod priority;
 mod thumb;
 mod validate;
 
+use downlink_core::select::PrefixPoint;
 pub use error::ReportError;
 pub(crate) use thumb::base64;
-use downlink_core::select::PrefixPoint;
 pub use thumb::{thumbnail, Thumbnail};
 
 /// One image of the traverse, as the report shows it.
@@ -212,6 +219,33 @@ pub struct ReportData {
     /// The unit of [`PrefixPoint::cost`] (e.g. `"bytes"`) under a cost budget: the curve is
     /// then drawn against the cost sent; `None` draws it against the number of images.
     pub cost_unit: Option<String>,
+    /// The map panel, when the images' positions are known (`None`: no map section).
+    pub map: Option<ReportMap>,
+    /// Large copies of the first and last returned images, for the seed paper's Fig. 10 view
+    /// (empty: no such section).
+    pub highlights: Vec<Highlight>,
+}
+
+/// The report's map: the panel's input, a line about the map, and every mapped crossing.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReportMap {
+    /// The map panel ([`crate::chart::MapChart`], checked when drawn).
+    pub chart: crate::chart::MapChart,
+    /// One sentence about the map: its file, coordinates and the trust of its evidence.
+    pub about: String,
+    /// Every crossing of a mapped boundary and where the posterior places it.
+    pub crossings: Vec<downlink_map::CrossingReport>,
+}
+
+/// A returned image shown large.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Highlight {
+    /// Its index along the traverse.
+    pub index: usize,
+    /// The large copy.
+    pub thumbnail: Thumbnail,
+    /// Its caption (index, file, classification).
+    pub caption: String,
 }
 
 /// Renders the report as one self-contained HTML5 page.
