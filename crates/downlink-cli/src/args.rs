@@ -229,10 +229,15 @@ impl MapUsed {
         Self { file: file.display().to_string(), trust: used.trust, fitted: used.fitted }
     }
 
+    /// `FILE at trust W`, and whether the trust was fitted.
+    pub fn describe(&self) -> String {
+        let how = if self.fitted { " (fitted to the traverse)" } else { "" };
+        format!("{} at trust {:.3}{how}", self.file, self.trust)
+    }
+
     /// One line for text outputs.
     pub fn line(&self) -> String {
-        let how = if self.fitted { " (fitted to the traverse)" } else { "" };
-        format!("map           {} at trust {:.3}{how}", self.file, self.trust)
+        format!("map           {}", self.describe())
     }
 }
 

@@ -305,3 +305,110 @@ fn an_output_equal_to_an_input_is_refused() {
         "file,x,y\na.png,50,50\n"
     );
 }
+
+/// `n` small grey images, half smooth and half speckled, in `dir`, with a manifest `m.csv`
+/// laying them 4 m apart eastward at y = 50.
+fn traverse_on_a_map(dir: &Path, n: usize) {
+    let images = dir.join("images");
+    std::fs::create_dir_all(&images).unwrap();
+    let mut manifest = String::from("file,easting,northing\n");
+    for i in 0..n {
+        let img = image::GrayImage::from_fn(64, 64, |x, y| {
+            let v = if i < n / 2 {
+                90 + (x + y) % 4
+            } else {
+                ((x * 7919 + y * 104729 + i as u32 * 31) % 200) + 20
+            };
+            image::Luma([v as u8])
+        });
+        img.save(images.join(format!("img_{i:03}.png"))).unwrap();
+        manifest.push_str(&format!("img_{i:03}.png,{},50\n", 2 + 4 * i));
+    }
+    std::fs::write(dir.join("m.csv"), manifest).unwrap();
+    // The built-in model's states: bedrock, sand, soil; a boundary at x = 40 and x = 60.
+    let unit = |u: &str, a: f64, b: f64| {
+        format!(
+            r#"{{"type": "Feature", "properties": {{"unit": "{u}"}}, "geometry": {{"type": "Polygon", "coordinates": [[[{a}, 0], [{b}, 0], [{b}, 100], [{a}, 100], [{a}, 0]]]}}}}"#
+        )
+    };
+    let map = format!(
+        r#"{{"type": "FeatureCollection", "features": [{}, {}, {}]}}"#,
+        unit("bedrock", -100.0, 40.0),
+        unit("sand", 40.0, 60.0),
+        unit("soil", 60.0, 300.0)
+    );
+    std::fs::write(dir.join("units.geojson"), map).unwrap();
+}
+
+#[test]
+fn run_with_a_map_draws_it_and_plot_redraws_the_report_byte_for_byte() {
+    let dir = tempfile::tempdir().unwrap();
+    traverse_on_a_map(dir.path(), 24);
+    let run = |extra: &[&str], out: &str| {
+        downlink()
+            .current_dir(dir.path())
+            .args(["run", "--images", "images", "--manifest", "m.csv", "--budget", "4"])
+            .args(extra)
+            .args(["--out", out, "--json"])
+            .output()
+            .unwrap()
+    };
+    let with = run(&["--map", "units.geojson", "--position-sigma", "3"], "with");
+    assert!(with.status.success(), "{}", String::from_utf8_lossy(&with.stderr));
+    let without = run(&[], "without");
+    assert!(without.status.success());
+    let html = std::fs::read_to_string(dir.path().join("with/report.html")).unwrap();
+    assert!(html.contains(r#"<svg id="map" class="map""#), "no map panel");
+    assert!(html.contains("First and last returned images"));
+    let plain = std::fs::read_to_string(dir.path().join("without/report.html")).unwrap();
+    assert!(!plain.contains(r#"<svg id="map""#), "a map panel without a map");
+    let plan: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("with/plan.json")).unwrap())
+            .unwrap();
+    // Two mapped crossings: image 9 (x = 38) to 10 (x = 42), and 14 (x = 58) to 15 (x = 62).
+    let crossings = plan["map"]["crossings"].as_array().unwrap();
+    let after: Vec<u64> =
+        crossings.iter().map(|c| c["mapped"]["after_image"].as_u64().unwrap()).collect();
+    assert_eq!(after, [9, 14]);
+    assert!((crossings[0]["mapped"]["along_track_m"].as_f64().unwrap() - 38.0).abs() < 1e-9);
+    assert_eq!(plan["images"][12]["map_unit"], "sand");
+    assert_eq!(plan["map"]["trust"], 0.5);
+    // The map's evidence changes the posterior.
+    let plain_plan: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("without/plan.json")).unwrap(),
+    )
+    .unwrap();
+    assert_ne!(plan["images"][12]["posterior"], plain_plan["images"][12]["posterior"]);
+    assert!(plain_plan.get("map").is_none());
+    downlink()
+        .current_dir(dir.path())
+        .args(["plot", "with/plan.json", "--out", "again"])
+        .assert()
+        .success();
+    let again = std::fs::read_to_string(dir.path().join("again/report.html")).unwrap();
+    assert!(again == html, "plot did not redraw the report byte for byte");
+    for f in ["map.svg", "map.png"] {
+        assert!(dir.path().join("again").join(f).is_file(), "{f} not written");
+    }
+    let svg = std::fs::read_to_string(dir.path().join("again/map.svg")).unwrap();
+    assert!(svg.starts_with("<svg xmlns") && svg.contains("fill-rule=\"evenodd\""));
+}
+
+#[test]
+fn a_map_unit_that_is_no_state_is_an_error_naming_it() {
+    let dir = tempfile::tempdir().unwrap();
+    traverse_on_a_map(dir.path(), 8);
+    let map = std::fs::read_to_string(dir.path().join("units.geojson")).unwrap();
+    std::fs::write(dir.path().join("units.geojson"), map.replace("\"sand\"", "\"dunes\"")).unwrap();
+    let out = downlink()
+        .current_dir(dir.path())
+        .args(["run", "--images", "images", "--manifest", "m.csv", "--budget", "2"])
+        .args(["--map", "units.geojson", "--position-sigma", "3", "--out", "o"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("\"dunes\"") && stderr.contains("units.geojson"), "{stderr}");
+    assert_eq!(stderr.lines().count(), 1);
+    assert!(!dir.path().join("o").exists());
+}

@@ -5,7 +5,7 @@ use crate::output::{create_dir, emit, shown, wrote, Output};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use downlink::plan::{Plan, PLAN_FORMAT};
-use downlink::plot::{traverse_png, traverse_svg};
+use downlink::plot::{map_png, map_svg, traverse_png, traverse_svg};
 use downlink::sim::sweep::sweep_from_csv;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -13,7 +13,8 @@ use std::path::{Path, PathBuf};
 #[derive(Args, Debug)]
 #[command(
     about = "Redraw figures from a sweep.csv (heat maps), a selection.json of simulate (the \
-                   traverse figure) or a plan.json of run (report.html and the traverse figure)"
+                   traverse figure) or a plan.json of run (report.html, the traverse figure and, \
+                   with a map, map.svg and map.png)"
 )]
 pub struct PlotArgs {
     /// sweep.csv, selection.json or plan.json
@@ -81,6 +82,9 @@ pub fn draw_plan(plan: &Plan) -> Result<Files> {
     let fig = plan.traverse_figure()?;
     let mut files = vec![("report.html".to_owned(), html.into_bytes())];
     files.extend(pair("traverse", traverse_svg(&fig)?, traverse_png(&fig)?));
+    if let Some(chart) = plan.map_chart() {
+        files.extend(pair("map", map_svg(&chart)?, map_png(&chart)?));
+    }
     Ok(files)
 }
 

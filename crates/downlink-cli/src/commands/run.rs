@@ -1,13 +1,15 @@
 //! `downlink run`: from a folder of traverse images to a downlink plan and a report.
 
+use super::map::MapEvidenceArgs;
 use super::traverse_common::{classify_manifest, ClassifierInputs};
+use crate::args::MapUsed;
 use crate::args::{BudgetArgs, ConstraintArgs, MethodName};
 use crate::output::{emit, shown, wrote, Output};
 use anyhow::Result;
 use clap::Args;
 use downlink::hmm::adapt_transitions;
 use downlink::io::write_set;
-use downlink::plan::{make_plan, Plan, PlanInput};
+use downlink::plan::{make_plan, Plan, PlanInput, PlanMapInput};
 use downlink::report::thumbnail;
 use downlink::select::Method;
 use rayon::prelude::*;
@@ -56,6 +58,8 @@ pub struct RunArgs {
     /// Print the plan's summary as JSON instead of text
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    pub map: MapEvidenceArgs,
 }
 
 /// What `run` prints.
@@ -143,7 +147,12 @@ fn plan(a: &RunArgs) -> Result<(Plan, Vec<PathBuf>)> {
         inputs.push(("skipped images".into(), format!("{}: {}", list.len(), list.join("; "))));
     }
     let budget = a.budget.budget(|col| Ok(c.table.costs(col)?))?;
-    let evidence = c.evidence(a.inputs.evidence)?;
+    let mut evidence = c.evidence(a.inputs.evidence)?;
+    let placed = a.map.place(&c.table)?;
+    let used = a.map.apply(placed.as_ref(), &mut evidence, c.hmm.states())?;
+    if let (Some(u), Some(file)) = (&used, &a.map.map) {
+        inputs.push(("map".into(), MapUsed::new(file, u).describe()));
+    }
     let hmm = match a.inputs.adapt() {
         Some(p) => adapt_transitions(&c.hmm, &evidence, &p)?.hmm,
         None => c.hmm.clone(),
@@ -165,6 +174,12 @@ fn plan(a: &RunArgs) -> Result<(Plan, Vec<PathBuf>)> {
             Some(col) => c.table.values(col)?.into_iter().map(str::to_owned).collect(),
             None => Vec::new(),
         },
+        map: placed.as_ref().zip(used.as_ref()).map(|(p, u)| PlanMapInput {
+            map: &p.map,
+            positions: &p.positions,
+            trust: u.trust,
+            trust_fitted: u.fitted,
+        }),
         ..PlanInput::new(&hmm, evidence)
     };
     let mut plan = make_plan(&input).map_err(|e| anyhow::anyhow!("{}: {e}", c.table.file))?;
@@ -172,9 +187,16 @@ fn plan(a: &RunArgs) -> Result<(Plan, Vec<PathBuf>)> {
     plan.title = format!("{} ({})", plan.title, source.as_deref().unwrap_or(&c.table.file));
     let thumbs: Vec<_> = c.paths.par_iter().map(|p| thumbnail(p, a.thumbnail).ok()).collect();
     plan.images.iter_mut().zip(thumbs).for_each(|(im, t)| im.thumbnail = t);
+    // The first and last returned images, large, for the report's view of the ends.
+    for s in [plan.selected.first(), plan.selected.last()].into_iter().flatten().copied() {
+        plan.images[s].large_thumbnail = thumbnail(&c.paths[s], LARGE_THUMBNAIL).ok();
+    }
     plan.skipped_images = c.skipped;
     Ok((plan, c.paths))
 }
+
+/// Longest side of the large copies of the first and last returned images, in pixels.
+const LARGE_THUMBNAIL: u32 = 320;
 
 /// The returned images of `plan` by priority.
 fn send_order(plan: &Plan) -> Vec<Sent> {

@@ -350,10 +350,11 @@ impl MapChart {
         out
     }
 
-    /// The legend: one swatch per unit of the map, then the marks.
+    /// The legend: one swatch per unit of the map (in the order the map names them: the
+    /// features are drawn last-named first), then the marks.
     fn legend(&self, x: f64) -> Vec<Item> {
         let mut units: Vec<&str> = Vec::new();
-        for f in &self.features {
+        for f in self.features.iter().rev() {
             if !units.contains(&f.unit.as_str()) {
                 units.push(&f.unit);
             }

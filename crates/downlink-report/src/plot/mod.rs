@@ -19,6 +19,7 @@
 //! | `mod.rs` | font registration, SVG/PNG canvases, painting a [`crate::chart::Scene`] with plotters |
 //! | `traverse.rs` | [`TraverseFigure`] → [`crate::chart::TraverseChart`], title band |
 //! | `heatmap.rs` | [`Heatmap`], drawn with plotters' chart builder |
+//! | `map.rs` | the map panel ([`crate::chart::MapChart`]) as a figure: [`map_svg`], [`map_png`] |
 //! | `text.rs` | text styles and measurement, the heat map's axis type |
 //! | `error.rs` | [`PlotError`], wrapping [`crate::chart::ChartError`] |
 //!
@@ -64,11 +65,13 @@
 
 mod error;
 mod heatmap;
+mod map;
 mod text;
 mod traverse;
 
 pub use error::PlotError;
 pub use heatmap::{heatmap_png, heatmap_svg, Heatmap};
+pub use map::{map_png, map_svg, MAP_FIGURE_WIDTH};
 pub use traverse::{traverse_png, traverse_svg, TraverseFigure};
 
 use crate::chart::escape::one_line;
