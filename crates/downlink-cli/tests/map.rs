@@ -372,7 +372,7 @@ fn run_with_a_map_draws_it_and_plot_redraws_the_report_byte_for_byte() {
     assert_eq!(after, [9, 14]);
     assert!((crossings[0]["mapped"]["along_track_m"].as_f64().unwrap() - 38.0).abs() < 1e-9);
     assert_eq!(plan["images"][12]["map_unit"], "sand");
-    assert_eq!(plan["map"]["trust"], 0.5);
+    assert_eq!(plan["map"]["trust"], 0.25);
     // The map's evidence changes the posterior.
     let plain_plan: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(dir.path().join("without/plan.json")).unwrap(),

@@ -94,8 +94,11 @@ pub enum MapTrust {
     Auto,
 }
 
-/// The default trust: a fixed 0.5 (see `docs/design/map.md` for the measurements behind it).
-pub const DEFAULT_MAP_TRUST: MapTrust = MapTrust::Fixed(0.5);
+/// The default trust: a fixed 0.25, the largest weight that in every measurement of
+/// `docs/design/map.md` (simulated traverses and real images on a synthetic map, boundaries as
+/// mapped and displaced) kept state estimation at least as good as without the map, or within
+/// a point of it.
+pub const DEFAULT_MAP_TRUST: MapTrust = MapTrust::Fixed(0.25);
 
 impl std::str::FromStr for MapTrust {
     type Err = String;

@@ -93,7 +93,7 @@ pub struct MapEvidenceArgs {
     pub map: Option<PathBuf>,
     /// Weight W of the map's evidence in [0, 1], or `auto` (the weight the traverse
     /// supports, at most 0.95)
-    #[arg(long, value_name = "W", default_value = "0.5", requires = "map")]
+    #[arg(long, value_name = "W", default_value = "0.25", requires = "map")]
     pub map_trust: MapTrust,
     #[command(flatten)]
     pub options: MapOptions,
@@ -138,7 +138,7 @@ mod tests {
     /// `--map-trust`'s default is the library's.
     #[test]
     fn the_default_trust_is_the_library_default() {
-        let parsed: MapTrust = "0.5".parse().unwrap();
+        let parsed: MapTrust = "0.25".parse().unwrap();
         assert_eq!(parsed, DEFAULT_MAP_TRUST);
         assert_eq!(parse_pair("easting, northing").unwrap(), ("easting".into(), "northing".into()));
         assert!(
