@@ -9,20 +9,24 @@
 //! ```
 //!
 //! from the pairwise marginals of the posterior chain ([`PosteriorChain::pairwise`]). A mapped
-//! crossing from unit `a` to unit `b` between images `t_c` and `t_c + 1` owns the images between
-//! the midpoints to its neighbouring mapped crossings; within them the posterior's expected
-//! crossing is the mean position weighted by `c_t(a, b)` (by `c_t` when either side of the
-//! mapped crossing is no state, such as off the map):
+//! crossing from unit `a` to unit `b` between images `t_c` and `t_c + 1` owns the transitions
+//! between the midpoints to its neighbouring mapped crossings, at most [`MAX_REACH`] images on
+//! either side; they are weighed by `w_t = c_t(a, b)` (by `c_t` when either side of the mapped
+//! crossing is no state, such as off the map). The posterior's crossing is the **median** of
+//! that weight along the stretch: the first `t` at which `sum_{u <= t} w_u` reaches half of
+//! `sum_u w_u`, interpolated linearly within the step,
 //!
 //! ```text
-//! E[crossing] = sum_t w_t (t + 1/2) / sum_t w_t     (images; "between t and t + 1" is t + 1/2)
-//! E[crossing] = sum_t w_t m_t / sum_t w_t           (metres, m_t = (s_t + s_{t+1}) / 2)
+//! crossing = t + (W / 2 - W_{t-1}) / w_t      (images; "between t and t + 1" is t + 1/2)
 //! ```
 //!
-//! where `s_t` is image `t`'s distance along the track. The total weight `sum_t w_t` is the
-//! expected number of such changes in the stretch: near 1 when the images see the boundary the
-//! map predicts, near 0 when the posterior places no change there (the estimate is then `None`).
-//! Transitions into an image that starts a new traverse carry no change.
+//! with `W_{t-1}` the weight of the steps before `t` and `W` the total weight (all of it on one
+//! step `t` gives `t + 1/2`), and the same in metres along the track
+//! (`s_t + (crossing - t) (s_{t+1} - s_t)`, with `s_t` image `t`'s distance along it). The median, unlike the mean,
+//! is not pulled away by a short inclusion of `b` elsewhere in the stretch. The total weight is
+//! the expected number of such changes in the stretch: near 1 when the images see the boundary
+//! the map predicts, near 0 when the posterior places no change there (the estimate is then
+//! `None`). Transitions into an image that starts a new traverse carry no change.
 //!
 //! # Complexity
 //! `O(T d^2)` for all crossings together.
@@ -57,10 +61,10 @@ pub struct CrossingEstimate {
     pub last: usize,
     /// `sum_t w_t`: the expected number of such changes in the stretch.
     pub change_probability: f64,
-    /// The expected crossing in images (`t + 1/2` is between `t` and `t + 1`); `None` when the
-    /// posterior places no change in the stretch.
+    /// The posterior's crossing in images (the weighted median; `t + 1/2` is between `t` and
+    /// `t + 1`); `None` when the posterior places no change in the stretch.
     pub expected_image: Option<f64>,
-    /// The expected crossing in metres along the track.
+    /// The posterior's crossing in metres along the track.
     pub expected_along_track_m: Option<f64>,
     /// `expected_image - (after_image + 1/2)`: positive when the posterior puts the change
     /// later along the track than the map does.
@@ -71,6 +75,9 @@ pub struct CrossingEstimate {
 
 /// Changes whose total weight in a stretch is below this are "no change placed".
 pub const MIN_CHANGE_WEIGHT: f64 = 1e-9;
+
+/// The most images on either side of a mapped crossing that its stretch reaches.
+pub const MAX_REACH: usize = 30;
 
 /// The posterior's expected position of every mapped crossing; `along_track_m[t]` is image
 /// `t`'s distance along the track, `segment_starts` the images that begin a new traverse
@@ -87,8 +94,8 @@ pub const MIN_CHANGE_WEIGHT: f64 = 1e-9;
 /// let along: Vec<f64> = (0..12).map(|t| 2.0 * t as f64).collect(); // 2 m apart
 /// let mapped = MappedCrossing { after_image: 3, along_track_m: 7.0, from: Some(0), to: Some(1) };
 /// let est = &estimate_crossings(&chain, &along, &[], &[mapped]).unwrap()[0];
-/// assert!((est.expected_image.unwrap() - 5.5).abs() < 0.05);
-/// assert!((est.offset_m.unwrap() - 4.0).abs() < 0.1); // 11 m against the map's 7 m
+/// assert!((est.expected_image.unwrap() - 5.5).abs() < 0.1);
+/// assert!((est.offset_m.unwrap() - 4.0).abs() < 0.2); // 11 m against the map's 7 m
 /// ```
 ///
 /// # Errors
@@ -137,30 +144,40 @@ pub fn estimate_crossings(
         let first = match i {
             0 => 0,
             _ => (order[i - 1].after_image + c.after_image).div_ceil(2),
-        };
+        }
+        .max(c.after_image.saturating_sub(MAX_REACH));
         let last = match order.get(i + 1) {
             Some(next) => (c.after_image + next.after_image) / 2 + 1,
             None => n - 1,
         }
+        .min(c.after_image + 1 + MAX_REACH)
+        .min(n - 1)
         .max(first);
-        let (mut w_sum, mut w_img, mut w_m) = (0.0, 0.0, 0.0);
-        for t in first..last {
-            if segment_starts.binary_search(&(t + 1)).is_ok() {
-                continue;
-            }
-            let p = chain.pairwise(t + 1);
-            let w = match (c.from, c.to) {
-                (Some(a), Some(b)) if a != b => p[a * d + b],
-                _ => 1.0 - (0..d).map(|u| p[u * d + u]).sum::<f64>(),
-            }
-            .max(0.0);
-            w_sum += w;
-            w_img += w * (t as f64 + 0.5);
-            w_m += w * 0.5 * (along_track_m[t] + along_track_m[t + 1]);
-        }
+        let weights: Vec<f64> = (first..last)
+            .map(|t| {
+                if segment_starts.binary_search(&(t + 1)).is_ok() {
+                    return 0.0;
+                }
+                let p = chain.pairwise(t + 1);
+                match (c.from, c.to) {
+                    (Some(a), Some(b)) if a != b => p[a * d + b],
+                    _ => 1.0 - (0..d).map(|u| p[u * d + u]).sum::<f64>(),
+                }
+                .max(0.0)
+            })
+            .collect();
+        let w_sum: f64 = weights.iter().sum();
         let placed = w_sum > MIN_CHANGE_WEIGHT;
-        let expected_image = placed.then(|| w_img / w_sum);
-        let expected_along_track_m = placed.then(|| w_m / w_sum);
+        let mid = |t: usize| 0.5 * (along_track_m[t] + along_track_m[t + 1]);
+        let (expected_image, expected_along_track_m) = if placed {
+            let (img, m) = weighted_median(&weights, w_sum);
+            let t = first + img;
+            // Step t runs from image t to image t + 1: offset m in [-1/2, 1/2] from its middle.
+            let metres = mid(t) + m * (along_track_m[t + 1] - along_track_m[t]);
+            (Some(t as f64 + 0.5 + m), Some(metres))
+        } else {
+            (None, None)
+        };
         out.push(CrossingEstimate {
             mapped: (*c).clone(),
             first,
@@ -173,6 +190,20 @@ pub fn estimate_crossings(
         });
     }
     Ok(out)
+}
+
+/// The weighted median of steps `0..w.len()` with weights `w` (total `total > 0`): the step
+/// `k` where the cumulative weight reaches half, and the offset in `[-1/2, 1/2]` within it.
+fn weighted_median(w: &[f64], total: f64) -> (usize, f64) {
+    let half = 0.5 * total;
+    let mut cum = 0.0;
+    for (k, &v) in w.iter().enumerate() {
+        if v > 0.0 && cum + v >= half {
+            return (k, (half - cum) / v - 0.5);
+        }
+        cum += v;
+    }
+    (w.len().saturating_sub(1), 0.5)
 }
 
 #[cfg(test)]
@@ -194,17 +225,20 @@ mod tests {
         let est = &estimate_crossings(&ch, &along, &[], &[c]).unwrap()[0];
         // One crossing owns every transition.
         assert_eq!((est.first, est.last), (0, obs.len() - 1));
-        let mut ws = 0.0;
-        let mut wi = 0.0;
-        for t in 0..obs.len() - 1 {
-            let p = ch.pairwise(t + 1);
-            ws += p[1];
-            wi += p[1] * (t as f64 + 0.5);
-        }
+        let w: Vec<f64> = (0..obs.len() - 1).map(|t| ch.pairwise(t + 1)[1]).collect();
+        let ws: f64 = w.iter().sum();
         assert!((est.change_probability - ws).abs() < 1e-12);
-        assert!((est.expected_image.unwrap() - wi / ws).abs() < 1e-12);
-        // Evenly spaced images: metres are 3 x images.
-        assert!((est.expected_along_track_m.unwrap() - 3.0 * wi / ws).abs() < 1e-9);
+        // The median by hand: the step where the running sum reaches half, interpolated.
+        let mut cum = 0.0;
+        let mut k = 0;
+        while cum + w[k] < ws / 2.0 {
+            cum += w[k];
+            k += 1;
+        }
+        let median = k as f64 + (ws / 2.0 - cum) / w[k];
+        assert!((est.expected_image.unwrap() - median).abs() < 1e-12);
+        // Evenly spaced images: metres are 3 x images (1.5 m is the first midpoint).
+        assert!((est.expected_along_track_m.unwrap() - 3.0 * median).abs() < 1e-9);
     }
 
     #[test]
@@ -217,6 +251,12 @@ mod tests {
         let est = estimate_crossings(&ch, &along, &[], &[b, a]).unwrap();
         assert_eq!((est[0].first, est[0].last), (0, 9));
         assert_eq!((est[1].first, est[1].last), (8, 19));
+        // Far from its neighbours, a stretch reaches MAX_REACH images on either side.
+        let ch = chain(&[0; 100]);
+        let along: Vec<f64> = (0..100).map(f64::from).collect();
+        let c = MappedCrossing { after_image: 50, along_track_m: 50.5, from: Some(0), to: Some(1) };
+        let est = estimate_crossings(&ch, &along, &[], &[c]).unwrap();
+        assert_eq!((est[0].first, est[0].last), (50 - MAX_REACH, 51 + MAX_REACH));
     }
 
     #[test]
