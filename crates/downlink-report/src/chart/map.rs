@@ -263,8 +263,11 @@ impl MapChart {
         }
         items.push(Item::Clipped { x: v.left, y: v.top, w: v.w, h: v.h, items: clipped });
         items.extend(self.track(&v));
+        let (points, returned) = self.points_items(&v, width, height);
+        items.extend(points);
+        // Crossings over the images' points, under the returned ones.
         items.extend(self.marks.iter().flat_map(|m| mark(&v, m)));
-        items.extend(self.points_items(&v, width, height));
+        items.extend(returned);
         items.extend(scale_bar(&v));
         items.extend(north_arrow(&v));
         items.extend(self.legend(width - LEGEND_W + 4.0));
@@ -294,8 +297,9 @@ impl MapChart {
             .collect()
     }
 
-    /// Every image's point; the returned ones ringed and numbered, with a pop-up thumbnail.
-    fn points_items(&self, v: &View, width: f64, height: f64) -> Vec<Item> {
+    /// Every image's point, and apart the returned ones, ringed and numbered, with a pop-up
+    /// thumbnail.
+    fn points_items(&self, v: &View, width: f64, height: f64) -> (Vec<Item>, Vec<Item>) {
         let d = self.states.len().max(2) as f64;
         let mut out = Vec::new();
         let mut returned = Vec::new();
@@ -312,6 +316,7 @@ impl MapChart {
         // Returned images on top, the first in the downlink order last (on top of all).
         returned.sort_by_key(|r| std::cmp::Reverse(r.0));
         let font = Font { size: 11.0, bold: true, fill: INK };
+        let mut rings = Vec::new();
         for (k, x, y, fill, p) in returned {
             let ring = Item::Circle {
                 x,
@@ -345,9 +350,9 @@ impl MapChart {
                 }
                 None => Vec::new(),
             };
-            out.push(Item::Reveal { items: vec![ring, label], popup });
+            rings.push(Item::Reveal { items: vec![ring, label], popup });
         }
-        out
+        (out, rings)
     }
 
     /// The legend: one swatch per unit of the map (in the order the map names them: the
