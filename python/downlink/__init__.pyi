@@ -1,7 +1,7 @@
 """Type stubs of the downlink package (the compiled module downlink._downlink)."""
 
 import os
-from typing import Dict, List, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, List, Literal, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -16,6 +16,10 @@ _Floats1 = Union[Sequence[float], npt.NDArray[np.floating]]
 _Floats2 = Union[Sequence[Sequence[float]], npt.NDArray[np.floating]]
 _Sequences = Union[Sequence[Sequence[int]], Sequence[int], npt.NDArray[np.integer]]
 _Image = Union[_Path, npt.NDArray[np.uint8], npt.NDArray[np.uint16], npt.NDArray[np.floating]]
+_Positions = Union[Sequence[Sequence[float]], npt.NDArray[np.floating], npt.NDArray[np.integer]]
+_Sigma = Union[float, Sequence[float], npt.NDArray[np.floating]]
+_Trust = Union[float, Literal["auto"]]
+_GeoJson = Union[str, bytes, bytearray, Mapping[str, Any], Any]
 
 class DownlinkError(ValueError):
     """Raised for every invalid argument and every error of the library, with one line of text
@@ -79,10 +83,17 @@ class Hmm:
         obs: Optional[_Labels] = None,
         lik: Optional[_Floats2] = None,
         known: Optional[_Known] = None,
+        map: Optional["UnitMap"] = None,
+        positions: Optional[_Positions] = None,
+        sigma: Optional[_Sigma] = None,
+        map_trust: _Trust = 0.25,
     ) -> "Posterior":
         """Posterior marginals, Viterbi path, log-likelihood and entropies of a traverse: give
         `obs` (symbol indices or names) or `lik` (T x d likelihoods); `known` has T entries,
-        -1 where unknown, else the known state index."""
+        -1 where unknown, else the known state index. With `map`, `positions` (T x 2, in the
+        map's coordinates) and `sigma` (metres, a number or T), the map's evidence enters mixed
+        with uniform by `map_trust` (a weight in [0, 1], or "auto"), as `downlink posterior
+        --map` does."""
     def sample(
         self, length: int, seed: int = 0
     ) -> Tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]]:
@@ -108,6 +119,10 @@ class Posterior:
     @property
     def entropy_bits(self) -> npt.NDArray[np.float64]:
         """H(X_t | evidence) in bits, (T,) float64."""
+    @property
+    def map_trust(self) -> Optional[float]:
+        """With a map: the trust weight its evidence entered with (fitted to the traverse for
+        map_trust="auto"); None without a map."""
 
 class Selection:
     """What select returns."""
@@ -147,6 +162,10 @@ class Selection:
     def exact_memory_bytes(self) -> Optional[int]:
         """For "optimal": the exact route's memory estimate in bytes (the "auto" route takes it
         when it is at most max_memory); else None."""
+    @property
+    def map_trust(self) -> Optional[float]:
+        """With a map: the trust weight its evidence entered with (fitted to the traverse for
+        map_trust="auto"); None without a map."""
 
 def select(
     hmm: Hmm,
@@ -161,14 +180,25 @@ def select(
     must_not: _Ints = (),
     known: Optional[_Known] = None,
     route: str = "auto",
-    max_memory: int = 2 << 30,
+    max_memory: int = 2147483648,
     tolerance: Optional[float] = None,
+    map: Optional["UnitMap"] = None,
+    positions: Optional[_Positions] = None,
+    sigma: Optional[_Sigma] = None,
+    map_trust: _Trust = 0.25,
 ) -> Selection:
     """Chooses the images to return within `budget` images (or `cost_budget` with per-image
     integer `costs`). Methods: "optimal" (exact), "periodic", "random", "uncertainty",
     "greedy". For "optimal", `route` "auto" takes the exact table when it fits `max_memory`
-    bytes and the certified banded route otherwise ("exact" and "banded" force one);
-    `tolerance` bounds the banded route's gap in bits (default 1e-6 x the prior ER)."""
+    bytes (2 GiB) and the certified banded route otherwise ("exact" and "banded" force one);
+    `tolerance` bounds the banded route's gap in bits (default 1e-6 x the prior ER).
+
+    With `map` (a UnitMap), `positions` (T x 2, in the map's coordinates) and `sigma` (the
+    localisation sigma in metres, a number or T), each image's unit probabilities on the map,
+    mixed with uniform by `map_trust` (a weight W in [0, 1], or "auto": the weight the traverse
+    supports, at most 0.95), multiply its evidence: the same subset and ER as `downlink select
+    --map ... --map-trust W` on the same traverse. Every unit of the map must be a state of
+    `hmm`."""
 
 def evaluate(
     hmm: Hmm,
@@ -176,8 +206,12 @@ def evaluate(
     obs: Optional[_Labels] = None,
     lik: Optional[_Floats2] = None,
     known: Optional[_Known] = None,
+    map: Optional["UnitMap"] = None,
+    positions: Optional[_Positions] = None,
+    sigma: Optional[_Sigma] = None,
+    map_trust: _Trust = 0.25,
 ) -> float:
-    """ER(subset) in bits."""
+    """ER(subset) in bits, with the map's evidence as in select when `map` is given."""
 
 def fit_supervised(
     states: _Sequences,
@@ -237,3 +271,108 @@ def sweep(
     assume_error: Optional[float] = None,
 ) -> Dict[str, Union[npt.NDArray[np.int64], npt.NDArray[np.float64], List[str]]]:
     """The seed paper's Fig. 5 sweep; a dict of the columns of sweep.csv."""
+
+class UnitMap:
+    """A geologists' unit map: a GeoJSON FeatureCollection of Polygon and MultiPolygon features
+    (holes allowed) whose string property `unit_property` names the unit, every polygon checked
+    when read (closed rings, validity, finite and in-range coordinates).
+
+    Where features overlap, the first feature in file order that holds a point gives its unit;
+    polygons are closed (a point on a ring is held, at boundary distance 0). `crs` is "planar"
+    (metres) or "lonlat" (degrees on a sphere of `body_radius_m`, Mars by default, projected
+    azimuthally about the positions placed on it). Raises DownlinkError with the command
+    line's one-line message (file, 0-based feature index, member) for a malformed map.
+    """
+
+    @staticmethod
+    def load(
+        path: _Path,
+        unit_property: str = "unit",
+        crs: Literal["planar", "lonlat"] = "planar",
+        body_radius_m: float = 3396190.0,
+    ) -> "UnitMap":
+        """Reads a GeoJSON map file (at most 256 MiB), as the command line's --map does."""
+    @staticmethod
+    def from_geojson(
+        geojson: _GeoJson,
+        unit_property: str = "unit",
+        crs: Literal["planar", "lonlat"] = "planar",
+        body_radius_m: float = 3396190.0,
+    ) -> "UnitMap":
+        """A map from GeoJSON text (str or bytes) or a GeoJSON mapping (a dict, or an object
+        with __geo_interface__); messages name it "geojson"."""
+    @property
+    def units(self) -> List[str]:
+        """Unit names in order of first appearance in the file: the columns of
+        map_probabilities."""
+    @property
+    def crs(self) -> Literal["planar", "lonlat"]:
+        """The coordinates of the map and of positions placed on it."""
+    @property
+    def unit_property(self) -> str:
+        """The feature property that names the unit."""
+    @property
+    def body_radius_m(self) -> float:
+        """Radius of the sphere for a lon/lat map, metres."""
+    @property
+    def file(self) -> str:
+        """The name of the map in messages: the path it was read from, or "geojson"."""
+    def __len__(self) -> int:
+        """Number of features."""
+    def __eq__(self, other: object) -> bool: ...
+
+class MapLabels:
+    """What label_from_map returns (one entry per image, in image order)."""
+
+    @property
+    def unit(self) -> List[Optional[str]]:
+        """The unit at each position by the first-feature rule (None outside every polygon)."""
+    @property
+    def boundary_distance_m(self) -> npt.NDArray[np.float64]:
+        """Distance in metres to the nearest polygon edge of any feature (holes and the map's
+        outer edges included), (n,) float64; 0 on a boundary."""
+    @property
+    def label_probability(self) -> npt.NDArray[np.float64]:
+        """Gaussian mass of the unit's region under N(position, sigma^2 I) (outside every
+        polygon: the mass outside every polygon), (n,) float64."""
+    @property
+    def label(self) -> List[Optional[str]]:
+        """The unit where boundary_distance_m >= margin x sigma, else None."""
+    @property
+    def labelled(self) -> int:
+        """Images with a label."""
+    @property
+    def ambiguous(self) -> int:
+        """Images inside a unit but closer than margin x sigma to a boundary."""
+    @property
+    def outside(self) -> int:
+        """Images outside every polygon."""
+    @property
+    def margin(self) -> float:
+        """The margin in sigmas the labels were made with."""
+    def __len__(self) -> int:
+        """Number of images."""
+
+def label_from_map(
+    map: UnitMap, positions: _Positions, sigma: _Sigma, margin: float = 2.0
+) -> MapLabels:
+    """Labels every image from the map, as `downlink label-from-map` does: the unit at its
+    position, its distance to the nearest boundary, the probability that the unit is right
+    under N(position, sigma^2 I), and the unit as a label where the position is at least
+    `margin` sigmas from every boundary. `positions` is an (n, 2) array in the map's
+    coordinates (planar metres, or lon/lat degrees), `sigma` the localisation sigma in metres
+    (a number, or one per image)."""
+
+def map_probabilities(
+    map: UnitMap, positions: _Positions, sigma: _Sigma
+) -> npt.NDArray[np.float64]:
+    """The probability of every unit at each position under N(position, sigma^2 I): an
+    (n, len(map.units) + 1) float64 array, columns in map.units order and last the probability
+    of falling outside every polygon; rows sum to 1."""
+
+def map_state_probabilities(
+    map: UnitMap, positions: _Positions, sigma: _Sigma, states: Union[Sequence[str], Hmm]
+) -> npt.NDArray[np.float64]:
+    """The map's evidence about a model's states at each position, p_t(x) = P_map(unit x) +
+    P_map(outside) / d: an (n, d) float64 array, columns in the order of `states` (state
+    names, or an Hmm's states); rows sum to 1. Every unit of the map must be a state."""

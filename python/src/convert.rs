@@ -50,7 +50,8 @@ fn short_repr(obj: &Bound<'_, PyAny>) -> String {
     }
 }
 
-fn shape_text(shape: &[usize]) -> String {
+/// A shape as NumPy prints it: `(3,)`, `(4, 2)`.
+pub fn shape_text(shape: &[usize]) -> String {
     match shape {
         [n] => format!("({n},)"),
         _ => format!("({})", shape.iter().map(usize::to_string).collect::<Vec<_>>().join(", ")),

@@ -51,7 +51,10 @@ fn count(seqs: &[Vec<usize>]) -> usize {
 /// States are named "0".."n_states-1" (default: one more than the largest label), symbols
 /// "0".."n_symbols-1" (default: one more than the largest symbol).
 #[pyfunction]
-#[pyo3(signature = (states, obs, n_states=None, n_symbols=None, pseudocount=None))]
+#[pyo3(
+    signature = (states, obs, n_states=None, n_symbols=None, pseudocount=None),
+    text_signature = "(states, obs, n_states=None, n_symbols=None, pseudocount=1.0)"
+)]
 pub fn fit_supervised(
     py: Python<'_>,
     states: &Bound<'_, PyAny>,
@@ -101,8 +104,12 @@ pub fn fit_supervised(
 /// log-likelihood wins, as in `downlink fit --baum-welch`). Returns (Hmm, log_likelihood in
 /// nats). Symbols are "0".."n_symbols-1" (default: one more than the largest symbol).
 #[pyfunction]
-#[pyo3(signature = (obs, n_states, restarts=None, seed=None, n_symbols=None, max_iter=None,
-                    tolerance=None, pseudocount=None))]
+#[pyo3(
+    signature = (obs, n_states, restarts=None, seed=None, n_symbols=None, max_iter=None,
+                 tolerance=None, pseudocount=None),
+    text_signature = "(obs, n_states, restarts=5, seed=0, n_symbols=None, max_iter=500, \
+                      tolerance=1e-8, pseudocount=0.0)"
+)]
 #[allow(clippy::too_many_arguments)]
 pub fn baum_welch(
     py: Python<'_>,

@@ -12,6 +12,7 @@ use pyo3::prelude::*;
 
 mod convert;
 mod fit;
+mod map;
 mod model;
 mod selection;
 mod sweep;
@@ -34,10 +35,15 @@ fn _downlink(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<model::Posterior>()?;
     m.add_class::<selection::Selection>()?;
     m.add_class::<texture::TextureClassifier>()?;
+    m.add_class::<map::UnitMap>()?;
+    m.add_class::<map::MapLabels>()?;
     m.add_function(wrap_pyfunction!(selection::select, m)?)?;
     m.add_function(wrap_pyfunction!(selection::evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(fit::fit_supervised, m)?)?;
     m.add_function(wrap_pyfunction!(fit::baum_welch, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(map::label_from_map, m)?)?;
+    m.add_function(wrap_pyfunction!(map::map_probabilities, m)?)?;
+    m.add_function(wrap_pyfunction!(map::map_state_probabilities, m)?)?;
     Ok(())
 }

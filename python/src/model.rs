@@ -4,6 +4,7 @@ use crate::convert::{
     error, evidence, f64_arg, indices_out, matrix, matrix_out, names, path_arg, u64_arg, usize_arg,
     vector,
 };
+use crate::map::MapArgs;
 use downlink::entropy::entropy_bits;
 use downlink::hmm::{self, forward_backward, viterbi};
 use downlink::io::{model_to_toml, read_model, write_model};
@@ -164,16 +165,30 @@ impl Hmm {
     /// Posterior marginals, Viterbi path, log-likelihood and marginal entropies of a traverse.
     /// Give `obs` (symbol indices or names, one per image) or `lik` (T x d likelihoods); `known`
     /// (T entries, -1 where unknown, else a state index) conditions on labels already known.
-    #[pyo3(signature = (obs=None, lik=None, known=None))]
+    /// With `map` (a `UnitMap`), `positions` (T x 2) and `sigma`, the map's evidence enters
+    /// mixed with uniform by `map_trust` (a weight in [0, 1], or "auto"), as in select.
+    #[pyo3(
+        signature = (obs=None, lik=None, known=None, map=None, positions=None, sigma=None,
+                     map_trust=None),
+        text_signature = "($self, obs=None, lik=None, known=None, map=None, positions=None, \
+                          sigma=None, map_trust=0.25)"
+    )]
+    #[allow(clippy::too_many_arguments)]
     fn posterior(
         &self,
         py: Python<'_>,
         obs: Option<&Bound<'_, PyAny>>,
         lik: Option<&Bound<'_, PyAny>>,
         known: Option<&Bound<'_, PyAny>>,
+        map: Option<&Bound<'_, PyAny>>,
+        positions: Option<&Bound<'_, PyAny>>,
+        sigma: Option<&Bound<'_, PyAny>>,
+        map_trust: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Posterior> {
         let hmm = &self.inner;
-        let ev = evidence(hmm, obs, lik, known)?;
+        let mut ev = evidence(hmm, obs, lik, known)?;
+        let map_args = MapArgs { map, positions, sigma, trust: map_trust };
+        let used = map_args.apply(py, hmm.states(), &mut ev)?;
         let (fb, path) = py
             .detach(|| Ok::<_, hmm::HmmError>((forward_backward(hmm, &ev)?, viterbi(hmm, &ev)?)))
             .map_err(error)?;
@@ -186,12 +201,13 @@ impl Hmm {
             log_likelihood: fb.log_likelihood,
             viterbi_log_joint: path.log_joint,
             entropy_bits: PyArray1::from_vec(py, entropy).unbind(),
+            map_trust: used.map(|u| u.trust),
         })
     }
 
     /// Draws a traverse of `length` images from the model (a ChaCha8 generator seeded with
     /// `seed`, as the library and `downlink bench` do): (states, symbols), two int64 arrays.
-    #[pyo3(signature = (length, seed=None))]
+    #[pyo3(signature = (length, seed=None), text_signature = "($self, length, seed=0)")]
     fn sample<'py>(
         &self,
         py: Python<'py>,
@@ -232,6 +248,10 @@ pub struct Posterior {
     /// Marginal entropies H(X_t | evidence) in bits, (T,) float64.
     #[pyo3(get)]
     entropy_bits: Py<PyArray1<f64>>,
+    /// With a map: the trust weight its evidence entered with (fitted to the traverse for
+    /// map_trust="auto"); None without a map.
+    #[pyo3(get)]
+    map_trust: Option<f64>,
 }
 
 #[pymethods]

@@ -1,6 +1,7 @@
 //! `downlink.select`, `downlink.evaluate` and `downlink.Selection`.
 
 use crate::convert::{error, evidence, indices, indices_out, str_arg, u64_arg, usize_arg};
+use crate::map::MapArgs;
 use crate::model::hmm_arg;
 use downlink::hmm::{posterior_chain, HmmError};
 use downlink::select::{
@@ -54,6 +55,10 @@ pub struct Selection {
     /// max_memory. None for the other methods.
     #[pyo3(get)]
     exact_memory_bytes: Option<u64>,
+    /// With a map: the trust weight its evidence entered with (fitted to the traverse for
+    /// map_trust="auto"); None without a map.
+    #[pyo3(get)]
+    map_trust: Option<f64>,
 }
 
 #[pymethods]
@@ -83,12 +88,22 @@ fn given<'a, 'py>(obj: Option<&'a Bound<'py, PyAny>>) -> Option<&'a Bound<'py, P
 /// the exact table when it fits `max_memory` bytes, default 2 GiB, else the certified banded
 /// route; "exact"; "banded") and `tolerance` (the largest accepted gap in bits, default 1e-6
 /// times the prior residual entropy) choose how; the result's `exact`, `lower_bound_bits`,
-/// `gap_bits` and `band` say what was proven. The interpreter is released while the library
+/// `gap_bits` and `band` say what was proven. With `map` (a `UnitMap`), `positions` (T x 2, in
+/// the map's coordinates) and `sigma` (metres, a number or T), each image's unit probabilities
+/// on the map, mixed with uniform by `map_trust` (a weight in [0, 1], or "auto"), multiply its
+/// evidence, as the command line's --map does. The interpreter is released while the library
 /// works.
 #[pyfunction]
-#[pyo3(signature = (hmm, obs=None, lik=None, budget=None, cost_budget=None, costs=None,
-                    method=None, seed=None, must=None, must_not=None, known=None,
-                    route=None, max_memory=None, tolerance=None))]
+#[pyo3(
+    signature = (hmm, obs=None, lik=None, budget=None, cost_budget=None, costs=None,
+                 method=None, seed=None, must=None, must_not=None, known=None,
+                 route=None, max_memory=None, tolerance=None,
+                 map=None, positions=None, sigma=None, map_trust=None),
+    text_signature = "(hmm, obs=None, lik=None, budget=None, cost_budget=None, costs=None, \
+                      method=\"optimal\", seed=0, must=(), must_not=(), known=None, \
+                      route=\"auto\", max_memory=2147483648, tolerance=None, \
+                      map=None, positions=None, sigma=None, map_trust=0.25)"
+)]
 #[allow(clippy::too_many_arguments)]
 pub fn select(
     py: Python<'_>,
@@ -106,10 +121,21 @@ pub fn select(
     route: Option<&Bound<'_, PyAny>>,
     max_memory: Option<&Bound<'_, PyAny>>,
     tolerance: Option<&Bound<'_, PyAny>>,
+    map: Option<&Bound<'_, PyAny>>,
+    positions: Option<&Bound<'_, PyAny>>,
+    sigma: Option<&Bound<'_, PyAny>>,
+    map_trust: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Selection> {
     let model = hmm_arg(hmm)?;
     let model = &model.get().inner;
-    let ev = evidence(model, given(obs), given(lik), given(known))?;
+    let mut ev = evidence(model, given(obs), given(lik), given(known))?;
+    let map_args = MapArgs {
+        map: given(map),
+        positions: given(positions),
+        sigma: given(sigma),
+        trust: given(map_trust),
+    };
+    let used = map_args.apply(py, model.states(), &mut ev)?;
     let budget = match (given(budget), given(cost_budget), given(costs)) {
         (Some(_), Some(_), _) => {
             return Err(error("give budget (a number of images) or cost_budget, not both"))
@@ -181,13 +207,21 @@ pub fn select(
         prior_residual_entropy_bits: prior,
         information_gain_bits: prior - sel.expected_residual_entropy_bits,
         method: method.name().to_owned(),
+        map_trust: used.map(|u| u.trust),
     })
 }
 
 /// The expected residual entropy ER(subset) in bits of returning the images `subset` (any
-/// order, no repeats) from a traverse with evidence `obs` or `lik` and `known` labels.
+/// order, no repeats) from a traverse with evidence `obs` or `lik` and `known` labels, and the
+/// map's evidence with `map`, `positions`, `sigma` and `map_trust` (as in select).
 #[pyfunction]
-#[pyo3(signature = (hmm, subset, obs=None, lik=None, known=None))]
+#[pyo3(
+    signature = (hmm, subset, obs=None, lik=None, known=None,
+                 map=None, positions=None, sigma=None, map_trust=None),
+    text_signature = "(hmm, subset, obs=None, lik=None, known=None, \
+                      map=None, positions=None, sigma=None, map_trust=0.25)"
+)]
+#[allow(clippy::too_many_arguments)]
 pub fn evaluate(
     py: Python<'_>,
     hmm: &Bound<'_, PyAny>,
@@ -195,10 +229,21 @@ pub fn evaluate(
     obs: Option<&Bound<'_, PyAny>>,
     lik: Option<&Bound<'_, PyAny>>,
     known: Option<&Bound<'_, PyAny>>,
+    map: Option<&Bound<'_, PyAny>>,
+    positions: Option<&Bound<'_, PyAny>>,
+    sigma: Option<&Bound<'_, PyAny>>,
+    map_trust: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<f64> {
     let model = hmm_arg(hmm)?;
     let model = &model.get().inner;
-    let ev = evidence(model, given(obs), given(lik), given(known))?;
+    let mut ev = evidence(model, given(obs), given(lik), given(known))?;
+    let map_args = MapArgs {
+        map: given(map),
+        positions: given(positions),
+        sigma: given(sigma),
+        trust: given(map_trust),
+    };
+    map_args.apply(py, model.states(), &mut ev)?;
     let subset = indices(subset, "subset")?;
     py.detach(|| {
         let chain = posterior_chain(model, &ev).map_err(|e: HmmError| e.to_string())?;

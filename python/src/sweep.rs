@@ -23,8 +23,13 @@ fn axis(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
 /// 0.5 (625 cells: give smaller grids for a quick run). Reproducible for a seed whatever the
 /// number of threads.
 #[pyfunction]
-#[pyo3(signature = (length=None, budget=None, switch=None, error=None, trials=None, seed=None,
-                    methods=None, states=None, assume_switch=None, assume_error=None))]
+#[pyo3(
+    signature = (length=None, budget=None, switch=None, error=None, trials=None, seed=None,
+                 methods=None, states=None, assume_switch=None, assume_error=None),
+    text_signature = "(length=30, budget=6, switch=None, error=None, trials=200, seed=1, \
+                      methods=(\"optimal\", \"periodic\"), states=2, assume_switch=None, \
+                      assume_error=None)"
+)]
 #[allow(clippy::too_many_arguments)]
 pub fn sweep<'py>(
     py: Python<'py>,
