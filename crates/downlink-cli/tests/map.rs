@@ -412,3 +412,84 @@ fn a_map_unit_that_is_no_state_is_an_error_naming_it() {
     assert_eq!(stderr.lines().count(), 1);
     assert!(!dir.path().join("o").exists());
 }
+
+#[test]
+fn evaluate_traverses_with_a_map_reports_crossings_and_metres() {
+    let dir = tempfile::tempdir().unwrap();
+    traverse_on_a_map(dir.path(), 24);
+    // The true labels: the map's units, with image 5 an inclusion of sand.
+    let manifest = std::fs::read_to_string(dir.path().join("m.csv")).unwrap();
+    let mut rows: Vec<String> = Vec::new();
+    for (i, line) in manifest.lines().enumerate() {
+        let label = match i {
+            0 => "label,site".to_owned(),
+            _ if i - 1 == 5 || (10..15).contains(&(i - 1)) => "sand,a".to_owned(),
+            _ if i - 1 < 10 => "bedrock,a".to_owned(),
+            _ => "soil,a".to_owned(),
+        };
+        rows.push(format!("{line},{label}"));
+    }
+    std::fs::write(dir.path().join("m.csv"), rows.join("\n") + "\n").unwrap();
+    let out = downlink()
+        .current_dir(dir.path())
+        .args(["evaluate-traverses", "--images", "images", "--manifest", "m.csv"])
+        .args(["--window", "12", "--budget", "3", "--methods", "optimal,periodic"])
+        .args(["--map", "units.geojson", "--position-sigma", "2", "--out", "eval", "--json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let s: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(s["map"]["trust"], 0.25);
+    let crossings = s["crossings"].as_array().unwrap();
+    assert_eq!(crossings.len(), 2, "{s}");
+    assert_eq!(crossings[1]["mapped"]["to"], "soil");
+    for m in ["optimal", "periodic"] {
+        let bm = s["methods"][m]["boundary_distance_m"].as_f64().unwrap();
+        let bi = s["methods"][m]["boundary_distance"].as_f64().unwrap();
+        // Images are 4 m apart along this straight track.
+        assert!((bm - 4.0 * bi).abs() < 1e-9, "{m}: {bm} m against {bi} images");
+    }
+    let csv = std::fs::read_to_string(dir.path().join("eval/windows.csv")).unwrap();
+    assert!(csv.lines().next().unwrap().ends_with(",boundary_distance_m"));
+}
+
+#[test]
+fn select_with_a_map_moves_the_choice_toward_the_mapped_boundary() {
+    let dir = tempfile::tempdir().unwrap();
+    traverse_on_a_map(dir.path(), 8);
+    // Twenty images 4 m apart whose classifications say nothing (each state equally likely):
+    // only the map can say where the boundaries are.
+    let mut t = String::from("id,obs,easting,northing\n");
+    for i in 0..20 {
+        t.push_str(&format!("i{i},{},{},50\n", i % 2, 2 + 4 * i));
+    }
+    std::fs::write(dir.path().join("t.csv"), t).unwrap();
+    let select = |extra: &[&str]| {
+        let out = downlink()
+            .current_dir(dir.path())
+            .args(["select", "--states", "3", "--stay", "0.9", "--accuracy", "0.34"])
+            .args(["--budget", "2", "--json", "t.csv"])
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
+    };
+    // The symmetric model names its states 0, 1, 2: a map of units 0 | 1 | 2.
+    let map = std::fs::read_to_string(dir.path().join("units.geojson")).unwrap();
+    let map = map
+        .replace("\"bedrock\"", "\"0\"")
+        .replace("\"sand\"", "\"1\"")
+        .replace("\"soil\"", "\"2\"");
+    std::fs::write(dir.path().join("units.geojson"), map).unwrap();
+    let plain = select(&[]);
+    let mapped = select(&["--map", "units.geojson", "--position-sigma", "2", "--map-trust", "0.9"]);
+    assert_eq!(mapped["map"]["trust"], 0.9);
+    assert!(plain.get("map").is_none());
+    let er = |v: &serde_json::Value| v["expected_residual_entropy_bits"].as_f64().unwrap();
+    assert!(er(&mapped) < er(&plain), "the map's evidence lowers ER");
+    // The returned images flank the mapped boundaries (images 9/10 at x = 40, 14/15 at x = 60).
+    let sel: Vec<u64> =
+        mapped["selected"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap()).collect();
+    assert!(sel.iter().all(|&s| (8..=16).contains(&s)), "{sel:?}");
+}
