@@ -1,28 +1,15 @@
 //! The built-in classifier and model: a folder of images plans with no other input.
 
+mod common;
+
 use assert_cmd::Command;
 use serde_json::Value;
-use std::path::Path;
 
 fn downlink() -> Command {
     Command::cargo_bin("downlink").unwrap()
 }
 
-/// `n` small grey images with a running number, half smooth and half speckled.
-fn folder(dir: &Path, n: usize) {
-    std::fs::create_dir_all(dir).unwrap();
-    for i in 0..n {
-        let img = image::GrayImage::from_fn(64, 64, |x, y| {
-            let v = if i < n / 2 {
-                90 + (x + y) % 4
-            } else {
-                ((x * 7919 + y * 104729 + i as u32 * 31) % 200) + 20
-            };
-            image::Luma([v as u8])
-        });
-        img.save(dir.join(format!("img_{i:03}.png"))).unwrap();
-    }
-}
+use common::image_folder as folder;
 
 #[test]
 fn run_plans_a_folder_with_the_built_in_classifier_and_model() {

@@ -2,6 +2,8 @@
 //! hand, and malformed maps and position files refused with one line naming the file, the
 //! feature and the field, exit code 2, nothing written.
 
+mod common;
+
 use assert_cmd::Command;
 use std::path::Path;
 
@@ -306,22 +308,12 @@ fn an_output_equal_to_an_input_is_refused() {
     );
 }
 
-/// `n` small grey images, half smooth and half speckled, in `dir`, with a manifest `m.csv`
-/// laying them 4 m apart eastward at y = 50.
+/// `n` small grey images ([`common::image_folder`]) in `dir/images`, with a manifest `m.csv`
+/// laying them 4 m apart eastward at y = 50, and a three-unit map `units.geojson`.
 fn traverse_on_a_map(dir: &Path, n: usize) {
-    let images = dir.join("images");
-    std::fs::create_dir_all(&images).unwrap();
+    common::image_folder(&dir.join("images"), n);
     let mut manifest = String::from("file,easting,northing\n");
     for i in 0..n {
-        let img = image::GrayImage::from_fn(64, 64, |x, y| {
-            let v = if i < n / 2 {
-                90 + (x + y) % 4
-            } else {
-                ((x * 7919 + y * 104729 + i as u32 * 31) % 200) + 20
-            };
-            image::Luma([v as u8])
-        });
-        img.save(images.join(format!("img_{i:03}.png"))).unwrap();
         manifest.push_str(&format!("img_{i:03}.png,{},50\n", 2 + 4 * i));
     }
     std::fs::write(dir.join("m.csv"), manifest).unwrap();
