@@ -109,8 +109,38 @@ fn allow_negative_numbers(cmd: clap::Command) -> clap::Command {
         .mut_subcommands(allow_negative_numbers)
 }
 
+/// The subcommands of the deepest command named on the command line, for the message of a
+/// missing subcommand.
+fn subcommand_names() -> String {
+    let mut cmd = Cli::command();
+    for arg in std::env::args().skip(1) {
+        match cmd.find_subcommand(&arg) {
+            Some(sub) => cmd = sub.clone(),
+            None => break,
+        }
+    }
+    let names: Vec<&str> = cmd.get_subcommands().map(|c| c.get_name()).collect();
+    names.join(", ")
+}
+
 /// A clap error on one line: the message and its hints, without the usage block.
 fn argument_error(e: &clap::Error) -> String {
+    use clap::error::{ContextKind, ContextValue, ErrorKind};
+    match e.kind() {
+        ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand | ErrorKind::MissingSubcommand => {
+            return format!("a command is needed, one of: {} (see --help)", subcommand_names());
+        }
+        ErrorKind::MissingRequiredArgument => {
+            if let Some(ContextValue::Strings(missing)) = e.get(ContextKind::InvalidArg) {
+                let s = if missing.len() == 1 { "" } else { "s" };
+                return format!(
+                    "missing required argument{s}: {} (see --help)",
+                    missing.join(", ")
+                );
+            }
+        }
+        _ => {}
+    }
     let text = e.render().to_string();
     let parts: Vec<&str> = text
         .lines()

@@ -47,3 +47,30 @@ pub fn progress_bar(len: u64, what: &str) -> indicatif::ProgressBar {
     }
     bar
 }
+
+/// Refuses an output that is one of the command's inputs (the same file by another name
+/// included), before anything is read or written.
+pub fn refuse_input_as_output(out: &Path, inputs: &[&Path]) -> Result<()> {
+    let Ok(target) = out.canonicalize() else { return Ok(()) };
+    for input in inputs {
+        if input.canonicalize().is_ok_and(|p| p == target) {
+            anyhow::bail!(
+                "{}: --out is an input of this command; write to another file",
+                out.display()
+            );
+        }
+    }
+    Ok(())
+}
+
+/// Refuses, before any work, an output folder that exists and is not a folder (a file, a FIFO,
+/// a device); the writer refuses it too, this only saves the work.
+pub fn check_output_folder(dir: &Path) -> Result<()> {
+    match std::fs::metadata(dir) {
+        Ok(m) if !m.is_dir() => anyhow::bail!(
+            "{}: exists and is not a folder; --out names the folder to write into",
+            dir.display()
+        ),
+        _ => Ok(()),
+    }
+}

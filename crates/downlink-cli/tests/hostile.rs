@@ -256,3 +256,80 @@ fn a_killed_sweep_or_simulate_leaves_one_complete_set() {
         assert_eq!(std::fs::read(p.join("sim/selection.json")).unwrap(), before, "step {step}");
     }
 }
+
+#[test]
+fn the_empty_subset_is_a_subset() {
+    let dir = tempfile::tempdir().unwrap();
+    demo_traverse(dir.path());
+    let out = downlink()
+        .current_dir(dir.path())
+        .args(["evaluate", "--subset", "", "--json", "t.csv"])
+        .args(SYM)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["subset"], serde_json::json!([]));
+    assert_eq!(v["expected_residual_entropy_bits"], v["prior_residual_entropy_bits"]);
+}
+
+#[test]
+fn an_existing_file_is_no_output_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("notes.txt"), "mine").unwrap();
+    std::fs::create_dir(dir.path().join("images")).unwrap();
+    let e =
+        refused(dir.path(), &["run", "--images", "images", "--budget", "1", "--out", "notes.txt"]);
+    assert!(e.contains("notes.txt") && e.contains("not a folder"), "{e}");
+    assert_eq!(std::fs::read_to_string(dir.path().join("notes.txt")).unwrap(), "mine");
+    let left: Vec<_> =
+        std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(left.len(), 2, "{left:?}"); // notes.txt and images, no staging folder
+    let e = refused(dir.path(), &["simulate", "--seed", "1", "--out", "notes.txt"]);
+    assert!(e.contains("not a folder"), "{e}");
+}
+
+#[cfg(unix)]
+#[test]
+fn a_fifo_is_no_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("ff");
+    let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+    assert!(made.is_ok_and(|s| s.success()), "mkfifo (coreutils) could not make a FIFO");
+    let e = refused(dir.path(), &["simulate", "--seed", "1", "--out", "ff"]);
+    assert!(e.contains("ff") && e.contains("not a folder"), "{e}");
+    demo_traverse(dir.path());
+    let e = refused(
+        dir.path(),
+        &["fit", "--supervised", "t.csv", "--label-column", "truth", "--out", "ff"],
+    );
+    assert!(e.contains("ff"), "{e}");
+}
+
+#[test]
+fn an_output_equal_to_an_input_is_refused_by_fit() {
+    let dir = tempfile::tempdir().unwrap();
+    demo_traverse(dir.path());
+    let before = std::fs::read(dir.path().join("t.csv")).unwrap();
+    let e = refused(
+        dir.path(),
+        &["fit", "--supervised", "t.csv", "--label-column", "truth", "--out", "./t.csv"],
+    );
+    assert!(e.contains("is an input"), "{e}");
+    assert_eq!(std::fs::read(dir.path().join("t.csv")).unwrap(), before);
+}
+
+#[test]
+fn argument_errors_are_short_and_name_what_is_missing() {
+    let dir = tempfile::tempdir().unwrap();
+    let e = refused(dir.path(), &[]);
+    assert!(e.contains("a command is needed") && e.contains("label-from-map"), "{e}");
+    assert!(e.chars().count() < 300, "{} characters", e.chars().count());
+    let e = refused(dir.path(), &["texture"]);
+    assert!(e.contains("train, classify"), "{e}");
+    let e = refused(dir.path(), &["run", "--images", "x"]);
+    assert_eq!(
+        e,
+        "downlink: error: missing required arguments: --out <DIR>, --budget <K> (see --help)"
+    );
+}

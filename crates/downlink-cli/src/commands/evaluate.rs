@@ -15,9 +15,9 @@ pub struct EvaluateArgs {
     pub model: ModelArgs,
     #[command(flatten)]
     pub map: crate::commands::map::MapEvidenceArgs,
-    /// The returned images (comma-separated 0-based indices; leave out for none)
-    #[arg(long, value_name = "LIST", value_delimiter = ',', conflicts_with = "subset_file")]
-    pub subset: Vec<usize>,
+    /// The returned images (comma-separated 0-based indices; '' or left out for none)
+    #[arg(long, value_name = "LIST", value_parser = parse_indices, conflicts_with = "subset_file")]
+    pub subset: Option<Indices>,
     /// The returned images from a file: one 0-based index per line (blank lines are skipped)
     #[arg(long, value_name = "FILE")]
     pub subset_file: Option<PathBuf>,
@@ -52,6 +52,25 @@ impl Output for Evaluated {
             self.information_gain_bits
         )
     }
+}
+
+/// A list of 0-based image indices given on the command line.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Indices(pub Vec<usize>);
+
+/// `3,8,15` (spaces allowed), or an empty string for the empty set.
+fn parse_indices(s: &str) -> std::result::Result<Indices, String> {
+    if s.trim().is_empty() {
+        return Ok(Indices(Vec::new()));
+    }
+    s.split(',')
+        .map(|v| {
+            v.trim()
+                .parse::<usize>()
+                .map_err(|_| format!("expected comma-separated 0-based image indices, got {v:?}"))
+        })
+        .collect::<std::result::Result<Vec<_>, _>>()
+        .map(Indices)
 }
 
 /// Reads a subset file: one 0-based index below `len` per line, no repeats; blank lines are
@@ -92,7 +111,7 @@ pub fn run(a: EvaluateArgs) -> Result<()> {
     )?;
     let mut subset = match &a.subset_file {
         Some(path) => read_subset_file(path, loaded.traverse.len())?,
-        None => a.subset.clone(),
+        None => a.subset.clone().map(|s| s.0).unwrap_or_default(),
     };
     let er = expected_residual_entropy(&loaded.chain, &subset)?;
     subset.sort_unstable();

@@ -147,6 +147,7 @@ pub fn crossings_table(c: &[CrossingReport]) -> String {
 }
 
 pub fn run(a: EvaluateTraversesArgs) -> Result<()> {
+    crate::output::check_output_folder(&a.out)?;
     let params = FieldParams {
         window: a.window,
         stride: a.stride,

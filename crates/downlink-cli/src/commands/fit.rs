@@ -258,6 +258,10 @@ fn unsupervised(a: &FitArgs, tables: &[Table]) -> Result<Fitted> {
 }
 
 pub fn run(a: FitArgs) -> Result<()> {
+    let mut inputs: Vec<&std::path::Path> = a.inputs.iter().map(PathBuf::as_path).collect();
+    inputs.extend(a.labels.as_deref());
+    inputs.extend(a.from_classifier.as_deref());
+    crate::output::refuse_input_as_output(&a.out, &inputs)?;
     let fitted = match &a.from_classifier {
         Some(path) => fit_classifier::run(&FromClassifier {
             classifier: path,

@@ -2,13 +2,13 @@
 //! localisations.
 
 use super::map::MapOptions;
-use crate::output::{emit, Output};
+use crate::output::{emit, refuse_input_as_output, Output};
 use anyhow::{bail, Result};
 use clap::Args;
 use downlink::io::{read_table, write_atomic};
 use downlink::map::{label_table, LabelSummary, LabelTableParams, UnitMap, DEFAULT_MARGIN};
 use serde::Serialize;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 #[derive(Args, Debug)]
 #[command(
@@ -70,22 +70,11 @@ impl Output for Labelled {
     }
 }
 
-/// Refuses an output that is one of the inputs.
-fn check_not_an_input(out: &Path, inputs: &[&Path]) -> Result<()> {
-    let Ok(target) = out.canonicalize() else { return Ok(()) };
-    for input in inputs {
-        if input.canonicalize().is_ok_and(|p| p == target) {
-            bail!("{}: --out is an input of this command; write to another file", out.display());
-        }
-    }
-    Ok(())
-}
-
 pub fn run(a: LabelFromMapArgs) -> Result<()> {
     if !(a.margin.is_finite() && a.margin >= 0.0) {
         bail!("--margin: expected a finite number >= 0, got {}", a.margin);
     }
-    check_not_an_input(&a.out, &[&a.positions, &a.map])?;
+    refuse_input_as_output(&a.out, &[&a.positions, &a.map])?;
     let map = UnitMap::read(&a.map, &a.options.map_params())?;
     let table = read_table(&a.positions)?;
     let params = LabelTableParams {

@@ -214,6 +214,7 @@ fn send_order(plan: &Plan) -> Vec<Sent> {
 }
 
 pub fn run(a: RunArgs) -> Result<()> {
+    crate::output::check_output_folder(&a.out)?;
     let (plan, _) = plan(&a)?;
     let html = plan.render_report()?;
     let (csv, json) = (plan.to_csv(), plan.to_json());

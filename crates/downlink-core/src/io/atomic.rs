@@ -124,8 +124,8 @@ fn sync_dir(dir: &Path) {
 /// Each step can be made to fail for tests with [`fault::arm`](super::fault::arm).
 ///
 /// # Errors
-/// [`IoError::Io`] naming the folder or file that failed; on an error before the exchange `dir`
-/// is untouched.
+/// [`IoError::Io`] naming the folder or file that failed, also when `dir` exists and is not a
+/// folder (a file, a FIFO, a device); on an error before the exchange `dir` is untouched.
 ///
 /// ```
 /// let root = std::env::temp_dir().join(format!("downlink-doc-set-{}", std::process::id()));
@@ -141,6 +141,13 @@ fn sync_dir(dir: &Path) {
 pub fn write_set(dir: &Path, files: &[(&str, &[u8])]) -> Result<(), IoError> {
     let shown = dir.display().to_string();
     let err = |action, source| IoError::io(shown.clone(), action, source);
+    // A file, a FIFO or a device is never taken for the output folder (nor moved aside).
+    if let Ok(m) = fs::metadata(dir) {
+        if !m.is_dir() {
+            let e = io::Error::new(io::ErrorKind::InvalidInput, "it exists and is not a folder");
+            return Err(err("will not write into", e));
+        }
+    }
     if holds_current_dir(dir) {
         return files.iter().try_for_each(|(f, bytes)| write_atomic(&dir.join(f), bytes));
     }
