@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Large traverses through the CLI, as issue 12 judges them.
+"""Large traverses through the CLI: 10^5 and 10^6 images.
 
 For each case a model is drawn (d states, a stay probability on the diagonal, the rest of each row
 and the emission confusion from a seeded RNG), a traverse of T images is sampled from it, written as

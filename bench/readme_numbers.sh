@@ -247,7 +247,7 @@ sec_python() {
   "${PY[@]}" bench/python_select.py --runs 2 --rounds 20
 }
 
-# Large traverses through the CLI (issue 12's judged sizes): drawn models, time, peak memory,
+# Large traverses through the CLI (10^5 and 10^6 images): drawn models, time, peak memory,
 # gap against the tolerance, reported ER against `evaluate`.
 sec_large() {
   bench_venv || return 0

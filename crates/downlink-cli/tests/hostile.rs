@@ -1,4 +1,4 @@
-//! Hostile cases against the real binary (issue 10): decompression bombs, unbounded sizes,
+//! Hostile cases against the real binary: decompression bombs, unbounded sizes,
 //! huge and malformed values, full disks and closed pipes, killed multi-file writes. Every
 //! refusal is exit code 2 with one line on stderr starting `downlink: error:`.
 
@@ -332,4 +332,26 @@ fn argument_errors_are_short_and_name_what_is_missing() {
         e,
         "downlink: error: missing required arguments: --out <DIR>, --budget <K> (see --help)"
     );
+}
+
+/// Binary data as a text input (`/dev/zero` as a traverse, a model, a classifier, a plan) is
+/// refused at its first NUL byte, not read to the memory's end.
+#[cfg(unix)]
+#[test]
+fn dev_zero_as_a_text_input_fails_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    demo_traverse(dir.path());
+    for args in [
+        vec!["select", "--budget", "2", "/dev/zero"],
+        vec!["select", "--model", "/dev/zero", "--budget", "2", "t.csv"],
+    ] {
+        let mut args = args;
+        if args[1] == "--budget" {
+            args.splice(1..1, SYM);
+        }
+        let e = refused(dir.path(), &args);
+        assert!(e.contains("/dev/zero") && e.contains("NUL byte at byte 0"), "{e}");
+    }
+    let e = refused(dir.path(), &["plot", "/dev/zero"]);
+    assert!(e.contains("/dev/zero"), "{e}");
 }

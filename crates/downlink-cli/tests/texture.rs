@@ -225,7 +225,7 @@ fn train_generated(extra: &[&str]) -> (serde_json::Value, std::process::Output) 
 /// `--preset seed`; the new fields are removed before comparing, every other value must be equal
 /// (serde_json round-trips `f64` exactly), except the texton centres and the k-means inertia,
 /// which must agree to 1e-12 relative: they are means of MR8 vectors, whose last bits changed
-/// when the strip FFTs replaced rustfft's (session 7; about 1e-16 relative per value), while
+/// when the strip FFTs replaced rustfft's (about 1e-16 relative per value), while
 /// every histogram, support vector and SVM coefficient stayed the same.
 #[test]
 fn preset_seed_reproduces_the_seed_classifier() {

@@ -1,7 +1,7 @@
 //! The library's time for one `select` call, to set beside the Python package's
 //! (`bench/python_select.py` runs this and `downlink.select` on the same traverse).
 //!
-//! Usage: `cargo run --release -p downlink --example select_time -- [T] [K] [D] [RUNS]`
+//! Usage: `cargo run --release -p downlink-core --example select_time -- [T] [K] [D] [RUNS]`
 //! (default `2000 200 3 7`). The traverse is the one of `downlink bench`: the symmetric model
 //! with `stay = 0.95` and `accuracy = 0.8`, sampled from a ChaCha8 generator seeded with 1. One
 //! timed run is what `downlink.select(hmm, obs=obs, budget=K)` asks of the library: the posterior

@@ -4,7 +4,7 @@
 //! Two tests need resources and are ignored by default; run with `--ignored` they fail when
 //! the resource is missing:
 //! * `browser_*` need headless Chromium at `/usr/bin/chromium`
-//!   (`cargo test --release -p downlink --test report -- --ignored browser_`);
+//!   (`cargo test --release -p downlink-report --test report -- --ignored browser_`);
 //! * `data_*` need `DOWNLINK_DATA`, the shared data folder holding `ai4mars/`
 //!   (`DOWNLINK_DATA=/work/shared/data cargo test ... -- --ignored data_`).
 //!   `data_ai4mars_sample_report` writes `target/tmp/report-sample.html` from real AI4Mars Navcam

@@ -2,7 +2,7 @@
 //! Navcam frame): one image on one thread (latency), and a batch of 64 images through
 //! `responses_batch` on rayon pools of 1 and 2 threads (throughput). Images are seeded uniform
 //! noise built outside the timed loop (the cost does not depend on the content); the FFT plans
-//! are built before timing. Run: `cargo bench -p downlink --bench mr8`.
+//! are built before timing. Run: `cargo bench -p downlink-texture --bench mr8`.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use downlink_texture::texture::{GreyImage, Mr8};

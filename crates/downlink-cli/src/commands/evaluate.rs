@@ -2,7 +2,7 @@
 
 use crate::args::{check_selection_work, load, ModelArgs};
 use crate::output::{emit, Output};
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use clap::Args;
 use downlink::select::expected_residual_entropy;
 use serde::Serialize;
@@ -76,8 +76,7 @@ fn parse_indices(s: &str) -> std::result::Result<Indices, String> {
 /// Reads a subset file: one 0-based index below `len` per line, no repeats; blank lines are
 /// skipped. Errors name the file and line.
 fn read_subset_file(path: &Path, len: usize) -> Result<Vec<usize>> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read subset file {}", path.display()))?;
+    let text = downlink::io::read_text_file(path)?;
     let mut seen = vec![false; len];
     let mut out = Vec::new();
     for (i, line) in text.lines().enumerate() {

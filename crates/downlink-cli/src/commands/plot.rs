@@ -2,7 +2,7 @@
 
 use crate::figures::{draw_simulation, draw_sweep, pair, write_each, Files, SimulationRecord};
 use crate::output::{create_dir, emit, shown, wrote, Output};
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use clap::Args;
 use downlink::plan::{Plan, PLAN_FORMAT};
 use downlink::plot::{map_png, map_svg, traverse_png, traverse_svg};
@@ -50,7 +50,7 @@ enum Drawable {
 
 fn read(path: &Path) -> Result<Drawable> {
     let name = path.display().to_string();
-    let text = std::fs::read_to_string(path).with_context(|| format!("{name}: cannot read"))?;
+    let text = downlink::io::read_text_file(path)?;
     match path.extension().and_then(|e| e.to_str()) {
         Some("csv") => Ok(Drawable::Sweep(sweep_from_csv(&text, &name)?)),
         Some("json") => {

@@ -12,6 +12,8 @@
 //! * [`write_atomic`]: temporary file, `fsync`, rename; never a half-written output.
 //! * [`write_set`]: several files of one run, committed together (a staging folder swapped in).
 //! * [`fault`]: fault injection for the tests of both writers.
+//! * [`read_text`]: every text input is read with its size capped ([`MAX_TEXT_BYTES`]) and
+//!   refused at its first NUL byte.
 //!
 //! Every error is an [`IoError`] whose message is one line `file:line: field 'x': what was
 //! expected`.
@@ -24,6 +26,7 @@ mod error;
 pub mod fault;
 mod model_file;
 mod table;
+mod text;
 mod traverse;
 
 pub use atomic::{write_atomic, write_set};
@@ -34,4 +37,5 @@ pub use model_file::{
     write_model_with_comment,
 };
 pub use table::{is_image, labelled_runs, parse_table, read_table, runs, Table};
+pub use text::{read_text, read_text_file, MAX_TEXT_BYTES};
 pub use traverse::{locate_hmm_error, parse_traverse, read_traverse, Traverse};

@@ -55,8 +55,7 @@ impl Ctx<'_> {
 /// [`parse_model`], with the path as the file name.
 pub fn read_model(path: &Path) -> Result<Hmm, IoError> {
     let file = path.display().to_string();
-    let text =
-        std::fs::read_to_string(path).map_err(|e| IoError::io(file.clone(), "cannot read", e))?;
+    let text = super::read_text_file(path)?;
     parse_model(&text, &file)
 }
 

@@ -239,9 +239,7 @@ pub fn parse_table<R: Read>(reader: R, file: &str) -> Result<Table, IoError> {
     let err = |line: Option<usize>, field: Option<&str>, message: String| {
         IoError::parse(file, line, field, message)
     };
-    let mut input = Vec::new();
-    let mut reader = reader;
-    reader.read_to_end(&mut input).map_err(|e| IoError::io(file, "cannot read", e))?;
+    let input = super::read_text(reader, file)?;
     // A UTF-8 byte order mark is no part of the first column name.
     let input = input.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(&input);
     let mut index = LineIndex { bytes: input, pos: 0, line: 1 };

@@ -99,10 +99,10 @@ impl Plan {
     /// Reads and checks a `plan.json` file.
     pub fn read(path: &Path) -> Result<Plan, PlanError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| PlanError::Json {
+        let text = downlink_core::io::read_text_file(path).map_err(|e| PlanError::Json {
             file: file.clone(),
             line: 0,
-            message: format!("cannot read: {e}"),
+            message: e.to_string(),
         })?;
         Self::from_json(&text, &file)
     }

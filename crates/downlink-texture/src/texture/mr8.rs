@@ -276,7 +276,7 @@ impl Mr8 {
     /// Plans and filter spectra for a new size cost about 38 more forward transforms, once.
     /// The inverse transforms and the element-wise loops run vectorised with AVX2 and FMA when
     /// the processor has them, with the same results bit for bit (see `texture/strip.rs`).
-    /// Measured (`cargo bench -p downlink --bench mr8`, one core of the 2-core AMD EPYC (Zen 1)
+    /// Measured (`cargo bench -p downlink-texture --bench mr8`, one core of the 2-core AMD EPYC (Zen 1)
     /// development machine): about 11.5 ms for a 256x128 image (padded to 180x320), of which
     /// the 19 inverse transforms with their products are about 8 ms; about 40 ms for the first
     /// image of a new size.

@@ -72,15 +72,10 @@ pub enum PipelineError {
     /// An invalid field of a parameter struct ([`FeatureParams`]), with its path.
     #[error("invalid parameter {0}")]
     Invalid(#[source] FieldError),
-    /// A classifier file that the operating system cannot read.
-    #[error("{file}: cannot read: {source}")]
-    ClassifierRead {
-        /// The file, as given by the caller.
-        file: String,
-        /// The underlying error.
-        #[source]
-        source: std::io::Error,
-    },
+    /// A classifier file that cannot be read: the operating system's error, binary data, a
+    /// file over [`downlink_core::io::MAX_TEXT_BYTES`] or invalid UTF-8.
+    #[error(transparent)]
+    ClassifierRead(#[from] downlink_core::io::IoError),
     /// A classifier file that is not JSON of the classifier's layout (a syntax error, a missing
     /// or unknown field, a value of the wrong type): the field path and the line and column.
     #[error("{file}: {message}")]
@@ -718,12 +713,12 @@ impl TextureClassifier {
     /// the file as given.
     ///
     /// # Errors
-    /// [`PipelineError::ClassifierRead`] when the file cannot be read, otherwise as
+    /// [`PipelineError::ClassifierRead`] when the file cannot be read (or is binary, too large
+    /// or not UTF-8), otherwise as
     /// [`TextureClassifier::from_json`].
     pub fn load(path: &Path) -> Result<Self, PipelineError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| PipelineError::ClassifierRead { file: file.clone(), source })?;
+        let text = downlink_core::io::read_text_file(path)?;
         Self::from_json(&text, &file)
     }
 
