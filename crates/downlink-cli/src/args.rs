@@ -78,12 +78,11 @@ impl EvidenceKind {
     }
 }
 
-/// Off or on.
+/// Off or on. (The variants have no doc comments, so that `--help` lists `[possible values:
+/// off, on]` instead of a line per value repeating its name.)
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum Switch {
-    /// Off
     Off,
-    /// On
     On,
 }
 
