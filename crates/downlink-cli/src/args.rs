@@ -136,7 +136,8 @@ pub struct BudgetArgs {
         long,
         value_name = "K",
         required_unless_present = "cost_budget",
-        conflicts_with = "cost_budget"
+        conflicts_with = "cost_budget",
+        display_order = 3
     )]
     pub budget: Option<usize>,
     /// Total size allowed, in the unit of --cost-column

@@ -16,14 +16,19 @@ use std::fmt::Write;
 use std::path::PathBuf;
 
 #[derive(Args, Debug)]
-#[command(about = "Cut labelled held-out traverses into windows, return a budget from each with \
-                   every method, and score the returns against the true labels (the seed paper's \
-                   Table I and field protocol)")]
+#[command(
+    about = "Cut labelled held-out traverses into windows, return a budget from each with every \
+             method, and score the returns against the true labels (the seed paper's Table I and \
+             field protocol)",
+    after_help = "Example:\n  downlink evaluate-traverses --images DIR --manifest held_out.csv \
+                  --window 50 --budget 10 --out EVAL",
+    next_display_order = 10
+)]
 pub struct EvaluateTraversesArgs {
     #[command(flatten)]
     pub inputs: ClassifierInputs,
     /// Held-out manifest in traverse order, with the true label column
-    #[arg(long)]
+    #[arg(long, display_order = 2)]
     pub manifest: PathBuf,
     /// Column whose runs are separate traverses (windows never cross them)
     #[arg(long, alias = "group-column", default_value = "site")]
@@ -49,7 +54,7 @@ pub struct EvaluateTraversesArgs {
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Output folder (windows.csv, summary.json)
-    #[arg(long, value_name = "DIR")]
+    #[arg(long, value_name = "DIR", display_order = 4)]
     pub out: PathBuf,
     /// Print summary.json instead of a table
     #[arg(long)]

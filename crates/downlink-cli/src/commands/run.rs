@@ -18,14 +18,20 @@ use std::fmt::Write;
 use std::path::PathBuf;
 
 #[derive(Args, Debug)]
-#[command(about = "Classify a traverse's images, choose the downlink, and write plan.csv, \
-                   plan.json and a self-contained report.html")]
+#[command(
+    about = "Classify a traverse's images, choose the downlink, and write plan.csv, plan.json \
+             and a self-contained report.html",
+    after_help = "Example:\n  downlink run --images DIR --budget 10 --out OUT   # then open \
+                  OUT/report.html\n  downlink run --images DIR --manifest M.csv --budget 10 \
+                  --map units.geojson --position-sigma 5 --out OUT",
+    next_display_order = 10
+)]
 pub struct RunArgs {
     #[command(flatten)]
     pub inputs: ClassifierInputs,
     /// Manifest in traverse order (`file`; optional `known`, the label column, a cost column);
     /// without one, every image of --images in file-name order
-    #[arg(long)]
+    #[arg(long, display_order = 2)]
     pub manifest: Option<PathBuf>,
     /// Column whose runs of equal values are separate traverses (e.g. `site`): each is its own
     /// chain, and one budget is shared by all
@@ -53,7 +59,7 @@ pub struct RunArgs {
     #[arg(long)]
     pub skip_bad_images: bool,
     /// Output folder
-    #[arg(long, value_name = "DIR")]
+    #[arg(long, value_name = "DIR", display_order = 4)]
     pub out: PathBuf,
     /// Print the plan's summary as JSON instead of text
     #[arg(long)]

@@ -35,7 +35,7 @@ pub struct ClassifierInputs {
     #[arg(long, value_name = "KAPPA", default_value_t = AdaptParams::default().prior_strength)]
     pub prior_strength: f64,
     /// Folder the manifest's `file` column is relative to
-    #[arg(long)]
+    #[arg(long, display_order = 1)]
     pub images: PathBuf,
     /// Column with the true labels, if the manifest has them (for the realised errors)
     #[arg(long, default_value = "label")]
