@@ -769,3 +769,34 @@ fn write_atomic_never_replaces_a_fifo_or_folder() {
     assert!(e.contains("not a regular file"), "{e}");
     std::fs::remove_dir_all(&root).unwrap();
 }
+
+/// Writers of one output set take turns: however two writers interleave, the folder always
+/// holds one writer's whole set, never a mix (checked after every write of either).
+#[test]
+fn concurrent_writers_of_one_set_take_turns() {
+    let root = TempDir::new("concurrent-sets");
+    let out = root.path("out");
+    let writer = |tag: &'static str| {
+        let out = out.clone();
+        std::thread::spawn(move || {
+            for i in 0..25 {
+                let body = format!("{tag} {i}");
+                downlink_core::io::write_set(
+                    &out,
+                    &[("a.txt", body.as_bytes()), ("b.txt", body.as_bytes())],
+                )
+                .unwrap();
+                let _lock = downlink_core::io::lock_output(out.parent().unwrap()).unwrap();
+                let a = std::fs::read_to_string(out.join("a.txt")).unwrap();
+                let b = std::fs::read_to_string(out.join("b.txt")).unwrap();
+                assert_eq!(a, b, "a mixed set");
+            }
+        })
+    };
+    let (x, y) = (writer("x"), writer("y"));
+    x.join().unwrap();
+    y.join().unwrap();
+    let names: Vec<_> =
+        std::fs::read_dir(root.path(".")).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(names.len(), 1, "{names:?}"); // the set only: no staging folder, no lock file
+}

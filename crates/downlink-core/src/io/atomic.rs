@@ -159,6 +159,8 @@ pub fn write_set(dir: &Path, files: &[(&str, &[u8])]) -> Result<(), IoError> {
         _ => PathBuf::from("."),
     };
     fs::create_dir_all(&parent).map_err(|e| err("cannot create the folder above", e))?;
+    // One writer at a time in this folder (the lock goes with its process).
+    let _lock = lock_output(&parent).map_err(|e| err("cannot lock the folder above", e))?;
     remove_stale(&parent, &format!(".{name}.staging-"), true);
     let staging = staging_dir(&parent, &name)
         .map_err(|e| err("cannot create a staging folder next to", e))?;
@@ -182,6 +184,44 @@ pub fn write_set(dir: &Path, files: &[(&str, &[u8])]) -> Result<(), IoError> {
             let _ = fs::remove_dir_all(&staging);
             Err(err("cannot write the new files of", e))
         }
+    }
+}
+
+/// The advisory lock on the folder that holds an output set, held until dropped.
+#[derive(Debug)]
+pub struct OutputLock {
+    _dir: Option<File>,
+}
+
+/// Waits for and takes the advisory lock (`flock`) on `parent`, the folder that holds an output
+/// set: writers of sets in one folder take turns, so two `run`s into the same folder at once
+/// leave one whole set or the other, never a mix. The lock goes with its process, so a killed
+/// writer never leaves it held; nothing is written to take it. Elsewhere than on Linux it is a
+/// no-op.
+///
+/// # Errors
+/// The error of opening the folder or of `flock`.
+pub fn lock_output(parent: &Path) -> io::Result<OutputLock> {
+    #[cfg(target_os = "linux")]
+    {
+        use std::os::unix::io::AsRawFd;
+        let dir = File::open(parent)?;
+        loop {
+            // SAFETY: `dir` is an open descriptor for the whole call; flock has no other inputs.
+            let r = unsafe { libc::flock(dir.as_raw_fd(), libc::LOCK_EX) };
+            if r == 0 {
+                return Ok(OutputLock { _dir: Some(dir) });
+            }
+            let e = io::Error::last_os_error();
+            if e.kind() != io::ErrorKind::Interrupted {
+                return Err(e);
+            }
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        let _ = parent;
+        Ok(OutputLock { _dir: None })
     }
 }
 
