@@ -197,14 +197,17 @@ pub fn load(model: &ModelArgs, traverse: &Path, map: &MapEvidenceArgs) -> Result
     let hmm = model.load()?;
     let mut traverse = read_traverse(traverse, &hmm)?;
     check_chain_memory(traverse.len(), hmm.n_states(), &traverse.file)?;
-    let table = Table {
-        file: traverse.file.clone(),
-        header_line: 1,
-        header: traverse.header.clone(),
-        lines: traverse.lines.clone(),
-        records: traverse.records.clone(),
+    // The traverse's rows as a table for the positions, built only when there is a map.
+    let placed = match &map.map {
+        Some(_) => map.place(&Table {
+            file: traverse.file.clone(),
+            header_line: 1,
+            header: traverse.header.clone(),
+            lines: traverse.lines.clone(),
+            records: traverse.records.clone(),
+        })?,
+        None => None,
     };
-    let placed = map.place(&table)?;
     let used = map.apply(placed.as_ref(), &mut traverse.evidence, hmm.states())?;
     let chain =
         posterior_chain(&hmm, &traverse.evidence).map_err(|e| locate_hmm_error(&traverse, &e))?;

@@ -135,24 +135,16 @@ impl Plan {
             .map(|im| {
                 let [x, y] = im.position.unwrap_or([0.0, 0.0]);
                 track.push((x, y, im.along_track_m.unwrap_or(0.0)));
-                let state = (0..im.posterior.len()).fold(0, |b, s| {
-                    if im.posterior[s] > im.posterior[b] {
-                        s
-                    } else {
-                        b
-                    }
-                });
+                let p = &im.posterior;
+                let state = (0..p.len()).fold(0, |b, s| if p[s] > p[b] { s } else { b });
                 MapPoint {
                     x,
                     y,
                     state,
                     entropy_bits: im.entropy_after_bits,
                     priority: im.selected.then(|| im.priority.unwrap_or(0)),
-                    title: point_title(self, im),
-                    thumbnail: im
-                        .selected
-                        .then(|| im.thumbnail.as_ref().map(|t| t.data_url()))
-                        .flatten(),
+                    title: point_title(self, im, state),
+                    thumbnail: im.thumbnail.as_ref().filter(|_| im.selected).map(|t| t.data_url()),
                 }
             })
             .collect();
@@ -245,12 +237,9 @@ impl Plan {
     }
 }
 
-/// The tool tip of an image on the map: file, most probable state, entropies, and for a
-/// returned image its place in the send order and why.
-fn point_title(plan: &Plan, im: &PlanImage) -> String {
-    let best =
-        (0..im.posterior.len())
-            .fold(0, |b, s| if im.posterior[s] > im.posterior[b] { s } else { b });
+/// The tool tip of an image on the map: file, its most probable state `best`, entropies, and
+/// for a returned image its place in the send order and why.
+fn point_title(plan: &Plan, im: &PlanImage, best: usize) -> String {
     let mut t = format!(
         "image {} {}: {} {:.2}, entropy {:.2} -> {:.2} bits",
         im.index,
