@@ -1,10 +1,13 @@
 #!/usr/bin/env bash
-# Regenerates every number the top-level README quotes and writes them to
-# bench/readme_numbers.txt (committed), one block per section.
+# Regenerates every number that README.md, docs/results.md and docs/benchmarks.md quote and
+# writes them to bench/readme_numbers.txt (committed), one block per section, each headed by
+# the date, the commit, the processor, the cores and the load average; then renders
+# docs/benchmarks.md from those blocks.
 #
 # Usage: bash bench/readme_numbers.sh [SECTION...]
 #   SECTION: tests demo bench criterion sweep simulate texture traverse run defaults train python
-#            large (default: all).
+#            large (default: all), or docs (only render docs/benchmarks.md from the blocks
+#            already in bench/readme_numbers.txt; measures nothing).
 #   Re-running some sections replaces only their blocks in bench/readme_numbers.txt.
 # Environment:
 #   DOWNLINK_DATA  the shared data folder (default ../shared/data beside the checkout); the
@@ -18,10 +21,279 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT="$PWD"
 ALL=(tests demo bench criterion sweep simulate texture traverse run defaults train python large)
-SECTIONS=("$@")
+OUT="$ROOT/bench/readme_numbers.txt"
+DOCS="$ROOT/docs/benchmarks.md"
+
+# docs/benchmarks.md from the blocks of $OUT: the speed tables, the side-by-side comparisons with
+# hmmlearn and SciPy, each with the processor, date and commit its block records.
+render_docs() {
+  python3 - "$OUT" "$DOCS" <<'EOF'
+import re, sys
+
+src, dst = sys.argv[1], sys.argv[2]
+text = open(src, encoding="utf-8").read()
+
+# Blocks: "#### NAME", a header "# DATE, commit C[, CPU], N cores, load average at start L1 L2 L3".
+blocks = {}
+for part in re.split(r"^#### ", text, flags=re.M)[1:]:
+    name, _, body = part.partition("\n")
+    blocks[name.strip()] = body
+HEAD = re.compile(r"^# (\S+)Z?, commit (\S+), (?:(.+?), )?(\d+) cores, load average at start (\S+)")
+
+
+def meta(name):
+    """One line naming when, where and at which commit a section was measured."""
+    m = HEAD.match(blocks[name])
+    if not m:
+        return f"_section `{name}` of `bench/readme_numbers.txt`_"
+    date, commit, cpu, cores, load = m.groups()
+    date = date.rstrip("Z").replace("T", " ")[:16]
+    cpu = cpu or "processor not recorded"
+    return (f"_Section `{name}`: {date} UTC, commit `{commit}`, {cpu}, {cores} cores, "
+            f"load average {load} at the start._")
+
+
+def lines(name):
+    return [l for l in blocks[name].splitlines()[1:] if not l.startswith("# section")]
+
+
+def raw(name):
+    return "```text\n" + "\n".join(l for l in lines(name) if l.strip()) + "\n```\n"
+
+
+def find(name, pattern, group=1):
+    for l in lines(name):
+        m = re.search(pattern, l)
+        if m:
+            return m.group(group)
+    raise ValueError(f"{name}: no line matches {pattern!r}")
+
+
+def table(header, rows):
+    out = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    out += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(out) + "\n"
+
+
+def tsv_tables(name):
+    """The tab-separated tables of a section, each under the line that introduces it."""
+    out, rows, intro = [], [], None
+    def flush():
+        if rows:
+            if intro:
+                out.append(intro + "\n")
+            out.append(table(rows[0], rows[1:]))
+    for l in lines(name):
+        if "\t" in l:
+            rows.append(l.split("\t"))
+        else:
+            flush()
+            rows = []
+            intro = None if not l.strip() else (
+                f"`{l[2:]}`:" if l.startswith("$ ") else l.strip() + ":")
+    flush()
+    return "\n".join(out)
+
+
+def sec_bench():
+    ls = lines("bench")
+    i = next(k for k, l in enumerate(ls) if l.split()[:2] == ["case", "T"])
+    rows = []
+    for l in ls[i + 1:]:
+        if not l.strip() or l.startswith("("):
+            break
+        f = l.split()
+        note = " ".join(f[7:])
+        rows.append([f[0], f"{int(f[1]):,}", f[2], f[3] if f[3] == "-" else f"{int(f[3]):,}",
+                     f"{float(f[4]):.4g} s", f"{float(f[5]):.0f} MiB", (f[6] + (" " + note if note else ""))])
+    notes = [l for l in ls[i + 1:] if l.startswith("(")]
+    return (meta("bench") + "\n\n" + "`" + ls[0][2:] + "`\n\n"
+            + table(["case", "T", "d", "k", "median time", "peak memory", "result"], rows)
+            + ("\n" + notes[0].strip("()") + ".\n" if notes else ""))
+
+
+def sec_hmmlearn():
+    n = "python"
+    agree = re.search(r"T = ([\d,]+): ln P\(Y\) downlink (\S+), hmmlearn (\S+), difference (\S+); "
+                      r"max \|marginal difference\| (\S+)",
+                      next(l for l in lines(n) if "ln P(Y) downlink" in l))
+    scal = find(n, r"score_samples \(scaling\).*median of round medians (\S+ s)")
+    log = find(n, r"score_samples \(log\).*median (\S+ s)")
+    ours = find(n, r"downlink forward-backward.*median of round medians (\S+ s)")
+    ratios = find(n, r"hmmlearn/downlink: (.*)$")
+    within = find(n, r"ratio within each round \(scaling / downlink\): (.*)$")
+    return (meta(n) + "\n\n" + versions() +
+            "`bench/hmm_hmmlearn.py`: the seed paper's symmetric model, 3 states, stay 0.95, "
+            "accuracy 0.8; forward-backward with every posterior marginal, one thread each, "
+            "in alternating rounds.\n\n"
+            + table(["T = 1,000,000, 3 states", "downlink", "hmmlearn", "hmmlearn / downlink"],
+                    [["forward-backward + marginals, `implementation=\"scaling\"`", ours, scal,
+                      ratios.split(",")[0].replace(" (scaling)", "") + f" (within rounds: {within})"],
+                     ["the same, hmmlearn's default `\"log\"`", ours, log,
+                      ratios.split(",")[1].replace("(log)", "").strip()]])
+            + f"\nAgreement on {agree.group(1)} classifications: ln P(Y) {agree.group(2)} against "
+              f"{agree.group(3)} (difference {agree.group(4)}); largest difference of a posterior "
+              f"marginal {agree.group(5)}.\n")
+
+
+def versions():
+    v = [l.split() for l in lines("python") if re.match(r"^(numpy|scipy|hmmlearn|downlink) +\S+$", l)]
+    py = [l for l in lines("python") if l.startswith("python ")]
+    s = ", ".join(f"{a} {b}" for a, b in v)
+    return f"Python packages: {s}" + (f" ({py[0].split(',')[0]})" if py else "") + ".\n\n"
+
+
+def criterion_in(name):
+    """Criterion's benchmarks of a section: name -> (low, median, high) time and throughput."""
+    out, cur = {}, None
+    for l in lines(name):
+        if l.startswith("$ "):
+            cur = None
+            continue
+        m = re.match(r"^(\S+)?\s*time: \[(\S+ \S+) (\S+ \S+) (\S+ \S+)\]", l)
+        if re.match(r"^[A-Za-z0-9_/]+$", l):
+            cur = l
+        elif m:
+            key = m.group(1) or cur
+            out[key] = {"time": m.group(3), "range": f"{m.group(2)} - {m.group(4)}"}
+        else:
+            m = re.match(r"^\s*thrpt: \[(\S+) elem/s (\S+) elem/s (\S+) elem/s\]", l)
+            if m and cur in out:
+                out[cur]["thrpt"] = m.group(2)
+    return out
+
+
+def sec_scipy():
+    n = "python"
+    side = next(l for l in lines(n) if l.startswith("side by side"))
+    sp = re.search(r"scipy fftconvolve x38 median (\S+ ms)", side).group(1)
+    us = re.search(r"median of round medians (\S+ ms)", side).group(1)
+    ratio = re.search(r"ratio (\S+)$", side).group(1)
+    within = find(n, r"ratio within each round \(scipy.*\): (.*)$")
+    cached = find(n, r"numpy cached spectra\s+\S+:\s+(\S+ ms)/image")
+    batch = {p: find(n, rf"batch of 64, {p} process\(es\):\s+(\S+) images/s") for p in ("1", "2")}
+    crit = criterion_in(n)
+    b1 = crit.get("mr8_256x128_batch64/threads/1", {}).get("thrpt", "-")
+    b2 = crit.get("mr8_256x128_batch64/threads/2", {}).get("thrpt", "-")
+    one = crit.get("mr8_256x128/single_image_1_thread", {}).get("time", "-")
+    return (meta(n) + "\n\n"
+            "`bench/mr8_scipy.py`: MR8 responses of a 256x128 foreground with the 38 filters of "
+            "the reference bank, `scipy.signal.fftconvolve` per filter against downlink's FFT "
+            "route ([design/mr8.md](design/mr8.md)); single images in 10 alternating rounds, "
+            "batches of 64 images on 1 and 2 threads (downlink, criterion) or worker processes "
+            "(SciPy).\n\n"
+            + table(["MR8, 256x128", "downlink", "SciPy", "SciPy / downlink"],
+                    [["one image, one thread, alternating rounds", us, sp,
+                      f"{ratio} (within rounds: {within})"],
+                     ["one image, one thread, criterion right after", one, "", ""],
+                     ["batch of 64, 1 thread / process", f"{float(b1):.1f} images/s" if b1 != "-" else "-",
+                      f"{batch['1']} images/s", ""],
+                     ["batch of 64, 2 threads / processes", f"{float(b2):.1f} images/s" if b2 != "-" else "-",
+                      f"{batch['2']} images/s", ""]])
+            + f"\nA NumPy version with cached filter spectra took {cached} per image.\n")
+
+
+def sec_python_select():
+    n = "python"
+    head = find(n, r"^(select, T = .*)$")
+    py = find(n, r"Python downlink.select\s+median (\S+ s)")
+    lib = find(n, r"library \(select_time\)\s+median (\S+ s)")
+    ratio = find(n, r"ratio Python / library\s+(.*)$")
+    er = find(n, r"ER of the optimum: (.*)$")
+    return (meta(n) + "\n\n`bench/python_select.py`: " + head + "; the library side is the example "
+            "`select_time` (the same work from the observations to the plan).\n\n"
+            + table(["", "median"], [["Python `downlink.select`", py], ["the library alone", lib]])
+            + f"\nRatio Python / library: {ratio}. ER of the optimum: {er}.\n")
+
+
+def sec_criterion():
+    crit = criterion_in("criterion")
+    rows = [[f"`{k}`", v["time"], v["range"], (f"{float(v['thrpt']):.1f} images/s" if "thrpt" in v else "")]
+            for k, v in crit.items()]
+    cmds = [l[2:] for l in lines("criterion") if l.startswith("$ ")]
+    return (meta("criterion") + "\n\n" + ", ".join(f"`{c}`" for c in cmds) + "\n\n"
+            + table(["benchmark", "estimate", "interval", "throughput"], rows))
+
+
+def sec_commands():
+    rows = []
+    if "tests" in blocks:
+        rows.append(["`cargo test --release --workspace` (" + find("tests", r"^(\d+ passed.*)$") + ")",
+                     find("tests", r"wall time after the build: (\S+ s)") + " after the build",
+                     meta("tests").split(": ", 1)[1].rstrip("._")])
+    if "sweep" in blocks:
+        rows.append(["`downlink sweep`, " + find("sweep", r"^(\d+ cells x \d+ traverses x \d+ methods)"),
+                     find("sweep", r" in (\S+ s) on") + f" ({find('sweep', r'figures included: (.*)$')} with the 48 figures)",
+                     meta("sweep").split(": ", 1)[1].rstrip("._")])
+    if "texture" in blocks:
+        rows.append(["`texture train --preset seed`, 1,909 AI4Mars images, 10 grouped folds",
+                     find("texture", r"in (\S+ s)$"), meta("texture").split(": ", 1)[1].rstrip("._")])
+    if "train" in blocks:
+        rows.append(["`texture train`, the default search, " + find("train", r"\(default search, (.*)\)") ,
+                     find("train", r"rows\): (\S+ s)"), meta("train").split(": ", 1)[1].rstrip("._")])
+    return table(["command", "wall time", "measured"], rows)
+
+
+parts = [
+    "# Benchmarks\n",
+    "<!-- Generated by bench/readme_numbers.sh from bench/readme_numbers.txt; do not edit. "
+    "Regenerate with: bash bench/readme_numbers.sh docs -->\n",
+    "Every figure on this page is one section of "
+    "[`bench/readme_numbers.txt`](../bench/readme_numbers.txt), written by "
+    "[`bench/readme_numbers.sh`](../bench/readme_numbers.sh) with the commands and seeds it ran; "
+    "each section names the processor, the cores, the date, the commit and the load average when "
+    "it started. The machine is shared with other work, so absolute times move with its load; "
+    "the side-by-side ratios, measured in alternating rounds, are steadier. Results (accuracies, "
+    "entropies) are in [results.md](results.md).\n",
+    "The core timings come from the benchmark harness, "
+    "`cargo run --release -p downlink --example bench -- [--quick] [--runs N] [--json] [--case NAME]` "
+    "(median of the runs, 21 for mr8; inputs drawn from a seeded symmetric model with stay 0.95 "
+    "and accuracy 0.8 outside the timed region; peak resident memory of the process for that case).\n",
+]
+for title, fn, need in [
+    ("Core algorithms", sec_bench, "bench"),
+    ("Against hmmlearn: forward-backward", sec_hmmlearn, "python"),
+    ("Against SciPy: MR8 filter responses", sec_scipy, "python"),
+    ("The Python package beside the library", sec_python_select, "python"),
+    ("Criterion benchmarks", sec_criterion, "criterion"),
+]:
+    if need not in blocks:
+        continue
+    parts.append(f"## {title}\n")
+    try:
+        parts.append(fn())
+    except (ValueError, StopIteration, AttributeError, IndexError, KeyError) as e:
+        print(f"benchmarks.md: section {need} shown as printed ({e})", file=sys.stderr)
+        parts.append(meta(need) + "\n\n" + raw(need))
+if "large" in blocks:
+    parts.append("## Long traverses through the command line\n")
+    parts.append(meta("large") + "\n\n`bench/large_cli.py` draws a model per case, samples a "
+                 "traverse, plans it with `downlink select --method optimal --budget T/10 --json` "
+                 "and scores the subset with `downlink evaluate --subset-file`; "
+                 "`bench/cost_budget_gap.py` does the same with sizes in bytes and a cost budget. "
+                 "The route is described in [design/large-traverses.md](design/large-traverses.md).\n")
+    parts.append(tsv_tables("large"))
+parts.append("## Whole commands\n")
+parts.append(sec_commands())
+open(dst, "w", encoding="utf-8").write("\n".join(p if p.endswith("\n") else p + "\n" for p in parts))
+print(f"wrote {dst}", file=sys.stderr)
+EOF
+}
+
+SECTIONS=()
+RENDER_ONLY=1
+for s in "$@"; do
+  if [ "$s" = docs ]; then continue; fi
+  RENDER_ONLY=0
+  SECTIONS+=("$s")
+done
+if [ $# -gt 0 ] && [ "$RENDER_ONLY" = 1 ]; then
+  render_docs
+  exit 0
+fi
 [ ${#SECTIONS[@]} -eq 0 ] && SECTIONS=("${ALL[@]}")
 for s in "${SECTIONS[@]}"; do
-  [[ " ${ALL[*]} " == *" $s "* ]] || { echo "unknown section '$s' (one of: ${ALL[*]})" >&2; exit 2; }
+  [[ " ${ALL[*]} " == *" $s "* ]] || { echo "unknown section '$s' (one of: ${ALL[*]} docs)" >&2; exit 2; }
 done
 
 DATA="${DOWNLINK_DATA:-../shared/data}"
@@ -31,12 +303,14 @@ if [ -z "${WORK:-}" ]; then
   trap 'rm -rf "$WORK"' EXIT
 fi
 mkdir -p "$WORK"
-OUT="$ROOT/bench/readme_numbers.txt"
 NEW="$WORK/blocks"
 mkdir -p "$NEW"
 
 cargo build --release -q
 D="$ROOT/target/release/downlink"
+# The processor, as the kernel names it (the block headers record it).
+CPU="$(sed -n 's/^model name[[:space:]]*: *//p' /proc/cpuinfo 2>/dev/null | head -n 1 | tr -d ',')"
+CPU="${CPU:-$(uname -m)}"
 
 need_data() {
   if [ ! -f "$DATA/ai4mars/manifest.csv" ] || [ ! -d "$DATA/kth-tips" ] || [ ! -d "$DATA/mr8" ]; then
@@ -68,12 +342,18 @@ sec_demo() {
   show "$D" demo --seed 2
 }
 
+# The benchmark harness, an example of the downlink crate.
+bench_harness() {
+  echo "\$ cargo run --release -q -p downlink --example bench -- $*"
+  cargo run --release -q -p downlink --example bench -- "$@"
+}
+
 sec_bench() {
-  show "$D" bench --runs 3
+  bench_harness --runs 3
 }
 
 # Criterion's own summary lines of `cargo bench -p downlink-$2 --bench $1`: benchmark name and
-# [low estimate high] time (the lines with the change since an earlier run are left out).
+# [low estimate high] time (criterion's change-against-the-last-run lines are left out).
 criterion() {
   echo "\$ cargo bench -p downlink-$2 --bench $1"
   cargo bench -q -p "downlink-$2" --bench "$1" 2>/dev/null \
@@ -237,7 +517,7 @@ sec_python() {
   "$V/bin/pip" list 2>/dev/null | grep -iE '^(numpy|scipy|hmmlearn|downlink) '
   echo "\$ python bench/hmm_hmmlearn.py"
   "${PY[@]}" bench/hmm_hmmlearn.py --downlink "$D"
-  show "$D" bench --runs 5
+  bench_harness --runs 5
   echo "\$ python bench/mr8_scipy.py --data DATA --downlink target/release/downlink"
   "${PY[@]}" bench/mr8_scipy.py --data "$DATA" --downlink "$D"
   # The Rust MR8 right after the SciPy one, so that the two see the same load.
@@ -268,7 +548,7 @@ for s in "${SECTIONS[@]}"; do
   start=$(date +%s)
   {
     echo "#### $s"
-    echo "# $(date -u +%Y-%m-%dT%H:%M:%SZ), commit $(git rev-parse --short HEAD)$(git diff --quiet HEAD -- crates/*/src crates/*/benches crates/*/examples || echo '+changes'), $(nproc) cores, load average at start $(cut -d' ' -f1-3 /proc/loadavg)"
+    echo "# $(date -u +%Y-%m-%dT%H:%M:%SZ), commit $(git rev-parse --short HEAD)$(git diff --quiet HEAD -- crates/*/src crates/*/benches crates/*/examples || echo '+changes'), $CPU, $(nproc) cores, load average at start $(cut -d' ' -f1-3 /proc/loadavg)"
     "sec_$s" 2>&1 | sed -e "s#$WORK#WORK#g" -e "s#$DATA#DATA#g" -e "s#$ROOT/##g"
     echo "# section $s took $(( $(date +%s) - start )) s"
     echo
@@ -278,7 +558,7 @@ done
 
 merged="$WORK/merged.txt"
 {
-  echo "# Numbers quoted in README.md, written by bench/readme_numbers.sh (do not edit by hand)."
+  echo "# Numbers quoted in README.md and docs/, written by bench/readme_numbers.sh (do not edit by hand)."
   echo "# Re-run one part with: bash bench/readme_numbers.sh SECTION (sections: ${ALL[*]})."
   echo
   for s in "${ALL[@]}"; do
@@ -291,3 +571,4 @@ merged="$WORK/merged.txt"
 } > "$merged"
 mv "$merged" "$OUT"
 echo "wrote $OUT" >&2
+render_docs
