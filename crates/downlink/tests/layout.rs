@@ -1,5 +1,6 @@
 //! The README's Layout block names every crate of the workspace, every module of each library
-//! crate and every integration test file, so that it cannot fall behind the tree.
+//! crate and every integration test file of every crate (the binary's included), and names no
+//! crate that does not exist, so that it cannot fall behind the tree.
 
 use std::collections::BTreeSet;
 use std::fs;
@@ -9,13 +10,17 @@ fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
-/// The words of the README's `## Layout` code block.
-fn layout_words() -> BTreeSet<String> {
+/// The text of the README's `## Layout` code block.
+fn layout_block() -> String {
     let readme = fs::read_to_string(root().join("README.md")).unwrap();
     let section = readme.split("\n## Layout\n").nth(1).expect("README has a Layout section");
     let block = section.split("```text\n").nth(1).expect("Layout has a text block");
-    let block = block.split("```").next().unwrap();
-    block
+    block.split("```").next().unwrap().to_owned()
+}
+
+/// The words of the README's `## Layout` code block.
+fn layout_words() -> BTreeSet<String> {
+    layout_block()
         .split(|c: char| !(c.is_alphanumeric() || c == '_' || c == '-'))
         .filter(|w| !w.is_empty())
         .map(str::to_owned)
@@ -49,20 +54,36 @@ fn layout_names_every_crate_module_and_test_file() {
             missing.push(format!("crate {krate}"));
         }
         let dir = root().join("crates").join(&krate);
+        // The binary's modules are its subcommands, named as a pattern; its tests are listed.
         if krate != "downlink-cli" {
             for m in entries(&dir.join("src"), "rs", true) {
                 if m != "lib" && !words.contains(&m) {
                     missing.push(format!("module {krate}/src/{m}"));
                 }
             }
-            for t in entries(&dir.join("tests"), "rs", false) {
-                if !words.contains(&t) {
-                    missing.push(format!("test file {krate}/tests/{t}.rs"));
-                }
+        }
+        for t in entries(&dir.join("tests"), "rs", false) {
+            if !words.contains(&t) {
+                missing.push(format!("test file {krate}/tests/{t}.rs"));
             }
         }
     }
     assert!(missing.is_empty(), "README Layout does not name: {}", missing.join(", "));
+}
+
+#[test]
+fn layout_names_no_crate_that_does_not_exist() {
+    let block = layout_block();
+    let named: BTreeSet<&str> = block
+        .split_whitespace()
+        .filter_map(|w| w.strip_prefix("crates/"))
+        .filter_map(|w| w.split('/').next())
+        .filter(|w| !w.is_empty())
+        .collect();
+    assert!(named.len() >= 2, "the Layout block names its crates as crates/NAME/: {named:?}");
+    let stale: Vec<&str> =
+        named.into_iter().filter(|k| !root().join("crates").join(k).is_dir()).collect();
+    assert!(stale.is_empty(), "README Layout names crates that do not exist: {stale:?}");
 }
 
 #[test]
