@@ -8,7 +8,8 @@ use clap::{Args, ValueEnum};
 use downlink::hmm::estimate::Criterion;
 use downlink::hmm::{posterior_chain, Hmm, PosteriorChain};
 use downlink::io::{locate_hmm_error, read_model, read_traverse, Table, Traverse};
-use downlink::select::{Budget, Constraints, Method};
+use downlink::limits::human_bytes;
+use downlink::select::{Budget, Constraints, Method, SelectError};
 use std::path::{Path, PathBuf};
 
 /// A selection method on the command line: the library's [`Method`], spelt as its
@@ -196,7 +197,6 @@ pub struct Loaded {
 pub fn load(model: &ModelArgs, traverse: &Path, map: &MapEvidenceArgs) -> Result<Loaded> {
     let hmm = model.load()?;
     let mut traverse = read_traverse(traverse, &hmm)?;
-    check_chain_memory(traverse.len(), hmm.n_states(), &traverse.file)?;
     // The traverse's rows as a table for the positions, built only when there is a map.
     let placed = match &map.map {
         Some(_) => map.place(&Table {
@@ -244,50 +244,19 @@ impl MapUsed {
     }
 }
 
-/// Largest posterior chain built from a traverse file: its `T - 1` kernels of `d x d` values
-/// (`8 (T - 1) d^2` bytes) must fit in 1 GiB.
-pub const MAX_CHAIN_BYTES: u64 = 1 << 30;
-
-/// Refuses, before anything is allocated, a traverse of `len` images on `d` states whose
-/// posterior chain would exceed [`MAX_CHAIN_BYTES`].
-pub fn check_chain_memory(len: usize, d: usize, file: &str) -> Result<()> {
-    let bytes = (len.saturating_sub(1) as u64)
-        .saturating_mul((d as u64).saturating_mul(d as u64))
-        .saturating_mul(8);
-    if bytes > MAX_CHAIN_BYTES {
-        bail!(
-            "{file}: {len} images on {d} states need {:.1} GiB for the posterior chain \
-             (8 (T - 1) d^2 bytes), above the limit of 1 GiB; split the traverse or use fewer states",
-            bytes as f64 / f64::from(1u32 << 30)
-        );
+/// A selection error in the command line's words: the flags that change it, and the traverse
+/// file for a refused size.
+pub fn select_error(e: SelectError, file: &str) -> anyhow::Error {
+    match e {
+        SelectError::ExactTooLarge { needed, images, limit } => anyhow::anyhow!(
+            "--route exact needs about {} for {images} images, above --max-memory {}; use \
+             --route auto or --route banded, or raise --max-memory",
+            human_bytes(needed),
+            human_bytes(limit)
+        ),
+        SelectError::Limit(e) => anyhow::anyhow!("{file}: {e}"),
+        e => e.into(),
     }
-    Ok(())
-}
-
-/// Most multiply-adds a selection or an evaluation may need on models with more than 4 states
-/// (about 10-20 s on one core); beyond it the command is refused with the estimate.
-pub const MAX_SELECTION_WORK: f64 = 2e10;
-
-/// Refuses, before the work starts, a selection (`select: true`: segment costs or greedy steps,
-/// about `T min(T, 1024) d^3 / 2` multiply-adds) or an evaluation (`T d^3`) on more than 4
-/// states that would exceed [`MAX_SELECTION_WORK`]. Models of 2-4 states take the fixed-size
-/// routes (rows that stop once the chain forgets, the banded route beyond `--max-memory`) and are
-/// not limited here.
-pub fn check_selection_work(len: usize, d: usize, select: bool, file: &str) -> Result<()> {
-    if d <= 4 {
-        return Ok(());
-    }
-    let (t, d3) = (len as f64, (d as f64).powi(3));
-    let work = if select { t * t.min(1024.0) * d3 / 2.0 } else { t * d3 };
-    if work > MAX_SELECTION_WORK {
-        bail!(
-            "{file}: {} {len} images on {d} states needs about {work:.1e} multiply-adds ({}), \
-             above the limit of {MAX_SELECTION_WORK:.0e}; use fewer states or a shorter traverse",
-            if select { "selecting from" } else { "evaluating" },
-            if select { "T min(T, 1024) d^3 / 2" } else { "T d^3" }
-        );
-    }
-    Ok(())
 }
 
 /// A probability given on the command line, in `[0, 1]`.

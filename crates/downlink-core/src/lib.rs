@@ -44,6 +44,7 @@ pub mod eval;
 pub mod field;
 pub mod hmm;
 pub mod io;
+pub mod limits;
 pub mod matrix;
 pub mod select;
 pub mod sim;

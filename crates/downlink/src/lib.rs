@@ -39,7 +39,7 @@
 //! ```
 #![deny(missing_docs)]
 
-pub use downlink_core::{entropy, eval, field, hmm, io, matrix, select, sim};
+pub use downlink_core::{entropy, eval, field, hmm, io, limits, matrix, select, sim};
 pub use downlink_core::{FieldError, Matrix};
 pub use downlink_map as map;
 #[cfg(feature = "plot")]

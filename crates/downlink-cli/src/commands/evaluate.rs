@@ -1,6 +1,6 @@
 //! `downlink evaluate`: the expected residual entropy of a given subset.
 
-use crate::args::{check_selection_work, load, ModelArgs};
+use crate::args::{load, select_error, ModelArgs};
 use crate::output::{emit, Output};
 use anyhow::{bail, Result};
 use clap::Args;
@@ -102,17 +102,12 @@ fn read_subset_file(path: &Path, len: usize) -> Result<Vec<usize>> {
 
 pub fn run(a: EvaluateArgs) -> Result<()> {
     let loaded = load(&a.model, &a.traverse, &a.map)?;
-    check_selection_work(
-        loaded.traverse.len(),
-        loaded.hmm.n_states(),
-        false,
-        &loaded.traverse.file,
-    )?;
     let mut subset = match &a.subset_file {
         Some(path) => read_subset_file(path, loaded.traverse.len())?,
         None => a.subset.clone().map(|s| s.0).unwrap_or_default(),
     };
-    let er = expected_residual_entropy(&loaded.chain, &subset)?;
+    let er = expected_residual_entropy(&loaded.chain, &subset)
+        .map_err(|e| select_error(e, &loaded.traverse.file))?;
     subset.sort_unstable();
     let prior: f64 = loaded.chain.marginal_entropies().iter().sum();
     let out = Evaluated {

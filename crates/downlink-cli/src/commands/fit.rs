@@ -167,43 +167,6 @@ fn supervised(a: &FitArgs, tables: &[Table]) -> Result<Fitted> {
     fitted.write(&hmm, &a.out)
 }
 
-/// Most hidden states `fit --baum-welch` estimates (`--states`, `--max-states`).
-const MAX_FIT_STATES: usize = 64;
-/// Most `--restarts` of Baum-Welch.
-const MAX_FIT_RESTARTS: usize = 1000;
-/// Most `--max-iter` of Baum-Welch.
-const MAX_FIT_ITER: usize = 100_000;
-/// Largest `restarts x max_iter x T x sum of d^2` over the numbers of states tried: the
-/// forward-backward passes Baum-Welch may run (the default, 5 x 500 on 10,000 images with 3
-/// states, is 2.3e8).
-const MAX_FIT_WORK: f64 = 3e9;
-
-/// Refuses Baum-Welch runs beyond the documented bounds before any work starts.
-fn check_baum_welch_size(a: &FitArgs, images: usize) -> Result<()> {
-    let states = a.max_states.or(a.states).unwrap_or(2);
-    if states > MAX_FIT_STATES {
-        bail!("--states/--max-states: at most {MAX_FIT_STATES} hidden states, got {states}");
-    }
-    if a.restarts > MAX_FIT_RESTARTS {
-        bail!("--restarts: at most {MAX_FIT_RESTARTS}, got {}", a.restarts);
-    }
-    if a.max_iter > MAX_FIT_ITER {
-        bail!("--max-iter: at most {MAX_FIT_ITER}, got {}", a.max_iter);
-    }
-    let squares: f64 = match a.max_states {
-        Some(max) => (1..=max).map(|d| (d * d) as f64).sum(),
-        None => (states * states) as f64,
-    };
-    let work = a.restarts.max(1) as f64 * a.max_iter.max(1) as f64 * images as f64 * squares;
-    if work > MAX_FIT_WORK {
-        bail!(
-            "Baum-Welch on {images} images: restarts x max-iter x images x states^2 = {work:.3e} \
-             exceeds the bound {MAX_FIT_WORK:.0e}; use fewer restarts, iterations or states"
-        );
-    }
-    Ok(())
-}
-
 fn unsupervised(a: &FitArgs, tables: &[Table]) -> Result<Fitted> {
     let (symbols, obs) = coded(tables, &a.obs_column)?;
     let mut seqs = Vec::new();
@@ -217,7 +180,6 @@ fn unsupervised(a: &FitArgs, tables: &[Table]) -> Result<Fitted> {
         tolerance: a.tolerance,
         pseudocount: a.pseudocount.unwrap_or(0.0),
     };
-    check_baum_welch_size(a, seqs.iter().map(Vec::len).sum())?;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(a.seed);
     let (fit, scores) = match (a.states, a.max_states) {
         (_, Some(max)) => {

@@ -1,11 +1,13 @@
 //! `downlink select`: choose the images to return.
 
-use crate::args::{check_selection_work, load, BudgetArgs, ConstraintArgs, MethodName, ModelArgs};
+use crate::args::{load, select_error, BudgetArgs, ConstraintArgs, MethodName, ModelArgs};
 use crate::output::{emit, Output};
 use crate::render::{self, ImageRow};
 use anyhow::{bail, Result};
 use clap::{Args, ValueEnum};
-use downlink::select::{BandStop, Method, Prepared, Route, RouteOptions, SelectError};
+use downlink::limits::human_bytes;
+use downlink::select::RouteOptions;
+use downlink::select::{BandStop, BandedReason, Budget, Certificate, Method, Prepared, Route};
 use serde::Serialize;
 use std::fmt::Write;
 use std::path::PathBuf;
@@ -60,18 +62,6 @@ pub fn parse_bytes(s: &str) -> std::result::Result<u64, String> {
         return Err(format!("size {s:?} is too large"));
     }
     Ok(bytes.round() as u64)
-}
-
-/// Bytes as a short human-readable figure (GiB, MiB or KiB).
-fn human(bytes: u64) -> String {
-    let b = bytes as f64;
-    if b >= 1073741824.0 {
-        format!("{:.1} GiB", b / 1073741824.0)
-    } else if b >= 1048576.0 {
-        format!("{:.1} MiB", b / 1048576.0)
-    } else {
-        format!("{:.1} KiB", b / 1024.0)
-    }
 }
 
 #[derive(Args, Debug)]
@@ -205,12 +195,6 @@ pub fn run(a: SelectArgs) -> Result<()> {
         }
     }
     let loaded = load(&a.model, &a.traverse, &a.map)?;
-    check_selection_work(
-        loaded.traverse.len(),
-        loaded.hmm.n_states(),
-        true,
-        &loaded.traverse.file,
-    )?;
     let tr = &loaded.traverse;
     let budget = a.budget.budget(|col| Ok(tr.costs_in(col)?))?;
     let options = RouteOptions {
@@ -221,67 +205,20 @@ pub fn run(a: SelectArgs) -> Result<()> {
     };
     let prepared = Prepared::with_options(&loaded.chain, options);
     let cons = a.constraints.constraints();
-    let (sel, cert) = if a.method.0 == Method::Optimal {
-        let c = prepared.optimal(&budget, &cons).map_err(|e| match e {
-            SelectError::ExactTooLarge { needed, images, limit } => anyhow::anyhow!(
-                "--route exact needs about {} for {images} images, above --max-memory {}; use \
-                 --route auto or --route banded, or raise --max-memory",
-                human(needed),
-                human(limit)
-            ),
-            e => e.into(),
-        })?;
-        (c.selection.clone(), Some(c))
-    } else {
-        (prepared.run(a.method.0, &budget, &cons, a.seed)?, None)
-    };
-    let prior = prepared.prior_residual_entropy_bits();
-    if let Some(c) = cert.as_ref().filter(|c| !c.exact) {
-        let tolerance = prepared.options().tolerance_for(prior);
-        if c.gap_bits > tolerance {
-            let why = match c.band_stop {
-                Some(BandStop::MemoryLimit) => {
-                    "the widest --max-memory allows (raise --max-memory to narrow it)"
-                }
-                _ => {
-                    "where widening stopped shrinking it: the rest is the gap of the price \
-                     relaxation, which a wider band does not close (common with cost budgets); \
-                     the subset is still within the gap of the optimum"
-                }
-            };
-            eprintln!(
-                "downlink: warning: the banded route's gap {:.3e} bits is above the tolerance \
-                 {:.3e} bits at band w = {}, {why}",
-                c.gap_bits,
-                tolerance,
-                c.band.unwrap_or(0),
-            );
-        }
+    let outcome = prepared
+        .select(a.method.0, &budget, &cons, a.seed)
+        .map_err(|e| select_error(e, &tr.file))?;
+    if let Some(c) = outcome.certificate.as_ref().filter(|c| c.gap_above_tolerance()) {
+        eprintln!("downlink: warning: {}", gap_warning(c));
     }
-    let exact_bytes = (a.method.0 == Method::Optimal)
-        .then(|| downlink::select::exact_memory_bytes(tr.len(), &budget));
-    let route_reason = match (&cert, exact_bytes) {
-        (Some(c), Some(needed)) if !c.exact && a.route == RouteName::Auto => {
-            Some(if needed > a.max_memory {
-                format!(
-                    "the exact table would need about {}, above --max-memory {}",
-                    human(needed),
-                    human(a.max_memory)
-                )
-            } else {
-                "the exact cost-budget DP would exceed its table limit (sizes in a fine unit)"
-                    .to_string()
-            })
-        }
-        (Some(c), _) if !c.exact => Some("--route banded".to_string()),
-        _ => None,
-    };
     let costs = match &budget {
-        downlink::select::Budget::Cost { costs, .. } => Some(costs),
+        Budget::Cost { costs, .. } => Some(costs),
         _ => None,
     };
+    let sel = &outcome.selection;
+    let cert = outcome.certificate.as_ref();
     let out = Selected {
-        method: a.method.0,
+        method: outcome.method,
         budget: a.budget.budget.map_or(a.budget.cost_budget.unwrap_or(0), |k| k as u64),
         budget_unit: a.budget.cost_column().unwrap_or_else(|| "images".into()),
         seed: a.seed,
@@ -290,22 +227,58 @@ pub fn run(a: SelectArgs) -> Result<()> {
         selected_ids: sel.selected.iter().map(|&t| tr.ids[t].clone()).collect(),
         total_cost: costs.map(|c| sel.selected.iter().map(|&t| c[t]).sum()),
         expected_residual_entropy_bits: sel.expected_residual_entropy_bits,
-        prior_residual_entropy_bits: prior,
-        information_gain_bits: prior - sel.expected_residual_entropy_bits,
-        exact: cert.as_ref().is_some_and(|c| c.exact),
-        lower_bound_bits: cert.as_ref().map(|c| c.lower_bound_bits),
-        gap_bits: cert.as_ref().map(|c| c.gap_bits),
-        band: cert.as_ref().and_then(|c| c.band),
-        band_stop: cert.as_ref().and_then(|c| c.band_stop).map(BandStop::name),
-        exact_memory_bytes: exact_bytes,
-        route_reason,
+        prior_residual_entropy_bits: outcome.prior_residual_entropy_bits,
+        information_gain_bits: outcome.information_gain_bits(),
+        exact: cert.is_some_and(|c| c.exact),
+        lower_bound_bits: cert.map(|c| c.lower_bound_bits),
+        gap_bits: cert.map(|c| c.gap_bits),
+        band: cert.and_then(|c| c.band),
+        band_stop: cert.and_then(|c| c.band_stop).map(BandStop::name),
+        exact_memory_bytes: cert.map(|c| c.exact_memory_bytes),
+        route_reason: cert.and_then(|c| c.banded_reason).map(route_reason),
         model: a.model.describe(),
         traverse: tr.file.clone(),
         map: loaded.map.clone(),
         returned: render::image_rows(&loaded, &sel.selected),
-        selected: sel.selected,
+        selected: sel.selected.clone(),
     };
     emit(&out, a.json)
+}
+
+/// Why `auto` (or the user) left the exact route, for the text output.
+fn route_reason(r: BandedReason) -> String {
+    match r {
+        BandedReason::ExactMemory { needed, limit } => format!(
+            "the exact table would need about {}, above --max-memory {}",
+            human_bytes(needed),
+            human_bytes(limit)
+        ),
+        BandedReason::CostTable => {
+            "the exact cost-budget DP would exceed its table limit (sizes in a fine unit)".into()
+        }
+        BandedReason::Requested => "--route banded".into(),
+    }
+}
+
+/// The warning printed when the banded route's gap stays above the tolerance.
+fn gap_warning(c: &Certificate) -> String {
+    let why = match c.band_stop {
+        Some(BandStop::MemoryLimit) => {
+            "the widest --max-memory allows (raise --max-memory to narrow it)"
+        }
+        _ => {
+            "where widening stopped shrinking it: the rest is the gap of the price relaxation, \
+             which a wider band does not close (common with cost budgets); the subset is still \
+             within the gap of the optimum"
+        }
+    };
+    format!(
+        "the banded route's gap {:.3e} bits is above the tolerance {:.3e} bits at band w = {}, \
+         {why}",
+        c.gap_bits,
+        c.tolerance_bits,
+        c.band.unwrap_or(0),
+    )
 }
 
 #[cfg(test)]

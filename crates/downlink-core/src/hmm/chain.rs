@@ -29,7 +29,13 @@ pub struct PosteriorChain {
 ///
 /// # Complexity
 /// `O(T d^2)` time and memory.
+///
+/// # Errors
+/// [`HmmError`] for evidence that does not fit the model or is impossible under it, and
+/// [`HmmError::Limit`] for a chain above [`crate::limits::MAX_CHAIN_BYTES`], refused before
+/// anything is allocated.
 pub fn posterior_chain(hmm: &Hmm, ev: &Evidence) -> Result<PosteriorChain, HmmError> {
+    crate::limits::check_chain_memory(ev.len(), hmm.n_states())?;
     let fb = forward_backward(hmm, ev)?;
     Ok(PosteriorChain::from_forward_backward(hmm, ev, &fb))
 }

@@ -97,4 +97,7 @@ pub enum HmmError {
         /// What was wrong.
         reason: String,
     },
+    /// Work or memory above the shared limits ([`crate::limits`]).
+    #[error(transparent)]
+    Limit(#[from] crate::limits::LimitError),
 }

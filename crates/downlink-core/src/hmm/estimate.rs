@@ -175,6 +175,7 @@ pub fn fit_supervised(
         Some(s) => s.len(),
         None => 0,
     };
+    crate::limits::check_model_size(d, m as u128)?;
     if sequences.is_empty() {
         return Err(HmmError::EmptySequence);
     }
@@ -423,6 +424,7 @@ pub fn baum_welch<R: Rng + ?Sized>(
     check_sequences(&symbols, sequences)?;
     let d = params.n_states;
     let m = symbols.len();
+    crate::limits::check_baum_welch(&fit_size(params, d..=d, sequences, m))?;
     let names: Vec<String> = (0..d).map(|i| i.to_string()).collect();
     let starts = (0..params.restarts)
         .map(|_| random_model(&names, &symbols, m, rng))
@@ -692,6 +694,22 @@ impl ModelScore {
     }
 }
 
+/// The sizes of a Baum-Welch run for [`crate::limits::check_baum_welch`].
+fn fit_size(
+    params: &BaumWelchParams,
+    states: RangeInclusive<usize>,
+    sequences: &[Vec<usize>],
+    symbols: usize,
+) -> crate::limits::FitSize {
+    crate::limits::FitSize {
+        states: states.collect(),
+        restarts: params.restarts,
+        max_iter: params.max_iter,
+        images: sequences.iter().map(Vec::len).sum(),
+        symbols,
+    }
+}
+
 /// Fits every number of states in `states` with [`baum_welch`] (using `params`, whose
 /// `n_states` is ignored) and returns the fit with the smallest `criterion` (ties: fewer
 /// states) together with the score table, one [`ModelScore`] per number of states in order.
@@ -755,6 +773,7 @@ pub fn select_n_states<R: Rng + ?Sized>(
     params.validate_except_states()?;
     let n_obs = check_sequences(&symbols, sequences)?;
     let m = symbols.len();
+    crate::limits::check_baum_welch(&fit_size(params, states.clone(), sequences, m))?;
     let mut fits: Vec<BaumWelchFit> = Vec::new();
     let mut scores = Vec::new();
     for d in states {

@@ -1,7 +1,7 @@
 use thiserror::Error;
 
 /// Errors of selection and evaluation.
-#[derive(Debug, Clone, PartialEq, Eq, Error)]
+#[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]
 pub enum SelectError {
     /// The count budget exceeds the number of images that can be returned.
@@ -69,8 +69,9 @@ pub enum SelectError {
     },
     /// The exact route was asked for but its table does not fit the memory limit.
     #[error(
-        "the exact route needs about {needed} bytes for {images} images, above the memory \
-         limit of {limit} bytes; use the banded route or raise the limit"
+        "the exact route needs about {} for {images} images, above the memory limit of {}; \
+         use the banded route or raise the limit",
+        crate::limits::human_bytes(*needed), crate::limits::human_bytes(*limit)
     )]
     ExactTooLarge {
         /// Estimated bytes of the exact route.
@@ -83,4 +84,19 @@ pub enum SelectError {
     /// An option out of its range.
     #[error("{0}")]
     BadOption(String),
+    /// The machine refused the memory of the exact route's table.
+    #[error(
+        "the exact route's table of about {} for {images} images could not be allocated; \
+         use the banded route or a smaller memory limit",
+        crate::limits::human_bytes(*needed)
+    )]
+    OutOfMemory {
+        /// Estimated bytes of the exact route.
+        needed: u64,
+        /// Traverse length.
+        images: usize,
+    },
+    /// Work or memory above the shared limits ([`crate::limits`]).
+    #[error(transparent)]
+    Limit(#[from] crate::limits::LimitError),
 }

@@ -26,6 +26,8 @@ pub fn expected_residual_entropy(
     chain: &PosteriorChain,
     subset: &[usize],
 ) -> Result<f64, SelectError> {
+    let work = crate::limits::Work::Evaluate;
+    crate::limits::check_selection_work(chain.len(), chain.n_states(), work)?;
     let sorted = sorted_subset(subset, chain.len())?;
     let mut prev = None;
     let mut total = 0.0;

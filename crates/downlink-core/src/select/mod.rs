@@ -49,6 +49,7 @@ mod baselines;
 mod dp;
 mod error;
 mod evaluate;
+mod outcome;
 mod prepared;
 pub mod priority;
 mod problem;
@@ -61,6 +62,7 @@ pub use error::SelectError;
 pub use evaluate::{
     expected_residual_entropy, residual_entropies, segment_cost, segment_entropies,
 };
+pub use outcome::{BandedReason, Certificate, Outcome};
 pub use prepared::Prepared;
 pub use priority::{
     priority_order, priority_order_chain, PrefixPoint, PriorityOrder, OPTIMA_MAX_WORK,

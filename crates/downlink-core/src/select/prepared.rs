@@ -120,6 +120,21 @@ impl<'a> Prepared<'a> {
         }
     }
 
+    /// Asks the allocator for the exact route's memory before building the table, so that a
+    /// limit above what the machine has gives [`SelectError::OutOfMemory`] instead of an abort
+    /// halfway through. The reservation is released at once; `O(1)`.
+    fn reserve_table(&self, budget: &Budget) -> Result<(), SelectError> {
+        if self.costs_built() {
+            return Ok(());
+        }
+        let needed = exact_memory_bytes(self.chain.len(), budget);
+        let mut probe: Vec<u8> = Vec::new();
+        let bytes = usize::try_from(needed).unwrap_or(usize::MAX);
+        probe
+            .try_reserve_exact(bytes)
+            .map_err(|_| SelectError::OutOfMemory { needed, images: self.chain.len() })
+    }
+
     /// Whether the exact route's memory estimate fits `max_memory` (or the table is built).
     fn table_fits(&self, budget: &Budget) -> bool {
         self.costs_built()
@@ -154,6 +169,7 @@ impl<'a> Prepared<'a> {
     ) -> Result<Certified, SelectError> {
         self.options.validate()?;
         if self.uses_exact(budget)? {
+            self.reserve_table(budget)?;
             let sel = optimal(self.costs(), budget, constraints)?;
             let er = sel.expected_residual_entropy_bits;
             Ok(Certified {
