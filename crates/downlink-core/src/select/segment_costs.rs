@@ -158,13 +158,42 @@ impl SegmentCosts {
 
     /// `ER(S)` for a sorted, duplicate-free subset, from the table: `O(|S|)`.
     pub(crate) fn path_value(&self, sorted: &[usize]) -> f64 {
+        SegmentCost::path_value(self, sorted)
+    }
+}
+
+/// A provider of segment costs between the nodes of a traverse (`0` = virtual start, `t + 1` =
+/// image `t`, `T + 1` = virtual end): the exact table [`SegmentCosts`] or the lower bounds
+/// [`BandedBounds`](super::BandedBounds). The searches that only add up segment costs (the
+/// local moves of the banded route) are written once against it.
+pub(crate) trait SegmentCost {
+    /// Number of images `T`.
+    fn images(&self) -> usize;
+
+    /// The cost of the segment between nodes `a < b <= T + 1`, in bits.
+    fn node_cost(&self, a: usize, b: usize) -> f64;
+
+    /// The cost summed over the segments of a sorted, duplicate-free subset of images (its
+    /// `ER` for exact costs, a lower bound on it for bounds): `O(|S|)`.
+    fn path_value(&self, sorted: &[usize]) -> f64 {
         let mut prev = 0;
         let mut total = 0.0;
         for &s in sorted {
             total += self.node_cost(prev, s + 1);
             prev = s + 1;
         }
-        total + self.node_cost(prev, self.t_len + 1)
+        total + self.node_cost(prev, self.images() + 1)
+    }
+}
+
+impl SegmentCost for SegmentCosts {
+    fn images(&self) -> usize {
+        self.t_len
+    }
+
+    #[inline]
+    fn node_cost(&self, a: usize, b: usize) -> f64 {
+        SegmentCosts::node_cost(self, a, b)
     }
 }
 
