@@ -4,12 +4,20 @@ A traverse is a hidden Markov model (:class:`Hmm`) over an ordered sequence of i
 unit label per image and a noisy onboard classification. :func:`select` chooses the images to
 send home that minimise the expected residual entropy (bits) of the labels left unseen, exactly;
 :func:`evaluate` scores any subset on the same scale. :class:`TextureClassifier` turns images
-into classifications, :func:`fit_supervised` and :func:`baum_welch` estimate models, and
-:func:`sweep` reruns the seed paper's simulation grid. :class:`UnitMap` reads the geologists'
-unit map (GeoJSON): :func:`label_from_map` labels images from their positions,
+into classifications and :func:`soft_evidence` their class probabilities into likelihoods;
+:func:`default_model` is the traverse model the command line's ``run`` uses;
+:func:`fit_supervised` and :func:`baum_welch` estimate models, and :class:`CategoricalHMM` is an
+estimator in hmmlearn's shape (``fit(X, lengths)``, ``predict``, ``score``...) with hmmlearn's
+answers. :func:`sweep` reruns the seed paper's simulation grid. :class:`UnitMap` reads the
+geologists' unit map (GeoJSON): :func:`label_from_map` labels images from their positions,
 :func:`map_probabilities` and :func:`map_state_probabilities` give each position's unit
 probabilities, and ``map=`` in :func:`select`, :func:`evaluate` and :meth:`Hmm.posterior` enters
 the map as evidence.
+
+Names: ``n_states`` is a number of states, ``state_names`` their names, ``labels`` a sequence
+of state indices; several sequences are given as a list of sequences or as hmmlearn's
+``X, lengths``. Former keyword names (``states=``, ``symbols=``, ``d=``) still work for this
+release, with a DeprecationWarning. Every result object pickles.
 
 Everything is computed by the Rust library ``downlink`` (this package only converts arguments
 and results); every error is raised as :class:`DownlinkError`, a :class:`ValueError` carrying
@@ -20,6 +28,8 @@ return for autonomous rover traverse science and survey", ICRA 2008.
 """
 
 from ._downlink import (
+    BaumWelchResult,
+    ClassifyIter,
     DownlinkError,
     Hmm,
     MapLabels,
@@ -29,16 +39,23 @@ from ._downlink import (
     UnitMap,
     __version__,
     baum_welch,
+    default_model,
     evaluate,
     fit_supervised,
     label_from_map,
     map_probabilities,
     map_state_probabilities,
     select,
+    soft_evidence,
     sweep,
 )
+from ._estimator import CategoricalHMM, ConvergenceMonitor
 
 __all__ = [
+    "BaumWelchResult",
+    "CategoricalHMM",
+    "ClassifyIter",
+    "ConvergenceMonitor",
     "DownlinkError",
     "Hmm",
     "MapLabels",
@@ -48,11 +65,13 @@ __all__ = [
     "UnitMap",
     "__version__",
     "baum_welch",
+    "default_model",
     "evaluate",
     "fit_supervised",
     "label_from_map",
     "map_probabilities",
     "map_state_probabilities",
     "select",
+    "soft_evidence",
     "sweep",
 ]

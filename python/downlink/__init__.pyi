@@ -1,7 +1,19 @@
 """Type stubs of the downlink package (the compiled module downlink._downlink)."""
 
 import os
-from typing import Any, Dict, List, Literal, Mapping, Optional, Sequence, Tuple, Union
+from typing import (
+    Any,
+    Dict,
+    Iterable,
+    Iterator,
+    List,
+    Literal,
+    Mapping,
+    Optional,
+    Sequence,
+    Tuple,
+    Union,
+)
 
 import numpy as np
 import numpy.typing as npt
@@ -16,6 +28,9 @@ _Floats1 = Union[Sequence[float], npt.NDArray[np.floating]]
 _Floats2 = Union[Sequence[Sequence[float]], npt.NDArray[np.floating]]
 _Sequences = Union[Sequence[Sequence[int]], Sequence[int], npt.NDArray[np.integer]]
 _Image = Union[_Path, npt.NDArray[np.uint8], npt.NDArray[np.uint16], npt.NDArray[np.floating]]
+_Images = Union[_Image, Iterable[_Image]]
+_Columns = Dict[str, Union[npt.NDArray[np.int64], npt.NDArray[np.uint64], npt.NDArray[np.float64],
+                           npt.NDArray[np.str_]]]
 _Positions = Union[Sequence[Sequence[float]], npt.NDArray[np.floating], npt.NDArray[np.integer]]
 _Sigma = Union[float, Sequence[float], npt.NDArray[np.floating]]
 _Trust = Union[float, Literal["auto"]]
@@ -30,8 +45,10 @@ class Hmm:
 
     `initial` (d,), `transition` (d, d, rows = from state) and `emission` (d, m, rows = state,
     columns = observed symbol; None for a model used with soft evidence only); every row sums to
-    1 within 1e-6. `states` and `symbols` name them (default "0".."d-1" and "0".."m-1").
-    Raises DownlinkError for an invalid model.
+    1 within 1e-6. `state_names` and `symbol_names` name them (default "0".."d-1" and
+    "0".."m-1"; the former keywords `states=` and `symbols=` still work, with a
+    DeprecationWarning). Raises DownlinkError for an invalid model. Pickles as its MODEL.toml
+    text.
     """
 
     def __init__(
@@ -39,20 +56,25 @@ class Hmm:
         initial: _Floats1,
         transition: _Floats2,
         emission: Optional[_Floats2],
-        states: Optional[Sequence[str]] = None,
-        symbols: Optional[Sequence[str]] = None,
+        state_names: Optional[Sequence[str]] = None,
+        symbol_names: Optional[Sequence[str]] = None,
     ) -> None: ...
     @staticmethod
-    def symmetric(d: int, stay: float, accuracy: float) -> "Hmm":
-        """The seed paper's symmetric model: d states named "0".."d-1" (and the same symbols),
-        uniform start, stay with probability `stay`, classifier right with probability
-        `accuracy`."""
+    def symmetric(n_states: int, stay: float, accuracy: float) -> "Hmm":
+        """The seed paper's symmetric model: `n_states` states named "0".."n_states-1" (and the
+        same symbols), uniform start, stay with probability `stay`, classifier right with
+        probability `accuracy` (the former keyword `d=` still works, with a
+        DeprecationWarning)."""
     @staticmethod
     def load(path: _Path) -> "Hmm":
         """Reads a model file (MODEL.toml, the command line's --model format)."""
     @staticmethod
+    def from_toml(text: str) -> "Hmm":
+        """A model from MODEL.toml text (as to_toml gives); messages name it "model"."""
+    @staticmethod
     def from_hmmlearn(model: object) -> "Hmm":
-        """A fitted hmmlearn CategoricalHMM (startprob_, transmat_, emissionprob_)."""
+        """A fitted hmmlearn CategoricalHMM (startprob_, transmat_, emissionprob_), or a
+        downlink.CategoricalHMM."""
     def save(self, path: _Path) -> None:
         """Writes the model as MODEL.toml (read back exactly by Hmm.load and the CLI)."""
     def to_toml(self) -> str:
@@ -67,11 +89,17 @@ class Hmm:
     def emission(self) -> Optional[npt.NDArray[np.float64]]:
         """Emission matrix, (d, m) float64 (rows = state, columns = symbol), or None."""
     @property
-    def states(self) -> List[str]:
+    def state_names(self) -> List[str]:
         """State names."""
     @property
-    def symbols(self) -> List[str]:
+    def symbol_names(self) -> List[str]:
         """Symbol names (empty without an emission matrix)."""
+    @property
+    def states(self) -> List[str]:
+        """Deprecated name of state_names (a DeprecationWarning; it will be removed)."""
+    @property
+    def symbols(self) -> List[str]:
+        """Deprecated name of symbol_names (a DeprecationWarning; it will be removed)."""
     @property
     def n_states(self) -> int:
         """Number of states d."""
@@ -89,7 +117,9 @@ class Hmm:
         map_trust: _Trust = 0.25,
     ) -> "Posterior":
         """Posterior marginals, Viterbi path, log-likelihood and entropies of a traverse: give
-        `obs` (symbol indices or names) or `lik` (T x d likelihoods); `known` has T entries,
+        `obs` (symbol indices or names, not a mix) or `lik` (T x d likelihoods P(image |
+        state): a classifier's class probabilities go through soft_evidence first); `known`
+        has T entries,
         -1 where unknown, else the known state index. With `map`, `positions` (T x 2, in the
         map's coordinates) and `sigma` (metres, a number or T), the map's evidence enters mixed
         with uniform by `map_trust` (a weight in [0, 1], or "auto"), as `downlink posterior
@@ -102,7 +132,7 @@ class Hmm:
     def __eq__(self, other: object) -> bool: ...
 
 class Posterior:
-    """What Hmm.posterior returns."""
+    """What Hmm.posterior returns (pickles)."""
 
     @property
     def marginals(self) -> npt.NDArray[np.float64]:
@@ -214,13 +244,45 @@ def evaluate(
     """ER(subset) in bits, with the map's evidence as in select when `map` is given."""
 
 def fit_supervised(
-    states: _Sequences,
-    obs: Optional[_Sequences],
+    labels: _Sequences,
+    obs: Optional[_Sequences] = None,
     n_states: Optional[int] = None,
     n_symbols: Optional[int] = None,
     pseudocount: float = 1.0,
+    lengths: Optional[_Ints] = None,
 ) -> Hmm:
-    """A model counted from labelled sequences (one per segment), with a pseudocount."""
+    """A model counted from labelled sequences: `labels` (state indices) and `obs` (symbol
+    indices, or None for no emission matrix), a list of sequences (one per segment) or one flat
+    sequence cut by `lengths` (hmmlearn's X, lengths); a pseudocount is added to every count.
+    At most 4096 states and 2^20 symbols (refused before any allocation). The former keyword
+    `states=` for `labels` still works, with a DeprecationWarning."""
+
+class BaumWelchResult:
+    """What baum_welch returns (pickles). Unpacking it as the former (hmm, log_likelihood)
+    tuple, or indexing it, still works with a DeprecationWarning."""
+
+    @property
+    def hmm(self) -> Hmm:
+        """The fitted model of the winning restart."""
+    @property
+    def log_likelihood(self) -> float:
+        """ln P(obs | hmm) in nats, summed over the sequences."""
+    @property
+    def iterations(self) -> int:
+        """EM re-estimations of the winning restart."""
+    @property
+    def converged(self) -> bool:
+        """Whether the winning restart stopped on the tolerance rather than on max_iter."""
+    @property
+    def history(self) -> npt.NDArray[np.float64]:
+        """Log-likelihood at the random start and after each re-estimation,
+        (iterations + 1,)."""
+    @property
+    def restart_log_likelihoods(self) -> npt.NDArray[np.float64]:
+        """Final log-likelihood of every restart, (restarts,)."""
+    def __iter__(self) -> Iterator[Any]: ...
+    def __getitem__(self, i: int) -> Any: ...
+    def __eq__(self, other: object) -> bool: ...
 
 def baum_welch(
     obs: _Sequences,
@@ -229,13 +291,27 @@ def baum_welch(
     seed: int = 0,
     n_symbols: Optional[int] = None,
     max_iter: int = 500,
-    tolerance: float = 1e-8,
+    tolerance: float = 1e-08,
     pseudocount: float = 0.0,
-) -> Tuple[Hmm, float]:
-    """Baum-Welch EM on unlabelled sequences; returns (Hmm, log-likelihood in nats)."""
+    lengths: Optional[_Ints] = None,
+) -> BaumWelchResult:
+    """Baum-Welch EM on unlabelled sequences (a list, or one flat sequence cut by `lengths`),
+    `restarts` random starts from ChaCha8 seeded by `seed`. At most 2^20 symbols, 10^4
+    restarts and 2^31 cells of starting models (refused before any allocation)."""
+
+def default_model() -> Hmm:
+    """The traverse model `downlink run` uses when no --model is given (AI4Mars Navcam:
+    states and symbols bedrock, sand, soil, the classes of TextureClassifier.default())."""
+
+def soft_evidence(probabilities: _Floats2, frequencies: _Floats1) -> npt.NDArray[np.float64]:
+    """Likelihoods (T, d) for `lik` from a classifier's class probabilities (T, d) and the
+    classes' training frequencies (d,) (TextureClassifier.class_frequencies):
+    max(p, 1e-6) / frequency, proportional to P(image | class) by Bayes' rule. Raw
+    probabilities given as `lik` would count the training set's class balance again at every
+    image."""
 
 class TextureClassifier:
-    """The onboard texture classifier (MR8, textons, SVM)."""
+    """The onboard texture classifier (MR8, textons, SVM); pickles as its classifier.json."""
 
     @staticmethod
     def default() -> "TextureClassifier":
@@ -243,6 +319,11 @@ class TextureClassifier:
     @staticmethod
     def load(path: _Path) -> "TextureClassifier":
         """Reads a classifier.json."""
+    @staticmethod
+    def from_json(text: str) -> "TextureClassifier":
+        """A classifier from classifier.json text (as to_json gives)."""
+    def to_json(self) -> str:
+        """The classifier as classifier.json text."""
     @property
     def classes(self) -> List[str]:
         """Class names, the order of the probability columns."""
@@ -250,13 +331,29 @@ class TextureClassifier:
     def emission(self) -> npt.NDArray[np.float64]:
         """Cross-validated confusion P(predicted | true), (c, c) float64."""
     @property
+    def class_frequencies(self) -> npt.NDArray[np.float64]:
+        """The classes' frequencies among the training images, (c,): soft_evidence's
+        `frequencies`."""
+    @property
     def accuracy(self) -> float:
         """Cross-validated accuracy."""
     def classify(
-        self, images: Union[_Image, Sequence[_Image]]
+        self, images: _Images, batch_size: int = 64
     ) -> Tuple[List[str], npt.NDArray[np.float64]]:
-        """(labels, probabilities (n, c)) of image paths and/or 2-D grey arrays (uint8 0-255 or
-        float 0-1)."""
+        """(labels, probabilities (n, c)) of one image or any iterable of them (list,
+        generator): paths (regular files only: a FIFO or device is refused before opening),
+        2-D grey arrays or (height, width, 3) RGB arrays (converted to grey by ITU-R BT.601
+        luma), uint8 0-255, uint16 or float 0-1, at most 4,194,304 pixels (refused before
+        any copy). Read `batch_size` images at a time: memory holds one batch."""
+    def classify_iter(self, images: _Images, batch_size: int = 64) -> "ClassifyIter":
+        """The same as classify, lazily: yields (label, probabilities (c,)) per image, in input
+        order, reading `batch_size` images at a time."""
+
+class ClassifyIter:
+    """The iterator classify_iter returns: (label, probabilities) per image."""
+
+    def __iter__(self) -> "ClassifyIter": ...
+    def __next__(self) -> Tuple[str, npt.NDArray[np.float64]]: ...
 
 def sweep(
     length: int = 30,
@@ -266,14 +363,18 @@ def sweep(
     trials: int = 200,
     seed: int = 1,
     methods: Sequence[str] = ("optimal", "periodic"),
-    states: int = 2,
+    n_states: int = 2,
     assume_switch: Optional[float] = None,
     assume_error: Optional[float] = None,
-) -> Dict[str, Union[npt.NDArray[np.int64], npt.NDArray[np.float64], List[str]]]:
-    """The seed paper's Fig. 5 sweep; a dict of the columns of sweep.csv."""
+    as_frame: bool = False,
+) -> Union[_Columns, Any]:
+    """The seed paper's Fig. 5 sweep: a dict of NumPy arrays, the columns of sweep.csv typed
+    from the rows (int64 counts, uint64 seed, float64 measures, str methods), or a pandas
+    DataFrame with `as_frame=True`. The former keyword `states=` for `n_states` still works,
+    with a DeprecationWarning."""
 
 class UnitMap:
-    """A geologists' unit map: a GeoJSON FeatureCollection of Polygon and MultiPolygon features
+    """A geologists' unit map (pickles as its GeoJSON and reading parameters): a GeoJSON FeatureCollection of Polygon and MultiPolygon features
     (holes allowed) whose string property `unit_property` names the unit, every polygon checked
     when read (closed rings, validity, finite and in-range coordinates).
 
@@ -371,8 +472,100 @@ def map_probabilities(
     of falling outside every polygon; rows sum to 1."""
 
 def map_state_probabilities(
-    map: UnitMap, positions: _Positions, sigma: _Sigma, states: Union[Sequence[str], Hmm]
+    map: UnitMap, positions: _Positions, sigma: _Sigma, state_names: Union[Sequence[str], Hmm]
 ) -> npt.NDArray[np.float64]:
     """The map's evidence about a model's states at each position, p_t(x) = P_map(unit x) +
-    P_map(outside) / d: an (n, d) float64 array, columns in the order of `states` (state
-    names, or an Hmm's states); rows sum to 1. Every unit of the map must be a state."""
+    P_map(outside) / d: an (n, d) float64 array, columns in the order of `state_names` (state
+    names, or an Hmm's); rows sum to 1. Every unit of the map must be a state. The former
+    keyword `states=` still works, with a DeprecationWarning."""
+
+class ConvergenceMonitor:
+    """How EM went, as hmmlearn's ConvergenceMonitor: `history` (log-likelihood per
+    iteration), `iter` (iterations made), `converged`."""
+
+    tol: float
+    n_iter: int
+    verbose: bool
+    history: Any
+    iter: int
+
+    def __init__(self, tol: float, n_iter: int, verbose: bool) -> None: ...
+    def report(self, log_prob: float) -> None:
+        """Records the log-likelihood of one iteration."""
+    @property
+    def converged(self) -> bool:
+        """Whether EM stopped: n_iter iterations made, or the last gain below tol."""
+
+_X = Union[npt.NDArray[np.integer], Sequence[Sequence[int]], Sequence[int]]
+
+class CategoricalHMM:
+    """An HMM with categorical emissions in hmmlearn's shape: the constructor, fit, predict,
+    predict_proba, score, score_samples, decode and sample of hmmlearn.hmm.CategoricalHMM
+    with its answers (X an (n_samples, 1) int array, lengths the sequences' lengths), on the
+    library's forward-backward, Viterbi and E-step. Errors are DownlinkError."""
+
+    n_components: int
+    n_features: Optional[int]
+    startprob_: npt.NDArray[np.float64]
+    transmat_: npt.NDArray[np.float64]
+    emissionprob_: npt.NDArray[np.float64]
+    monitor_: ConvergenceMonitor
+
+    def __init__(
+        self,
+        n_components: int = 1,
+        startprob_prior: Union[float, _Floats1] = 1.0,
+        transmat_prior: Union[float, _Floats2] = 1.0,
+        *,
+        emissionprob_prior: Union[float, _Floats2] = 1.0,
+        n_features: Optional[int] = None,
+        algorithm: Literal["viterbi", "map"] = "viterbi",
+        random_state: Union[None, int, np.random.RandomState] = None,
+        n_iter: int = 10,
+        tol: float = 1e-2,
+        verbose: bool = False,
+        params: str = "ste",
+        init_params: str = "ste",
+        implementation: Literal["log", "scaling"] = "log",
+    ) -> None: ...
+    def get_params(self, deep: bool = True) -> Dict[str, Any]:
+        """The constructor's parameters (scikit-learn's protocol)."""
+    def set_params(self, **params: Any) -> "CategoricalHMM":
+        """Sets constructor parameters; returns self."""
+    def score_samples(
+        self, X: _X, lengths: Optional[_Ints] = None
+    ) -> Tuple[float, npt.NDArray[np.float64]]:
+        """(ln P(X), state posteriors (n_samples, n_components))."""
+    def score(self, X: _X, lengths: Optional[_Ints] = None) -> float:
+        """ln P(X) in nats, summed over the sequences."""
+    def decode(
+        self, X: _X, lengths: Optional[_Ints] = None, algorithm: Optional[str] = None
+    ) -> Tuple[float, npt.NDArray[np.int64]]:
+        """(log_prob, states) by "viterbi" or "map" (default: the estimator's algorithm)."""
+    def predict(self, X: _X, lengths: Optional[_Ints] = None) -> npt.NDArray[np.int64]:
+        """The decoded state of every sample."""
+    def predict_proba(self, X: _X, lengths: Optional[_Ints] = None) -> npt.NDArray[np.float64]:
+        """State posteriors, (n_samples, n_components)."""
+    def sample(
+        self,
+        n_samples: int = 1,
+        random_state: Union[None, int, np.random.RandomState] = None,
+        currstate: Optional[int] = None,
+    ) -> Tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]]:
+        """(X (n_samples, 1), states), drawn as hmmlearn draws them."""
+    def fit(self, X: _X, lengths: Optional[_Ints] = None) -> "CategoricalHMM":
+        """Baum-Welch from init_params' starting point, hmmlearn's stopping rule; self."""
+    def aic(self, X: _X, lengths: Optional[_Ints] = None) -> float:
+        """Akaike's criterion."""
+    def bic(self, X: _X, lengths: Optional[_Ints] = None) -> float:
+        """Schwarz's criterion."""
+    @classmethod
+    def from_hmmlearn(cls, model: object) -> "CategoricalHMM":
+        """The same estimator from an hmmlearn CategoricalHMM."""
+    def to_hmmlearn(self) -> Any:
+        """The same estimator as an hmmlearn CategoricalHMM (needs hmmlearn)."""
+    def to_hmm(
+        self, state_names: Optional[Sequence[str]] = None,
+        symbol_names: Optional[Sequence[str]] = None
+    ) -> Hmm:
+        """The model as a downlink.Hmm (for select, evaluate, posterior)."""

@@ -10,7 +10,7 @@ use numpy::{
     PyUntypedArrayMethods,
 };
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyInt, PyString};
+use pyo3::types::{PyBool, PyInt, PyList, PyString, PyTuple};
 use std::fmt::Display;
 use std::path::PathBuf;
 
@@ -141,6 +141,30 @@ pub enum Item {
 /// layout of observations).
 pub fn items(obj: &Bound<'_, PyAny>, name: &str, column: bool) -> PyResult<Vec<Item>> {
     let py = obj.py();
+    // NumPy reads [0, "1"] as the strings "0" and "1": a list or tuple is checked first.
+    if obj.is_instance_of::<PyList>() || obj.is_instance_of::<PyTuple>() {
+        let kinds: Vec<Item> = obj
+            .try_iter()?
+            .enumerate()
+            .map(|(i, x)| {
+                let x = x?;
+                Ok(if x.is_instance_of::<PyString>() {
+                    Item::Name(String::new())
+                } else if x.is_instance_of::<PyInt>() && !x.is_instance_of::<PyBool>() {
+                    Item::Index(x.extract::<i64>().map_err(|_| {
+                        error(format!(
+                            "{name}[{i}]: {} is too large (at most {})",
+                            short_repr(&x),
+                            i64::MAX
+                        ))
+                    })?)
+                } else {
+                    Item::Missing
+                })
+            })
+            .collect::<PyResult<_>>()?;
+        refuse_mixed(&kinds, name)?;
+    }
     let mut arr = asarray(obj, name)?;
     if column && arr.ndim() == 2 && arr.shape()[1] == 1 {
         let flat = arr.call_method1("reshape", (-1,)).map_err(|e| wrap(py, name, e))?;
@@ -160,6 +184,18 @@ pub fn items(obj: &Bound<'_, PyAny>, name: &str, column: bool) -> PyResult<Vec<I
         return Ok(Vec::new());
     }
     match arr.dtype().kind() {
+        b'u' if arr.dtype().itemsize() == 8 => {
+            // uint64 above i64::MAX would wrap to negative numbers in int64.
+            let v: Vec<u64> = contiguous(&arr, name, "uint64")?;
+            v.into_iter()
+                .enumerate()
+                .map(|(i, x)| {
+                    i64::try_from(x).map(Item::Index).map_err(|_| {
+                        error(format!("{name}[{i}]: {x} is too large (at most {})", i64::MAX))
+                    })
+                })
+                .collect()
+        }
         b'i' | b'u' => {
             let v: Vec<i64> = contiguous(&arr, name, "int64")?;
             Ok(v.into_iter().map(Item::Index).collect())
@@ -186,6 +222,7 @@ pub fn items(obj: &Bound<'_, PyAny>, name: &str, column: bool) -> PyResult<Vec<I
                     )));
                 }
             }
+            refuse_mixed(&out, name)?;
             Ok(out)
         }
         _ => Err(error(format!(
@@ -193,6 +230,21 @@ pub fn items(obj: &Bound<'_, PyAny>, name: &str, column: bool) -> PyResult<Vec<I
             dtype_text(&arr)
         ))),
     }
+}
+
+/// Refuses a sequence that mixes integers and names (`[0, "sand"]`): one or the other, so
+/// that `"1"` is never read as index 1 or the other way round.
+fn refuse_mixed(items: &[Item], name: &str) -> PyResult<()> {
+    // -1 is the "unknown" of known labels, not an index.
+    let index = items.iter().position(|it| matches!(it, Item::Index(v) if *v >= 0));
+    let text = items.iter().position(|it| matches!(it, Item::Name(_)));
+    if let (Some(i), Some(j)) = (index, text) {
+        return Err(error(format!(
+            "{name}: mixes integers and names ({name}[{i}] is an integer, {name}[{j}] a name); \
+             give all indices or all names"
+        )));
+    }
+    Ok(())
 }
 
 /// Non-negative integers (image indices, costs, labels).

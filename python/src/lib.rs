@@ -10,7 +10,9 @@ use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
+mod args;
 mod convert;
+mod estimator;
 mod fit;
 mod map;
 mod model;
@@ -37,6 +39,8 @@ fn _downlink(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<texture::TextureClassifier>()?;
     m.add_class::<map::UnitMap>()?;
     m.add_class::<map::MapLabels>()?;
+    m.add_class::<fit::BaumWelchResult>()?;
+    m.add_class::<texture::ClassifyIter>()?;
     m.add_function(wrap_pyfunction!(selection::select, m)?)?;
     m.add_function(wrap_pyfunction!(selection::evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(fit::fit_supervised, m)?)?;
@@ -45,5 +49,14 @@ fn _downlink(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(map::label_from_map, m)?)?;
     m.add_function(wrap_pyfunction!(map::map_probabilities, m)?)?;
     m.add_function(wrap_pyfunction!(map::map_state_probabilities, m)?)?;
+    m.add_function(wrap_pyfunction!(model::default_model, m)?)?;
+    m.add_function(wrap_pyfunction!(model::soft_evidence, m)?)?;
+    m.add_function(wrap_pyfunction!(estimator::_categorical_score, m)?)?;
+    m.add_function(wrap_pyfunction!(estimator::_categorical_viterbi, m)?)?;
+    m.add_function(wrap_pyfunction!(estimator::_categorical_estep, m)?)?;
+    m.add("MAX_SYMBOLS", args::MAX_SYMBOLS)?;
+    m.add("MAX_STATES", args::MAX_STATES)?;
+    m.add("MAX_RESTARTS", args::MAX_RESTARTS)?;
+    m.add("MAX_CELLS", args::MAX_CELLS as u64)?;
     Ok(())
 }

@@ -8,6 +8,7 @@
 //! projection about the track for a lon/lat map, and the check that track and map meet), so the
 //! answers are the command line's on the same positions.
 
+use crate::args;
 use crate::convert::{
     asarray, error, f64_arg, matrix, matrix_out, names, path_arg, shape_text, str_arg, vector,
 };
@@ -19,8 +20,10 @@ use downlink::map::{
 };
 use downlink::Matrix;
 use numpy::{PyArray1, PyArray2, PyUntypedArrayMethods};
+use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyByteArray, PyBytes, PyDict, PyString};
+use std::io::Read;
 
 // The defaults written in the Python signatures (`text_signature`, which takes literals only)
 // and in python/downlink/__init__.pyi are the library's; a build fails here when one changes.
@@ -45,30 +48,47 @@ const GEOJSON: &str = "geojson";
 #[pyclass(name = "UnitMap", module = "downlink", frozen)]
 pub struct UnitMap {
     inner: lib::UnitMap,
+    /// The GeoJSON it was read from (for pickling).
+    source: Vec<u8>,
 }
 
-/// The reading parameters from the optional arguments (defaults: "unit", "planar", Mars).
+impl UnitMap {
+    /// A map from GeoJSON bytes, with the interpreter released.
+    fn parse(py: Python<'_>, bytes: Vec<u8>, file: &str, params: &MapParams) -> PyResult<Self> {
+        let inner = py
+            .detach(|| lib::UnitMap::from_reader(&bytes[..], file, params, MAX_MAP_BYTES))
+            .map_err(|e| match e {
+                MapError::Json { .. } if file == GEOJSON && looks_like_a_file(&bytes) => {
+                    error(format!(
+                        "{GEOJSON}: expected GeoJSON text, got the file name {:?}; read a file \
+                         with UnitMap.load(path)",
+                        String::from_utf8_lossy(&bytes)
+                    ))
+                }
+                e => error(e),
+            })?;
+        Ok(Self { inner, source: bytes })
+    }
+}
+
+/// The reading parameters from the arguments (their defaults: "unit", "planar", Mars).
 fn map_params(
-    unit_property: Option<&Bound<'_, PyAny>>,
-    crs: Option<&Bound<'_, PyAny>>,
-    body_radius_m: Option<&Bound<'_, PyAny>>,
+    unit_property: &Bound<'_, PyAny>,
+    crs: &Bound<'_, PyAny>,
+    body_radius_m: &Bound<'_, PyAny>,
 ) -> PyResult<MapParams> {
-    let mut p = MapParams::default();
-    if let Some(u) = unit_property {
-        p.unit_property = str_arg(u, "unit_property")?;
-    }
-    if let Some(c) = crs {
-        p.crs = match str_arg(c, "crs")?.as_str() {
-            "planar" => Crs::Planar,
-            "lonlat" => Crs::LonLat,
-            other => {
-                return Err(error(format!("crs: expected \"planar\" or \"lonlat\", got {other:?}")))
-            }
-        };
-    }
-    if let Some(r) = body_radius_m {
-        p.body_radius_m = f64_arg(r, "body_radius_m")?;
-    }
+    let mut p = MapParams {
+        unit_property: str_arg(unit_property, "unit_property")?,
+        ..MapParams::default()
+    };
+    p.crs = match str_arg(crs, "crs")?.as_str() {
+        "planar" => Crs::Planar,
+        "lonlat" => Crs::LonLat,
+        other => {
+            return Err(error(format!("crs: expected \"planar\" or \"lonlat\", got {other:?}")))
+        }
+    };
+    p.body_radius_m = f64_arg(body_radius_m, "body_radius_m")?;
     p.validate().map_err(error)?;
     Ok(p)
 }
@@ -85,49 +105,105 @@ impl UnitMap {
     /// Reads a GeoJSON map file (at most 256 MiB), as the command line's --map does.
     #[staticmethod]
     #[pyo3(
-        signature = (path, unit_property=None, crs=None, body_radius_m=None),
+        signature = (path, unit_property=args::text("unit"), crs=args::text("planar"),
+                     body_radius_m=args::float(MARS_RADIUS_M)),
         text_signature = "(path, unit_property=\"unit\", crs=\"planar\", body_radius_m=3396190.0)"
     )]
     fn load(
         py: Python<'_>,
         path: &Bound<'_, PyAny>,
-        unit_property: Option<&Bound<'_, PyAny>>,
-        crs: Option<&Bound<'_, PyAny>>,
-        body_radius_m: Option<&Bound<'_, PyAny>>,
+        unit_property: Py<PyAny>,
+        crs: Py<PyAny>,
+        body_radius_m: Py<PyAny>,
     ) -> PyResult<Self> {
         let path = path_arg(path, "path")?;
-        let params = map_params(unit_property, crs, body_radius_m)?;
-        let inner = py.detach(|| lib::UnitMap::read(&path, &params)).map_err(error)?;
-        Ok(Self { inner })
+        let params = map_params(unit_property.bind(py), crs.bind(py), body_radius_m.bind(py))?;
+        let file = path.display().to_string();
+        py.detach(|| {
+            // The bytes are kept for pickling; any failure to read them is the library's
+            // reading error, with its message.
+            let bytes = std::fs::File::open(&path).ok().and_then(|f| {
+                let small = f.metadata().is_ok_and(|m| m.is_file() && m.len() <= MAX_MAP_BYTES);
+                let mut bytes = Vec::new();
+                (small && f.take(MAX_MAP_BYTES + 1).read_to_end(&mut bytes).is_ok())
+                    .then_some(bytes)
+            });
+            match bytes {
+                Some(bytes) => {
+                    let inner =
+                        lib::UnitMap::from_reader(&bytes[..], &file, &params, MAX_MAP_BYTES)?;
+                    Ok(Self { inner, source: bytes })
+                }
+                None => lib::UnitMap::read(&path, &params)
+                    .map(|inner| Self { inner, source: Vec::new() }),
+            }
+        })
+        .map_err(error)
     }
 
     /// A map from GeoJSON text (str or bytes) or a GeoJSON mapping (a dict, or an object with
     /// `__geo_interface__`); messages name it "geojson".
     #[staticmethod]
     #[pyo3(
-        signature = (geojson, unit_property=None, crs=None, body_radius_m=None),
+        signature = (geojson, unit_property=args::text("unit"), crs=args::text("planar"),
+                     body_radius_m=args::float(MARS_RADIUS_M)),
         text_signature = "(geojson, unit_property=\"unit\", crs=\"planar\", body_radius_m=3396190.0)"
     )]
     fn from_geojson(
         py: Python<'_>,
         geojson: &Bound<'_, PyAny>,
-        unit_property: Option<&Bound<'_, PyAny>>,
-        crs: Option<&Bound<'_, PyAny>>,
-        body_radius_m: Option<&Bound<'_, PyAny>>,
+        unit_property: Py<PyAny>,
+        crs: Py<PyAny>,
+        body_radius_m: Py<PyAny>,
     ) -> PyResult<Self> {
-        let params = map_params(unit_property, crs, body_radius_m)?;
+        let params = map_params(unit_property.bind(py), crs.bind(py), body_radius_m.bind(py))?;
         let bytes = geojson_bytes(geojson)?;
-        let inner = py
-            .detach(|| lib::UnitMap::from_reader(&bytes[..], GEOJSON, &params, MAX_MAP_BYTES))
-            .map_err(|e| match e {
-                MapError::Json { .. } if looks_like_a_file(&bytes) => error(format!(
-                    "{GEOJSON}: expected GeoJSON text, got the file name {:?}; read a file with \
-                     UnitMap.load(path)",
-                    String::from_utf8_lossy(&bytes)
-                )),
-                e => error(e),
-            })?;
-        Ok(Self { inner })
+        Self::parse(py, bytes, GEOJSON, &params)
+    }
+
+    #[staticmethod]
+    #[pyo3(name = "_from_pickle")]
+    fn from_pickle(
+        py: Python<'_>,
+        source: Vec<u8>,
+        file: String,
+        unit_property: String,
+        crs: String,
+        body_radius_m: f64,
+    ) -> PyResult<Self> {
+        let params = map_params(
+            &unit_property.into_pyobject(py)?.into_any(),
+            &crs.into_pyobject(py)?.into_any(),
+            &body_radius_m.into_pyobject(py)?.into_any(),
+        )?;
+        Self::parse(py, source, &file, &params)
+    }
+
+    /// Pickles as its GeoJSON bytes and reading parameters.
+    #[allow(clippy::type_complexity)]
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyBytes>, String, String, String, f64))> {
+        if self.source.is_empty() {
+            return Err(error(format!(
+                "{}: the map's file could not be kept to pickle it; read it again with \
+                 UnitMap.load",
+                self.inner.file()
+            )));
+        }
+        let make = py.get_type::<UnitMap>().getattr("_from_pickle")?;
+        let p = self.inner.params();
+        Ok((
+            make,
+            (
+                PyBytes::new(py, &self.source),
+                self.inner.file().to_owned(),
+                p.unit_property.clone(),
+                crs_name(p.crs).to_owned(),
+                p.body_radius_m,
+            ),
+        ))
     }
 
     /// Unit names in order of first appearance in the file: the columns of map_probabilities.
@@ -354,7 +430,7 @@ impl MapLabels {
 /// one per image).
 #[pyfunction]
 #[pyo3(
-    signature = (map, positions, sigma, margin=None),
+    signature = (map, positions, sigma, margin=args::float(DEFAULT_MARGIN)),
     text_signature = "(map, positions, sigma, margin=2.0)"
 )]
 pub fn label_from_map(
@@ -362,10 +438,10 @@ pub fn label_from_map(
     map: &Bound<'_, PyAny>,
     positions: &Bound<'_, PyAny>,
     sigma: &Bound<'_, PyAny>,
-    margin: Option<&Bound<'_, PyAny>>,
+    margin: Py<PyAny>,
 ) -> PyResult<MapLabels> {
     let map = map_arg(map)?;
-    let margin = margin.map_or(Ok(DEFAULT_MARGIN), |m| f64_arg(m, "margin"))?;
+    let margin = f64_arg(margin.bind(py), "margin")?;
     let (projected, at) = place(py, &map.get().inner, positions, sigma)?;
     let labels = py.detach(|| lib::label_from_map(&projected, &at, margin)).map_err(error)?;
     let images = &labels.images;
@@ -413,23 +489,34 @@ pub fn map_probabilities<'py>(
 fn state_names(obj: &Bound<'_, PyAny>) -> PyResult<Vec<String>> {
     match obj.cast::<Hmm>() {
         Ok(h) => Ok(h.get().inner.states().to_vec()),
-        Err(_) => names(Some(obj), "states", 0),
+        Err(_) => names(Some(obj), "state_names", 0),
     }
 }
 
 /// The map's evidence about a model's states at each position, p_t(x) = P_map(unit x) +
-/// P_map(outside) / d: an (n, d) float64 array, columns in the order of `states` (a list of
-/// state names, or a downlink.Hmm); rows sum to 1. Every unit of the map must be a state.
+/// P_map(outside) / d: an (n, d) float64 array, columns in the order of `state_names` (a list
+/// of state names, or a downlink.Hmm); rows sum to 1. Every unit of the map must be a state.
+/// (The former keyword `states=` still works, with a DeprecationWarning.)
 #[pyfunction]
+#[pyo3(
+    signature = (map, positions, sigma, state_names=None, **renamed),
+    text_signature = "(map, positions, sigma, state_names)"
+)]
 pub fn map_state_probabilities<'py>(
     py: Python<'py>,
     map: &Bound<'py, PyAny>,
     positions: &Bound<'py, PyAny>,
     sigma: &Bound<'py, PyAny>,
-    states: &Bound<'py, PyAny>,
+    state_names: Option<&Bound<'py, PyAny>>,
+    renamed: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let old = args::renamed(py, "map_state_probabilities", renamed, &[("states", "state_names")])?;
+    let given = args::either(state_names, old[0].as_ref(), "state_names", "states")?;
+    let given = given.filter(|s| !s.is_none()).ok_or_else(|| {
+        PyTypeError::new_err("map_state_probabilities() missing required argument: 'state_names'")
+    })?;
     let map = map_arg(map)?;
-    let states = state_names(states)?;
+    let states = self::state_names(given)?;
     let (projected, at) = place(py, &map.get().inner, positions, sigma)?;
     let out = py.detach(|| lib::state_probabilities(&projected, &at, &states)).map_err(error)?;
     matrix_out(py, &out)

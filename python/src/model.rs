@@ -1,22 +1,26 @@
 //! `downlink.Hmm` and `downlink.Posterior`.
 
+use crate::args;
 use crate::convert::{
-    error, evidence, f64_arg, indices_out, matrix, matrix_out, names, path_arg, u64_arg, usize_arg,
-    vector,
+    error, evidence, f64_arg, indices, indices_out, matrix, matrix_out, names, path_arg, str_arg,
+    u64_arg, usize_arg, vector,
 };
 use crate::map::MapArgs;
 use downlink::entropy::entropy_bits;
 use downlink::hmm::{self, forward_backward, viterbi};
-use downlink::io::{model_to_toml, read_model, write_model};
+use downlink::io::{model_to_toml, parse_model, read_model, write_model};
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 use rand::SeedableRng;
 
 /// A hidden Markov model over a traverse: initial distribution `initial` (d), transition matrix
 /// `transition` (d x d, rows = from state) and emission matrix `emission` (d x m, rows = state,
 /// columns = observed symbol; None for a model used with soft evidence only). Every row must sum
-/// to 1 (within 1e-6). `states` and `symbols` name the states and symbols (default "0".."d-1"
-/// and "0".."m-1"). Raises DownlinkError for an invalid model.
+/// to 1 (within 1e-6). `state_names` and `symbol_names` name the states and symbols (default
+/// "0".."d-1" and "0".."m-1"; the former keywords `states=` and `symbols=` still work, with a
+/// DeprecationWarning). Raises DownlinkError for an invalid model. Pickles as its MODEL.toml
+/// text.
 #[pyclass(name = "Hmm", module = "downlink", frozen)]
 pub struct Hmm {
     pub inner: hmm::Hmm,
@@ -43,42 +47,78 @@ pub fn hmm_arg<'py>(obj: &Bound<'py, PyAny>) -> PyResult<Bound<'py, Hmm>> {
 #[pymethods]
 impl Hmm {
     #[new]
-    #[pyo3(signature = (initial, transition, emission, states=None, symbols=None))]
+    #[pyo3(
+        signature = (initial, transition, emission, state_names=None, symbol_names=None,
+                     **renamed),
+        text_signature = "(initial, transition, emission, state_names=None, symbol_names=None)"
+    )]
     fn new(
+        py: Python<'_>,
         initial: &Bound<'_, PyAny>,
         transition: &Bound<'_, PyAny>,
         emission: Option<&Bound<'_, PyAny>>,
-        states: Option<&Bound<'_, PyAny>>,
-        symbols: Option<&Bound<'_, PyAny>>,
+        state_names: Option<&Bound<'_, PyAny>>,
+        symbol_names: Option<&Bound<'_, PyAny>>,
+        renamed: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
+        let old = args::renamed(
+            py,
+            "Hmm",
+            renamed,
+            &[("states", "state_names"), ("symbols", "symbol_names")],
+        )?;
+        let state_names = args::either(state_names, old[0].as_ref(), "state_names", "states")?;
+        let symbol_names = args::either(symbol_names, old[1].as_ref(), "symbol_names", "symbols")?;
+        let given = |o: Option<&Bound<'_, PyAny>>| o.is_some_and(|s| !s.is_none());
         let pi = vector(initial, "initial")?;
         let a = matrix(transition, "transition")?;
-        let states = names(states, "states", a.rows())?;
-        let emission = match emission {
+        let state_names = state_names.filter(|s| !s.is_none());
+        let states = names(state_names, "state_names", a.rows())?;
+        let emission = match emission.filter(|e| !e.is_none()) {
             Some(e) => {
                 let b = matrix(e, "emission")?;
-                Some((names(symbols, "symbols", b.cols())?, b))
+                let symbols = symbol_names.filter(|s| !s.is_none());
+                Some((names(symbols, "symbol_names", b.cols())?, b))
             }
-            None if symbols.is_some_and(|s| !s.is_none()) => {
-                return Err(error("symbols given without an emission matrix"))
+            None if given(symbol_names) => {
+                return Err(error("symbol_names given without an emission matrix"))
             }
             None => None,
         };
         hmm::Hmm::new(states, pi, a, emission).map(Self::wrap).map_err(error)
     }
 
-    /// The seed paper's symmetric model over d states named "0".."d-1" (and the same symbols):
-    /// uniform initial distribution, stay in the same state with probability `stay` (else move
-    /// to one of the others uniformly), classifier right with probability `accuracy`.
+    /// The seed paper's symmetric model over `n_states` states named "0".."n_states-1" (and
+    /// the same symbols): uniform initial distribution, stay in the same state with probability
+    /// `stay` (else move to one of the others uniformly), classifier right with probability
+    /// `accuracy`. (The former keyword `d=` still works, with a DeprecationWarning.)
     #[staticmethod]
+    #[pyo3(
+        signature = (n_states=None, stay=None, accuracy=None, **renamed),
+        text_signature = "(n_states, stay, accuracy)"
+    )]
     fn symmetric(
-        d: &Bound<'_, PyAny>,
-        stay: &Bound<'_, PyAny>,
-        accuracy: &Bound<'_, PyAny>,
+        py: Python<'_>,
+        n_states: Option<&Bound<'_, PyAny>>,
+        stay: Option<&Bound<'_, PyAny>>,
+        accuracy: Option<&Bound<'_, PyAny>>,
+        renamed: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
-        let d = usize_arg(d, "d")?;
-        let (stay, accuracy) = (f64_arg(stay, "stay")?, f64_arg(accuracy, "accuracy")?);
+        let old = args::renamed(py, "Hmm.symmetric", renamed, &[("d", "n_states")])?;
+        let n_states = args::either(n_states, old[0].as_ref(), "n_states", "d")?;
+        let f = "Hmm.symmetric";
+        let d = usize_arg(args::required(n_states, f, "n_states")?, "n_states")?;
+        let stay = f64_arg(args::required(stay, f, "stay")?, "stay")?;
+        let accuracy = f64_arg(args::required(accuracy, f, "accuracy")?, "accuracy")?;
         hmm::Hmm::symmetric(d, stay, accuracy).map(Self::wrap).map_err(error)
+    }
+
+    /// A model from MODEL.toml text (the format of Hmm.to_toml, Hmm.save and the command
+    /// line's --model); messages name it "model".
+    #[staticmethod]
+    fn from_toml(text: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let text = str_arg(text, "text")?;
+        parse_model(&text, "model").map(Self::wrap).map_err(error)
     }
 
     /// Reads a model file (MODEL.toml, the format of the command line's --model).
@@ -103,8 +143,8 @@ impl Hmm {
         let pi = vector(&get("startprob_")?, "startprob_")?;
         let a = matrix(&get("transmat_")?, "transmat_")?;
         let b = matrix(&get("emissionprob_")?, "emissionprob_")?;
-        let states = names(None, "states", a.rows())?;
-        let symbols = names(None, "symbols", b.cols())?;
+        let states = names(None, "state_names", a.rows())?;
+        let symbols = names(None, "symbol_names", b.cols())?;
         hmm::Hmm::new(states, pi, a, Some((symbols, b))).map(Self::wrap).map_err(error)
     }
 
@@ -140,14 +180,28 @@ impl Hmm {
 
     /// State names.
     #[getter]
-    fn states(&self) -> Vec<String> {
+    fn state_names(&self) -> Vec<String> {
         self.inner.states().to_vec()
     }
 
     /// Symbol names (empty without an emission matrix).
     #[getter]
-    fn symbols(&self) -> Vec<String> {
+    fn symbol_names(&self) -> Vec<String> {
         self.inner.symbols().to_vec()
+    }
+
+    /// Deprecated name of state_names (a DeprecationWarning; it will be removed).
+    #[getter]
+    fn states(&self, py: Python<'_>) -> PyResult<Vec<String>> {
+        args::deprecated(py, "Hmm.states is now Hmm.state_names (states will be removed)")?;
+        Ok(self.state_names())
+    }
+
+    /// Deprecated name of symbol_names (a DeprecationWarning; it will be removed).
+    #[getter]
+    fn symbols(&self, py: Python<'_>) -> PyResult<Vec<String>> {
+        args::deprecated(py, "Hmm.symbols is now Hmm.symbol_names (symbols will be removed)")?;
+        Ok(self.symbol_names())
     }
 
     /// Number of states d.
@@ -169,7 +223,7 @@ impl Hmm {
     /// mixed with uniform by `map_trust` (a weight in [0, 1], or "auto"), as in select.
     #[pyo3(
         signature = (obs=None, lik=None, known=None, map=None, positions=None, sigma=None,
-                     map_trust=None),
+                     map_trust=args::float(0.25)),
         text_signature = "($self, obs=None, lik=None, known=None, map=None, positions=None, \
                           sigma=None, map_trust=0.25)"
     )]
@@ -183,8 +237,9 @@ impl Hmm {
         map: Option<&Bound<'_, PyAny>>,
         positions: Option<&Bound<'_, PyAny>>,
         sigma: Option<&Bound<'_, PyAny>>,
-        map_trust: Option<&Bound<'_, PyAny>>,
+        map_trust: Py<PyAny>,
     ) -> PyResult<Posterior> {
+        let map_trust = Some(map_trust.bind(py));
         let hmm = &self.inner;
         let mut ev = evidence(hmm, obs, lik, known)?;
         let map_args = MapArgs { map, positions, sigma, trust: map_trust };
@@ -207,15 +262,15 @@ impl Hmm {
 
     /// Draws a traverse of `length` images from the model (a ChaCha8 generator seeded with
     /// `seed`, as the library and `downlink bench` do): (states, symbols), two int64 arrays.
-    #[pyo3(signature = (length, seed=None), text_signature = "($self, length, seed=0)")]
+    #[pyo3(signature = (length, seed=args::int(0)), text_signature = "($self, length, seed=0)")]
     fn sample<'py>(
         &self,
         py: Python<'py>,
         length: &Bound<'py, PyAny>,
-        seed: Option<&Bound<'py, PyAny>>,
+        seed: Py<PyAny>,
     ) -> PyResult<(Ints<'py>, Ints<'py>)> {
         let length = usize_arg(length, "length")?;
-        let seed = seed.map_or(Ok(0), |s| u64_arg(s, "seed"))?;
+        let seed = u64_arg(seed.bind(py), "seed")?;
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
         let s = hmm::sample(&self.inner, length, &mut rng).map_err(error)?;
         Ok((indices_out(py, &s.states), indices_out(py, &s.symbols)))
@@ -226,7 +281,17 @@ impl Hmm {
     }
 
     fn __repr__(&self) -> String {
-        format!("Hmm(states={:?}, symbols={:?})", self.inner.states(), self.inner.symbols())
+        format!(
+            "Hmm(state_names={:?}, symbol_names={:?})",
+            self.inner.states(),
+            self.inner.symbols()
+        )
+    }
+
+    /// Pickles as MODEL.toml text (read back exactly).
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let from_toml = py.get_type::<Hmm>().getattr("from_toml")?;
+        Ok((from_toml, (model_to_toml(&self.inner),)))
     }
 }
 
@@ -256,6 +321,47 @@ pub struct Posterior {
 
 #[pymethods]
 impl Posterior {
+    #[staticmethod]
+    #[pyo3(name = "_from_state")]
+    fn from_state(
+        py: Python<'_>,
+        state: (Py<PyAny>, Py<PyAny>, f64, f64, Py<PyAny>, Option<f64>),
+    ) -> PyResult<Self> {
+        let (marginals, viterbi, log_likelihood, viterbi_log_joint, entropy, map_trust) = state;
+        let cast = |o: &Py<PyAny>, name: &str| {
+            let m = matrix(o.bind(py), name)?;
+            matrix_out(py, &m).map(Bound::unbind)
+        };
+        Ok(Posterior {
+            marginals: cast(&marginals, "marginals")?,
+            viterbi: indices_out(py, &indices(viterbi.bind(py), "viterbi")?).unbind(),
+            log_likelihood,
+            viterbi_log_joint,
+            entropy_bits: PyArray1::from_vec(py, vector(entropy.bind(py), "entropy_bits")?)
+                .unbind(),
+            map_trust,
+        })
+    }
+
+    /// Pickles as its arrays and numbers.
+    #[allow(clippy::type_complexity)]
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, ((Py<PyAny>, Py<PyAny>, f64, f64, Py<PyAny>, Option<f64>),))>
+    {
+        let make = py.get_type::<Posterior>().getattr("_from_state")?;
+        let state = (
+            self.marginals.clone_ref(py).into_any(),
+            self.viterbi.clone_ref(py).into_any(),
+            self.log_likelihood,
+            self.viterbi_log_joint,
+            self.entropy_bits.clone_ref(py).into_any(),
+            self.map_trust,
+        );
+        Ok((make, (state,)))
+    }
+
     fn __repr__(&self, py: Python<'_>) -> String {
         format!(
             "Posterior(images={}, log_likelihood={})",
@@ -263,4 +369,58 @@ impl Posterior {
             self.log_likelihood
         )
     }
+}
+
+/// The traverse model that ships with downlink, the one `downlink run` uses when no --model is
+/// given: trained on AI4Mars Curiosity Navcam terrain labels, states and symbols bedrock, sand
+/// and soil (the classes of TextureClassifier.default(), in the same order).
+#[pyfunction]
+pub fn default_model() -> PyResult<Hmm> {
+    downlink::defaults::model().map(Hmm::wrap).map_err(error)
+}
+
+/// Soft evidence from a classifier's class probabilities: the likelihoods `lik` that
+/// select, evaluate and Hmm.posterior take. `probabilities` (T, d) holds P(class | image) per
+/// image, `frequencies` (d,) the classes' frequencies in the classifier's training set
+/// (TextureClassifier.class_frequencies); by Bayes' rule P(image | class) is proportional to
+/// P(class | image) / P(class), so row t is max(p_t, 1e-6) / frequencies (the floor keeps a
+/// class the classifier all but rules out possible, so that one overconfident image cannot
+/// veto its neighbours). Raw probabilities given as `lik` would count the training set's
+/// class balance once more at every image. Columns in the order of the model's states.
+#[pyfunction]
+pub fn soft_evidence<'py>(
+    py: Python<'py>,
+    probabilities: &Bound<'py, PyAny>,
+    frequencies: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let p = matrix(probabilities, "probabilities")?;
+    let prior = vector(frequencies, "frequencies")?;
+    if p.cols() != prior.len() {
+        return Err(error(format!(
+            "probabilities: {} columns for {} class frequencies (one column per class)",
+            p.cols(),
+            prior.len()
+        )));
+    }
+    if prior.len() < 2 {
+        return Err(error(format!(
+            "frequencies: at least 2 classes are needed, got {}",
+            prior.len()
+        )));
+    }
+    args::at_most(prior.len(), hmm::MAX_SYMMETRIC_STATES, "frequencies", "classes")?;
+    if prior.iter().any(|f| !(f.is_finite() && *f > 0.0)) {
+        return Err(error("frequencies: every class frequency must be a finite number > 0"));
+    }
+    // A model of the right size only fixes the number of states of the evidence.
+    let shape = hmm::Hmm::symmetric(prior.len(), 0.5, 0.5).map_err(error)?;
+    let rows: Vec<Vec<f64>> = (0..p.rows()).map(|t| p.row(t).to_vec()).collect();
+    let ev =
+        hmm::Evidence::from_class_probabilities(&shape, &rows, &prior).map_err(|e| match e {
+            hmm::HmmError::BadLikelihood { t } => error(format!(
+                "probabilities: image {t}: every probability must be a finite number >= 0"
+            )),
+            e => error(e),
+        })?;
+    matrix_out(py, ev.likelihoods())
 }

@@ -1,11 +1,12 @@
 //! `downlink.sweep`.
 
-use crate::convert::{error, f64_arg, str_arg, u64_arg, usize_arg, vector};
+use crate::args;
+use crate::convert::{f64_arg, str_arg, u64_arg, usize_arg, vector};
 use downlink::select::Method;
-use downlink::sim::sweep::{sweep as run_sweep, sweep_to_csv, SweepParams};
+use downlink::sim::sweep::{sweep as run_sweep, SweepParams, SweepRow};
 use numpy::PyArray1;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyFloat, PyInt, PyList};
+use pyo3::types::{PyDict, PyFloat, PyInt, PyString};
 
 /// A grid axis: one number or a sequence of numbers.
 fn axis(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
@@ -16,96 +17,144 @@ fn axis(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
 }
 
 /// The seed paper's Fig. 5 experiment: for every cell (switch, error) of the grid, `trials`
-/// simulated traverses of `length` images over `states` units, each method returning `budget`
-/// images, scored against the simulated truth. Returns a dict of columns, the columns of the
-/// command line's sweep.csv in its order: NumPy arrays (int64 or float64), and the method column
-/// as a list of str. `switch` and `error` default to the command line's grid 0.02, 0.04, ...,
-/// 0.5 (625 cells: give smaller grids for a quick run). Reproducible for a seed whatever the
-/// number of threads.
+/// simulated traverses of `length` images over `n_states` units, each method returning
+/// `budget` images, scored against the simulated truth. Returns a dict of NumPy arrays, one per
+/// column of the command line's sweep.csv, in its order, typed from the rows (int64 counts,
+/// uint64 seed, float64 measures, a str array of methods); with `as_frame=True`, a pandas
+/// DataFrame of the same columns (pandas must be installed). `switch` and `error` default to
+/// the command line's grid 0.02, 0.04, ..., 0.5 (625 cells: give smaller grids for a quick
+/// run). Reproducible for a seed whatever the number of threads. (The former keyword `states=`
+/// for `n_states` still works, with a DeprecationWarning.)
 #[pyfunction]
 #[pyo3(
-    signature = (length=None, budget=None, switch=None, error=None, trials=None, seed=None,
-                 methods=None, states=None, assume_switch=None, assume_error=None),
+    signature = (length=args::int(30), budget=args::int(6), switch=None, error=None,
+                 trials=args::int(200), seed=args::int(1),
+                 methods=args::texts(&["optimal", "periodic"]), n_states=args::int(2),
+                 assume_switch=None, assume_error=None, as_frame=false, **renamed),
     text_signature = "(length=30, budget=6, switch=None, error=None, trials=200, seed=1, \
-                      methods=(\"optimal\", \"periodic\"), states=2, assume_switch=None, \
-                      assume_error=None)"
+                      methods=(\"optimal\", \"periodic\"), n_states=2, assume_switch=None, \
+                      assume_error=None, as_frame=False)"
 )]
 #[allow(clippy::too_many_arguments)]
 pub fn sweep<'py>(
     py: Python<'py>,
-    length: Option<&Bound<'py, PyAny>>,
-    budget: Option<&Bound<'py, PyAny>>,
+    length: Py<PyAny>,
+    budget: Py<PyAny>,
     switch: Option<&Bound<'py, PyAny>>,
     error: Option<&Bound<'py, PyAny>>,
-    trials: Option<&Bound<'py, PyAny>>,
-    seed: Option<&Bound<'py, PyAny>>,
-    methods: Option<&Bound<'py, PyAny>>,
-    states: Option<&Bound<'py, PyAny>>,
+    trials: Py<PyAny>,
+    seed: Py<PyAny>,
+    methods: Py<PyAny>,
+    n_states: Py<PyAny>,
     assume_switch: Option<&Bound<'py, PyAny>>,
     assume_error: Option<&Bound<'py, PyAny>>,
-) -> PyResult<Bound<'py, PyDict>> {
+    as_frame: bool,
+    renamed: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyAny>> {
     let d = SweepParams::default();
-    let methods = match methods {
-        Some(m) => {
-            if m.is_instance_of::<pyo3::types::PyString>() {
-                vec![str_arg(m, "methods")?]
-            } else {
-                let it = m.try_iter().map_err(|_| {
-                    crate::convert::error("methods: expected a list of method names")
-                })?;
-                it.map(|x| str_arg(&x?, "methods")).collect::<PyResult<Vec<_>>>()?
-            }
-        }
-        None => vec!["optimal".into(), "periodic".into()],
+    let old = args::renamed(py, "sweep", renamed, &[("states", "n_states")])?;
+    let n_states = old[0].clone().unwrap_or_else(|| n_states.bind(py).clone());
+    let methods = methods.bind(py);
+    let methods = if methods.is_instance_of::<PyString>() {
+        vec![str_arg(methods, "methods")?]
+    } else {
+        let it = methods
+            .try_iter()
+            .map_err(|_| crate::convert::error("methods: expected a list of method names"))?;
+        it.map(|x| str_arg(&x?, "methods")).collect::<PyResult<Vec<_>>>()?
     };
     let methods = methods
         .iter()
         .map(|m| m.parse::<Method>().map_err(crate::convert::error))
         .collect::<PyResult<Vec<_>>>()?;
-    let opt_f64 = |o: Option<&Bound<'py, PyAny>>, name| o.map(|v| f64_arg(v, name)).transpose();
+    let opt_f64 = |o: Option<&Bound<'py, PyAny>>, name| {
+        o.filter(|v| !v.is_none()).map(|v| f64_arg(v, name)).transpose()
+    };
+    let given = args::given;
     let p = SweepParams {
-        states: states.map_or(Ok(d.states), |v| usize_arg(v, "states"))?,
-        length: length.map_or(Ok(d.length), |v| usize_arg(v, "length"))?,
-        budget: budget.map_or(Ok(d.budget), |v| usize_arg(v, "budget"))?,
-        switch: switch.map_or(Ok(d.switch.clone()), |v| axis(v, "switch"))?,
-        error: error.map_or(Ok(d.error.clone()), |v| axis(v, "error"))?,
-        trials: trials.map_or(Ok(d.trials), |v| usize_arg(v, "trials"))?,
-        seed: seed.map_or(Ok(1), |v| u64_arg(v, "seed"))?,
+        states: usize_arg(&n_states, "n_states")?,
+        length: usize_arg(length.bind(py), "length")?,
+        budget: usize_arg(budget.bind(py), "budget")?,
+        switch: given(switch).map_or(Ok(d.switch.clone()), |v| axis(v, "switch"))?,
+        error: given(error).map_or(Ok(d.error.clone()), |v| axis(v, "error"))?,
+        trials: usize_arg(trials.bind(py), "trials")?,
+        seed: u64_arg(seed.bind(py), "seed")?,
         methods,
         assume_switch: opt_f64(assume_switch, "assume_switch")?,
         assume_error: opt_f64(assume_error, "assume_error")?,
     };
-    let csv = py
-        .detach(|| run_sweep(&p, &|_| {}).map(|rows| sweep_to_csv(&rows)))
-        .map_err(crate::convert::error)?;
-    columns(py, &csv)
+    let rows = py.detach(|| run_sweep(&p, &|_| {})).map_err(crate::convert::error)?;
+    let cols = columns(py, &rows)?;
+    if !as_frame {
+        return Ok(cols.into_any());
+    }
+    let pandas = py.import("pandas").map_err(|_| {
+        crate::convert::error("as_frame=True needs pandas (pip install pandas), which is absent")
+    })?;
+    pandas.call_method1("DataFrame", (cols,))
 }
 
-/// The columns of sweep.csv text: `method` as a list of str, integer columns as int64 arrays,
-/// the others as float64 arrays (numbers are written by the library in shortest round-trip form,
-/// so they read back exactly).
-fn columns<'py>(py: Python<'py>, csv: &str) -> PyResult<Bound<'py, PyDict>> {
-    let mut lines = csv.lines();
-    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    let rows: Vec<Vec<&str>> =
-        lines.filter(|l| !l.is_empty()).map(|l| l.split(',').collect()).collect();
+/// A float64 column of the rows.
+fn floats<'py>(
+    py: Python<'py>,
+    rows: &[SweepRow],
+    f: impl Fn(&SweepRow) -> f64,
+) -> Bound<'py, PyAny> {
+    PyArray1::from_iter(py, rows.iter().map(f)).into_any()
+}
+
+/// An int64 column of the rows.
+fn ints<'py>(
+    py: Python<'py>,
+    rows: &[SweepRow],
+    f: impl Fn(&SweepRow) -> usize,
+) -> Bound<'py, PyAny> {
+    PyArray1::from_iter(py, rows.iter().map(|r| f(r) as i64)).into_any()
+}
+
+/// The columns of sweep.csv, in its order, typed from the rows (`SweepRow`'s fields; the CLI
+/// writes the same fields in the same order).
+fn columns<'py>(py: Python<'py>, rows: &[SweepRow]) -> PyResult<Bound<'py, PyDict>> {
     let out = PyDict::new(py);
-    for (j, name) in header.iter().enumerate() {
-        let cells: Vec<&str> = rows.iter().map(|r| r.get(j).copied().unwrap_or("")).collect();
-        if *name == "method" {
-            out.set_item(name, PyList::new(py, cells)?)?;
-        } else if let Ok(ints) =
-            cells.iter().map(|c| c.parse::<i64>()).collect::<Result<Vec<_>, _>>()
-        {
-            out.set_item(name, PyArray1::from_vec(py, ints))?;
-        } else {
-            let floats = cells
-                .iter()
-                .map(|c| c.parse::<f64>())
-                .collect::<Result<Vec<_>, _>>()
-                .map_err(|e| error(format!("sweep.csv column {name}: {e}")))?;
-            out.set_item(name, PyArray1::from_vec(py, floats))?;
-        }
+    let methods: Vec<&str> = rows.iter().map(|r| r.method.as_str()).collect();
+    let method = py.import("numpy")?.call_method1("array", (methods, "U"))?;
+    let seed = PyArray1::from_iter(py, rows.iter().map(|r| r.seed)).into_any();
+    let cols: Vec<(&str, Bound<'py, PyAny>)> = vec![
+        ("switch", floats(py, rows, |r| r.switch)),
+        ("error", floats(py, rows, |r| r.error)),
+        ("method", method),
+        ("trials", ints(py, rows, |r| r.trials)),
+        ("seed", seed),
+        ("length", ints(py, rows, |r| r.length)),
+        ("budget", ints(py, rows, |r| r.budget)),
+        ("assumed_switch", floats(py, rows, |r| r.assumed_switch)),
+        ("assumed_error", floats(py, rows, |r| r.assumed_error)),
+        ("gap_variance_mean", floats(py, rows, |r| r.gap_variance_mean)),
+        ("gap_variance_sd", floats(py, rows, |r| r.gap_variance_sd)),
+        (
+            "expected_residual_entropy_bits_mean",
+            floats(py, rows, |r| r.expected_residual_entropy_bits_mean),
+        ),
+        (
+            "expected_residual_entropy_bits_sd",
+            floats(py, rows, |r| r.expected_residual_entropy_bits_sd),
+        ),
+        (
+            "realised_residual_entropy_bits_mean",
+            floats(py, rows, |r| r.realised_residual_entropy_bits_mean),
+        ),
+        (
+            "realised_residual_entropy_bits_sd",
+            floats(py, rows, |r| r.realised_residual_entropy_bits_sd),
+        ),
+        ("label_error_mean", floats(py, rows, |r| r.label_error_mean)),
+        ("label_error_sd", floats(py, rows, |r| r.label_error_sd)),
+        ("boundary_distance_mean", floats(py, rows, |r| r.boundary_distance_mean)),
+        ("boundary_distance_sd", floats(py, rows, |r| r.boundary_distance_sd)),
+        ("boundary_trials", ints(py, rows, |r| r.boundary_trials)),
+    ];
+    for (name, col) in cols {
+        out.set_item(name, col)?;
     }
     Ok(out)
 }

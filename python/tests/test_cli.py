@@ -34,7 +34,7 @@ def test_select_matches_cli(cli, tmp_path, rng, d):
     pi, a, b = random_model(rng, d, d + 1)
     states = [f"s{i}" for i in range(d)]
     symbols = [f"y{i}" for i in range(d + 1)]
-    hmm = downlink.Hmm(pi, a, b, states=states, symbols=symbols)
+    hmm = downlink.Hmm(pi, a, b, state_names=states, symbol_names=symbols)
     model = tmp_path / "MODEL.toml"
     hmm.save(model)
     t_len = 60
@@ -66,7 +66,7 @@ def test_soft_evidence_and_posterior_match_cli(cli, tmp_path, rng):
     d = 3
     pi, a, _ = random_model(rng, d)
     states = ["bedrock", "sand", "soil"]
-    hmm = downlink.Hmm(pi, a, None, states=states)
+    hmm = downlink.Hmm(pi, a, None, state_names=states)
     model = tmp_path / "MODEL.toml"
     hmm.save(model)
     lik = rng.random((50, d)) + 0.01
@@ -121,6 +121,6 @@ def test_sweep_matches_cli(cli, tmp_path):
     for name, values in cols.items():
         theirs = [r[name] for r in rows]
         if name == "method":
-            assert values == theirs
+            assert values.tolist() == theirs
         else:
             np.testing.assert_array_equal(values, np.array(theirs, dtype=values.dtype))

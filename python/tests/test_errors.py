@@ -54,12 +54,12 @@ def test_bad_models(case):
 
 
 def test_bad_names():
-    raises(downlink.Hmm, GOOD_PI, GOOD_A, GOOD_B, states=["x", "x"], match="duplicate state")
-    raises(downlink.Hmm, GOOD_PI, GOOD_A, GOOD_B, states="ab", match="list of str")
-    raises(downlink.Hmm, GOOD_PI, GOOD_A, GOOD_B, states=[1, 2], match="states[0]")
-    raises(downlink.Hmm, GOOD_PI, GOOD_A, GOOD_B, symbols=["a"], match="emission")
-    raises(downlink.Hmm, GOOD_PI, GOOD_A, None, symbols=["a", "b"], match="without an emission")
-    raises(downlink.Hmm, GOOD_PI, GOOD_A, GOOD_B, states=5, match="list of str")
+    raises(downlink.Hmm, GOOD_PI, GOOD_A, GOOD_B, state_names=["x", "x"], match="duplicate state")
+    raises(downlink.Hmm, GOOD_PI, GOOD_A, GOOD_B, state_names="ab", match="list of str")
+    raises(downlink.Hmm, GOOD_PI, GOOD_A, GOOD_B, state_names=[1, 2], match="state_names[0]")
+    raises(downlink.Hmm, GOOD_PI, GOOD_A, GOOD_B, symbol_names=["a"], match="emission")
+    raises(downlink.Hmm, GOOD_PI, GOOD_A, None, symbol_names=["a", "b"], match="without an emission")
+    raises(downlink.Hmm, GOOD_PI, GOOD_A, GOOD_B, state_names=5, match="list of str")
 
 
 def test_bad_symmetric():
@@ -204,7 +204,8 @@ def test_bad_textures(tmp_path):
     bad.write_text(json.dumps({"format": 3}))
     raises(downlink.TextureClassifier.load, bad, match="bad.json: format")
     raises(clf.classify, [np.zeros((8, 8), dtype=np.int64)], match="images[0]: expected")
-    raises(clf.classify, [np.zeros((8, 8, 3), dtype=np.uint8)], match="2-D grey image")
+    raises(clf.classify, [np.zeros((8, 8, 4), dtype=np.uint8)], match="or an RGB image")
+    raises(clf.classify, np.zeros((8, 8, 4), dtype=np.uint8), match="neither one RGB image")
     raises(clf.classify, [np.full((8, 8), np.nan)], match="not finite")
     raises(clf.classify, [np.zeros((0, 8))], match="empty")
     raises(clf.classify, [tmp_path / "absent.png"], match="absent.png")

@@ -41,11 +41,14 @@ def test_fit_supervised_with_symbols_matches_numpy_counts(rng):
 def test_baum_welch_reports_the_likelihood_of_its_model(rng):
     true = downlink.Hmm.symmetric(2, 0.9, 0.85)
     seqs = [true.sample(200, seed=s)[1] for s in range(3)]
-    hmm, ll = downlink.baum_welch(seqs, 2, restarts=3, seed=5)
+    fit = downlink.baum_welch(seqs, 2, restarts=3, seed=5)
+    hmm, ll = fit.hmm, fit.log_likelihood
     assert hmm.n_states == 2 and hmm.n_symbols == 2
     total = sum(hmm.posterior(obs=s).log_likelihood for s in seqs)
     assert abs(total - ll) < 1e-6 * abs(ll)
-    again, ll2 = downlink.baum_welch(seqs, 2, restarts=3, seed=5)
+    again = downlink.baum_welch(seqs, 2, restarts=3, seed=5)
+    assert again == fit
+    again, ll2 = again.hmm, again.log_likelihood
     assert again == hmm and ll2 == ll
     hmmlearn_hmm = pytest.importorskip("hmmlearn.hmm")
     ref = hmmlearn_hmm.CategoricalHMM(n_components=2, init_params="", params="")
@@ -119,7 +122,7 @@ def test_texture_classifier_matches_cli(cli, tmp_path, rng):
 
 def test_sweep_columns():
     cols = downlink.sweep(length=12, budget=3, switch=0.2, error=[0.1, 0.3], trials=4, seed=2)
-    assert cols["method"] == ["optimal", "periodic"] * 2
+    assert cols["method"].tolist() == ["optimal", "periodic"] * 2
     assert cols["trials"].dtype == np.int64 and cols["switch"].dtype == np.float64
     assert cols["switch"].tolist() == [0.2] * 4
     assert cols["error"].tolist() == [0.1, 0.1, 0.3, 0.3]
@@ -130,5 +133,6 @@ def test_sweep_columns():
     assert er[0] <= er[1] + 1e-12 and er[2] <= er[3] + 1e-12
     again = downlink.sweep(length=12, budget=3, switch=0.2, error=[0.1, 0.3], trials=4, seed=2)
     for k in cols:
+        assert cols[k].dtype == again[k].dtype
         assert list(cols[k]) == list(again[k]) or np.array_equal(cols[k], again[k],
                                                                  equal_nan=True)

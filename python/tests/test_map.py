@@ -257,7 +257,7 @@ def test_probabilities_agree_with_labels_and_state_probabilities(unit_map, rng):
         if s in UNITS:
             want[:, j] += p[:, UNITS.index(s)]
     assert np.allclose(q, want, atol=1e-12, rtol=0)
-    hmm = downlink.Hmm(np.full(6, 1 / 6), np.full((6, 6), 1 / 6), None, states=states)
+    hmm = downlink.Hmm(np.full(6, 1 / 6), np.full((6, 6), 1 / 6), None, state_names=states)
     np.testing.assert_array_equal(downlink.map_state_probabilities(unit_map, xy, sigma, hmm), q)
     # One sigma for all equals the same sigma repeated; any numeric dtype and layout.
     one = downlink.map_probabilities(unit_map, xy, 5.0)
@@ -292,7 +292,7 @@ def model_for(rng, symbols):
     """A random model over the fixture's units (named in another order than the map's)."""
     d = len(UNITS)
     pi, a, b = random_model(rng, d, len(symbols))
-    return downlink.Hmm(pi, a, b, states=sorted(UNITS), symbols=symbols)
+    return downlink.Hmm(pi, a, b, state_names=sorted(UNITS), symbol_names=symbols)
 
 
 def test_map_evidence_multiplies_the_mixed_map_probabilities(unit_map, rng):
@@ -331,11 +331,11 @@ def test_select_posterior_evaluate_with_a_map_equal_the_cli(cli, tmp_path, unit_
     labels = downlink.label_from_map(unit_map, xy, sigma, margin=5.0)
     sure = [t for t in range(t_len) if labels.label[t] is not None]
     known = np.full(t_len, -1)
-    known[sure[:2]] = [hmm.states.index(truth[t]) for t in sure[:2]]
+    known[sure[:2]] = [hmm.state_names.index(truth[t]) for t in sure[:2]]
     trav = tmp_path / "traverse.csv"
     write_csv(trav, ["id", "obs", "x", "y", "sigma", "known"],
               [[f"img{t}", obs[t], num(xy[t, 0]), num(xy[t, 1]), num(sigma[t]),
-                hmm.states[known[t]] if known[t] >= 0 else ""] for t in range(t_len)])
+                hmm.state_names[known[t]] if known[t] >= 0 else ""] for t in range(t_len)])
     map_args = ["--map", MAP, "--sigma-column", "sigma"]
     for trust in [0.7, 1.0, "auto"]:
         ours_map = {"map": unit_map, "positions": xy, "sigma": sigma, "map_trust": trust}
@@ -363,7 +363,7 @@ def test_select_posterior_evaluate_with_a_map_equal_the_cli(cli, tmp_path, unit_
                                    atol=1e-12)
         assert abs(post.log_likelihood - theirs["log_likelihood"]) <= 1e-12 * abs(
             theirs["log_likelihood"])
-        assert [hmm.states[s] for s in post.viterbi] == theirs["viterbi"]
+        assert [hmm.state_names[s] for s in post.viterbi] == theirs["viterbi"]
         assert post.map_trust == theirs["map"]["trust"]
     # One sigma for every image (--position-sigma), and the default trust: the CLI's default
     # of --map-trust is the one the signatures show, and the one used.

@@ -92,24 +92,25 @@ def test_soft_evidence_and_known_labels_match_enumeration(rng, d):
 
 def test_names_properties_and_symbol_names(rng):
     pi, a, b = random_model(rng, 2, 3)
-    hmm = downlink.Hmm(pi, a, b, states=["rock", "sand"], symbols=["dark", "mid", "light"])
-    assert hmm.states == ["rock", "sand"] and hmm.symbols == ["dark", "mid", "light"]
+    hmm = downlink.Hmm(pi, a, b, state_names=["rock", "sand"],
+                       symbol_names=["dark", "mid", "light"])
+    assert hmm.state_names == ["rock", "sand"] and hmm.symbol_names == ["dark", "mid", "light"]
     assert (hmm.n_states, hmm.n_symbols) == (2, 3)
     by_name = hmm.posterior(obs=["dark", "light", "mid", "mid"])
     by_index = hmm.posterior(obs=[0, 2, 1, 1])
     np.testing.assert_array_equal(by_name.marginals, by_index.marginals)
-    by_state = hmm.posterior(obs=[0, 2, 1, 1], known=[None, "sand", -1, 0])
+    by_state = hmm.posterior(obs=[0, 2, 1, 1], known=[None, "sand", -1, "rock"])
     by_state_index = hmm.posterior(obs=[0, 2, 1, 1], known=[-1, 1, -1, 0])
     np.testing.assert_array_equal(by_state.marginals, by_state_index.marginals)
     default = downlink.Hmm.symmetric(3, 0.9, 0.8)
-    assert default.states == ["0", "1", "2"] and default.symbols == ["0", "1", "2"]
+    assert default.state_names == ["0", "1", "2"] and default.symbol_names == ["0", "1", "2"]
     assert abs(default.transition[0, 1] - 0.05) < 1e-15
 
 
 def test_model_without_emission_takes_soft_evidence(rng):
     pi, a, _ = random_model(rng, 2)
     hmm = downlink.Hmm(pi, a, None)
-    assert hmm.emission is None and hmm.symbols == []
+    assert hmm.emission is None and hmm.symbol_names == []
     post = hmm.posterior(lik=[[0.9, 0.1], [0.2, 0.8]])
     assert post.marginals.shape == (2, 2)
     with pytest.raises(downlink.DownlinkError, match="no emission matrix"):
@@ -118,7 +119,7 @@ def test_model_without_emission_takes_soft_evidence(rng):
 
 def test_save_and_load_round_trip(tmp_path, rng):
     pi, a, b = random_model(rng, 3, 4)
-    hmm = downlink.Hmm(pi, a, b, states=["a", "b", "c"], symbols=["w", "x", "y", "z"])
+    hmm = downlink.Hmm(pi, a, b, state_names=["a", "b", "c"], symbol_names=["w", "x", "y", "z"])
     path = tmp_path / "MODEL.toml"
     hmm.save(path)
     back = downlink.Hmm.load(str(path))

@@ -79,16 +79,21 @@ def test_class_members_and_signatures_equal_the_stub(name):
         theirs = inspect.getattr_static(stub, member)
         runtime = inspect.getattr_static(ours, member)
         if isinstance(theirs, property):
-            assert inspect.isgetsetdescriptor(runtime) or inspect.ismemberdescriptor(runtime), member
+            assert (inspect.isgetsetdescriptor(runtime) or inspect.ismemberdescriptor(runtime)
+                    or isinstance(runtime, property)), member
             assert theirs.__doc__, f"{name}.{member} has no docstring in the stub"
+            assert runtime.__doc__, f"{name}.{member} has no docstring"
             continue
-        is_static = isinstance(theirs, staticmethod)
-        assert is_static == isinstance(runtime, staticmethod), f"{name}.{member}"
+        is_class = isinstance(theirs, classmethod)
+        assert is_class == isinstance(runtime, classmethod), f"{name}.{member}"
+        is_static = isinstance(theirs, staticmethod) or is_class
+        assert is_static == isinstance(runtime, (staticmethod, classmethod)), f"{name}.{member}"
         fn_stub, fn_ours = getattr(stub, member), getattr(ours, member)
         assert fn_stub.__doc__, f"{name}.{member} has no docstring in the stub"
         got = comparable(inspect.signature(fn_ours), not is_static)
         want = comparable(inspect.signature(fn_stub), not is_static)
         assert got == want, f"{name}.{member}: {inspect.signature(fn_ours)} vs stub"
+        assert fn_ours.__doc__, f"{name}.{member} has no docstring"
 
 
 def stub_defaults(fn):
@@ -124,12 +129,12 @@ def test_the_defaults_shown_are_the_defaults_used(tmp_path):
     shown = stub_defaults(STUBS.baum_welch)
     fit_a = downlink.baum_welch(seqs, 2)
     fit_b = downlink.baum_welch(seqs, 2, **shown)
-    assert fit_a[0] == fit_b[0] and fit_a[1] == fit_b[1]
+    assert fit_a == fit_b and fit_a.iterations > 0
     shown = stub_defaults(STUBS.fit_supervised)
     labels = [[0, 0, 1, 1, 2], [2, 2, 1]]
     symbols = [[0, 1, 1, 1, 2], [2, 0, 1]]
-    assert downlink.fit_supervised(labels, symbols) == downlink.fit_supervised(labels, symbols,
-                                                                              **shown)
+    assert downlink.fit_supervised(labels, symbols) == downlink.fit_supervised(
+        **{**shown, "labels": labels, "obs": symbols})
     shown = stub_defaults(STUBS.sweep)
     for name in ["switch", "error"]:
         assert shown.pop(name) is None
@@ -139,6 +144,9 @@ def test_the_defaults_shown_are_the_defaults_used(tmp_path):
     assert list(a) == list(b)
     for name in a:
         assert list(a[name]) == list(b[name]), name
+    assert stub_defaults(STUBS.TextureClassifier.classify) == {"batch_size": 64}
+    assert stub_defaults(STUBS.CategoricalHMM.__init__) == {
+        k: v for k, v in CategoricalHMM_DEFAULTS.items()}
 
 
 def test_map_defaults_shown_are_the_defaults_used():
@@ -156,3 +164,45 @@ def test_map_defaults_shown_are_the_defaults_used():
     a = downlink.label_from_map(plain, pts, 1.0)
     b = downlink.label_from_map(plain, pts, 1.0, margin=2.0)
     assert a.label == b.label == ["a", None, "a"] and a.margin == 2.0
+
+
+CategoricalHMM_DEFAULTS = {
+    "n_components": 1, "startprob_prior": 1.0, "transmat_prior": 1.0, "emissionprob_prior": 1.0,
+    "n_features": None, "algorithm": "viterbi", "random_state": None, "n_iter": 10, "tol": 1e-2,
+    "verbose": False, "params": "ste", "init_params": "ste", "implementation": "log"}
+
+
+def test_the_estimator_signature_is_hmmlearns():
+    """CategoricalHMM's constructor and methods take hmmlearn's parameters (names, kinds and
+    defaults), so that code written for hmmlearn runs unchanged."""
+    hmm = pytest.importorskip("hmmlearn.hmm")
+    ours, theirs = downlink.CategoricalHMM, hmm.CategoricalHMM
+    assert comparable(inspect.signature(ours), False) == comparable(inspect.signature(theirs),
+                                                                    False)
+    for method in ["fit", "predict", "predict_proba", "score", "score_samples", "decode",
+                   "sample", "get_params", "aic", "bic"]:
+        got = comparable(inspect.signature(getattr(ours, method)), True)
+        want = [(n, k, d) for n, k, d in comparable(inspect.signature(getattr(theirs, method)),
+                                                    False) if n not in ("self", "args",
+                                                                        "kwargs")]
+        if want:
+            assert got == want, method
+
+
+def test_every_pyo3_signature_is_real():
+    """The defaults inspect shows for the compiled functions are the values they use: leaving an
+    argument out equals passing the default shown (checked above), and passing None where the
+    signature shows a value is refused, not read as the default."""
+    hmm = downlink.Hmm.symmetric(2, 0.9, 0.8)
+    with pytest.raises(downlink.DownlinkError, match="seed"):
+        hmm.sample(5, seed=None)
+    with pytest.raises(downlink.DownlinkError, match="restarts"):
+        downlink.baum_welch([[0, 1, 1, 0]], 2, restarts=None)
+    with pytest.raises(downlink.DownlinkError, match="pseudocount"):
+        downlink.fit_supervised([[0, 1]], pseudocount=None)
+    with pytest.raises(downlink.DownlinkError, match="trials"):
+        downlink.sweep(switch=[0.1], error=[0.1], trials=None)
+    with pytest.raises(downlink.DownlinkError, match="crs"):
+        downlink.UnitMap.from_geojson("{}", crs=None)
+    with pytest.raises(downlink.DownlinkError, match="batch_size"):
+        downlink.TextureClassifier.default().classify([], batch_size=None)

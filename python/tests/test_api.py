@@ -1,0 +1,303 @@
+"""The Python conventions: one word per meaning (the former names warn), X and lengths, result
+objects, pickling, images from generators, typed sweep columns, soft evidence, and the limits
+checked before the library allocates."""
+
+import os
+import pickle
+import sys
+import threading
+import warnings
+
+import numpy as np
+import pytest
+from conftest import ROOT, random_model
+from test_fit_texture_sweep import png
+
+import downlink
+
+HMM = downlink.Hmm.symmetric(2, 0.9, 0.8)
+
+
+def deprecated(call, match):
+    """The call warns with a DeprecationWarning naming `match`, and returns its result."""
+    with pytest.warns(DeprecationWarning, match=match):
+        return call()
+
+
+def test_former_hmm_keywords_and_properties_warn_and_still_work(rng):
+    pi, a, b = random_model(rng, 2, 3)
+    new = downlink.Hmm(pi, a, b, state_names=["rock", "sand"], symbol_names=["x", "y", "z"])
+    old = deprecated(lambda: downlink.Hmm(pi, a, b, states=["rock", "sand"]), "state_names=")
+    assert old.state_names == new.state_names
+    old = deprecated(lambda: downlink.Hmm(pi, a, b, symbols=["x", "y", "z"]), "symbol_names=")
+    assert old.symbol_names == new.symbol_names
+    assert deprecated(lambda: new.states, "Hmm.state_names") == ["rock", "sand"]
+    assert deprecated(lambda: new.symbols, "Hmm.symbol_names") == ["x", "y", "z"]
+    sym = deprecated(lambda: downlink.Hmm.symmetric(d=3, stay=0.9, accuracy=0.8), "n_states=")
+    assert sym == downlink.Hmm.symmetric(n_states=3, stay=0.9, accuracy=0.8)
+    with pytest.raises(downlink.DownlinkError, match="not both"):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            downlink.Hmm(pi, a, b, state_names=["p", "q"], states=["p", "q"])
+    with pytest.raises(TypeError, match="unexpected keyword argument 'stats'"):
+        downlink.Hmm(pi, a, b, stats=["p", "q"])
+
+
+def test_former_function_keywords_warn_and_still_work():
+    labels = [[0, 0, 1, 1], [1, 0]]
+    new = downlink.fit_supervised(labels=labels)
+    assert deprecated(lambda: downlink.fit_supervised(states=labels), "labels=") == new
+    small = {"switch": [0.2], "error": [0.1], "trials": 2, "length": 10, "budget": 2}
+    a = downlink.sweep(n_states=3, **small)
+    b = deprecated(lambda: downlink.sweep(states=3, **small), "n_states=")
+    assert a["expected_residual_entropy_bits_mean"].tolist() == \
+        b["expected_residual_entropy_bits_mean"].tolist()
+    text = ('{"type": "FeatureCollection", "features": [{"type": "Feature", "properties": '
+            '{"unit": "a"}, "geometry": {"type": "Polygon", "coordinates": '
+            '[[[0, 0], [10, 0], [10, 10], [0, 10], [0, 0]]]}}]}')
+    unit_map = downlink.UnitMap.from_geojson(text)
+    xy = np.array([[5.0, 5.0]])
+    q = downlink.map_state_probabilities(unit_map, xy, 1.0, state_names=["a", "b"])
+    old = deprecated(lambda: downlink.map_state_probabilities(unit_map, xy, 1.0, states=["a", "b"]),
+                     "state_names=")
+    np.testing.assert_array_equal(q, old)
+
+
+def test_baum_welch_result_and_the_former_tuple():
+    seqs = [HMM.sample(60, seed=s)[1] for s in range(3)]
+    fit = downlink.baum_welch(seqs, 2, restarts=2, seed=1)
+    assert isinstance(fit, downlink.BaumWelchResult)
+    assert fit.history.shape == (fit.iterations + 1,) and fit.history[-1] == fit.log_likelihood
+    assert fit.restart_log_likelihoods.shape == (2,) and isinstance(fit.converged, bool)
+    hmm, ll = deprecated(lambda: tuple(fit), "BaumWelchResult")
+    assert hmm == fit.hmm and ll == fit.log_likelihood
+    assert deprecated(lambda: fit[1], "BaumWelchResult") == fit.log_likelihood
+
+
+def test_sequences_as_x_and_lengths(rng):
+    states = [rng.integers(0, 3, size=n) for n in (30, 12, 50)]
+    obs = [rng.integers(0, 4, size=len(s)) for s in states]
+    lengths = [len(s) for s in states]
+    listed = downlink.fit_supervised(states, obs)
+    flat = downlink.fit_supervised(np.concatenate(states), np.concatenate(obs).reshape(-1, 1),
+                                   lengths=lengths)
+    assert flat == listed
+    a = downlink.baum_welch(obs, 2, restarts=2, seed=3)
+    b = downlink.baum_welch(np.concatenate(obs).reshape(-1, 1), 2, restarts=2, seed=3,
+                            lengths=lengths)
+    assert a == b
+    with pytest.raises(downlink.DownlinkError, match="lengths: they sum to 3"):
+        downlink.baum_welch([0, 1, 1, 0], 2, lengths=[1, 2])
+
+
+def same_posterior(a, b):
+    np.testing.assert_array_equal(a.marginals, b.marginals)
+    np.testing.assert_array_equal(a.viterbi, b.viterbi)
+    np.testing.assert_array_equal(a.entropy_bits, b.entropy_bits)
+    assert (a.log_likelihood, a.viterbi_log_joint, a.map_trust) == \
+        (b.log_likelihood, b.viterbi_log_joint, b.map_trust)
+
+
+def test_pickling_round_trips_equal(rng, tmp_path):
+    pi, a, b = random_model(rng, 3, 4)
+    hmm = downlink.Hmm(pi, a, b, state_names=["p", "q", "r"])
+    assert pickle.loads(pickle.dumps(hmm)) == hmm
+    assert downlink.Hmm.from_toml(hmm.to_toml()) == hmm
+    post = hmm.posterior(obs=[0, 3, 2, 1, 1])
+    same_posterior(pickle.loads(pickle.dumps(post)), post)
+    fit = downlink.baum_welch([[0, 1, 1, 0, 1, 1, 1]], 2, restarts=2)
+    assert pickle.loads(pickle.dumps(fit)) == fit
+    clf = downlink.TextureClassifier.default()
+    again = pickle.loads(pickle.dumps(clf))
+    assert again.to_json() == clf.to_json() and again.classes == clf.classes
+    img = rng.integers(0, 256, size=(40, 48)).astype(np.uint8)
+    np.testing.assert_array_equal(again.classify(img)[1], clf.classify(img)[1])
+    text = ('{"type": "FeatureCollection", "features": [{"type": "Feature", "properties": '
+            '{"unit": "a"}, "geometry": {"type": "Polygon", "coordinates": '
+            '[[[0, 0], [10, 0], [10, 10], [0, 10], [0, 0]]]}}]}')
+    path = tmp_path / "map.geojson"
+    path.write_text(text)
+    for unit_map in [downlink.UnitMap.from_geojson(text, crs="planar"),
+                     downlink.UnitMap.load(path, unit_property="unit")]:
+        back = pickle.loads(pickle.dumps(unit_map))
+        assert back == unit_map and back.file == unit_map.file
+    model = downlink.CategoricalHMM(n_components=2, random_state=0).fit([[0], [1], [1], [0]])
+    back = pickle.loads(pickle.dumps(model))
+    np.testing.assert_array_equal(back.transmat_, model.transmat_)
+    assert list(back.monitor_.history) == list(model.monitor_.history)
+
+
+def test_default_model_is_the_shipped_one():
+    """The model `downlink run` uses without --model: the committed model.toml."""
+    hmm = downlink.default_model()
+    shipped = ROOT / "crates" / "downlink-texture" / "models" / "ai4mars-navcam" / "model.toml"
+    assert hmm == downlink.Hmm.load(shipped)
+    clf = downlink.TextureClassifier.default()
+    assert hmm.state_names == clf.classes == ["bedrock", "sand", "soil"]
+    assert hmm.symbol_names == clf.classes
+
+
+def test_soft_evidence_divides_out_the_training_frequencies():
+    clf = downlink.TextureClassifier.default()
+    freq = clf.class_frequencies
+    assert freq.shape == (3,) and abs(freq.sum() - 1) < 1e-12 and (freq > 0).all()
+    p = np.array([[0.7, 0.2, 0.1], [0.0, 0.5, 0.5]])
+    lik = downlink.soft_evidence(p, freq)
+    np.testing.assert_allclose(lik, np.maximum(p, 1e-6) / freq, rtol=1e-15)
+    # Probabilities equal to the training frequencies are no evidence at all.
+    flat = downlink.soft_evidence([freq], freq)
+    np.testing.assert_allclose(flat, 1.0, rtol=1e-12)
+    with pytest.raises(downlink.DownlinkError, match="frequencies"):
+        downlink.soft_evidence(p, [0.5, 0.5, 0.0])
+    with pytest.raises(downlink.DownlinkError, match="2 columns for 3"):
+        downlink.soft_evidence(p[:, :2], freq)
+    with pytest.raises(downlink.DownlinkError, match="image 1"):
+        downlink.soft_evidence([[0.5, 0.3, 0.2], [0.5, -0.1, 0.6]], freq)
+
+
+def test_classify_takes_generators_in_batches(tmp_path, rng):
+    clf = downlink.TextureClassifier.default()
+    imgs = [rng.integers(0, 256, size=(40, 40)).astype(np.uint8) for _ in range(7)]
+    labels, probs = clf.classify(imgs)
+    pulled = []
+
+    def gen():
+        for i, img in enumerate(imgs):
+            pulled.append(i)
+            yield img
+
+    labels2, probs2 = clf.classify(gen(), batch_size=3)
+    assert labels2 == labels
+    np.testing.assert_array_equal(probs2, probs)
+    # classify_iter takes one batch at a time from the generator, as it is consumed.
+    pulled.clear()
+    it = clf.classify_iter(gen(), batch_size=3)
+    first = next(it)
+    assert pulled == [0, 1, 2]
+    assert first[0] == labels[0]
+    np.testing.assert_array_equal(first[1], probs[0])
+    rest = list(it)
+    assert [r[0] for r in rest] == labels[1:] and pulled == list(range(7))
+    # A stack (n, h, w) is n images.
+    np.testing.assert_array_equal(clf.classify(np.stack(imgs[:2]))[1], probs[:2])
+    with pytest.raises(downlink.DownlinkError, match="batch_size"):
+        clf.classify(imgs, batch_size=0)
+    with pytest.raises(downlink.DownlinkError, match=r"images\[4\]"):
+        clf.classify(iter(imgs[:4] + [np.zeros((4, 4), dtype=np.int64)]), batch_size=2)
+
+
+def test_rgb_arrays_are_bt601_grey_like_rgb_files(tmp_path, rng):
+    clf = downlink.TextureClassifier.default()
+    rgb = rng.integers(0, 256, size=(40, 48, 3)).astype(np.uint8)
+    grey = (0.299 * rgb[..., 0] + 0.587 * rgb[..., 1] + 0.114 * rgb[..., 2]) / 255.0
+    labels, probs = clf.classify(rgb)
+    assert len(labels) == 1  # one image, not 40 slivers
+    np.testing.assert_array_equal(probs, clf.classify(grey)[1])
+    np.testing.assert_array_equal(clf.classify([rgb, grey])[1][1], probs[0])
+    rgb_png = tmp_path / "rgb.png"
+    write_rgb_png(rgb_png, rgb)
+    np.testing.assert_allclose(clf.classify(rgb_png)[1], probs, atol=1e-12)
+    with pytest.raises(downlink.DownlinkError, match="neither one RGB image"):
+        clf.classify(np.zeros((40, 48, 4), dtype=np.uint8))
+
+
+def write_rgb_png(path, rgb):
+    """An 8-bit RGB PNG."""
+    import struct
+    import zlib
+
+    h, w, _ = rgb.shape
+    raw = b"".join(b"\x00" + rgb[r].astype(np.uint8).tobytes() for r in range(h))
+
+    def chunk(kind, payload):
+        return (struct.pack(">I", len(payload)) + kind + payload
+                + struct.pack(">I", zlib.crc32(kind + payload) & 0xFFFFFFFF))
+
+    ihdr = struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0)
+    path.write_bytes(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(raw))
+                     + chunk(b"IEND", b""))
+
+
+def test_oversized_arrays_are_refused_before_any_copy():
+    clf = downlink.TextureClassifier.default()
+    # A broadcast view claims 4097 x 1024 pixels without holding them; no copy is made.
+    huge = np.broadcast_to(np.uint8(0), (4097, 1024))
+    with pytest.raises(downlink.DownlinkError, match="larger than an image may be"):
+        clf.classify(huge)
+    wide = np.broadcast_to(np.float32(0), (2049, 2048, 3))
+    with pytest.raises(downlink.DownlinkError, match="4194304"):
+        clf.classify(wide)
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="no FIFOs")
+def test_a_fifo_or_device_path_is_refused_without_blocking(tmp_path):
+    clf = downlink.TextureClassifier.default()
+    fifo = tmp_path / "pipe.png"
+    os.mkfifo(fifo)
+    result = {}
+
+    def run():
+        try:
+            clf.classify([fifo])
+        except downlink.DownlinkError as e:
+            result["error"] = str(e)
+
+    worker = threading.Thread(target=run, daemon=True)
+    worker.start()
+    worker.join(10)
+    assert not worker.is_alive(), "classify blocked on a FIFO"
+    assert "FIFO" in result["error"] and "pipe.png" in result["error"]
+    with pytest.raises(downlink.DownlinkError, match="FIFO or device"):
+        clf.classify("/dev/null")
+    with pytest.raises(downlink.DownlinkError, match="a folder"):
+        clf.classify([tmp_path])
+
+
+def test_sweep_columns_are_typed_arrays_or_a_frame():
+    small = {"switch": [0.1, 0.2], "error": [0.1], "trials": 3, "length": 12, "budget": 3}
+    cols = downlink.sweep(**small)
+    assert all(isinstance(v, np.ndarray) for v in cols.values())
+    assert cols["method"].dtype.kind == "U" and cols["seed"].dtype == np.uint64
+    assert cols["trials"].dtype == np.int64 and cols["boundary_trials"].dtype == np.int64
+    assert cols["label_error_mean"].dtype == np.float64
+    pd = pytest.importorskip("pandas")
+    frame = downlink.sweep(**small, as_frame=True)
+    assert isinstance(frame, pd.DataFrame) and list(frame.columns) == list(cols)
+    np.testing.assert_array_equal(frame["label_error_mean"].to_numpy(), cols["label_error_mean"])
+
+
+def test_mixed_and_wrapping_observations_are_refused():
+    with pytest.raises(downlink.DownlinkError, match="mixes integers and names"):
+        HMM.posterior(obs=[0, "1", 1])
+    with pytest.raises(downlink.DownlinkError, match="mixes integers and names"):
+        downlink.select(HMM, obs=["0", 1, 1], budget=1)
+    big = np.array([0, 2**63, 1], dtype=np.uint64)
+    with pytest.raises(downlink.DownlinkError, match=r"obs\[1\]: 9223372036854775808 is too "):
+        HMM.posterior(obs=big)
+    with pytest.raises(downlink.DownlinkError, match="too large"):
+        downlink.fit_supervised([big])
+    ok = np.array([0, 1, 1], dtype=np.uint64)
+    np.testing.assert_array_equal(HMM.posterior(obs=ok).marginals,
+                                  HMM.posterior(obs=[0, 1, 1]).marginals)
+
+
+LIMITS = [
+    (lambda: downlink.fit_supervised([[0, 10**12]], None), "more than the 4096 allowed"),
+    (lambda: downlink.fit_supervised([[0, 1]], [[0, 10**9]]), "more than the 1048576 allowed"),
+    (lambda: downlink.fit_supervised([[0, 1]], None, n_states=10**6), "at most 4096 states"),
+    (lambda: downlink.fit_supervised([[0, 1]], [[0, 1]], n_states=4096, n_symbols=2**20),
+     "emission matrix: 4096 x 1048576"),
+    (lambda: downlink.baum_welch([[0, 10**15]], 2), "more than the 1048576 allowed"),
+    (lambda: downlink.baum_welch([[0, 1]], 2, n_symbols=2**40), "at most 1048576 symbols"),
+    (lambda: downlink.baum_welch([[0, 1]], 2, restarts=10**9), "at most 10000 restarts"),
+    (lambda: downlink.baum_welch([[0, 1]], 1000, restarts=10**4, n_symbols=2**20),
+     "starting models"),
+]
+
+
+@pytest.mark.parametrize("case", range(len(LIMITS)))
+def test_huge_sizes_are_refused_before_allocating(case):
+    call, match = LIMITS[case]
+    with pytest.raises(downlink.DownlinkError) as info:
+        call()
+    assert match in str(info.value) and "\n" not in str(info.value), str(info.value)
