@@ -196,16 +196,13 @@ class CategoricalHMM:
                                     f"emits symbols up to {self.n_features - 1}")
         else:
             self.n_features = int(X.max()) + 1
-        if self.n_features > _downlink.MAX_SYMBOLS:
-            raise DownlinkError(f"n_features: at most {_downlink.MAX_SYMBOLS} symbols, got "
-                                f"{self.n_features}")
+        # The library's limit on model cells, before the arrays are made.
+        _downlink._check_model_size(self.n_components, self.n_features)
 
     def _check_sizes(self):
         n = self.n_components
-        if (not isinstance(n, numbers.Integral) or isinstance(n, bool) or n < 1
-                or n > _downlink.MAX_STATES):
-            raise DownlinkError(f"n_components: expected an integer from 1 to "
-                                f"{_downlink.MAX_STATES}, got {n!r}")
+        if not isinstance(n, numbers.Integral) or isinstance(n, bool) or n < 1:
+            raise DownlinkError(f"n_components: expected a positive integer, got {n!r}")
 
     def _check(self):
         """Checks the parameters against each other (shapes, rows summing to 1)."""

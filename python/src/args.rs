@@ -1,5 +1,4 @@
-//! Defaults of the Python signatures, renamed keywords, and the limits checked before the
-//! library allocates.
+//! Defaults of the Python signatures and renamed keywords.
 //!
 //! A parameter whose signature shows a value (`seed=0`, `crs="planar"`) takes that value when it
 //! is left out: the default is built here as a Python object ([`int`], [`float`], [`text`],
@@ -12,20 +11,6 @@ use pyo3::exceptions::{PyDeprecationWarning, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString, PyTuple};
 use std::ffi::CString;
-
-/// Most symbols of a model fitted from Python (`n_symbols`, or the largest symbol plus one):
-/// 2^20.
-pub const MAX_SYMBOLS: usize = 1 << 20;
-
-/// Most states of a model fitted from Python (`n_states`, or the largest label plus one): 4096.
-pub const MAX_STATES: usize = 4096;
-
-/// Most restarts of `baum_welch`: 10^4.
-pub const MAX_RESTARTS: usize = 10_000;
-
-/// Most cells of one table a fit allocates (states x symbols, states x states, restarts x
-/// states x symbols): 2^31.
-pub const MAX_CELLS: u128 = 1 << 31;
 
 /// An integer default.
 pub fn int(v: i64) -> Py<PyAny> {
@@ -122,18 +107,6 @@ pub fn required<'a, 'py>(
 pub fn at_most(value: usize, limit: usize, name: &str, what: &str) -> PyResult<()> {
     if value > limit {
         return Err(error(format!("{name}: at most {limit} {what}, got {value}")));
-    }
-    Ok(())
-}
-
-/// Checks that a table of `dims` cells is within [`MAX_CELLS`].
-pub fn cells(dims: &[usize], what: &str) -> PyResult<()> {
-    let n = dims.iter().fold(1u128, |acc, &d| acc.saturating_mul(d as u128));
-    if n > MAX_CELLS {
-        let shape = dims.iter().map(usize::to_string).collect::<Vec<_>>().join(" x ");
-        return Err(error(format!(
-            "{what}: {shape} = {n} cells is more than the {MAX_CELLS} allowed"
-        )));
     }
     Ok(())
 }

@@ -187,3 +187,10 @@ fn expected_counts(hmm: &Hmm, seqs: &[Vec<usize>]) -> Result<Counts, HmmError> {
     }
     Ok(c)
 }
+
+/// Refuses a model of `states` and `symbols` above the library's limit on model cells
+/// (`downlink::limits::check_model_size`), before its arrays are made.
+#[pyfunction]
+pub fn _check_model_size(states: usize, symbols: u128) -> PyResult<()> {
+    downlink::limits::check_model_size(states, symbols).map_err(error)
+}

@@ -1,9 +1,10 @@
 //! `downlink.fit_supervised`, `downlink.baum_welch` and `downlink.BaumWelchResult`.
 
-use crate::args::{self, MAX_RESTARTS, MAX_STATES, MAX_SYMBOLS};
+use crate::args;
 use crate::convert::{error, f64_arg, indices, u64_arg, usize_arg};
 use crate::model::Hmm;
 use downlink::hmm::estimate::{self, BaumWelchParams, LabelledSequence, SupervisedParams};
+use downlink::limits::{self, FitSize};
 use numpy::{PyArray1, PyArrayDescrMethods, PyUntypedArray, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -82,25 +83,9 @@ fn numbered(n: usize) -> Vec<String> {
     (0..n).map(|i| i.to_string()).collect()
 }
 
-/// One more than the largest entry (or 0), checked against `limit` before anything of that
-/// size is allocated.
-fn count(seqs: &[Vec<usize>], limit: usize, name: &str, what: &str) -> PyResult<usize> {
-    let max = seqs.iter().flatten().max();
-    match max {
-        Some(&m) if m >= limit => Err(error(format!(
-            "{name}: index {m} needs {} {what}, more than the {limit} allowed",
-            m as u128 + 1
-        ))),
-        Some(&m) => Ok(m + 1),
-        None => Ok(0),
-    }
-}
-
-/// A count argument, at most `limit`.
-fn count_arg(obj: &Bound<'_, PyAny>, name: &str, limit: usize, what: &str) -> PyResult<usize> {
-    let n = usize_arg(obj, name)?;
-    args::at_most(n, limit, name, what)?;
-    Ok(n)
+/// One more than the largest entry, or 0.
+fn count(seqs: &[Vec<usize>]) -> usize {
+    seqs.iter().flatten().max().map_or(0, |m| m + 1)
 }
 
 /// A model counted from labelled sequences (the seed paper's empirical counts): `labels` holds
@@ -109,8 +94,8 @@ fn count_arg(obj: &Bound<'_, PyAny>, name: &str, limit: usize, what: &str) -> Py
 /// observed symbol indices in the same layout, or None for a model without an emission matrix.
 /// `pseudocount` is added to every count before the rows are normalised. States are named
 /// "0".."n_states-1" (default: one more than the largest label), symbols "0".."n_symbols-1"
-/// (default: one more than the largest symbol); at most 4096 states and 2^20 symbols. (The
-/// former keyword `states=` for `labels` still works, with a DeprecationWarning.)
+/// (default: one more than the largest symbol); a model larger than the library's limit
+/// (downlink::limits) is refused before it is made. (The former keyword `states=` for `labels` still works, with a DeprecationWarning.)
 #[pyfunction]
 #[pyo3(
     signature = (labels=None, obs=None, n_states=None, n_symbols=None,
@@ -143,18 +128,16 @@ pub fn fit_supervised(
         }
     }
     let d = match n_states.filter(|n| !n.is_none()) {
-        Some(n) => count_arg(n, "n_states", MAX_STATES, "states")?,
-        None => count(&labels, MAX_STATES, "labels", "states")?,
+        Some(n) => usize_arg(n, "n_states")?,
+        None => count(&labels),
     };
     let m = match (n_symbols.filter(|n| !n.is_none()), &symbols) {
-        (Some(n), _) => Some(count_arg(n, "n_symbols", MAX_SYMBOLS, "symbols")?),
-        (None, Some(s)) => Some(count(s, MAX_SYMBOLS, "obs", "symbols")?),
+        (Some(n), _) => Some(usize_arg(n, "n_symbols")?),
+        (None, Some(s)) => Some(count(s)),
         (None, None) => None,
     };
-    args::cells(&[d, d], "transition matrix")?;
-    if let Some(m) = m {
-        args::cells(&[d, m], "emission matrix")?;
-    }
+    // Before the names of d states and m symbols are made.
+    limits::check_model_size(d, m.unwrap_or(0) as u128).map_err(error)?;
     let pseudocount = f64_arg(pseudocount.bind(py), "pseudocount")?;
     let seqs: Vec<LabelledSequence> = match symbols {
         Some(s) => labels
@@ -175,8 +158,9 @@ pub fn fit_supervised(
 /// hmmlearn's `X, lengths`); `n_states` hidden states; `restarts` random starting points drawn
 /// from a ChaCha8 generator seeded with `seed` (the best final log-likelihood wins, as in
 /// `downlink fit --baum-welch`). Returns a BaumWelchResult. Symbols are "0".."n_symbols-1"
-/// (default: one more than the largest symbol); at most 2^20 symbols, 10^4 restarts and 2^31
-/// cells of starting models (restarts x states x (states + symbols)).
+/// (default: one more than the largest symbol). The library's limits on states, restarts,
+/// iterations, model cells and work (downlink::limits, as for `downlink fit`) are checked before
+/// anything of that size is made.
 #[pyfunction]
 #[pyo3(
     signature = (obs, n_states, restarts=args::int(5), seed=args::int(0), n_symbols=None,
@@ -200,18 +184,25 @@ pub fn baum_welch(
 ) -> PyResult<BaumWelchResult> {
     let seqs = sequences(obs, "obs", lengths)?;
     let params = BaumWelchParams {
-        n_states: count_arg(n_states, "n_states", MAX_STATES, "states")?,
-        restarts: count_arg(restarts.bind(py), "restarts", MAX_RESTARTS, "restarts")?,
+        n_states: usize_arg(n_states, "n_states")?,
+        restarts: usize_arg(restarts.bind(py), "restarts")?,
         max_iter: usize_arg(max_iter.bind(py), "max_iter")?,
         tolerance: f64_arg(tolerance.bind(py), "tolerance")?,
         pseudocount: f64_arg(pseudocount.bind(py), "pseudocount")?,
     };
     let m = match n_symbols.filter(|n| !n.is_none()) {
-        Some(n) => count_arg(n, "n_symbols", MAX_SYMBOLS, "symbols")?,
-        None => count(&seqs, MAX_SYMBOLS, "obs", "symbols")?,
+        Some(n) => usize_arg(n, "n_symbols")?,
+        None => count(&seqs),
     };
-    let d = params.n_states;
-    args::cells(&[params.restarts, d, d.saturating_add(m)], "starting models")?;
+    // Before the names of m symbols and the starting models are made.
+    limits::check_baum_welch(&FitSize {
+        states: vec![params.n_states],
+        restarts: params.restarts,
+        max_iter: params.max_iter,
+        images: seqs.iter().map(Vec::len).sum(),
+        symbols: m,
+    })
+    .map_err(error)?;
     let seed = u64_arg(seed.bind(py), "seed")?;
     let fit = py
         .detach(|| {

@@ -54,9 +54,6 @@ fn _downlink(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(estimator::_categorical_score, m)?)?;
     m.add_function(wrap_pyfunction!(estimator::_categorical_viterbi, m)?)?;
     m.add_function(wrap_pyfunction!(estimator::_categorical_estep, m)?)?;
-    m.add("MAX_SYMBOLS", args::MAX_SYMBOLS)?;
-    m.add("MAX_STATES", args::MAX_STATES)?;
-    m.add("MAX_RESTARTS", args::MAX_RESTARTS)?;
-    m.add("MAX_CELLS", args::MAX_CELLS as u64)?;
+    m.add_function(wrap_pyfunction!(estimator::_check_model_size, m)?)?;
     Ok(())
 }

@@ -282,16 +282,16 @@ def test_mixed_and_wrapping_observations_are_refused():
 
 
 LIMITS = [
-    (lambda: downlink.fit_supervised([[0, 10**12]], None), "more than the 4096 allowed"),
-    (lambda: downlink.fit_supervised([[0, 1]], [[0, 10**9]]), "more than the 1048576 allowed"),
-    (lambda: downlink.fit_supervised([[0, 1]], None, n_states=10**6), "at most 4096 states"),
-    (lambda: downlink.fit_supervised([[0, 1]], [[0, 1]], n_states=4096, n_symbols=2**20),
-     "emission matrix: 4096 x 1048576"),
-    (lambda: downlink.baum_welch([[0, 10**15]], 2), "more than the 1048576 allowed"),
-    (lambda: downlink.baum_welch([[0, 1]], 2, n_symbols=2**40), "at most 1048576 symbols"),
-    (lambda: downlink.baum_welch([[0, 1]], 2, restarts=10**9), "at most 10000 restarts"),
-    (lambda: downlink.baum_welch([[0, 1]], 1000, restarts=10**4, n_symbols=2**20),
-     "starting models"),
+    (lambda: downlink.fit_supervised([[0, 10**12]], None),
+     "a model of 1000000000001 states and 0 symbols"),
+    (lambda: downlink.fit_supervised([[0, 1]], [[0, 10**12]]), "2 states and 1000000000001 symbols"),
+    (lambda: downlink.fit_supervised([[0, 1]], None, n_states=10**6), "1000000 states"),
+    (lambda: downlink.baum_welch([[0, 10**15]], 2), "1000000000000001 symbols"),
+    (lambda: downlink.baum_welch([[0, 1]], 2, n_symbols=2**40), "1099511627776 symbols"),
+    (lambda: downlink.baum_welch([[0, 1]], 2, restarts=10**9), "restarts, got 1000000000"),
+    (lambda: downlink.baum_welch([[0, 1]], 5000), "hidden states, got 5000"),
+    (lambda: downlink.CategoricalHMM(n_components=3).fit([[0], [10**12]]),
+     "3 states and 1000000000001 symbols"),
 ]
 
 
