@@ -127,8 +127,9 @@ class Hmm:
     def sample(
         self, length: int, seed: int = 0
     ) -> Tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]]:
-        """Draws (states, symbols) of a traverse of `length` images (ChaCha8 seeded with
-        `seed`, as the library and `downlink bench` do)."""
+        """Draws a traverse of `length` images (ChaCha8 seeded with `seed`, as the library and
+        `downlink bench` do): (labels, obs), the state index and the symbol index of each
+        image."""
     def __eq__(self, other: object) -> bool: ...
 
 class Posterior:
@@ -218,7 +219,9 @@ def select(
     map_trust: _Trust = 0.25,
 ) -> Selection:
     """Chooses the images to return within `budget` images (or `cost_budget` with per-image
-    integer `costs`). Methods: "optimal" (exact), "periodic", "random", "uncertainty",
+    integer `costs`), from `obs` (symbol indices or names, not a mix) or `lik` (T x d
+    likelihoods P(image | state): a classifier's class probabilities go through soft_evidence
+    first, or the training set's class balance is counted again at every image). Methods: "optimal" (exact), "periodic", "random", "uncertainty",
     "greedy". For "optimal", `route` "auto" takes the exact table when it fits `max_memory`
     bytes (2 GiB) and the certified banded route otherwise ("exact" and "banded" force one);
     `tolerance` bounds the banded route's gap in bits (default 1e-6 x the prior ER).

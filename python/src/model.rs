@@ -217,8 +217,10 @@ impl Hmm {
     }
 
     /// Posterior marginals, Viterbi path, log-likelihood and marginal entropies of a traverse.
-    /// Give `obs` (symbol indices or names, one per image) or `lik` (T x d likelihoods); `known`
-    /// (T entries, -1 where unknown, else a state index) conditions on labels already known.
+    /// Give `obs` (symbol indices or names, one per image, not a mix) or `lik` (T x d
+    /// likelihoods P(image | state); a classifier's class probabilities go through
+    /// soft_evidence first); `known` (T entries, -1 or None where unknown, else a state index
+    /// or name) conditions on labels already known.
     /// With `map` (a `UnitMap`), `positions` (T x 2) and `sigma`, the map's evidence enters
     /// mixed with uniform by `map_trust` (a weight in [0, 1], or "auto"), as in select.
     #[pyo3(
@@ -261,7 +263,8 @@ impl Hmm {
     }
 
     /// Draws a traverse of `length` images from the model (a ChaCha8 generator seeded with
-    /// `seed`, as the library and `downlink bench` do): (states, symbols), two int64 arrays.
+    /// `seed`, as the library and `downlink bench` do): (labels, obs), the state index and the
+    /// symbol index of each image, two int64 arrays.
     #[pyo3(signature = (length, seed=args::int(0)), text_signature = "($self, length, seed=0)")]
     fn sample<'py>(
         &self,

@@ -18,60 +18,76 @@ import downlink
 HMM = downlink.Hmm.symmetric(2, 0.9, 0.8)
 
 
-def deprecated(call, match):
-    """The call warns with a DeprecationWarning naming `match`, and returns its result."""
+PI, A, B = [0.5, 0.5], [[0.9, 0.1], [0.2, 0.8]], [[0.7, 0.2, 0.1], [0.1, 0.3, 0.6]]
+NAMED = downlink.Hmm(PI, A, B, state_names=["rock", "sand"], symbol_names=["x", "y", "z"])
+SQUARE = ('{"type": "FeatureCollection", "features": [{"type": "Feature", "properties": '
+          '{"unit": "a"}, "geometry": {"type": "Polygon", "coordinates": '
+          '[[[0, 0], [10, 0], [10, 10], [0, 10], [0, 0]]]}}]}')
+SMALL_SWEEP = {"switch": [0.2], "error": [0.1], "trials": 2, "length": 10, "budget": 2}
+FIT = downlink.baum_welch([[0, 1, 1, 0, 1, 1, 1]], 2, restarts=2)
+
+
+def sweep_er(cols):
+    return cols["expected_residual_entropy_bits_mean"].tolist()
+
+
+# Each former name: (the call with it, the call with the new name, how to compare, the warning).
+ALIASES = {
+    "Hmm(states=)": (lambda: downlink.Hmm(PI, A, B, states=["rock", "sand"]).state_names,
+                     lambda: NAMED.state_names, "state_names="),
+    "Hmm(symbols=)": (lambda: downlink.Hmm(PI, A, B, symbols=["x", "y", "z"]).symbol_names,
+                      lambda: NAMED.symbol_names, "symbol_names="),
+    "Hmm.states": (lambda: NAMED.states, lambda: NAMED.state_names, "Hmm.state_names"),
+    "Hmm.symbols": (lambda: NAMED.symbols, lambda: NAMED.symbol_names, "Hmm.symbol_names"),
+    "Hmm.symmetric(d=)": (lambda: downlink.Hmm.symmetric(d=3, stay=0.9, accuracy=0.8),
+                          lambda: downlink.Hmm.symmetric(n_states=3, stay=0.9, accuracy=0.8),
+                          "n_states="),
+    "fit_supervised(states=)": (lambda: downlink.fit_supervised(states=[[0, 0, 1], [1, 0]]),
+                                lambda: downlink.fit_supervised(labels=[[0, 0, 1], [1, 0]]),
+                                "labels="),
+    "sweep(states=)": (lambda: sweep_er(downlink.sweep(states=3, **SMALL_SWEEP)),
+                       lambda: sweep_er(downlink.sweep(n_states=3, **SMALL_SWEEP)), "n_states="),
+    "map_state_probabilities(states=)": (
+        lambda: downlink.map_state_probabilities(downlink.UnitMap.from_geojson(SQUARE),
+                                                 [[5.0, 5.0]], 1.0, states=["a", "b"]).tolist(),
+        lambda: downlink.map_state_probabilities(downlink.UnitMap.from_geojson(SQUARE),
+                                                 [[5.0, 5.0]], 1.0, state_names=["a", "b"])
+        .tolist(), "state_names="),
+    "hmm, ll = baum_welch(...)": (lambda: tuple(FIT), lambda: (FIT.hmm, FIT.log_likelihood),
+                                  "BaumWelchResult"),
+    "baum_welch(...)[1]": (lambda: FIT[1], lambda: FIT.log_likelihood, "BaumWelchResult"),
+}
+
+
+@pytest.mark.parametrize("alias", sorted(ALIASES))
+def test_each_former_name_warns_and_still_works(alias):
+    old, new, match = ALIASES[alias]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        expected = new()  # the new name does not warn
     with pytest.warns(DeprecationWarning, match=match):
-        return call()
+        got = old()
+    assert got == expected
 
 
-def test_former_hmm_keywords_and_properties_warn_and_still_work(rng):
-    pi, a, b = random_model(rng, 2, 3)
-    new = downlink.Hmm(pi, a, b, state_names=["rock", "sand"], symbol_names=["x", "y", "z"])
-    old = deprecated(lambda: downlink.Hmm(pi, a, b, states=["rock", "sand"]), "state_names=")
-    assert old.state_names == new.state_names
-    old = deprecated(lambda: downlink.Hmm(pi, a, b, symbols=["x", "y", "z"]), "symbol_names=")
-    assert old.symbol_names == new.symbol_names
-    assert deprecated(lambda: new.states, "Hmm.state_names") == ["rock", "sand"]
-    assert deprecated(lambda: new.symbols, "Hmm.symbol_names") == ["x", "y", "z"]
-    sym = deprecated(lambda: downlink.Hmm.symmetric(d=3, stay=0.9, accuracy=0.8), "n_states=")
-    assert sym == downlink.Hmm.symmetric(n_states=3, stay=0.9, accuracy=0.8)
+def test_a_name_and_its_former_name_together_are_refused():
     with pytest.raises(downlink.DownlinkError, match="not both"):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            downlink.Hmm(pi, a, b, state_names=["p", "q"], states=["p", "q"])
+            downlink.Hmm(PI, A, B, state_names=["p", "q"], states=["p", "q"])
     with pytest.raises(TypeError, match="unexpected keyword argument 'stats'"):
-        downlink.Hmm(pi, a, b, stats=["p", "q"])
+        downlink.Hmm(PI, A, B, stats=["p", "q"])
+    with pytest.raises(TypeError, match="missing required argument: 'labels'"):
+        downlink.fit_supervised(obs=[[0, 1]])
 
 
-def test_former_function_keywords_warn_and_still_work():
-    labels = [[0, 0, 1, 1], [1, 0]]
-    new = downlink.fit_supervised(labels=labels)
-    assert deprecated(lambda: downlink.fit_supervised(states=labels), "labels=") == new
-    small = {"switch": [0.2], "error": [0.1], "trials": 2, "length": 10, "budget": 2}
-    a = downlink.sweep(n_states=3, **small)
-    b = deprecated(lambda: downlink.sweep(states=3, **small), "n_states=")
-    assert a["expected_residual_entropy_bits_mean"].tolist() == \
-        b["expected_residual_entropy_bits_mean"].tolist()
-    text = ('{"type": "FeatureCollection", "features": [{"type": "Feature", "properties": '
-            '{"unit": "a"}, "geometry": {"type": "Polygon", "coordinates": '
-            '[[[0, 0], [10, 0], [10, 10], [0, 10], [0, 0]]]}}]}')
-    unit_map = downlink.UnitMap.from_geojson(text)
-    xy = np.array([[5.0, 5.0]])
-    q = downlink.map_state_probabilities(unit_map, xy, 1.0, state_names=["a", "b"])
-    old = deprecated(lambda: downlink.map_state_probabilities(unit_map, xy, 1.0, states=["a", "b"]),
-                     "state_names=")
-    np.testing.assert_array_equal(q, old)
-
-
-def test_baum_welch_result_and_the_former_tuple():
+def test_baum_welch_result():
     seqs = [HMM.sample(60, seed=s)[1] for s in range(3)]
     fit = downlink.baum_welch(seqs, 2, restarts=2, seed=1)
     assert isinstance(fit, downlink.BaumWelchResult)
     assert fit.history.shape == (fit.iterations + 1,) and fit.history[-1] == fit.log_likelihood
     assert fit.restart_log_likelihoods.shape == (2,) and isinstance(fit.converged, bool)
-    hmm, ll = deprecated(lambda: tuple(fit), "BaumWelchResult")
-    assert hmm == fit.hmm and ll == fit.log_likelihood
-    assert deprecated(lambda: fit[1], "BaumWelchResult") == fit.log_likelihood
+    assert fit.log_likelihood == max(fit.restart_log_likelihoods)
 
 
 def test_sequences_as_x_and_lengths(rng):
