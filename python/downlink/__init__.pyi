@@ -426,7 +426,7 @@ class UnitMap:
     def __eq__(self, other: object) -> bool: ...
 
 class MapLabels:
-    """What label_from_map returns (one entry per image, in image order)."""
+    """What label_from_map returns (one entry per image, in image order; pickles)."""
 
     @property
     def unit(self) -> List[Optional[str]]:

@@ -19,7 +19,7 @@ use downlink::map::{
     DEFAULT_MAP_TRUST, DEFAULT_MARGIN, MARS_RADIUS_M, MAX_MAP_BYTES,
 };
 use downlink::Matrix;
-use numpy::{PyArray1, PyArray2, PyUntypedArrayMethods};
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyByteArray, PyBytes, PyDict, PyString};
@@ -402,8 +402,42 @@ pub struct MapLabels {
     margin: f64,
 }
 
+/// The pickled state of MapLabels.
+type LabelsState =
+    (Vec<Option<String>>, Vec<f64>, Vec<f64>, Vec<Option<String>>, (usize, usize, usize), f64);
+
 #[pymethods]
 impl MapLabels {
+    #[staticmethod]
+    #[pyo3(name = "_from_state")]
+    fn from_state(py: Python<'_>, state: LabelsState) -> Self {
+        let (unit, distance, probability, label, (labelled, ambiguous, outside), margin) = state;
+        MapLabels {
+            unit,
+            boundary_distance_m: PyArray1::from_vec(py, distance).unbind(),
+            label_probability: PyArray1::from_vec(py, probability).unbind(),
+            label,
+            labelled,
+            ambiguous,
+            outside,
+            margin,
+        }
+    }
+
+    /// Pickles as its lists and numbers.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (LabelsState,))> {
+        let make = py.get_type::<MapLabels>().getattr("_from_state")?;
+        let state = (
+            self.unit.clone(),
+            self.boundary_distance_m.bind(py).to_vec()?,
+            self.label_probability.bind(py).to_vec()?,
+            self.label.clone(),
+            (self.labelled, self.ambiguous, self.outside),
+            self.margin,
+        );
+        Ok((make, (state,)))
+    }
+
     /// Number of images.
     fn __len__(&self) -> usize {
         self.unit.len()

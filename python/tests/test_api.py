@@ -137,6 +137,12 @@ def test_pickling_round_trips_equal(rng, tmp_path):
                      downlink.UnitMap.load(path, unit_property="unit")]:
         back = pickle.loads(pickle.dumps(unit_map))
         assert back == unit_map and back.file == unit_map.file
+    labels = downlink.label_from_map(unit_map, [[5.0, 5.0], [9.5, 5.0], [20.0, 1.0]], 1.0)
+    back = pickle.loads(pickle.dumps(labels))
+    for name in ["unit", "label", "labelled", "ambiguous", "outside", "margin"]:
+        assert getattr(back, name) == getattr(labels, name), name
+    np.testing.assert_array_equal(back.boundary_distance_m, labels.boundary_distance_m)
+    np.testing.assert_array_equal(back.label_probability, labels.label_probability)
     model = downlink.CategoricalHMM(n_components=2, random_state=0).fit([[0], [1], [1], [0]])
     back = pickle.loads(pickle.dumps(model))
     np.testing.assert_array_equal(back.transmat_, model.transmat_)
