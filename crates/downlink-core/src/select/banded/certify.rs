@@ -72,6 +72,7 @@ pub fn optimal_banded(
     let prior: f64 = chain.marginal_entropies().iter().sum();
     let tol = options.tolerance_for(prior);
     let nodes = Nodes::new(&prob);
+    let must = prob.must();
     // Widest band: the whole traverse (every segment exact), or what the memory limit allows.
     let full = t.div_ceil(2).max(1);
     let mut w_max = full;
@@ -122,7 +123,9 @@ pub fn optimal_banded(
             cands.extend(improved);
         }
         for cand in cands {
-            if !prob.fits(budget, &cand) {
+            // Every candidate holds the required images by construction; one that did not (or
+            // that does not fit) is never returned.
+            if !prob.fits(budget, &cand) || must.iter().any(|m| cand.binary_search(m).is_err()) {
                 continue;
             }
             let er = expected_residual_entropy(chain, &cand)?;

@@ -34,8 +34,8 @@ pub(super) const MIN_RELATIVE_GAIN: f64 = 1e-12;
 /// bound never rises. `O(T)` per pass (each gap between neighbours is scanned twice).
 pub(super) fn shift_moves(costs: &impl SegmentCost, nodes: &Nodes, sel: &mut [usize]) {
     let end = nodes.prob.t_len + 1;
-    let budget = nodes.prob.budget;
-    let mut spent: u64 = sel.iter().map(|&x| nodes.unit[x + 1]).sum();
+    let budget = nodes.budget;
+    let mut spent: u128 = sel.iter().map(|&x| nodes.unit[x + 1]).sum();
     for _ in 0..SHIFT_PASSES {
         let mut changed = false;
         for i in 0..sel.len() {
@@ -89,10 +89,10 @@ pub(super) fn exchange_moves(
 ) {
     let t_len = nodes.prob.t_len;
     let end = t_len + 1;
-    let budget = nodes.prob.budget;
+    let budget = nodes.budget;
     let rounds = (EXCHANGE_WORK / t_len.max(1)).clamp(EXCHANGE_ROUNDS.0, EXCHANGE_ROUNDS.1);
     for _ in 0..rounds {
-        let spent: u64 = sel.iter().map(|&x| nodes.unit[x + 1]).sum();
+        let spent: u128 = sel.iter().map(|&x| nodes.unit[x + 1]).sum();
         let mut path = Vec::with_capacity(sel.len() + 2);
         path.push(0);
         path.extend(sel.iter().map(|&x| x + 1));
@@ -102,8 +102,8 @@ pub(super) fn exchange_moves(
         let out_max = sel.iter().filter(|&&x| !nodes.forced[x + 1]).map(|&x| nodes.unit[x + 1]);
         let cap = (budget - spent).saturating_add(out_max.max().unwrap_or(0));
         // Insertions (gain, size, node, gap), largest gain first.
-        let mut ins: Vec<(f64, u64, usize, usize)> = Vec::new();
-        let mut gap_ins: Vec<(u64, f64, usize)> = Vec::new();
+        let mut ins: Vec<(f64, u128, usize, usize)> = Vec::new();
+        let mut gap_ins: Vec<(u128, f64, usize)> = Vec::new();
         for (g, w) in path.windows(2).enumerate() {
             let (p, q) = (w[0], w[1]);
             let whole = costs.node_cost(p, q);
@@ -128,7 +128,7 @@ pub(super) fn exchange_moves(
                     }
                 }
                 Exchange::BestPerGap => {
-                    let best = gap_ins.iter().fold(None, |b: Option<&(u64, f64, usize)>, e| {
+                    let best = gap_ins.iter().fold(None, |b: Option<&(u128, f64, usize)>, e| {
                         if b.is_none_or(|b| e.1 > b.1) {
                             Some(e)
                         } else {

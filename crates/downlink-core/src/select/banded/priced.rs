@@ -36,13 +36,13 @@ struct Priced {
     /// Selected images, ascending.
     images: Vec<usize>,
     /// `|S|` (count budget) or `cost(S)`.
-    used: u64,
+    used: u128,
 }
 
 /// Reused buffers of the priced DP.
 struct Dp {
     value: Vec<f64>,
-    used: Vec<u64>,
+    used: Vec<u128>,
     back: Vec<u32>,
 }
 
@@ -85,7 +85,9 @@ impl Dp {
             let (mut best, mut arg) = if long_best < f64::INFINITY {
                 (long_best + bounds.mpre[b - w] + bounds.right[b], long_arg)
             } else {
-                (f64::INFINITY, 0)
+                // With no finite predecessor the node is unreachable; pointing it at the last
+                // forced node still keeps any path through it from jumping over that node.
+                (f64::INFINITY, floor)
             };
             let row = &bounds.short[(b - 1) * s..b * s];
             for a in (floor.max(b.saturating_sub(s))..b).rev() {
@@ -98,7 +100,7 @@ impl Dp {
             let unit = if b <= t { nodes.unit[b] } else { 0 };
             val[b] = best + lam * unit as f64;
             self.back[b] = arg as u32;
-            self.used[b] = self.used[arg].saturating_add(unit);
+            self.used[b] = self.used[arg] + unit;
             if b <= t && nodes.forced[b] {
                 floor = b;
                 long_best = f64::INFINITY;
@@ -128,10 +130,10 @@ pub(super) struct BandOutcome {
 /// For a count budget the use falls by at most one per step, so it hits `target` exactly; on a
 /// Monge cost the splice of two paths optimal at one price is optimal at it too (uncrossing
 /// nested edges does not raise the cost).
-fn splice(nodes: &Nodes, few: &[usize], many: &[usize], target: u64) -> Option<Vec<usize>> {
+fn splice(nodes: &Nodes, few: &[usize], many: &[usize], target: u128) -> Option<Vec<usize>> {
     let unit = |x: usize| nodes.unit[x + 1];
-    let mut suffix: u64 = many.iter().map(|&x| unit(x)).sum();
-    let mut prefix: u64 = 0;
+    let mut suffix: u128 = many.iter().map(|&x| unit(x)).sum();
+    let mut prefix: u128 = 0;
     let mut i = 0;
     for (j, &v) in many.iter().enumerate() {
         while i < few.len() && few[i] < v {
@@ -157,7 +159,7 @@ pub(super) fn search_price(
     hint: Option<f64>,
 ) -> BandOutcome {
     let prob = nodes.prob;
-    let target = prob.budget;
+    let target = nodes.budget;
     let is_count = prob.is_count;
     let mut dp = Dp::new(bounds.t_len);
     let mut lb = f64::NEG_INFINITY;
@@ -244,4 +246,31 @@ pub(super) fn search_price(
         candidates.push(sp);
     }
     BandOutcome { candidates, lower_bound: lb, lam: hi.lam }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::hmm::{posterior_chain, Evidence, Hmm};
+    use crate::select::problem::Problem;
+    use crate::select::{Budget, Constraints};
+
+    /// At a price so high that every priced value is infinite (`lam` times a size near `2^64`
+    /// overflows `f64`), the DP's minimiser still holds the required image: a node with no
+    /// finite predecessor points at the last required node, not at the virtual start.
+    #[test]
+    fn an_infinite_price_keeps_the_required_images() {
+        let hmm = Hmm::symmetric(2, 0.9, 0.8).unwrap();
+        let ev = Evidence::from_symbols(&hmm, &[0, 1, 1, 0, 0, 1, 0, 1]).unwrap();
+        let chain = posterior_chain(&hmm, &ev).unwrap();
+        let budget = Budget::Cost { costs: vec![u64::MAX / 8; 8], budget: u64::MAX };
+        let cons = Constraints { must: vec![2, 5], must_not: vec![] };
+        let prob = Problem::new(chain.known(), &budget, &cons).unwrap();
+        let nodes = Nodes::new(&prob);
+        for w in [1, 2, 4] {
+            let bounds = BandedBounds::compute(&chain, w);
+            let r = Dp::new(8).solve(&bounds, &nodes, f64::MAX);
+            assert!(r.images.contains(&2) && r.images.contains(&5), "w {w}: {:?}", r.images);
+        }
+    }
 }
