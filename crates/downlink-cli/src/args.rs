@@ -69,12 +69,11 @@ pub enum EvidenceKind {
     Hard,
 }
 
-impl EvidenceKind {
-    /// Lower-case name.
-    pub fn name(self) -> &'static str {
-        match self {
-            EvidenceKind::Soft => "soft",
-            EvidenceKind::Hard => "hard",
+impl From<EvidenceKind> for downlink::plan::EvidenceKind {
+    fn from(k: EvidenceKind) -> Self {
+        match k {
+            EvidenceKind::Soft => Self::Soft,
+            EvidenceKind::Hard => Self::Hard,
         }
     }
 }
@@ -155,6 +154,18 @@ impl BudgetArgs {
         match (self.budget, self.cost_budget) {
             (Some(k), _) => Ok(Budget::Count(k)),
             (None, Some(b)) => Ok(Budget::Cost { costs: costs(&self.cost_column)?, budget: b }),
+            (None, None) => bail!("give --budget K or --cost-budget B"),
+        }
+    }
+
+    /// The budget before the costs are read, for [`downlink::plan::from_images`].
+    pub fn spec(&self) -> Result<downlink::plan::BudgetSpec> {
+        use downlink::plan::BudgetSpec;
+        match (self.budget, self.cost_budget) {
+            (Some(k), _) => Ok(BudgetSpec::Count(k)),
+            (None, Some(budget)) => {
+                Ok(BudgetSpec::Cost { column: self.cost_column.clone(), budget })
+            }
             (None, None) => bail!("give --budget K or --cost-budget B"),
         }
     }

@@ -355,3 +355,43 @@ fn dev_zero_as_a_text_input_fails_at_once() {
     let e = refused(dir.path(), &["plot", "/dev/zero"]);
     assert!(e.contains("/dev/zero"), "{e}");
 }
+
+/// A memory limit above what the machine has does not let the exact route abort halfway:
+/// its table (about 3.6 TiB for 10^6 images) is asked of the allocator first and refused.
+#[test]
+fn an_exact_table_larger_than_the_machine_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let rows: String = (0..1_000_000).map(|t| if t % 7 < 4 { "0\n" } else { "1\n" }).collect();
+    std::fs::write(dir.path().join("t.csv"), format!("obs\n{rows}")).unwrap();
+    let mut args = vec!["select", "--budget", "10", "--route", "exact"];
+    args.extend(["--max-memory", "100TiB", "t.csv"]);
+    args.extend(SYM);
+    let e = refused(dir.path(), &args);
+    assert!(e.contains("could not be allocated") && e.contains("TiB"), "{e}");
+}
+
+/// Work the library refuses names the traverse and the figures (one set of limits for the
+/// command line and Python).
+#[test]
+fn selection_work_above_the_limit_names_its_estimate() {
+    let dir = tempfile::tempdir().unwrap();
+    let rows: String = (0..5000).map(|t| format!("{}\n", t % 3)).collect();
+    std::fs::write(dir.path().join("t.csv"), format!("obs\n{rows}")).unwrap();
+    let e = refused(
+        dir.path(),
+        &[
+            "select",
+            "--budget",
+            "5",
+            "--states",
+            "100",
+            "--stay",
+            "0.9",
+            "--accuracy",
+            "0.9",
+            "t.csv",
+        ],
+    );
+    assert!(e.contains("t.csv: selecting from 5000 images on 100 states"), "{e}");
+    assert!(e.contains("multiply-adds"), "{e}");
+}

@@ -8,9 +8,11 @@ use crate::output::{emit, shown, wrote, Output};
 use anyhow::{bail, Result};
 use clap::Args;
 use downlink::eval::{evaluate_field_data, FieldData, FieldParams, FieldSummary, Segment};
-use downlink::hmm::posterior_chain;
+use downlink::hmm::{posterior_chain, Evidence, Hmm};
 use downlink::io::write_set;
 use downlink::map::{crossing_reports, track_distances, CrossingReport};
+use downlink::plan::Classified;
+use downlink::texture::pipeline::TextureClassifier;
 use serde::Serialize;
 use std::fmt::Write;
 use std::path::PathBuf;
@@ -162,7 +164,7 @@ pub fn run(a: EvaluateTraversesArgs) -> Result<()> {
         adapt: a.inputs.adapt(),
     };
     params.validate()?;
-    let c = classify_manifest(&a.inputs, Some(&a.manifest), false)?;
+    let (clf, hmm, c) = classify_manifest(&a.inputs, Some(&a.manifest), false)?;
     let Some(truth) = &c.truth else {
         bail!(
             "{}: no '{}' column: evaluation needs the true labels",
@@ -170,17 +172,10 @@ pub fn run(a: EvaluateTraversesArgs) -> Result<()> {
             a.inputs.label_column
         );
     };
-    let segments: Vec<Segment> = c
-        .table
-        .segments(Some(&a.segment_column))?
-        .into_iter()
-        .map(|(name, rows)| Segment { name, rows })
-        .collect();
-    let mut evidence = c.evidence(a.inputs.evidence)?;
+    let (segments, mut evidence) = segmented_evidence(&a, &clf, &hmm, &c)?;
     let starts: Vec<usize> = segments.iter().skip(1).map(|s| s.rows.start).collect();
-    evidence.set_segment_starts(&starts)?;
     let placed = a.map.place(&c.table)?;
-    let used = a.map.apply(placed.as_ref(), &mut evidence, c.hmm.states())?;
+    let used = a.map.apply(placed.as_ref(), &mut evidence, hmm.states())?;
     let along = placed.as_ref().map(|p| track_distances(&p.positions));
     let data = FieldData {
         evidence: &evidence,
@@ -189,22 +184,18 @@ pub fn run(a: EvaluateTraversesArgs) -> Result<()> {
         segments: &segments,
         along_track_m: along.as_deref(),
     };
-    let report = evaluate_field_data(&c.hmm, &data, &params)
+    let report = evaluate_field_data(&hmm, &data, &params)
         .map_err(|e| anyhow::anyhow!("{}: {e}", a.manifest.display()))?;
     let crossings = match &placed {
         Some(p) => {
-            let chain = posterior_chain(&c.hmm, &evidence)?;
-            Some(crossing_reports(&p.map, &p.positions, &chain, &starts, c.hmm.states())?)
+            let chain = posterior_chain(&hmm, &evidence)?;
+            Some(crossing_reports(&p.map, &p.positions, &chain, &starts, hmm.states())?)
         }
         None => None,
     };
     let mut out = Evaluated {
         summary: report.summary.clone(),
-        inputs: a
-            .inputs
-            .provenance(&c.clf, &a.manifest.display().to_string())
-            .into_iter()
-            .collect(),
+        inputs: a.inputs.provenance(&clf, &a.manifest.display().to_string()).into_iter().collect(),
         map: used.zip(a.map.map.as_ref()).map(|(u, f)| MapUsed::new(f, &u)),
         crossings,
         written: Vec::new(),
@@ -213,4 +204,24 @@ pub fn run(a: EvaluateTraversesArgs) -> Result<()> {
     write_set(&a.out, &[("windows.csv", &csv), ("summary.json", json.as_bytes())])?;
     out.written = shown(&[a.out.join("windows.csv"), a.out.join("summary.json")]);
     emit(&out, a.json)
+}
+
+/// The manifest's traverses (runs of equal --segment-column values) and the evidence of every
+/// image, each traverse its own chain.
+fn segmented_evidence(
+    a: &EvaluateTraversesArgs,
+    clf: &TextureClassifier,
+    hmm: &Hmm,
+    c: &Classified,
+) -> Result<(Vec<Segment>, Evidence)> {
+    let segments: Vec<Segment> = c
+        .table
+        .segments(Some(&a.segment_column))?
+        .into_iter()
+        .map(|(name, rows)| Segment { name, rows })
+        .collect();
+    let mut evidence = c.evidence(clf, hmm, a.inputs.evidence.into())?;
+    let starts: Vec<usize> = segments.iter().skip(1).map(|s| s.rows.start).collect();
+    evidence.set_segment_starts(&starts)?;
+    Ok((segments, evidence))
 }

@@ -9,6 +9,7 @@ use downlink::map::{
     apply_map_evidence, Crs, MapEvidence, MapParams, MapTrust, PositionParams, Positions,
     ProjectedMap, UnitMap, MARS_RADIUS_M,
 };
+use downlink::plan::MapSource;
 use std::path::PathBuf;
 
 /// Coordinates of the map and the positions.
@@ -116,6 +117,17 @@ impl MapEvidenceArgs {
             downlink::map::Track::from_table(table, map.crs(), &self.options.position_params()?)?;
         let (map, positions) = map.place(&track)?;
         Ok(Some(Placed { map, positions }))
+    }
+
+    /// The map with the positions' parameters and the trust, for [`downlink::plan::from_images`],
+    /// when `--map` is given.
+    pub fn source(&self) -> Result<Option<MapSource>> {
+        let Some(path) = &self.map else { return Ok(None) };
+        Ok(Some(MapSource {
+            map: UnitMap::read(path, &self.options.map_params())?,
+            positions: self.options.position_params()?,
+            trust: self.map_trust,
+        }))
     }
 
     /// Multiplies the map's evidence into `evidence` (states named `states`), when placed.

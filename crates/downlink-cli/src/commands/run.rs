@@ -1,18 +1,14 @@
 //! `downlink run`: from a folder of traverse images to a downlink plan and a report.
 
 use super::map::MapEvidenceArgs;
-use super::traverse_common::{classify_manifest, ClassifierInputs};
-use crate::args::MapUsed;
+use super::traverse_common::{read_manifest, ClassifierInputs};
 use crate::args::{BudgetArgs, ConstraintArgs, MethodName};
-use crate::output::{emit, shown, wrote, Output};
+use crate::output::{emit, progress_bar, shown, wrote, Output};
 use anyhow::Result;
 use clap::Args;
-use downlink::hmm::adapt_transitions;
 use downlink::io::write_set;
-use downlink::plan::{make_plan, Plan, PlanInput, PlanMapInput};
-use downlink::report::thumbnail;
+use downlink::plan::{from_images, ImagePlanInput, ImagePlanParams, Plan, SkippedImage};
 use downlink::select::Method;
-use rayon::prelude::*;
 use serde::Serialize;
 use std::fmt::Write;
 use std::path::PathBuf;
@@ -131,78 +127,55 @@ impl Output for Ran {
     }
 }
 
-/// Makes the plan of a classified traverse, with thumbnails.
-fn plan(a: &RunArgs) -> Result<(Plan, Vec<PathBuf>)> {
-    let c = classify_manifest(&a.inputs, a.manifest.as_deref(), a.skip_bad_images)?;
-    if !c.skipped.is_empty() {
-        let mut list: Vec<String> =
-            c.skipped.iter().take(10).map(|s| downlink::io::clip(&s.file).into_owned()).collect();
-        if c.skipped.len() > 10 {
-            list.push(format!("and {} more", c.skipped.len() - 10));
-        }
-        eprintln!(
-            "downlink: warning: skipped {} unreadable image(s), listed in plan.json: {}",
-            c.skipped.len(),
-            list.join(", ")
-        );
-    }
-    let mut inputs = a.inputs.provenance(&c.clf, &c.table.file);
-    if !c.skipped.is_empty() {
-        let list: Vec<String> =
-            c.skipped.iter().map(|s| format!("{} ({})", s.file, s.error)).collect();
-        inputs.push(("skipped images".into(), format!("{}: {}", list.len(), list.join("; "))));
-    }
-    let budget = a.budget.budget(|col| Ok(c.table.costs(col)?))?;
-    let mut evidence = c.evidence(a.inputs.evidence)?;
-    let placed = a.map.place(&c.table)?;
-    let used = a.map.apply(placed.as_ref(), &mut evidence, c.hmm.states())?;
-    if let (Some(u), Some(file)) = (&used, &a.map.map) {
-        inputs.push(("map".into(), MapUsed::new(file, u).describe()));
-    }
-    let hmm = match a.inputs.adapt() {
-        Some(p) => adapt_transitions(&c.hmm, &evidence, &p)?.hmm,
-        None => c.hmm.clone(),
-    };
-    let input = PlanInput {
-        files: c.files()?,
-        classification: c.obs.clone(),
-        class_probabilities: c.probs.clone(),
-        truth: c.truth.clone(),
-        budget,
-        cost_column: a.budget.cost_column(),
+/// Makes the plan of the traverse's images, with thumbnails ([`from_images`]).
+fn plan(a: &RunArgs) -> Result<Plan> {
+    let (clf, hmm) = a.inputs.load()?;
+    let table = read_manifest(&a.inputs, a.manifest.as_deref())?;
+    let params = ImagePlanParams {
+        budget: a.budget.spec()?,
+        evidence: a.inputs.evidence.into(),
         method: a.method.0,
         baselines: crate::args::methods(&a.baselines),
         constraints: a.constraints.constraints(),
         seed: a.seed,
-        title: String::new(),
-        inputs,
-        segments: match &a.segment_column {
-            Some(col) => c.table.values(col)?.into_iter().map(str::to_owned).collect(),
-            None => Vec::new(),
-        },
-        map: placed.as_ref().zip(used.as_ref()).map(|(p, u)| PlanMapInput {
-            map: &p.map,
-            positions: &p.positions,
-            trust: u.trust,
-            trust_fitted: u.fitted,
-        }),
-        ..PlanInput::new(&hmm, evidence)
+        label_column: a.inputs.label_column.clone(),
+        segment_column: a.segment_column.clone(),
+        adapt: a.inputs.adapt(),
+        skip_bad_images: a.skip_bad_images,
+        thumbnail: a.thumbnail,
     };
-    let mut plan = make_plan(&input).map_err(|e| anyhow::anyhow!("{}: {e}", c.table.file))?;
-    let source = std::path::Path::new(&c.table.file).file_name().map(|n| n.to_string_lossy());
-    plan.title = format!("{} ({})", plan.title, source.as_deref().unwrap_or(&c.table.file));
-    let thumbs: Vec<_> = c.paths.par_iter().map(|p| thumbnail(p, a.thumbnail).ok()).collect();
-    plan.images.iter_mut().zip(thumbs).for_each(|(im, t)| im.thumbnail = t);
-    // The first and last returned images, large, for the report's view of the ends.
-    for s in [plan.selected.first(), plan.selected.last()].into_iter().flatten().copied() {
-        plan.images[s].large_thumbnail = thumbnail(&c.paths[s], LARGE_THUMBNAIL).ok();
-    }
-    plan.skipped_images = c.skipped;
-    Ok((plan, c.paths))
+    let input = ImagePlanInput {
+        classifier: &clf,
+        hmm: &hmm,
+        images: a.inputs.images.clone(),
+        inputs: a.inputs.models_provenance(&clf),
+        map: a.map.source()?,
+        table,
+        params,
+    };
+    let bar = progress_bar(input.table.len() as u64, "images");
+    let made = from_images(&input, &|n| bar.inc(n))?;
+    bar.finish_and_clear();
+    warn_skipped(&made.plan.skipped_images);
+    Ok(made.plan)
 }
 
-/// Longest side of the large copies of the first and last returned images, in pixels.
-const LARGE_THUMBNAIL: u32 = 320;
+/// One warning line naming the first ten skipped images.
+fn warn_skipped(skipped: &[SkippedImage]) {
+    if skipped.is_empty() {
+        return;
+    }
+    let mut list: Vec<String> =
+        skipped.iter().take(10).map(|s| downlink::io::clip(&s.file).into_owned()).collect();
+    if skipped.len() > 10 {
+        list.push(format!("and {} more", skipped.len() - 10));
+    }
+    eprintln!(
+        "downlink: warning: skipped {} unreadable image(s), listed in plan.json: {}",
+        skipped.len(),
+        list.join(", ")
+    );
+}
 
 /// The returned images of `plan` by priority.
 fn send_order(plan: &Plan) -> Vec<Sent> {
@@ -221,7 +194,7 @@ fn send_order(plan: &Plan) -> Vec<Sent> {
 
 pub fn run(a: RunArgs) -> Result<()> {
     crate::output::check_output_folder(&a.out)?;
-    let (plan, _) = plan(&a)?;
+    let plan = plan(&a)?;
     let html = plan.render_report()?;
     let (csv, json) = (plan.to_csv(), plan.to_json());
     let files: [(&str, &[u8]); 3] =

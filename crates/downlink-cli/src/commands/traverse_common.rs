@@ -5,11 +5,10 @@ use crate::args::{EvidenceKind, Switch};
 use crate::output::progress_bar;
 use anyhow::{bail, Result};
 use downlink::defaults;
-use downlink::hmm::{AdaptParams, Evidence, Hmm};
+use downlink::hmm::{AdaptParams, Hmm};
 use downlink::io::{read_model, read_table, Table};
-use downlink::plan::SkippedImage;
+use downlink::plan::{classify_table, input_provenance, Classified};
 use downlink::texture::pipeline::TextureClassifier;
-use downlink::texture::Mr8;
 use std::path::{Path, PathBuf};
 
 /// The classifier, the model and the image folder, shared by `run` and `evaluate-traverses`.
@@ -57,30 +56,25 @@ impl ClassifierInputs {
         Ok((clf, hmm))
     }
 
-    /// Inputs and their provenance, for plans and summaries: the classifier and model (name,
-    /// version and training data for the built-in pair), their cross-validated accuracy, the
-    /// images, the manifest and the evidence route.
-    pub fn provenance(&self, clf: &TextureClassifier, manifest: &str) -> Vec<(String, String)> {
-        let mut out = match (&self.classifier, &self.model) {
+    /// The classifier's and the model's provenance: name, version and training data for the
+    /// built-in pair, else the files, and the cross-validated accuracy.
+    pub fn models_provenance(&self, clf: &TextureClassifier) -> Vec<(String, String)> {
+        match (&self.classifier, &self.model) {
             (None, None) => defaults::provenance(clf),
-            (c, m) => {
-                vec![
-                    ("classifier".into(), shown(c)),
-                    ("model".into(), shown(m)),
-                    ("cross-validated accuracy".into(), format!("{:.4}", clf.cv().accuracy())),
-                ]
-            }
-        };
-        out.push(("images".into(), self.images.display().to_string()));
-        out.push(("manifest".into(), manifest.to_owned()));
-        out.push(("evidence".into(), self.evidence.name().to_owned()));
-        let transitions = match self.adapt() {
-            Some(a) => {
-                format!("adapted to the traverse (MAP-EM, prior strength {})", a.prior_strength)
-            }
-            None => "as in the model".to_owned(),
-        };
-        out.push(("transitions".into(), transitions));
+            (c, m) => vec![
+                ("classifier".into(), shown(c)),
+                ("model".into(), shown(m)),
+                ("cross-validated accuracy".into(), format!("{:.4}", clf.cv().accuracy())),
+            ],
+        }
+    }
+
+    /// Inputs and their provenance, for summaries: [`Self::models_provenance`], then the
+    /// images, the manifest, the evidence route and the transitions.
+    pub fn provenance(&self, clf: &TextureClassifier, manifest: &str) -> Vec<(String, String)> {
+        let mut out = self.models_provenance(clf);
+        let adapt = self.adapt();
+        out.extend(input_provenance(&self.images, manifest, self.evidence.into(), adapt.as_ref()));
         out
     }
 
@@ -94,22 +88,6 @@ impl ClassifierInputs {
 /// A classifier or model file as outputs name it, or the built-in one.
 fn shown(path: &Option<PathBuf>) -> String {
     path.as_ref().map_or_else(defaults::label, |p| p.display().to_string())
-}
-
-/// A classified traverse.
-pub struct Classified {
-    pub clf: TextureClassifier,
-    pub table: Table,
-    pub paths: Vec<PathBuf>,
-    pub hmm: Hmm,
-    /// Predicted class per image, as a model state (and symbol) index.
-    pub obs: Vec<usize>,
-    /// Class probabilities per image (classifier order = model state order).
-    pub probs: Vec<Vec<f64>>,
-    /// True state per image, when the manifest has the label column.
-    pub truth: Option<Vec<usize>>,
-    /// Images left out as unreadable (`--skip-bad-images`), in manifest order.
-    pub skipped: Vec<SkippedImage>,
 }
 
 /// Checks that the model's states and symbols are the classifier's classes, in the same order.
@@ -130,113 +108,27 @@ fn check_match(clf: &TextureClassifier, hmm: &Hmm, clf_name: &str, model_name: &
 }
 
 /// Reads everything and classifies every image of the manifest (rows in file order), or of the
-/// folder in file-name order without a manifest.
-///
-/// With `skip_bad`, an image that is missing or cannot be read or decoded is left out (its row
-/// is dropped from the table) and listed in [`Classified::skipped`] instead of ending the run;
-/// without it the first such image is the error.
+/// folder in file-name order without a manifest ([`classify_table`], with a progress bar).
 pub fn classify_manifest(
     inputs: &ClassifierInputs,
     manifest: Option<&Path>,
     skip_bad: bool,
-) -> Result<Classified> {
+) -> Result<(TextureClassifier, Hmm, Classified)> {
     let (clf, hmm) = inputs.load()?;
-    let mut table = match manifest {
+    let table = read_manifest(inputs, manifest)?;
+    let bar = progress_bar(table.len() as u64, "images");
+    let c =
+        classify_table(&clf, &hmm, &inputs.images, table, &inputs.label_column, skip_bad, &|n| {
+            bar.inc(n)
+        })?;
+    bar.finish_and_clear();
+    Ok((clf, hmm, c))
+}
+
+/// The manifest, or the image folder's files in name order.
+pub fn read_manifest(inputs: &ClassifierInputs, manifest: Option<&Path>) -> Result<Table> {
+    Ok(match manifest {
         Some(m) => read_table(m)?,
         None => Table::image_folder(&inputs.images)?,
-    };
-    let mr8 = Mr8::rfs();
-    let bar = progress_bar(table.len() as u64, "images");
-    let (paths, out, skipped) = if skip_bad {
-        classify_each(&clf, &mr8, &mut table, &inputs.images, &|n| bar.inc(n))?
-    } else {
-        let rows: Vec<usize> = (0..table.len()).collect();
-        let paths = table.image_paths(&inputs.images, &rows)?;
-        let out = clf.predict_images(&mr8, &paths, &|n| bar.inc(n))?;
-        (paths, out, Vec::new())
-    };
-    bar.finish_and_clear();
-    let truth = match table.column(&inputs.label_column) {
-        Some(_) => Some(table.indices_of(&inputs.label_column, hmm.states())?),
-        None => None,
-    };
-    let (obs, probs): (Vec<usize>, Vec<Vec<f64>>) = out.into_iter().unzip();
-    Ok(Classified { clf, table, paths, hmm, obs, probs, truth, skipped })
-}
-
-/// Predicted class and class probabilities of one image.
-type Prediction = (usize, Vec<f64>);
-
-/// Classifies the images of `table` one by one, drops the rows whose image is missing or
-/// unreadable from `table`, and returns the paths and predictions of the others with the
-/// skipped ones.
-fn classify_each(
-    clf: &TextureClassifier,
-    mr8: &Mr8,
-    table: &mut Table,
-    base: &Path,
-    progress: &(dyn Fn(u64) + Sync),
-) -> Result<(Vec<PathBuf>, Vec<Prediction>, Vec<SkippedImage>)> {
-    use rayon::prelude::*;
-    let files = table.values("file")?.into_iter().map(str::to_owned).collect::<Vec<_>>();
-    let results: Vec<Result<(PathBuf, Prediction), String>> = (0..table.len())
-        .into_par_iter()
-        .map(|i| {
-            let path = table.image_paths(base, &[i]).map_err(|e| e.to_string())?.remove(0);
-            let mut out = clf
-                .predict_images(mr8, std::slice::from_ref(&path), progress)
-                .map_err(|e| e.to_string())?;
-            Ok((path, out.remove(0)))
-        })
-        .collect();
-    let (mut paths, mut preds, mut skipped, mut keep) = (vec![], vec![], vec![], vec![]);
-    for (i, (r, file)) in results.into_iter().zip(files).enumerate() {
-        match r {
-            Ok((p, pred)) => {
-                paths.push(p);
-                preds.push(pred);
-                keep.push(i);
-            }
-            Err(error) => skipped.push(SkippedImage { file, error }),
-        }
-    }
-    if paths.is_empty() {
-        bail!("{}: no image could be read ({} skipped)", table.file, skipped.len());
-    }
-    table.records = keep.iter().map(|&i| std::mem::take(&mut table.records[i])).collect();
-    table.lines = keep.iter().map(|&i| table.lines[i]).collect();
-    Ok((paths, preds, skipped))
-}
-
-impl Classified {
-    /// Evidence of every image (soft: class probabilities over the training class
-    /// frequencies; hard: the predicted class through the emission matrix), with the `known`
-    /// labels of the manifest's `known` column when present.
-    pub fn evidence(&self, kind: EvidenceKind) -> Result<Evidence> {
-        let mut ev = match kind {
-            EvidenceKind::Hard => Evidence::from_symbols(&self.hmm, &self.obs)?,
-            EvidenceKind::Soft => {
-                let prior = self.clf.cv().confusion().class_frequencies();
-                Evidence::from_class_probabilities(&self.hmm, &self.probs, &prior)?
-            }
-        };
-        if let Some(k) = self.table.column("known") {
-            for (i, r) in self.table.records.iter().enumerate() {
-                let v = &r[k];
-                if v.is_empty() {
-                    continue;
-                }
-                let x = self.hmm.state_index(v).ok_or_else(|| {
-                    self.table.error_at(i, "known", format!("{v:?} is not a state of the model"))
-                })?;
-                ev.set_known(i, x)?;
-            }
-        }
-        Ok(ev)
-    }
-
-    /// The `file` column.
-    pub fn files(&self) -> Result<Vec<String>> {
-        Ok(self.table.values("file")?.into_iter().map(str::to_owned).collect())
-    }
+    })
 }

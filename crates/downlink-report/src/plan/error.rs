@@ -35,6 +35,34 @@ pub enum PlanError {
     /// Scoring against the truth.
     #[error(transparent)]
     Eval(#[from] EvalError),
+    /// A manifest, traverse or model file.
+    #[error(transparent)]
+    Io(#[from] downlink_core::io::IoError),
+    /// Decoding or classifying an image.
+    #[error(transparent)]
+    Classify(#[from] downlink_texture::texture::pipeline::PipelineError),
+    /// The unit map or the positions.
+    #[error(transparent)]
+    Map(#[from] downlink_map::MapError),
+    /// A model whose states are not the classifier's classes.
+    #[error("{0}")]
+    Mismatch(String),
+    /// Every image of a manifest was unreadable.
+    #[error("{file}: no image could be read ({skipped} skipped)")]
+    NoReadableImage {
+        /// The manifest (or folder).
+        file: String,
+        /// Images skipped.
+        skipped: usize,
+    },
+    /// An error of the plan of the traverse in `file`.
+    #[error("{file}: {source}")]
+    In {
+        /// The manifest (or folder).
+        file: String,
+        /// The error.
+        source: Box<PlanError>,
+    },
     /// Drawing the report.
     #[error(transparent)]
     Report(#[from] ReportError),

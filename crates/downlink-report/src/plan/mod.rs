@@ -46,6 +46,7 @@
 mod build;
 mod error;
 mod files;
+pub mod images;
 mod map;
 mod priority;
 mod render;
@@ -54,6 +55,10 @@ mod validate;
 
 pub use build::{make_plan, PlanInput};
 pub use error::PlanError;
+pub use images::{
+    classify_table, from_images, input_provenance, BudgetSpec, Classified, EvidenceKind, ImagePlan,
+    ImagePlanInput, ImagePlanParams, MapSource,
+};
 pub use map::{PlanMap, PlanMapInput};
 
 use crate::report::Thumbnail;
