@@ -69,7 +69,8 @@ pub fn renamed<'py>(
     Ok(out)
 }
 
-/// One of a renamed pair: the value under the new name or under the old one, not both.
+/// One of a renamed pair: the value under the new name or under the old one, not both; None
+/// when neither is given (or the new one is `None`).
 pub fn either<'a, 'py>(
     new: Option<&'a Bound<'py, PyAny>>,
     old: Option<&'a Bound<'py, PyAny>>,
@@ -82,7 +83,7 @@ pub fn either<'a, 'py>(
         ))),
         (Some(v), None) => Ok(Some(v)),
         (None, Some(v)) => Ok(Some(v)),
-        (None, None) => Ok(new),
+        (None, None) => Ok(None),
     }
 }
 

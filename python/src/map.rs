@@ -20,7 +20,6 @@ use downlink::map::{
 };
 use downlink::Matrix;
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyUntypedArrayMethods};
-use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyByteArray, PyBytes, PyDict, PyString};
 use std::io::Read;
@@ -546,9 +545,7 @@ pub fn map_state_probabilities<'py>(
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let old = args::renamed(py, "map_state_probabilities", renamed, &[("states", "state_names")])?;
     let given = args::either(state_names, old[0].as_ref(), "state_names", "states")?;
-    let given = given.filter(|s| !s.is_none()).ok_or_else(|| {
-        PyTypeError::new_err("map_state_probabilities() missing required argument: 'state_names'")
-    })?;
+    let given = args::required(given, "map_state_probabilities", "state_names")?;
     let map = map_arg(map)?;
     let states = self::state_names(given)?;
     let (projected, at) = place(py, &map.get().inner, positions, sigma)?;

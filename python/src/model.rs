@@ -69,18 +69,15 @@ impl Hmm {
         )?;
         let state_names = args::either(state_names, old[0].as_ref(), "state_names", "states")?;
         let symbol_names = args::either(symbol_names, old[1].as_ref(), "symbol_names", "symbols")?;
-        let given = |o: Option<&Bound<'_, PyAny>>| o.is_some_and(|s| !s.is_none());
         let pi = vector(initial, "initial")?;
         let a = matrix(transition, "transition")?;
-        let state_names = state_names.filter(|s| !s.is_none());
         let states = names(state_names, "state_names", a.rows())?;
-        let emission = match emission.filter(|e| !e.is_none()) {
+        let emission = match args::given(emission) {
             Some(e) => {
                 let b = matrix(e, "emission")?;
-                let symbols = symbol_names.filter(|s| !s.is_none());
-                Some((names(symbols, "symbol_names", b.cols())?, b))
+                Some((names(symbol_names, "symbol_names", b.cols())?, b))
             }
-            None if given(symbol_names) => {
+            None if symbol_names.is_some() => {
                 return Err(error("symbol_names given without an emission matrix"))
             }
             None => None,

@@ -53,7 +53,16 @@ pub fn sweep<'py>(
 ) -> PyResult<Bound<'py, PyAny>> {
     let d = SweepParams::default();
     let old = args::renamed(py, "sweep", renamed, &[("states", "n_states")])?;
-    let n_states = old[0].clone().unwrap_or_else(|| n_states.bind(py).clone());
+    let n_states = match old[0].clone() {
+        // A value other than the default under the new name as well is a conflict.
+        Some(_) if n_states.bind(py).ne(2)? => {
+            return Err(crate::convert::error(
+                "give n_states, not both n_states and states (its former name)",
+            ))
+        }
+        Some(v) => v,
+        None => n_states.bind(py).clone(),
+    };
     let methods = methods.bind(py);
     let methods = if methods.is_instance_of::<PyString>() {
         vec![str_arg(methods, "methods")?]

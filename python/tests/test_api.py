@@ -75,6 +75,10 @@ def test_a_name_and_its_former_name_together_are_refused():
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             downlink.Hmm(PI, A, B, state_names=["p", "q"], states=["p", "q"])
+    with pytest.raises(downlink.DownlinkError, match="not both n_states and states"):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            downlink.sweep(n_states=4, states=3, **SMALL_SWEEP)
     with pytest.raises(TypeError, match="unexpected keyword argument 'stats'"):
         downlink.Hmm(PI, A, B, stats=["p", "q"])
     with pytest.raises(TypeError, match="missing required argument: 'labels'"):
