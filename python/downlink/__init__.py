@@ -17,7 +17,8 @@ the map as evidence.
 Names: ``n_states`` is a number of states, ``state_names`` their names, ``labels`` a sequence
 of state indices; several sequences are given as a list of sequences or as hmmlearn's
 ``X, lengths``. Former keyword names (``states=``, ``symbols=``, ``d=``) still work for this
-release, with a DeprecationWarning. Every result object pickles.
+release, with a DeprecationWarning. Hmm, Posterior, BaumWelchResult, TextureClassifier, UnitMap,
+MapLabels and CategoricalHMM pickle.
 
 Everything is computed by the Rust library ``downlink`` (this package only converts arguments
 and results); every error is raised as :class:`DownlinkError`, a :class:`ValueError` carrying

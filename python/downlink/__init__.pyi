@@ -558,6 +558,8 @@ class CategoricalHMM:
         """(X (n_samples, 1), states), drawn as hmmlearn draws them."""
     def fit(self, X: _X, lengths: Optional[_Ints] = None) -> "CategoricalHMM":
         """Baum-Welch from init_params' starting point, hmmlearn's stopping rule; self."""
+    def get_stationary_distribution(self) -> npt.NDArray[np.float64]:
+        """The stationary distribution of the states (left eigenvector of transmat_)."""
     def aic(self, X: _X, lengths: Optional[_Ints] = None) -> float:
         """Akaike's criterion."""
     def bic(self, X: _X, lengths: Optional[_Ints] = None) -> float:

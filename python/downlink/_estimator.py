@@ -363,6 +363,16 @@ class CategoricalHMM:
             emission = np.maximum(self.emissionprob_prior - 1 + obs, 0)
             self.emissionprob_ = _normalized_or_kept(emission, self.emissionprob_)
 
+    def get_stationary_distribution(self):
+        """The stationary distribution of the states: the left eigenvector of transmat_ for
+        its largest eigenvalue (1), normalised to sum 1."""
+        if not hasattr(self, "transmat_"):
+            raise DownlinkError("This CategoricalHMM is not fitted yet: call fit, or set "
+                                "transmat_")
+        eigvals, eigvecs = np.linalg.eig(np.asarray(self.transmat_, dtype=float).T)
+        eigvec = np.real_if_close(eigvecs[:, np.argmax(eigvals)])
+        return eigvec / eigvec.sum()
+
     def _n_free_parameters(self):
         n, m = self.n_components, self.n_features
         sizes = {"s": n - 1, "t": n * (n - 1), "e": n * (m - 1)}

@@ -14,25 +14,34 @@ hmmlearn_hmm = pytest.importorskip("hmmlearn.hmm")
 TOL = 1e-9
 
 
-def docs_script(CategoricalHMM, startprob, transmat, emissionprob, X, lengths):
-    """hmmlearn's documented use of a CategoricalHMM, from a fixed starting point: fit on X and
-    lengths, then predict, score and predict_proba (the import line is the only difference)."""
-    model = CategoricalHMM(n_components=len(startprob), init_params="", n_iter=50, tol=1e-6)
-    model.startprob_ = startprob.copy()
-    model.transmat_ = transmat.copy()
-    model.emissionprob_ = emissionprob.copy()
-    model.fit(X, lengths)
-    return {
-        "startprob_": model.startprob_,
-        "transmat_": model.transmat_,
-        "emissionprob_": model.emissionprob_,
-        "predict": model.predict(X, lengths),
-        "score": model.score(X, lengths),
-        "predict_proba": model.predict_proba(X, lengths),
-        "converged": model.monitor_.converged,
-        "iter": model.monitor_.iter,
-        "history": np.array(model.monitor_.history),
-    }
+SCRIPT = """
+model = CategoricalHMM(n_components=len(startprob), init_params="", n_iter=50, tol=1e-6)
+model.startprob_ = startprob.copy()
+model.transmat_ = transmat.copy()
+model.emissionprob_ = emissionprob.copy()
+model.fit(X, lengths)
+result = {
+    "startprob_": model.startprob_,
+    "transmat_": model.transmat_,
+    "emissionprob_": model.emissionprob_,
+    "predict": model.predict(X, lengths),
+    "score": model.score(X, lengths),
+    "predict_proba": model.predict_proba(X, lengths),
+    "converged": model.monitor_.converged,
+    "iter": model.monitor_.iter,
+    "history": np.array(model.monitor_.history),
+}
+"""
+
+
+def docs_script(import_line, startprob, transmat, emissionprob, X, lengths):
+    """hmmlearn's documented use of a CategoricalHMM from a fixed starting point (fit on X and
+    lengths, then predict, score and predict_proba), run after `import_line`: the one line that
+    differs."""
+    scope = {"np": np, "startprob": startprob, "transmat": transmat,
+             "emissionprob": emissionprob, "X": X, "lengths": lengths}
+    exec(import_line + "\n" + SCRIPT, scope)
+    return scope["result"]
 
 
 def data(rng, d, m, n_seq=3):
@@ -57,8 +66,8 @@ def joint(pi, a, b, X, states, lengths):
 @pytest.mark.parametrize("d,m", [(2, 2), (2, 4), (3, 3), (4, 6)])
 def test_the_docs_script_gives_hmmlearns_answers(rng, d, m):
     pi, a, b, X, lengths = data(rng, d, m)
-    ours = docs_script(downlink.CategoricalHMM, pi, a, b, X, lengths)
-    theirs = docs_script(hmmlearn_hmm.CategoricalHMM, pi, a, b, X, lengths)
+    ours = docs_script("from downlink import CategoricalHMM", pi, a, b, X, lengths)
+    theirs = docs_script("from hmmlearn.hmm import CategoricalHMM", pi, a, b, X, lengths)
     assert ours["iter"] == theirs["iter"] and ours["converged"] == theirs["converged"]
     for key in ["startprob_", "transmat_", "emissionprob_", "score", "predict_proba",
                 "history"]:
@@ -149,6 +158,10 @@ def test_conversions(rng):
                 for s in np.split(X[:, 0], np.cumsum(lengths)[:-1]))
     assert abs(total - ours.score(X, lengths)) < TOL
     assert downlink.Hmm.from_hmmlearn(ours) == hmm
+    np.testing.assert_allclose(ours.get_stationary_distribution(),
+                               theirs.get_stationary_distribution(), rtol=0, atol=TOL)
+    assert abs(ours.aic(X, lengths) - theirs.aic(X, lengths)) < TOL
+    assert abs(ours.bic(X, lengths) - theirs.bic(X, lengths)) < TOL
     again = pickle.loads(pickle.dumps(ours))
     assert again.score(X, lengths) == ours.score(X, lengths)
     np.testing.assert_array_equal(again.emissionprob_, ours.emissionprob_)

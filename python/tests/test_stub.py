@@ -180,7 +180,7 @@ def test_the_estimator_signature_is_hmmlearns():
     assert comparable(inspect.signature(ours), False) == comparable(inspect.signature(theirs),
                                                                     False)
     for method in ["fit", "predict", "predict_proba", "score", "score_samples", "decode",
-                   "sample", "get_params", "aic", "bic"]:
+                   "sample", "get_params", "aic", "bic", "get_stationary_distribution"]:
         got = comparable(inspect.signature(getattr(ours, method)), True)
         want = [(n, k, d) for n, k, d in comparable(inspect.signature(getattr(theirs, method)),
                                                     False) if n not in ("self", "args",
