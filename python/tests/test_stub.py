@@ -182,11 +182,8 @@ def test_the_estimator_signature_is_hmmlearns():
     for method in ["fit", "predict", "predict_proba", "score", "score_samples", "decode",
                    "sample", "get_params", "aic", "bic", "get_stationary_distribution"]:
         got = comparable(inspect.signature(getattr(ours, method)), True)
-        want = [(n, k, d) for n, k, d in comparable(inspect.signature(getattr(theirs, method)),
-                                                    False) if n not in ("self", "args",
-                                                                        "kwargs")]
-        if want:
-            assert got == want, method
+        want = comparable(inspect.signature(getattr(theirs, method)), True)
+        assert got == want, method
 
 
 def test_every_pyo3_signature_is_real():
