@@ -212,21 +212,16 @@ class CategoricalHMM:
                                 "startprob_, transmat_ and emissionprob_")
         n = self.n_components
         self.startprob_ = np.asarray(self.startprob_, dtype=float)
-        if self.startprob_.shape != (n,):
-            raise DownlinkError(f"startprob_: expected shape ({n},), got "
-                                f"{self.startprob_.shape}")
         self.transmat_ = np.asarray(self.transmat_, dtype=float)
-        if self.transmat_.shape != (n, n):
-            raise DownlinkError(f"transmat_: expected shape ({n}, {n}), got "
-                                f"{self.transmat_.shape}")
         self.emissionprob_ = np.atleast_2d(np.asarray(self.emissionprob_, dtype=float))
         if self.n_features is None:
             self.n_features = self.emissionprob_.shape[1]
-        if self.emissionprob_.shape != (n, self.n_features):
-            raise DownlinkError(f"emissionprob_: expected shape ({n}, {self.n_features}), got "
-                                f"{self.emissionprob_.shape}")
-        for name in ("startprob_", "transmat_", "emissionprob_"):
-            s = getattr(self, name).sum(axis=-1)
+        for name, shape in [("startprob_", (n,)), ("transmat_", (n, n)),
+                            ("emissionprob_", (n, self.n_features))]:
+            value = getattr(self, name)
+            if value.shape != shape:
+                raise DownlinkError(f"{name}: expected shape {shape}, got {value.shape}")
+            s = value.sum(axis=-1)
             if not np.allclose(s, 1):
                 raise DownlinkError(f"{name}: {'rows must sum' if s.ndim else 'must sum'} to 1 "
                                     f"(got {s})")
@@ -271,14 +266,14 @@ class CategoricalHMM:
         (n_samples, n_components) state posteriors."""
         self._check()
         X, lengths = self._samples(X, lengths)
-        log_prob, post = _downlink._categorical_score(*self._model(), X, lengths, True)
+        log_prob, post = _downlink._categorical_score(self._model(), X, lengths, True)
         return log_prob, post[:, :self.n_components]
 
     def score(self, X, lengths=None):
         """ln P(X) in nats, summed over the sequences (the forward algorithm)."""
         self._check()
         X, lengths = self._samples(X, lengths)
-        return _downlink._categorical_score(*self._model(), X, lengths, False)[0]
+        return _downlink._categorical_score(self._model(), X, lengths, False)[0]
 
     def decode(self, X, lengths=None, algorithm=None):
         """(log_prob, states): with "viterbi", the most probable state sequence of each
@@ -291,8 +286,8 @@ class CategoricalHMM:
             raise DownlinkError(f"algorithm: unknown decoder {algorithm!r} (viterbi or map)")
         X, lengths = self._samples(X, lengths)
         if algorithm == "viterbi":
-            return _downlink._categorical_viterbi(*self._model(), X, lengths)
-        _, post = _downlink._categorical_score(*self._model(), X, lengths, True)
+            return _downlink._categorical_viterbi(self._model(), X, lengths)
+        _, post = _downlink._categorical_score(self._model(), X, lengths, True)
         post = post[:, :self.n_components]
         return np.max(post, axis=1).sum(), np.argmax(post, axis=1)
 
@@ -336,7 +331,7 @@ class CategoricalHMM:
         self._check()
         self.monitor_._reset()
         for _ in range(self.n_iter):
-            start, trans, obs, log_prob = _downlink._categorical_estep(*self._model(), X,
+            start, trans, obs, log_prob = _downlink._categorical_estep(self._model(), X,
                                                                        lengths)
             n = self.n_components
             self._do_mstep(start[:n], trans[:n, :n], obs[:n])

@@ -16,18 +16,19 @@ use downlink::Matrix;
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 
-/// The library model of hmmlearn's `startprob_`, `transmat_` and `emissionprob_`, and the
-/// symbol sequences of `X` (a flat int64 array) cut by `lengths`.
+/// hmmlearn's `startprob_`, `transmat_` and `emissionprob_`.
+type Arrays<'py> = (Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>);
+
+/// The library model of hmmlearn's arrays, and the symbol sequences of `X` (a flat int64
+/// array) cut by `lengths`.
 fn inputs(
-    startprob: &Bound<'_, PyAny>,
-    transmat: &Bound<'_, PyAny>,
-    emissionprob: &Bound<'_, PyAny>,
+    model: &Arrays<'_>,
     x: &Bound<'_, PyAny>,
     lengths: &Bound<'_, PyAny>,
 ) -> PyResult<(Hmm, Vec<Vec<usize>>)> {
-    let pi = vector(startprob, "startprob_")?;
-    let a = matrix(transmat, "transmat_")?;
-    let b = matrix(emissionprob, "emissionprob_")?;
+    let pi = vector(&model.0, "startprob_")?;
+    let a = matrix(&model.1, "transmat_")?;
+    let b = matrix(&model.2, "emissionprob_")?;
     let states = (0..a.rows()).map(|i| i.to_string()).collect();
     let symbols = (0..b.cols()).map(|i| i.to_string()).collect();
     let hmm = Hmm::new(states, pi, a, Some((symbols, b))).map_err(error)?;
@@ -42,14 +43,12 @@ type Floats2<'py> = Bound<'py, PyArray2<f64>>;
 #[pyfunction]
 pub fn _categorical_score<'py>(
     py: Python<'py>,
-    startprob: &Bound<'py, PyAny>,
-    transmat: &Bound<'py, PyAny>,
-    emissionprob: &Bound<'py, PyAny>,
+    model: Arrays<'py>,
     x: &Bound<'py, PyAny>,
     lengths: &Bound<'py, PyAny>,
     posteriors: bool,
 ) -> PyResult<(f64, Option<Floats2<'py>>)> {
-    let (hmm, seqs) = inputs(startprob, transmat, emissionprob, x, lengths)?;
+    let (hmm, seqs) = inputs(&model, x, lengths)?;
     let (ll, post) = py
         .detach(|| {
             let d = hmm.n_states();
@@ -80,13 +79,11 @@ pub fn _categorical_score<'py>(
 #[pyfunction]
 pub fn _categorical_viterbi<'py>(
     py: Python<'py>,
-    startprob: &Bound<'py, PyAny>,
-    transmat: &Bound<'py, PyAny>,
-    emissionprob: &Bound<'py, PyAny>,
+    model: Arrays<'py>,
     x: &Bound<'py, PyAny>,
     lengths: &Bound<'py, PyAny>,
 ) -> PyResult<(f64, Bound<'py, PyArray1<i64>>)> {
-    let (hmm, seqs) = inputs(startprob, transmat, emissionprob, x, lengths)?;
+    let (hmm, seqs) = inputs(&model, x, lengths)?;
     let (lp, states) = py
         .detach(|| {
             let mut lp = 0.0;
@@ -109,13 +106,11 @@ pub fn _categorical_viterbi<'py>(
 #[allow(clippy::type_complexity)]
 pub fn _categorical_estep<'py>(
     py: Python<'py>,
-    startprob: &Bound<'py, PyAny>,
-    transmat: &Bound<'py, PyAny>,
-    emissionprob: &Bound<'py, PyAny>,
+    model: Arrays<'py>,
     x: &Bound<'py, PyAny>,
     lengths: &Bound<'py, PyAny>,
 ) -> PyResult<(Bound<'py, PyArray1<f64>>, Floats2<'py>, Floats2<'py>, f64)> {
-    let (hmm, seqs) = inputs(startprob, transmat, emissionprob, x, lengths)?;
+    let (hmm, seqs) = inputs(&model, x, lengths)?;
     let c = py.detach(|| expected_counts(&hmm, &seqs)).map_err(error)?;
     Ok((PyArray1::from_vec(py, c.start), matrix_out(py, &c.trans)?, matrix_out(py, &c.obs)?, c.ll))
 }

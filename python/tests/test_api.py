@@ -221,27 +221,10 @@ def test_rgb_arrays_are_bt601_grey_like_rgb_files(tmp_path, rng):
     np.testing.assert_array_equal(probs, clf.classify(grey)[1])
     np.testing.assert_array_equal(clf.classify([rgb, grey])[1][1], probs[0])
     rgb_png = tmp_path / "rgb.png"
-    write_rgb_png(rgb_png, rgb)
+    png(rgb_png, rgb)
     np.testing.assert_allclose(clf.classify(rgb_png)[1], probs, atol=1e-12)
     with pytest.raises(downlink.DownlinkError, match="neither one RGB image"):
         clf.classify(np.zeros((40, 48, 4), dtype=np.uint8))
-
-
-def write_rgb_png(path, rgb):
-    """An 8-bit RGB PNG."""
-    import struct
-    import zlib
-
-    h, w, _ = rgb.shape
-    raw = b"".join(b"\x00" + rgb[r].astype(np.uint8).tobytes() for r in range(h))
-
-    def chunk(kind, payload):
-        return (struct.pack(">I", len(payload)) + kind + payload
-                + struct.pack(">I", zlib.crc32(kind + payload) & 0xFFFFFFFF))
-
-    ihdr = struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0)
-    path.write_bytes(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(raw))
-                     + chunk(b"IEND", b""))
 
 
 def test_oversized_arrays_are_refused_before_any_copy():

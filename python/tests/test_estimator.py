@@ -10,6 +10,7 @@ from conftest import random_model
 import downlink
 
 hmmlearn_hmm = pytest.importorskip("hmmlearn.hmm")
+from compare_hmmlearn import joint  # noqa: E402 (it needs hmmlearn)
 
 TOL = 1e-9
 
@@ -51,16 +52,6 @@ def data(rng, d, m, n_seq=3):
     true = downlink.Hmm(*random_model(rng, d, m))
     X = np.concatenate([true.sample(int(n), seed=int(s))[1] for s, n in enumerate(lengths)])
     return pi, a, b, X.reshape(-1, 1), lengths
-
-
-def joint(pi, a, b, X, states, lengths):
-    """ln P(states, X) summed over the sequences."""
-    total, at = 0.0, 0
-    for n in lengths:
-        x, s = X[at:at + n, 0], states[at:at + n]
-        at += n
-        total += np.log(pi[s[0]]) + np.log(b[s, x]).sum() + np.log(a[s[:-1], s[1:]]).sum()
-    return total
 
 
 @pytest.mark.parametrize("d,m", [(2, 2), (2, 4), (3, 3), (4, 6)])
