@@ -9,7 +9,7 @@
 use crate::convert::error;
 use pyo3::exceptions::{PyDeprecationWarning, PyTypeError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyString, PyTuple};
+use pyo3::types::{PyBool, PyDict, PyString, PyTuple};
 use std::ffi::CString;
 
 /// An integer default.
@@ -20,6 +20,11 @@ pub fn int(v: i64) -> Py<PyAny> {
 /// A float default.
 pub fn float(v: f64) -> Py<PyAny> {
     Python::attach(|py| v.into_pyobject(py).map_or_else(|_| py.None(), |o| o.into_any().unbind()))
+}
+
+/// A bool default.
+pub fn boolean(v: bool) -> Py<PyAny> {
+    Python::attach(|py| PyBool::new(py, v).to_owned().into_any().unbind())
 }
 
 /// A str default.

@@ -359,6 +359,16 @@ pub fn usize_arg(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<usize> {
     usize::try_from(v).map_err(|_| error(format!("{name}: {v} is too large")))
 }
 
+/// A bool argument (True or False; NumPy's bool too).
+pub fn bool_arg(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<bool> {
+    let is_bool = obj.is_instance_of::<PyBool>()
+        || obj.get_type().name().is_ok_and(|n| matches!(n.to_string().as_str(), "bool" | "bool_"));
+    if !is_bool {
+        return Err(error(format!("{name}: expected True or False, got {}", short_repr(obj))));
+    }
+    obj.is_truthy()
+}
+
 /// A real-number argument (any finiteness: the library checks ranges).
 pub fn f64_arg(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
     if obj.is_instance_of::<PyBool>() || obj.is_instance_of::<PyString>() {

@@ -1,7 +1,7 @@
 //! `downlink.sweep`.
 
 use crate::args;
-use crate::convert::{f64_arg, str_arg, u64_arg, usize_arg, vector};
+use crate::convert::{bool_arg, f64_arg, str_arg, u64_arg, usize_arg, vector};
 use downlink::select::Method;
 use downlink::sim::sweep::{sweep as run_sweep, SweepParams, SweepRow};
 use numpy::PyArray1;
@@ -30,7 +30,7 @@ fn axis(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
     signature = (length=args::int(30), budget=args::int(6), switch=None, error=None,
                  trials=args::int(200), seed=args::int(1),
                  methods=args::texts(&["optimal", "periodic"]), n_states=args::int(2),
-                 assume_switch=None, assume_error=None, as_frame=false, **renamed),
+                 assume_switch=None, assume_error=None, as_frame=args::boolean(false), **renamed),
     text_signature = "(length=30, budget=6, switch=None, error=None, trials=200, seed=1, \
                       methods=(\"optimal\", \"periodic\"), n_states=2, assume_switch=None, \
                       assume_error=None, as_frame=False)"
@@ -48,7 +48,7 @@ pub fn sweep<'py>(
     n_states: Py<PyAny>,
     assume_switch: Option<&Bound<'py, PyAny>>,
     assume_error: Option<&Bound<'py, PyAny>>,
-    as_frame: bool,
+    as_frame: Py<PyAny>,
     renamed: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let d = SweepParams::default();
@@ -94,7 +94,7 @@ pub fn sweep<'py>(
     };
     let rows = py.detach(|| run_sweep(&p, &|_| {})).map_err(crate::convert::error)?;
     let cols = columns(py, &rows)?;
-    if !as_frame {
+    if !bool_arg(as_frame.bind(py), "as_frame")? {
         return Ok(cols.into_any());
     }
     let pandas = py.import("pandas").map_err(|_| {

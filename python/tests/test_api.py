@@ -273,6 +273,8 @@ def test_sweep_columns_are_typed_arrays_or_a_frame():
     frame = downlink.sweep(**small, as_frame=True)
     assert isinstance(frame, pd.DataFrame) and list(frame.columns) == list(cols)
     np.testing.assert_array_equal(frame["label_error_mean"].to_numpy(), cols["label_error_mean"])
+    with pytest.raises(downlink.DownlinkError, match="as_frame: expected True or False"):
+        downlink.sweep(**small, as_frame="yes")
 
 
 def test_mixed_and_wrapping_observations_are_refused():
