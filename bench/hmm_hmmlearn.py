@@ -7,14 +7,14 @@ traverse with NumPy (seeded), and
 * agreement: runs `downlink posterior --json` on the same classifications (T = 20,000) and
   compares the log-likelihood and every posterior marginal with hmmlearn's CategoricalHMM;
 * speed, side by side in one run: hmmlearn's `score_samples` (log-likelihood and posteriors)
-  for T = 1,000,000 with its fast `implementation="scaling"` and `downlink bench --case
+  for T = 1,000,000 with its fast `implementation="scaling"` and `target/release/examples/bench --case
   posterior --runs N` (forward-backward with marginals, T = 1,000,000, the same model) in
   --rounds alternating rounds of --repeats runs each, so that both sides see the same load (the
   shared development machine's speed changes within minutes); the median of the round
   medians, and the ratio within each round; then hmmlearn's default `"log"` implementation
   against our median.
 
-Usage: python bench/hmm_hmmlearn.py [--downlink target/release/downlink]
+Usage: python bench/hmm_hmmlearn.py [--bench target/release/examples/bench]
 (venv: python3 -m venv /tmp/mr8-bench-venv && /tmp/mr8-bench-venv/bin/pip install numpy hmmlearn)
 """
 import argparse
@@ -45,6 +45,8 @@ def model(d=3, stay=0.95, acc=0.8, implementation="log"):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--downlink", default="target/release/downlink")
+    ap.add_argument("--bench", default="target/release/examples/bench",
+                    help="the benchmark harness (cargo build --release -p downlink --example bench)")
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--rounds", type=int, default=5, help="alternating rounds (scaling vs ours)")
     args = ap.parse_args()
@@ -75,7 +77,7 @@ def main():
 
     def ours_median():
         out = subprocess.run(
-            [args.downlink, "bench", "--case", "posterior", "--runs", str(args.repeats),
+            [args.bench, "--case", "posterior", "--runs", str(args.repeats),
              "--json"], check=True, capture_output=True, text=True).stdout
         return json.loads(out)[0]["median_seconds"]
 

@@ -22,7 +22,7 @@ worker processes (``--processes``), median of ``--batch-repeats`` runs.
 
 With ``--downlink PATH`` (the ``downlink`` binary) the two sides are also timed side by side in
 ``--rounds`` alternating rounds (10 by default): each round times ``scipy fftconvolve x38`` 5 times and then runs
-``downlink bench --case mr8 --runs 21 --json`` (one 256x128 image, one thread, plans built
+``target/release/examples/bench --case mr8 --runs 21 --json`` (one 256x128 image, one thread, plans built
 first), so that both see the same load; the ratio of the medians is printed, and the
 spread of the ratio measured within each round.
 """
@@ -187,8 +187,10 @@ def main():
     ap.add_argument("--batch", type=int, default=64)
     ap.add_argument("--processes", default="1,2", help="comma-separated pool sizes")
     ap.add_argument("--batch-repeats", type=int, default=3)
-    ap.add_argument("--downlink", help="downlink binary: also time its mr8 bench case, alternating")
-    ap.add_argument("--rounds", type=int, default=10, help="alternating rounds with --downlink")
+    ap.add_argument("--bench", help="the benchmark harness (target/release/examples/bench, from "
+                    "`cargo build --release -p downlink --example bench`): also time its mr8 case, "
+                    "alternating")
+    ap.add_argument("--rounds", type=int, default=10, help="alternating rounds with --bench")
     args = ap.parse_args()
 
     print(f"python {sys.version.split()[0]}, numpy {np.__version__}, scipy {scipy.__version__}")
@@ -210,9 +212,9 @@ def main():
         print(f"{name:24s} {size}: {t * 1e3:8.2f} ms/image  {1 / t:8.1f} images/s "
               f"(median of {args.repeats}, 1 thread; best {best * 1e3:.2f} ms)")
 
-    if args.downlink:
+    if args.bench:
         if (args.width, args.height) != (256, 128):
-            sys.exit("--downlink compares the 256x128 case of `downlink bench` only")
+            sys.exit("--bench compares the 256x128 case of the benchmark harness (`examples/bench.rs`) only")
         scipy_times, rust_medians, round_ratios = [], [], []
         for _ in range(args.rounds):
             mr8_scipy(img, bank)  # warm-up after the other side ran
@@ -223,7 +225,7 @@ def main():
                 this_round.append(time.perf_counter() - t0)
             scipy_times.extend(this_round)
             out = subprocess.run(
-                [args.downlink, "bench", "--case", "mr8", "--runs", "21", "--json"],
+                [args.bench, "--case", "mr8", "--runs", "21", "--json"],
                 capture_output=True, text=True, check=True,
             )
             rust_medians.append(json.loads(out.stdout)[0]["median_seconds"])
@@ -231,7 +233,7 @@ def main():
         ts, tr = statistics.median(scipy_times), statistics.median(rust_medians)
         print(f"side by side, {args.rounds} alternating rounds: scipy fftconvolve x38 median "
               f"{ts * 1e3:.2f} ms ({len(scipy_times)} calls, best {min(scipy_times) * 1e3:.2f}); "
-              f"downlink bench mr8 median of round medians {tr * 1e3:.2f} ms "
+              f"harness mr8 median of round medians {tr * 1e3:.2f} ms "
               f"(best round {min(rust_medians) * 1e3:.2f}); ratio {ts / tr:.1f}x")
         print(f"ratio within each round (scipy median of 5 / downlink median of 21): min "
               f"{min(round_ratios):.1f}x, median {statistics.median(round_ratios):.1f}x, max "

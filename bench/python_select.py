@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """downlink.select from Python beside the library's own time, on the same problem.
 
-The traverse is the one of `downlink bench` (case "optimal"): the symmetric model with 3 states,
+The traverse is the one of the benchmark harness (`examples/bench.rs`) (case "optimal"): the symmetric model with 3 states,
 stay 0.95 and accuracy 0.8, T = 2,000 images sampled from a ChaCha8 generator seeded with 1
 (`Hmm.sample` draws exactly what the library draws); k = 200 images are returned. Both sides time
 the same work, from the observations to the plan: the posterior chain, the O(T^2 d^3) segment

@@ -307,6 +307,7 @@ NEW="$WORK/blocks"
 mkdir -p "$NEW"
 
 cargo build --release -q
+cargo build --release -q -p downlink --example bench
 D="$ROOT/target/release/downlink"
 # The processor, as the kernel names it (the block headers record it).
 CPU="$(sed -n 's/^model name[[:space:]]*: *//p' /proc/cpuinfo 2>/dev/null | head -n 1 | tr -d ',')"
@@ -516,10 +517,10 @@ sec_python() {
   fi
   "$V/bin/pip" list 2>/dev/null | grep -iE '^(numpy|scipy|hmmlearn|downlink) '
   echo "\$ python bench/hmm_hmmlearn.py"
-  "${PY[@]}" bench/hmm_hmmlearn.py --downlink "$D"
+  "${PY[@]}" bench/hmm_hmmlearn.py --downlink "$D" --bench "$ROOT/target/release/examples/bench"
   bench_harness --runs 5
-  echo "\$ python bench/mr8_scipy.py --data DATA --downlink target/release/downlink"
-  "${PY[@]}" bench/mr8_scipy.py --data "$DATA" --downlink "$D"
+  echo "\$ python bench/mr8_scipy.py --data DATA --bench target/release/examples/bench"
+  "${PY[@]}" bench/mr8_scipy.py --data "$DATA" --bench "$ROOT/target/release/examples/bench"
   # The Rust MR8 right after the SciPy one, so that the two see the same load.
   criterion mr8 texture
   cargo build --release -q -p downlink-core --example select_time

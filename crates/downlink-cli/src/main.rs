@@ -52,8 +52,6 @@ enum Command {
     EvaluateTraverses(commands::evaluate_traverses::EvaluateTraversesArgs),
     /// Label images from the geologists' unit map and the rover's positions
     LabelFromMap(commands::label_from_map::LabelFromMapArgs),
-    /// Time the core algorithms at the sizes the README quotes
-    Bench(commands::bench::BenchArgs),
 }
 
 /// Restores the default SIGPIPE action so that `downlink ... | head` ends quietly, as Unix tools
@@ -187,7 +185,6 @@ fn main() -> ExitCode {
         Command::Run(a) => commands::run::run(a),
         Command::EvaluateTraverses(a) => commands::evaluate_traverses::run(a),
         Command::LabelFromMap(a) => commands::label_from_map::run(a),
-        Command::Bench(a) => commands::bench::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

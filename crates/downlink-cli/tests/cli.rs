@@ -58,7 +58,7 @@ fn demo_runs() {
 
 #[test]
 fn every_subcommand_has_help() {
-    for sub in ["demo", "select", "evaluate", "posterior", "fit", "bench"] {
+    for sub in ["demo", "select", "evaluate", "posterior", "fit", "run", "label-from-map"] {
         downlink()
             .args([sub, "--help"])
             .assert()
@@ -214,19 +214,6 @@ fn impossible_known_label_is_reported_at_its_line() {
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8(out.stderr).unwrap();
     assert!(err.contains("t.csv:3") && err.contains("impossible"), "{err}");
-}
-
-#[test]
-fn bench_quick_runs() {
-    let out = downlink().args(["bench", "--quick", "--runs", "1", "--json"]).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let v = json(&out.stdout);
-    let cases: Vec<&str> =
-        v.as_array().unwrap().iter().map(|r| r["case"].as_str().unwrap()).collect();
-    assert_eq!(
-        cases,
-        ["posterior", "optimal", "optimal", "optimal-banded", "optimal-banded", "mr8", "sweep"]
-    );
 }
 
 #[test]
@@ -529,7 +516,6 @@ fn every_result_command_takes_json() {
             "--out".into(),
             d.join("kth.csv").to_str().unwrap().into(),
         ],
-        vec!["bench".into(), "--quick".into(), "--runs".into(), "1".into()],
     ];
     for args in cases {
         let out = downlink().args(&args).arg("--json").output().unwrap();

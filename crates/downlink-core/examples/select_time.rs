@@ -2,7 +2,7 @@
 //! (`bench/python_select.py` runs this and `downlink.select` on the same traverse).
 //!
 //! Usage: `cargo run --release -p downlink-core --example select_time -- [T] [K] [D] [RUNS]`
-//! (default `2000 200 3 7`). The traverse is the one of `downlink bench`: the symmetric model
+//! (default `2000 200 3 7`). The traverse is the one of the benchmark harness (`crates/downlink/examples/bench.rs`): the symmetric model
 //! with `stay = 0.95` and `accuracy = 0.8`, sampled from a ChaCha8 generator seeded with 1. One
 //! timed run is what `downlink.select(hmm, obs=obs, budget=K)` asks of the library: the posterior
 //! chain, the segment costs, the exact optimum and the prior residual entropy. Prints one line of

@@ -83,7 +83,7 @@ fn hand_worked_two_images() {
 }
 
 /// A million images: no underflow, no NaN, marginals normalised, in well under a second in
-/// release builds (timing is in `downlink bench`, not here).
+/// release builds (timing is in the benchmark harness, `crates/downlink/examples/bench.rs`, not here).
 #[test]
 fn a_million_images_are_stable() {
     let hmm = Hmm::symmetric(3, 0.95, 0.7).unwrap();

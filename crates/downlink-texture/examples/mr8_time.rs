@@ -1,7 +1,7 @@
 //! Steady-state timing of one MR8 call (development aid): `cargo run --release -p downlink-texture
 //! --example mr8_time [runs] [pool|thread] [width] [height]`; prints min, p25 and median over
 //! `runs` calls (1,000 by default) on a `width x height` image (256 x 128 by default), on the
-//! calling thread or (`pool`) inside a 1-thread rayon pool as `downlink bench`.
+//! calling thread or (`pool`) inside a 1-thread rayon pool as the benchmark harness (`crates/downlink/examples/bench.rs`).
 use downlink_texture::texture::{GreyImage, Mr8};
 use rand::{Rng, SeedableRng};
 use std::time::Instant;

@@ -1,9 +1,14 @@
-//! `downlink bench`: wall-clock time and peak memory of the core algorithms at the sizes the
-//! README quotes. Inputs are drawn from seeded symmetric models outside the timed region.
+//! The benchmark harness: wall-clock time and peak memory of the core algorithms (posterior,
+//! exact and banded selection, MR8, the Fig. 5 sweep) at the sizes `docs/benchmarks.md` quotes.
+//! Inputs are drawn from seeded symmetric models outside the timed region.
+//!
+//! ```sh
+//! cargo run --release -p downlink --example bench -- --runs 3          # a table
+//! cargo run --release -p downlink --example bench -- --quick --json    # a smoke test, JSON
+//! ```
 
-use crate::output::{emit, Output};
 use anyhow::Result;
-use clap::Args;
+use clap::Parser;
 use downlink::hmm::{posterior, posterior_chain, sample, Evidence, Hmm};
 use downlink::select::{optimal, optimal_banded, Budget, Constraints, RouteOptions, SegmentCosts};
 use downlink::sim::sweep::{sweep, SweepParams};
@@ -14,22 +19,22 @@ use serde::Serialize;
 use std::fmt::Write;
 use std::time::Instant;
 
-#[derive(Args, Debug)]
+#[derive(Parser, Debug)]
 #[command(about = "Time the core algorithms (posterior, exact and banded selection, MR8, the \
                    Fig. 5 sweep) at the README's sizes and report peak memory")]
-pub struct BenchArgs {
+struct BenchArgs {
     /// Small sizes (a smoke test of the benchmark itself)
     #[arg(long)]
-    pub quick: bool,
+    quick: bool,
     /// Timed repetitions per case (the median is reported)
     #[arg(long, default_value_t = 3)]
-    pub runs: usize,
+    runs: usize,
     /// Print JSON instead of a table
     #[arg(long)]
-    pub json: bool,
+    json: bool,
     /// Only these cases (posterior, optimal, optimal-banded, mr8, sweep; repeatable)
     #[arg(long = "case", value_name = "NAME")]
-    pub cases: Vec<String>,
+    cases: Vec<String>,
 }
 
 /// What a case runs.
@@ -108,12 +113,12 @@ struct BenchRow {
     height: Option<usize>,
 }
 
-/// What `bench` prints.
+/// What the harness prints.
 #[derive(Serialize)]
 #[serde(transparent)]
 struct Bench(Vec<BenchRow>);
 
-impl Output for Bench {
+impl Bench {
     fn text(&self) -> String {
         let mut s = format!(
             "{:<15} {:>9} {:>3} {:>6} {:>12} {:>12}  result\n",
@@ -181,7 +186,8 @@ fn row(case: &Case, runs: usize, times: &[f64], result: f64) -> BenchRow {
     }
 }
 
-pub fn run(a: BenchArgs) -> Result<()> {
+fn main() -> Result<()> {
+    let a = BenchArgs::parse();
     let scale = |n: usize| if a.quick { (n / 50).max(20) } else { n };
     let case = |name: &str, kind, t_len, d, k| Case { name: name.into(), kind, t_len, d, k };
     let cases = [
@@ -233,7 +239,10 @@ pub fn run(a: BenchArgs) -> Result<()> {
     if wanted("sweep") {
         rows.push(sweep_row(&a, runs)?);
     }
-    emit(&Bench(rows), a.json)
+    let out = Bench(rows);
+    let text = if a.json { serde_json::to_string_pretty(&out)? } else { out.text() };
+    println!("{}", text.trim_end());
+    Ok(())
 }
 
 /// MR8 responses of one 256x128 image (seeded noise) on one thread; plans built and ten
