@@ -115,12 +115,12 @@ pub enum TextureError {
     /// An image file whose header claims more pixels than [`MAX_IMAGE_SIDE`] on a side or
     /// [`MAX_IMAGE_PIXELS`] in all: refused before anything is decoded.
     ///
-    /// [`MAX_IMAGE_SIDE`]: crate::texture::MAX_IMAGE_SIDE
-    /// [`MAX_IMAGE_PIXELS`]: crate::texture::MAX_IMAGE_PIXELS
+    /// [`MAX_IMAGE_SIDE`]: super::limits::MAX_IMAGE_SIDE
+    /// [`MAX_IMAGE_PIXELS`]: super::limits::MAX_IMAGE_PIXELS
     #[error(
         "{}: image of {width}x{height} pixels is larger than the limit of {} pixels on a side \
          and {} pixels in all; downscale it first",
-        .path.display(), crate::texture::MAX_IMAGE_SIDE, crate::texture::MAX_IMAGE_PIXELS
+        .path.display(), super::limits::MAX_IMAGE_SIDE, super::limits::MAX_IMAGE_PIXELS
     )]
     ImageDimensions {
         /// The file, as given by the caller.

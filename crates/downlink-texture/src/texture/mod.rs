@@ -28,6 +28,7 @@ mod error;
 mod fft2;
 pub mod filters;
 pub mod image;
+mod limits;
 pub mod mr8;
 mod product;
 mod strip;
@@ -36,6 +37,8 @@ pub mod histogram;
 pub mod pipeline;
 pub mod search;
 pub mod textons;
+mod types;
+mod weber;
 
 pub use error::TextureError;
 pub use filters::{FilterBank, FilterKind};

@@ -2,7 +2,7 @@
 //! map -> texton histogram (L1, or its square root: [`Normalisation`]) -> SVM (RBF,
 //! chi-squared or intersection kernel) -> noisy label `Y_t` with class probabilities. The
 //! number of textons, the normalisation, the kernel and `(C, gamma)` can be chosen together by
-//! grouped cross-validation ([`super::search`]).
+//! grouped cross-validation ([`super::search`], which also holds [`train`]).
 //!
 //! * [`learn_textons`]: k-means++ over pixels sampled from the responses of a seeded subset of
 //!   the training images.
@@ -24,11 +24,12 @@
 //!   16 textons, RBF SVM; the confusion matrix as the emission model).
 
 use super::histogram::histogram;
-use super::search::{self, SearchResultRaw};
-pub use super::search::{ExcludedClass, SearchResult, SearchSpace};
+pub use super::search::{train, SearchSpace};
 use super::textons::{kmeans, KMeansError, KMeansParams, Textons, TextonsRaw};
+use super::types::SearchResultRaw;
+pub use super::types::{ExcludedClass, Normalisation, SearchResult};
 use super::{Crop, GreyImage, Mr8, TextureError, MR8_CHANNELS};
-use crate::classify::{ClassifyError, ConfusionMatrix, ConfusionRaw, CvParams, CvReport};
+use crate::classify::{ClassifyError, ConfusionMatrix, ConfusionRaw, CvReport};
 use crate::classify::{Svm, SvmRaw};
 use downlink_core::field::{positive, stochastic_rows, unit_interval, FieldError};
 use downlink_core::hmm::STOCHASTIC_TOLERANCE;
@@ -155,70 +156,6 @@ pub struct FeatureParams {
     /// also when the field is missing from a file written before it existed).
     #[serde(default)]
     pub normalisation: Normalisation,
-}
-
-/// How a texton histogram (counts) becomes the SVM's feature vector.
-///
-/// * `L1`: `h_j = n_j / sum_i n_i` (the seed paper's histogram; serialised `"l1"`).
-/// * `Hellinger`: `sqrt(h_j)` of the L1 histogram (serialised `"hellinger"`): the Hellinger
-///   (Bhattacharyya) map, under which the linear kernel is the Bhattacharyya coefficient
-///   `sum_j sqrt(h_j g_j)` and `||sqrt(h) - sqrt(g)||^2 = 2 - 2 sum_j sqrt(h_j g_j)`, so the RBF on
-///   it compares histograms by the Hellinger distance, which, like chi-squared, weighs
-///   differences in rare bins more than the Euclidean distance (Arandjelovic and Zisserman,
-///   "Three things everyone should know to improve object retrieval", CVPR 2012; Vedaldi and
-///   Zisserman, "Efficient additive kernels via explicit feature maps", PAMI 34(3), 2012).
-///
-/// ```
-/// use downlink_texture::texture::pipeline::Normalisation;
-/// let mut h = vec![0.25, 0.75, 0.0];
-/// Normalisation::Hellinger.apply(&mut h);
-/// assert_eq!(h, vec![0.5, 0.75f64.sqrt(), 0.0]);
-/// ```
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Normalisation {
-    /// The L1-normalised histogram.
-    #[default]
-    L1,
-    /// The square root of the L1-normalised histogram.
-    Hellinger,
-}
-
-impl Normalisation {
-    /// Both, in the order of the variants.
-    pub const ALL: [Normalisation; 2] = [Normalisation::L1, Normalisation::Hellinger];
-
-    /// The name used in files and on the command line: `l1`, `hellinger`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Normalisation::L1 => "l1",
-            Normalisation::Hellinger => "hellinger",
-        }
-    }
-
-    /// Maps an L1-normalised histogram in place (`O(k)`).
-    pub fn apply(self, h: &mut [f64]) {
-        if self == Normalisation::Hellinger {
-            h.iter_mut().for_each(|v| *v = v.sqrt());
-        }
-    }
-}
-
-impl std::fmt::Display for Normalisation {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl std::str::FromStr for Normalisation {
-    type Err = String;
-
-    fn from_str(s: &str) -> Result<Self, String> {
-        Normalisation::ALL
-            .into_iter()
-            .find(|k| k.name() == s)
-            .ok_or_else(|| format!("expected l1 or hellinger, got {s:?}"))
-    }
 }
 
 impl Default for FeatureParams {
@@ -806,38 +743,6 @@ impl TextureClassifier {
         let h = histograms(mr8, &self.textons, self.crop()?, images, progress)?;
         h.iter().map(|h| self.classify_histogram(h)).collect()
     }
-}
-
-/// Trains a [`TextureClassifier`]: textons, histograms, cross-validated `(C, gamma)` (folds
-/// grouped by `groups` when given), then the final SVM on all images, with
-/// `features.kmeans.k` textons, `features.normalisation`, the kernel `cv.svm.kernel` and the
-/// grids of `cv`: the [model search](super::search) over that single configuration.
-/// `progress` is called once per image in each of the two image passes. Returns the
-/// classifier, the cross-validation report and the feature vector of every image.
-#[allow(clippy::too_many_arguments)]
-pub fn train(
-    mr8: &Mr8,
-    images: &[PathBuf],
-    labels: &[usize],
-    class_names: &[String],
-    groups: Option<(&str, &[String])>,
-    features: &FeatureParams,
-    cv: &CvParams,
-    progress: &(dyn Fn(u64) + Sync),
-) -> Result<(TextureClassifier, CvReport, Vec<Vec<f64>>), PipelineError> {
-    let space = SearchSpace::single(features, cv);
-    let found = search::train_search(
-        mr8,
-        images,
-        labels,
-        class_names,
-        groups,
-        features,
-        &space,
-        cv,
-        progress,
-    )?;
-    Ok((found.classifier, found.report, found.features))
 }
 
 /// Builds the classifier from its parts and checks it.

@@ -3,7 +3,7 @@
 //! maxima and the Weber normalisation.
 //!
 //! Each loop is written once, lane by lane, and compiled twice: for x86-64 processors with AVX2
-//! and FMA (detected at run time, see [`fma_available`]), where the compiler turns the lanes
+//! and FMA (detected at run time: [`Avx2Fma`]), where the compiler turns the lanes
 //! into vector instructions, and plain. Both builds do **the same floating-point operations in
 //! the same order**, so they give the same bits (the tests below check this on random data):
 //!
@@ -24,7 +24,7 @@
 use super::strip::{Lanes, LANES, Z4};
 use std::mem::MaybeUninit;
 
-use super::strip::fma_available;
+use super::strip::Avx2Fma;
 
 /// `conj(a + ib)(c + id) = fma(a, c, b d) + i fma(a, d, -(b c))`.
 #[inline(always)]
@@ -152,9 +152,9 @@ pub(crate) fn scatter_rows(
 pub(crate) fn abs_max_block(m: &mut [Lanes], v: &[Z4], first: bool) {
     assert_eq!(m.len(), v.len(), "abs_max_block: lengths differ");
     #[cfg(target_arch = "x86_64")]
-    if fma_available() {
-        // SAFETY: AVX2 was detected; the lengths match.
-        unsafe { avx::abs_max_block(m, v, first) };
+    if let Some(cpu) = Avx2Fma::detect() {
+        // SAFETY: `cpu` proves AVX2 and FMA.
+        unsafe { avx::abs_max_block(cpu, m, v, first) };
         return;
     }
     for (m, v) in m.iter_mut().zip(v) {
@@ -169,7 +169,7 @@ pub(crate) fn abs_max_block(m: &mut [Lanes], v: &[Z4], first: bool) {
 /// `out[(l w + c) 8 + k] = F_k` with `F = contrast_normalise(scale [maxima[0][c][l], ...,
 /// maxima[5][c][l], Re gl[c][l], Im gl[c][l]])` (the six orientation maxima, then the Gaussian
 /// and LoG responses of the last pair). Computes exactly what
-/// [`super::mr8::contrast_normalise`] computes, the same operations in the same order in each
+/// [`super::weber::contrast_normalise`] computes, the same operations in the same order in each
 /// lane. Every element of `out` (`rows w 8` of them) is written, so it may start
 /// uninitialised. `O(w)`.
 pub(crate) fn weber_block(
@@ -180,9 +180,9 @@ pub(crate) fn weber_block(
     out: &mut [MaybeUninit<f64>],
 ) {
     #[cfg(target_arch = "x86_64")]
-    if fma_available() {
-        // SAFETY: AVX2 and FMA were detected.
-        unsafe { avx::weber_block(maxima, gl, scale, rows, out) };
+    if let Some(cpu) = Avx2Fma::detect() {
+        // SAFETY: `cpu` proves AVX2 and FMA.
+        unsafe { avx::weber_block(cpu, maxima, gl, scale, rows, out) };
         return;
     }
     weber_body(maxima, gl, scale, rows, out);
@@ -197,7 +197,7 @@ fn weber_body(
     rows: usize,
     out: &mut [MaybeUninit<f64>],
 ) {
-    const K: usize = super::MR8_CHANNELS;
+    const K: usize = super::weber::MR8_CHANNELS;
     let w = gl.len();
     assert!(maxima.iter().all(|m| m.len() == w), "weber_block: maxima shape");
     assert!(rows <= LANES && out.len() == rows * w * K, "weber_block: output shape");
@@ -220,11 +220,11 @@ fn weber_body(
         let mut x = [0.0; LANES];
         for l in 0..LANES {
             len[l] = ss[l].sqrt();
-            x[l] = len[l] / super::mr8::WEBER_L0;
+            x[l] = len[l] / super::weber::WEBER_L0;
         }
         let mut factor = [0.0; LANES];
         for l in 0..rows {
-            factor[l] = super::mr8::weber_log(x[l]);
+            factor[l] = super::weber::weber_log(x[l]);
         }
         for l in 0..LANES {
             factor[l] /= len[l];
@@ -243,7 +243,7 @@ fn weber_body(
 mod avx {
     //! AVX2 + FMA versions: one 256-bit register holds the four lanes of a real or imaginary
     //! part. The same operations as the plain code (`_mm256_fmadd_pd` is `mul_add`, exactly).
-    use super::{Lanes, Z4};
+    use super::{Avx2Fma, Lanes, Z4};
     use std::arch::x86_64::*;
 
     #[inline]
@@ -264,9 +264,11 @@ mod avx {
     /// values are those of the plain build).
     ///
     /// # Safety
-    /// AVX2 and FMA must be available.
+    /// `_cpu` proves AVX2 and FMA, which `#[target_feature]` requires of the caller; nothing
+    /// else is required (the body is the plain code's, whose slices are checked).
     #[target_feature(enable = "avx2,fma")]
     pub(super) unsafe fn weber_block(
+        _cpu: Avx2Fma,
         maxima: [&[Lanes]; 6],
         gl: &[Z4],
         scale: f64,
@@ -276,10 +278,13 @@ mod avx {
         super::weber_body(maxima, gl, scale, rows, out)
     }
 
+    /// [`super::abs_max_block`] with 256-bit AND and MAX (the same values as the plain loop).
+    ///
     /// # Safety
-    /// AVX2 must be available; `m` and `v` of the same length.
+    /// `_cpu` proves AVX2 and FMA, which `#[target_feature]` requires of the caller; nothing
+    /// else is required (the loop zips `m` with `v`, so it never reads past either).
     #[target_feature(enable = "avx2,fma")]
-    pub(super) unsafe fn abs_max_block(m: &mut [Lanes], v: &[Z4], first: bool) {
+    pub(super) unsafe fn abs_max_block(_cpu: Avx2Fma, m: &mut [Lanes], v: &[Z4], first: bool) {
         let abs = _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX));
         for (m, v) in m.iter_mut().zip(v) {
             let re = _mm256_and_pd(load(&v.re), abs);
@@ -455,7 +460,7 @@ mod tests {
                             _ => maxima[k][c][l],
                         } * scale)
                         .collect();
-                    super::super::mr8::contrast_normalise(&mut want);
+                    super::super::weber::contrast_normalise(&mut want);
                     for k in 0..8 {
                         // SAFETY: weber_block wrote every element (they started as NaN anyway).
                         let got = unsafe { out[(l * w + c) * 8 + k].assume_init() };

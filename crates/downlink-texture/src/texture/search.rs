@@ -40,13 +40,13 @@
 //!   2003 (model selection by cross-validation).
 
 use super::pipeline::{
-    assemble, histogram_sets, learn_texton_sets, FeatureParams, Normalisation, PipelineError,
-    TextureClassifier,
+    assemble, histogram_sets, learn_texton_sets, FeatureParams, PipelineError, TextureClassifier,
 };
 use super::textons::KMeansParams;
+use super::types::Normalisation;
+pub use super::types::{ExcludedClass, SearchResult};
 use super::Mr8;
 use crate::classify::{self, CvParams, CvReport, Kernel};
-use downlink_core::field::{positive, unit_interval, FieldError};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
@@ -164,69 +164,6 @@ impl SearchSpace {
         }
         Ok(())
     }
-}
-
-/// One configuration of the search and its best grid point, as stored in the classifier file
-/// (`search`): `textons >= 2`, `c` and `gamma` finite and `> 0`, `cv_accuracy` in `[0, 1]`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "SearchResultRaw")]
-pub struct SearchResult {
-    /// Number of textons.
-    pub textons: usize,
-    /// Histogram normalisation.
-    pub normalisation: Normalisation,
-    /// Kernel.
-    pub kernel: Kernel,
-    /// Best `C` of the configuration.
-    pub c: f64,
-    /// Best `gamma` of the configuration (`1.0`, unused, for the intersection).
-    pub gamma: f64,
-    /// Cross-validated accuracy at that point.
-    pub cv_accuracy: f64,
-}
-
-/// The serialised form of a [`SearchResult`].
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct SearchResultRaw {
-    textons: usize,
-    normalisation: Normalisation,
-    kernel: Kernel,
-    c: f64,
-    gamma: f64,
-    cv_accuracy: f64,
-}
-
-impl TryFrom<SearchResultRaw> for SearchResult {
-    type Error = FieldError;
-
-    fn try_from(r: SearchResultRaw) -> Result<Self, FieldError> {
-        if r.textons < 2 {
-            return Err(FieldError::expected("textons", "at least 2", r.textons));
-        }
-        positive("c", r.c)?;
-        positive("gamma", r.gamma)?;
-        unit_interval("cv_accuracy", r.cv_accuracy)?;
-        Ok(SearchResult {
-            textons: r.textons,
-            normalisation: r.normalisation,
-            kernel: r.kernel,
-            c: r.c,
-            gamma: r.gamma,
-            cv_accuracy: r.cv_accuracy,
-        })
-    }
-}
-
-/// A class left out of training because it had too few images (stored in the classifier file
-/// as `excluded_classes`).
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ExcludedClass {
-    /// The class name.
-    pub class: String,
-    /// Its number of training images.
-    pub images: usize,
 }
 
 /// What [`train_search`] returns.
@@ -373,4 +310,27 @@ pub fn train_search(
     })?;
     let classifier = assemble(chosen, textons, svm, &report, groups.map(|g| g.0), results.clone())?;
     Ok(Searched { classifier, report, features: x, results })
+}
+
+/// Trains a [`TextureClassifier`]: textons, histograms, cross-validated `(C, gamma)` (folds
+/// grouped by `groups` when given), then the final SVM on all images, with
+/// `features.kmeans.k` textons, `features.normalisation`, the kernel `cv.svm.kernel` and the
+/// grids of `cv`: the [model search](self) over that single configuration.
+/// `progress` is called once per image in each of the two image passes. Returns the
+/// classifier, the cross-validation report and the feature vector of every image.
+#[allow(clippy::too_many_arguments)]
+pub fn train(
+    mr8: &Mr8,
+    images: &[PathBuf],
+    labels: &[usize],
+    class_names: &[String],
+    groups: Option<(&str, &[String])>,
+    features: &FeatureParams,
+    cv: &CvParams,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<(TextureClassifier, CvReport, Vec<Vec<f64>>), PipelineError> {
+    let space = SearchSpace::single(features, cv);
+    let found =
+        train_search(mr8, images, labels, class_names, groups, features, &space, cv, progress)?;
+    Ok((found.classifier, found.report, found.features))
 }

@@ -95,7 +95,8 @@ mod ops {
             pub(super) fn $name<const V: bool>($($arg: Lanes),*) -> Lanes {
                 #[cfg(target_arch = "x86_64")]
                 if V {
-                    // SAFETY: V = true is instantiated only where AVX2 and FMA were detected.
+                    // SAFETY: V = true is instantiated only inside `run_avx2_fma`, which takes an
+                    // `Avx2Fma`: the processor has AVX2 and FMA.
                     return l(unsafe { $intr($(v($arg)),*) });
                 }
                 lanes($portable)
@@ -232,9 +233,9 @@ impl StripFft {
     ) -> &'a mut [Z4] {
         assert!(a.len() == self.n && b.len() == self.n, "strip length differs from plan");
         #[cfg(target_arch = "x86_64")]
-        if fma_available() {
-            // SAFETY: AVX2 and FMA were detected; `run` only indexes within the checked lengths.
-            return unsafe { run_avx2_fma(self, at, a, b) };
+        if let Some(cpu) = Avx2Fma::detect() {
+            // SAFETY: `cpu` proves AVX2 and FMA; `run` only indexes within the checked lengths.
+            return unsafe { run_avx2_fma(cpu, self, at, a, b) };
         }
         run::<false>(self, at, a, b)
     }
@@ -248,22 +249,41 @@ impl StripFft {
     }
 }
 
-/// Whether the vectorised build can run here (AVX2 and FMA; checked once, then a cached flag).
-#[inline]
-pub(crate) fn fma_available() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
+/// Proof that the processor running this code has AVX2 and FMA. The field is private, so the only
+/// way to get one is [`Avx2Fma::detect`], which asks the processor at run time: every
+/// `#[target_feature(enable = "avx2,fma")]` function of the texture code takes one, so no code
+/// can reach those instructions on a processor that lacks them. Zero-sized: passing it costs
+/// nothing.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Avx2Fma(());
+
+impl Avx2Fma {
+    /// The proof, when this processor has AVX2 and FMA (`is_x86_feature_detected!`, checked once
+    /// by the standard library and then a cached flag); `None` elsewhere, and always on other
+    /// architectures.
+    #[inline]
+    pub(crate) fn detect() -> Option<Avx2Fma> {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            return Some(Avx2Fma(()));
+        }
+        None
     }
 }
 
+/// [`run`] compiled for AVX2 and FMA, the one place where the intrinsic lane operations
+/// (`V = true`) are instantiated.
+///
+/// # Safety
+/// `cpu` proves that the processor has AVX2 and FMA, which is what `#[target_feature]` requires
+/// of the caller; there is no other condition (`run` checks nothing more than the plain build
+/// does: `a` and `b` hold `n` elements, checked by [`StripFft::process_with`], and `at` is
+/// called with `i < n` only).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn run_avx2_fma<'a>(
+    _cpu: Avx2Fma,
     plan: &StripFft,
     at: impl Fn(usize) -> Z4 + Copy,
     a: &'a mut [Z4],
