@@ -44,14 +44,14 @@
 //! ```
 
 mod build;
+mod check_plan;
 mod error;
 mod files;
 pub mod images;
 mod map;
 mod priority;
 mod render;
-mod thumbnail;
-mod validate;
+mod thumbnail_json;
 
 pub use build::{make_plan, PlanInput};
 pub use error::PlanError;

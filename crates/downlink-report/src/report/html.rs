@@ -2,9 +2,9 @@
 //! [`super::bars`].
 
 use super::bars;
+use super::derive_view::View;
 use super::map;
 use super::priority;
-use super::validate::View;
 use super::{ReportData, ReportError, ReportImage};
 use crate::chart::escape::xml as esc;
 use crate::chart::palette::{self, BEFORE, INK, MUTED, RETURNED, UNKNOWN};

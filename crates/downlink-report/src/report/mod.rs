@@ -47,12 +47,12 @@
 //! | file | what |
 //! | --- | --- |
 //! | `mod.rs` | [`ReportData`] and its parts, [`render_html`] |
-//! | `validate.rs` | the report's checks; builds the [`crate::chart::TraverseChart`] (checked there) |
+//! | `derive_view.rs` | the report's checks; builds the [`crate::chart::TraverseChart`] (checked there) |
 //! | `html.rs` | the page: style sheet, header, thumbnails, tables; the charts as inline SVG |
 //! | `bars.rs` | the bar chart of residual entropies, as a [`crate::chart::Scene`] |
 //! | `map.rs` | the map section and the first and last returned images |
 //! | `priority.rs` | the send order section: its prefix curve as a [`crate::chart::Scene`], its table |
-//! | `thumb.rs` | [`thumbnail()`], [`Thumbnail`], base64 `data:` URLs |
+//! | `thumbnail_encode.rs` | [`thumbnail()`], [`Thumbnail`], base64 `data:` URLs |
 //! | `error.rs` | [`ReportError`], wrapping [`crate::chart::ChartError`] |
 //!
 //! The traverse chart, its colours, ticks, binning and escaping live in [`crate::chart`] and
@@ -114,17 +114,17 @@
 //! ```
 
 mod bars;
+mod derive_view;
 mod error;
 mod html;
 mod map;
 mod priority;
-mod thumb;
-mod validate;
+mod thumbnail_encode;
 
 use downlink_core::select::PrefixPoint;
 pub use error::ReportError;
-pub(crate) use thumb::base64;
-pub use thumb::{thumbnail, Thumbnail};
+pub(crate) use thumbnail_encode::base64;
+pub use thumbnail_encode::{thumbnail, Thumbnail};
 
 /// One image of the traverse, as the report shows it.
 #[derive(Debug, Clone, PartialEq)]
@@ -257,6 +257,6 @@ pub struct Highlight {
 /// # Complexity
 /// `O(T d + size of the thumbnails)` time and output.
 pub fn render_html(data: &ReportData) -> Result<String, ReportError> {
-    let view = validate::check(data)?;
+    let view = derive_view::check(data)?;
     html::page(data, &view)
 }

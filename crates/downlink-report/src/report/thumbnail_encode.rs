@@ -1,4 +1,5 @@
-//! Thumbnails: decode, downscale, re-encode, and embed as `data:` URLs.
+//! Encodes thumbnails: decode an image file, downscale it, re-encode it as JPEG or PNG, and embed
+//! it as a `data:` URL.
 
 use super::ReportError;
 use image::codecs::jpeg::JpegEncoder;
