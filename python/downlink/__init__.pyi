@@ -156,7 +156,10 @@ class Posterior:
         map_trust="auto"); None without a map."""
 
 class Selection:
-    """What select returns."""
+    """What select returns: the images to return, their score, and for "optimal" its
+    certificate. Pickles (a round trip gives an equal Selection)."""
+
+    def __eq__(self, other: object) -> bool: ...
 
     @property
     def selected(self) -> npt.NDArray[np.int64]:
@@ -183,6 +186,14 @@ class Selection:
     def gap_bits(self) -> Optional[float]:
         """For "optimal": expected_residual_entropy_bits - lower_bound_bits."""
     @property
+    def tolerance_bits(self) -> Optional[float]:
+        """For "optimal": the gap accepted, bits (tolerance, or 1e-6 x the prior ER when
+        tolerance is None); None for other methods."""
+    @property
+    def gap_above_tolerance(self) -> Optional[bool]:
+        """For "optimal": whether the banded route ended with gap_bits above tolerance_bits (the
+        subset is still within gap_bits of the optimum); None for other methods."""
+    @property
     def band(self) -> Optional[int]:
         """For "optimal" on the banded route: the band half-width w; else None."""
     @property
@@ -193,6 +204,10 @@ class Selection:
     def exact_memory_bytes(self) -> Optional[int]:
         """For "optimal": the exact route's memory estimate in bytes (the "auto" route takes it
         when it is at most max_memory); else None."""
+    @property
+    def route_reason(self) -> Optional[str]:
+        """For "optimal" on the banded route: why it was taken, one line ("requested", the exact
+        table's memory above max_memory, or the cost table's limit); else None."""
     @property
     def map_trust(self) -> Optional[float]:
         """With a map: the trust weight its evidence entered with (fitted to the traverse for

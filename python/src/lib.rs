@@ -14,6 +14,7 @@ mod args;
 mod convert;
 mod estimator;
 mod fit;
+mod interrupt;
 mod map;
 mod model;
 mod selection;

@@ -166,3 +166,65 @@ def test_bad_route_options_raise_one_line(kwargs):
     with pytest.raises(downlink.DownlinkError) as e:
         downlink.select(hmm, obs=[0, 1] * 50, budget=5, **kwargs)
     assert "\n" not in str(e.value)
+
+
+def test_route_reason_and_tolerance():
+    """The certificate says which gap was accepted and why the banded route was taken: asked
+    for, the exact table above max_memory, or a cost table in a fine unit; the exact route and
+    the other methods give no reason."""
+    hmm = downlink.Hmm.symmetric(2, 0.95, 0.85)
+    obs = np.random.default_rng(5).integers(0, 2, 3000)
+    exact = downlink.select(hmm, obs=obs, budget=30)
+    assert exact.exact is True and exact.route_reason is None
+    assert exact.tolerance_bits == pytest.approx(1e-6 * exact.prior_residual_entropy_bits)
+    assert exact.gap_above_tolerance is False
+    asked = downlink.select(hmm, obs=obs, budget=30, route="banded", tolerance=1e-3)
+    assert asked.exact is False and asked.route_reason.startswith("requested")
+    assert asked.tolerance_bits == 1e-3
+    assert asked.gap_above_tolerance == (asked.gap_bits > 1e-3)
+    small = downlink.select(hmm, obs=obs, budget=100, max_memory=4 << 20)
+    assert small.exact is False
+    assert "above max_memory 4.0 MiB" in small.route_reason
+    assert "the exact table would need about" in small.route_reason
+    rng = np.random.default_rng(8)
+    costs = rng.integers(50_000, 200_000, 2000)
+    fine = downlink.select(hmm, obs=obs[:2000], cost_budget=25_000_000, costs=costs)
+    assert fine.exact is False and "cost-budget DP" in fine.route_reason
+    other = downlink.select(hmm, obs=obs, budget=30, method="periodic")
+    assert other.route_reason is None and other.tolerance_bits is None
+    assert other.gap_above_tolerance is None
+
+
+def test_selection_pickles():
+    """A pickled Selection reads back equal, every field; different selections are unequal."""
+    import pickle
+
+    hmm = downlink.Hmm.symmetric(3, 0.9, 0.8)
+    _, obs = hmm.sample(300, seed=2)
+    made = [downlink.select(hmm, obs=obs, budget=12),
+            downlink.select(hmm, obs=obs, budget=12, route="banded"),
+            downlink.select(hmm, obs=obs, budget=12, method="random", seed=3)]
+    fields = [n for n in dir(downlink.Selection) if not n.startswith("_")]
+    for sel in made:
+        back = pickle.loads(pickle.dumps(sel))
+        assert back == sel and type(back) is downlink.Selection
+        for name in fields:
+            a, b = getattr(sel, name), getattr(back, name)
+            if isinstance(a, np.ndarray):
+                assert a.dtype == b.dtype and a.tolist() == b.tolist(), name
+            else:
+                assert a == b, name
+    assert made[0] != made[2] and made[0] != "a selection"
+    # Equal subsets of different methods differ in their fields.
+    assert made[0] != made[1] or made[0].exact == made[1].exact
+
+
+def test_select_errors_are_the_librarys_one_line():
+    hmm = downlink.Hmm.symmetric(2, 0.9, 0.9)
+    with pytest.raises(downlink.DownlinkError, match="image 0 is listed more than once") as e:
+        downlink.select(hmm, obs=[0, 1, 0], budget=5, must=[0, 1, 2, 0])
+    assert "\n" not in str(e.value)
+    with pytest.raises(downlink.DownlinkError, match="route"):
+        downlink.select(hmm, obs=[0, 1, 0], budget=1, route="fastest")
+    with pytest.raises(downlink.DownlinkError, match="method"):
+        downlink.select(hmm, obs=[0, 1, 0], budget=1, method="best")

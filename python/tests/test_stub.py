@@ -203,3 +203,8 @@ def test_every_pyo3_signature_is_real():
         downlink.UnitMap.from_geojson("{}", crs=None)
     with pytest.raises(downlink.DownlinkError, match="batch_size"):
         downlink.TextureClassifier.default().classify([], batch_size=None)
+    for name in ["method", "seed", "must", "must_not", "route", "max_memory", "map_trust"]:
+        with pytest.raises(downlink.DownlinkError, match=name):
+            downlink.select(hmm, obs=[0, 1, 1], budget=1, **{name: None})
+    with pytest.raises(downlink.DownlinkError, match="map_trust"):
+        downlink.evaluate(hmm, [1], obs=[0, 1, 1], map_trust=None)
