@@ -56,6 +56,15 @@
 //! `Q_ij = -r_ji r_ij`; it is found by their fixed-point iteration (at most `max(100, k)` sweeps,
 //! stopping when `max_i |(Q p)_i - p' Q p| < 0.005 / k`). For `k = 2`, `p = (r_01, r_10)`.
 //!
+//! The coupled `p` can rank another class above the vote near a tie, since each pair's Platt
+//! offset `B_ab` moves its 50 % point away from `f_ab = 0` (4 of the 2,600 AI4Mars Navcam images
+//! under the shipped classifier). The vote stays the classification `Y_t`, as in the seed paper
+//! and libsvm's `svm_predict`, because the cross-validated confusion matrix (the HMM's emission
+//! matrix) scores it; [`Svm::predict_with_proba`], which the texture pipeline reports, moves `p`
+//! to the nearest distribution in which the voted class is a most probable one, so that a
+//! printed `predicted` class is never less probable than another. [`Svm::predict_proba`] gives
+//! the coupled `p` itself.
+//!
 //! # Cross-validation and the kernel
 //!
 //! For each `gamma`, the `n x n` Gram matrix of all samples is computed once and every `(C,

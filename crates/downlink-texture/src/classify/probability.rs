@@ -137,6 +137,38 @@ pub(crate) fn couple(r: &[Vec<f64>]) -> Vec<f64> {
     p
 }
 
+/// Moves the distribution `p` to the nearest one (Euclidean distance, the sum kept) in which
+/// `class` is a most probable class: `class` and the classes above it that the projection
+/// reaches share their mean, the others keep their values. A no-op when `class` is already a
+/// most probable class.
+///
+/// # Method
+/// Minimise `||q - p||^2` subject to `sum q = sum p` and `q_class >= q_j` for every `j`. By the
+/// KKT conditions the classes that end tied with `class` are the largest ones: starting from
+/// `A = {class}`, the largest `p_j` outside `A` joins while it exceeds the mean of `A`; every
+/// member of `A` then takes that mean. `O(k log k)` for `k` classes.
+pub(crate) fn with_mode(p: &mut [f64], class: usize) {
+    let mut above: Vec<usize> = (0..p.len()).filter(|&j| j != class && p[j] > p[class]).collect();
+    if above.is_empty() {
+        return;
+    }
+    above.sort_by(|&a, &b| p[b].total_cmp(&p[a]).then(a.cmp(&b)));
+    let mut members = vec![class];
+    let mut sum = p[class];
+    for j in above {
+        if p[j] > sum / members.len() as f64 {
+            members.push(j);
+            sum += p[j];
+        } else {
+            break;
+        }
+    }
+    let mean = sum / members.len() as f64;
+    for j in members {
+        p[j] = mean;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -181,5 +213,54 @@ mod tests {
             assert_abs_diff_eq!(got[i], p[i], epsilon = 1e-3);
         }
         assert_abs_diff_eq!(got.iter().sum::<f64>(), 1.0, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn with_mode_is_the_nearest_distribution_with_the_class_on_top() {
+        // Already on top (or tied): unchanged.
+        let mut p = vec![0.2, 0.5, 0.3];
+        with_mode(&mut p, 1);
+        assert_eq!(p, [0.2, 0.5, 0.3]);
+        // One class above: the two share their mean.
+        let mut p = vec![0.49128, 0.491111, 0.017609];
+        with_mode(&mut p, 1);
+        assert_eq!(p[0], p[1]);
+        assert!((p[0] - (0.49128 + 0.491111) / 2.0).abs() < 1e-15 && p[2] == 0.017609);
+        // Two above, only the largest reached: (0.5 + 0.2) / 2 = 0.35 > 0.3.
+        let mut p = vec![0.5, 0.3, 0.2];
+        with_mode(&mut p, 2);
+        assert_eq!(p, [0.35, 0.3, 0.35]);
+        // Two above, both reached: (0.4 + 0.35 + 0.25) / 3 = 1/3 < 0.35.
+        let mut p = vec![0.4, 0.35, 0.25];
+        with_mode(&mut p, 2);
+        assert!(p.iter().all(|&v| (v - 1.0 / 3.0).abs() < 1e-15));
+        // Against brute force over a grid of candidates on random distributions.
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for _ in 0..200 {
+            let k = rng.gen_range(2..6);
+            let raw: Vec<f64> = (0..k).map(|_| rng.gen_range(0.0..1.0)).collect();
+            let total: f64 = raw.iter().sum();
+            let p: Vec<f64> = raw.iter().map(|v| v / total).collect();
+            let class = rng.gen_range(0..k);
+            let mut q = p.clone();
+            with_mode(&mut q, class);
+            assert!(q.iter().all(|&v| v <= q[class]), "{p:?} -> {q:?}");
+            assert!((q.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+            let dist = |a: &[f64]| a.iter().zip(&p).map(|(x, y)| (x - y).powi(2)).sum::<f64>();
+            // Every other feasible point on the segment from q towards a random feasible point
+            // is no nearer (the feasible set is convex, so this checks optimality locally).
+            for _ in 0..20 {
+                let r: Vec<f64> = (0..k).map(|_| rng.gen_range(0.0..1.0)).collect();
+                let rt: f64 = r.iter().sum();
+                let mut r: Vec<f64> = r.iter().map(|v| v / rt).collect();
+                let top = (0..k).max_by(|&a, &b| r[a].total_cmp(&r[b])).unwrap();
+                r.swap(top, class);
+                for t in [1e-3, 1e-2, 0.1] {
+                    let m: Vec<f64> = q.iter().zip(&r).map(|(a, b)| a + t * (b - a)).collect();
+                    assert!(dist(&m) >= dist(&q) - 1e-12, "{p:?}: {q:?} beaten by {m:?}");
+                }
+            }
+        }
     }
 }

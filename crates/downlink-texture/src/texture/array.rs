@@ -50,7 +50,7 @@ pub fn predict_grey_images(
             let fg = img.crop(crop).map_err(|e| at(e.to_string()))?;
             let r = mr8.responses(&fg).map_err(|e| at(e.to_string()))?;
             let v = clf.features_of(&histogram(&r.data, clf.textons()));
-            Ok((clf.svm().predict(&v)?, clf.svm().predict_proba(&v)?))
+            Ok(clf.svm().predict_with_proba(&v)?)
         })
         .collect::<Vec<_>>();
     super::first_error_in_order(results)

@@ -710,14 +710,16 @@ impl TextureClassifier {
     }
 
     /// Class probabilities of one L1 texton histogram (the classifier's normalisation is
-    /// applied first).
+    /// applied first), the same as [`TextureClassifier::predict_images`] gives: the predicted
+    /// class is a most probable one.
     pub fn classify_histogram(&self, h: &[f64]) -> Result<Vec<f64>, PipelineError> {
-        Ok(self.svm.predict_proba(&self.features_of(h))?)
+        Ok(self.svm.predict_with_proba(&self.features_of(h))?.1)
     }
 
     /// The predicted class (the SVM's one-vs-one vote, the decision the cross-validated
     /// confusion matrix scores) and the class probabilities of images (parallel, in input
-    /// order).
+    /// order), in which the predicted class is always a most probable one
+    /// ([`Svm::predict_with_proba`](crate::classify::Svm::predict_with_proba)).
     pub fn predict_images(
         &self,
         mr8: &Mr8,
@@ -725,12 +727,7 @@ impl TextureClassifier {
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<Vec<(usize, Vec<f64>)>, PipelineError> {
         let h = histograms(mr8, &self.textons, self.crop()?, images, progress)?;
-        h.iter()
-            .map(|h| {
-                let v = self.features_of(h);
-                Ok((self.svm.predict(&v)?, self.svm.predict_proba(&v)?))
-            })
-            .collect()
+        h.iter().map(|h| Ok(self.svm.predict_with_proba(&self.features_of(h))?)).collect()
     }
 
     /// Class probabilities of images (parallel, in input order).
