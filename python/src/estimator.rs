@@ -11,6 +11,7 @@
 
 use crate::convert::{error, matrix, matrix_out, vector};
 use crate::fit::sequences;
+use crate::interrupt::interruptible;
 use downlink::hmm::{forward_backward, viterbi, Evidence, Hmm, HmmError};
 use downlink::Matrix;
 use numpy::{PyArray1, PyArray2};
@@ -49,27 +50,26 @@ pub fn _categorical_score<'py>(
     posteriors: bool,
 ) -> PyResult<(f64, Option<Floats2<'py>>)> {
     let (hmm, seqs) = inputs(&model, x, lengths)?;
-    let (ll, post) = py
-        .detach(|| {
-            let d = hmm.n_states();
-            let total: usize = seqs.iter().map(Vec::len).sum();
-            let mut out = Matrix::zeros(if posteriors { total } else { 0 }, d);
-            let mut ll = 0.0;
-            let mut row = 0;
-            for seq in &seqs {
-                let fb = forward_backward(&hmm, &Evidence::from_symbols(&hmm, seq)?)?;
-                ll += fb.log_likelihood;
-                if posteriors {
-                    let m = fb.marginals();
-                    for t in 0..m.rows() {
-                        out.row_mut(row).copy_from_slice(m.row(t));
-                        row += 1;
-                    }
+    let (ll, post) = interruptible(py, move || {
+        let d = hmm.n_states();
+        let total: usize = seqs.iter().map(Vec::len).sum();
+        let mut out = Matrix::zeros(if posteriors { total } else { 0 }, d);
+        let mut ll = 0.0;
+        let mut row = 0;
+        for seq in &seqs {
+            let fb = forward_backward(&hmm, &Evidence::from_symbols(&hmm, seq)?)?;
+            ll += fb.log_likelihood;
+            if posteriors {
+                let m = fb.marginals();
+                for t in 0..m.rows() {
+                    out.row_mut(row).copy_from_slice(m.row(t));
+                    row += 1;
                 }
             }
-            Ok::<_, HmmError>((ll, out))
-        })
-        .map_err(error)?;
+        }
+        Ok::<_, HmmError>((ll, out))
+    })?
+    .map_err(error)?;
     let post = if posteriors { Some(matrix_out(py, &post)?) } else { None };
     Ok((ll, post))
 }
@@ -84,18 +84,17 @@ pub fn _categorical_viterbi<'py>(
     lengths: &Bound<'py, PyAny>,
 ) -> PyResult<(f64, Bound<'py, PyArray1<i64>>)> {
     let (hmm, seqs) = inputs(&model, x, lengths)?;
-    let (lp, states) = py
-        .detach(|| {
-            let mut lp = 0.0;
-            let mut states = Vec::new();
-            for seq in &seqs {
-                let path = viterbi(&hmm, &Evidence::from_symbols(&hmm, seq)?)?;
-                lp += path.log_joint;
-                states.extend(path.states.iter().map(|&s| s as i64));
-            }
-            Ok::<_, HmmError>((lp, states))
-        })
-        .map_err(error)?;
+    let (lp, states) = interruptible(py, move || {
+        let mut lp = 0.0;
+        let mut states = Vec::new();
+        for seq in &seqs {
+            let path = viterbi(&hmm, &Evidence::from_symbols(&hmm, seq)?)?;
+            lp += path.log_joint;
+            states.extend(path.states.iter().map(|&s| s as i64));
+        }
+        Ok::<_, HmmError>((lp, states))
+    })?
+    .map_err(error)?;
     Ok((lp, PyArray1::from_vec(py, states)))
 }
 
@@ -111,7 +110,7 @@ pub fn _categorical_estep<'py>(
     lengths: &Bound<'py, PyAny>,
 ) -> PyResult<(Bound<'py, PyArray1<f64>>, Floats2<'py>, Floats2<'py>, f64)> {
     let (hmm, seqs) = inputs(&model, x, lengths)?;
-    let c = py.detach(|| expected_counts(&hmm, &seqs)).map_err(error)?;
+    let c = interruptible(py, move || expected_counts(&hmm, &seqs))?.map_err(error)?;
     Ok((PyArray1::from_vec(py, c.start), matrix_out(py, &c.trans)?, matrix_out(py, &c.obs)?, c.ll))
 }
 

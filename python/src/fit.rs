@@ -2,6 +2,7 @@
 
 use crate::args;
 use crate::convert::{error, f64_arg, indices, u64_arg, usize_arg};
+use crate::interrupt::interruptible;
 use crate::model::Hmm;
 use downlink::hmm::estimate::{self, BaumWelchParams, LabelledSequence, SupervisedParams};
 use downlink::limits::{self, FitSize};
@@ -204,12 +205,11 @@ pub fn baum_welch(
     })
     .map_err(error)?;
     let seed = u64_arg(seed.bind(py), "seed")?;
-    let fit = py
-        .detach(|| {
-            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-            estimate::baum_welch(numbered(m), &seqs, &params, &mut rng)
-        })
-        .map_err(error)?;
+    let fit = interruptible(py, move || {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        estimate::baum_welch(numbered(m), &seqs, &params, &mut rng)
+    })?
+    .map_err(error)?;
     Ok(BaumWelchResult {
         hmm: Py::new(py, Hmm::wrap(fit.hmm))?,
         log_likelihood: fit.log_likelihood,

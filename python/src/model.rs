@@ -5,6 +5,7 @@ use crate::convert::{
     error, evidence, f64_arg, indices, indices_out, matrix, matrix_out, names, path_arg, str_arg,
     u64_arg, usize_arg, vector,
 };
+use crate::interrupt::interruptible;
 use crate::map::MapArgs;
 use downlink::entropy::entropy_bits;
 use downlink::hmm::{self, forward_backward, viterbi};
@@ -239,13 +240,14 @@ impl Hmm {
         map_trust: Py<PyAny>,
     ) -> PyResult<Posterior> {
         let map_trust = Some(map_trust.bind(py));
-        let hmm = &self.inner;
-        let mut ev = evidence(hmm, obs, lik, known)?;
+        let hmm = self.inner.clone();
+        let mut ev = evidence(&hmm, obs, lik, known)?;
         let map_args = MapArgs { map, positions, sigma, trust: map_trust };
         let used = map_args.apply(py, hmm.states(), &mut ev)?;
-        let (fb, path) = py
-            .detach(|| Ok::<_, hmm::HmmError>((forward_backward(hmm, &ev)?, viterbi(hmm, &ev)?)))
-            .map_err(error)?;
+        let (fb, path) = interruptible(py, move || {
+            Ok::<_, hmm::HmmError>((forward_backward(&hmm, &ev)?, viterbi(&hmm, &ev)?))
+        })?
+        .map_err(error)?;
         let marginals = fb.marginals();
         let entropy: Vec<f64> =
             (0..marginals.rows()).map(|t| entropy_bits(marginals.row(t))).collect();

@@ -2,6 +2,7 @@
 
 use crate::args;
 use crate::convert::{bool_arg, f64_arg, str_arg, u64_arg, usize_arg, vector};
+use crate::interrupt::interruptible;
 use downlink::select::Method;
 use downlink::sim::sweep::{sweep as run_sweep, SweepParams, SweepRow};
 use numpy::PyArray1;
@@ -92,7 +93,7 @@ pub fn sweep<'py>(
         assume_switch: opt_f64(assume_switch, "assume_switch")?,
         assume_error: opt_f64(assume_error, "assume_error")?,
     };
-    let rows = py.detach(|| run_sweep(&p, &|_| {})).map_err(crate::convert::error)?;
+    let rows = interruptible(py, move || run_sweep(&p, &|_| {}))?.map_err(crate::convert::error)?;
     let cols = columns(py, &rows)?;
     if !bool_arg(as_frame.bind(py), "as_frame")? {
         return Ok(cols.into_any());

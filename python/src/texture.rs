@@ -2,6 +2,7 @@
 
 use crate::args;
 use crate::convert::{asarray, contiguous, error, is_path, path_arg, shape_text, str_arg};
+use crate::interrupt::interruptible;
 use downlink::texture::array::predict_grey_images;
 use downlink::texture::pipeline::{self, PipelineError};
 use downlink::texture::{GreyImage, Mr8, MAX_IMAGE_PIXELS, MAX_IMAGE_SIDE};
@@ -11,13 +12,21 @@ use pyo3::prelude::*;
 use pyo3::types::{PyIterator, PyList};
 use std::collections::VecDeque;
 use std::path::PathBuf;
+use std::sync::Arc;
 
 /// The onboard texture classifier (MR8 filter responses, texton histogram, SVM) that turns a
 /// navigation image into a terrain class and class probabilities. Pickles as its
 /// classifier.json text.
 #[pyclass(module = "downlink", frozen)]
 pub struct TextureClassifier {
-    inner: pipeline::TextureClassifier,
+    /// Shared with the worker threads of classify (crate::interrupt).
+    pub inner: Arc<pipeline::TextureClassifier>,
+}
+
+impl TextureClassifier {
+    fn wrap(inner: pipeline::TextureClassifier) -> Self {
+        Self { inner: Arc::new(inner) }
+    }
 }
 
 /// One image to classify: a file, or pixels already in memory.
@@ -133,11 +142,12 @@ fn next_batch(it: &Bound<'_, PyIterator>, n: usize, offset: usize) -> PyResult<V
     Ok(out)
 }
 
-/// The class index and probabilities of a batch, with the interpreter released; an error
-/// names the image by its place in the whole input.
+/// The class index and probabilities of a batch, read and classified in a worker thread
+/// (crate::interrupt: Ctrl-C stops the call); an error names the image by its place in the
+/// whole input.
 fn classify_batch(
     py: Python<'_>,
-    clf: &pipeline::TextureClassifier,
+    clf: &Arc<pipeline::TextureClassifier>,
     batch: Vec<Source>,
     offset: usize,
 ) -> PyResult<Vec<(usize, Vec<f64>)>> {
@@ -148,7 +158,8 @@ fn classify_batch(
             Source::Pixels(_) => None,
         })
         .collect();
-    py.detach(|| {
+    let clf = Arc::clone(clf);
+    interruptible(py, move || {
         let mut grey = Vec::with_capacity(batch.len());
         for s in batch {
             grey.push(match s {
@@ -156,7 +167,7 @@ fn classify_batch(
                 Source::Pixels(g) => g,
             });
         }
-        predict_grey_images(clf, &Mr8::rfs(), &grey).map_err(|e| match e {
+        predict_grey_images(&clf, &Mr8::rfs(), &grey).map_err(|e| match e {
             PipelineError::Image { path, message } => {
                 let i = path.to_str().and_then(|s| s.strip_prefix("image ")?.parse::<usize>().ok());
                 match i {
@@ -169,7 +180,7 @@ fn classify_batch(
             }
             e => e.to_string(),
         })
-    })
+    })?
     .map_err(error)
 }
 
@@ -188,14 +199,14 @@ impl TextureClassifier {
     /// bedrock, sand, soil), the one `downlink run` uses.
     #[staticmethod]
     fn default() -> PyResult<Self> {
-        downlink::defaults::classifier().map(|inner| Self { inner }).map_err(error)
+        downlink::defaults::classifier().map(Self::wrap).map_err(error)
     }
 
     /// Reads a classifier file (classifier.json, as written by `downlink texture train`).
     #[staticmethod]
     fn load(path: &Bound<'_, PyAny>) -> PyResult<Self> {
         let path = path_arg(path, "path")?;
-        pipeline::TextureClassifier::load(&path).map(|inner| Self { inner }).map_err(error)
+        pipeline::TextureClassifier::load(&path).map(Self::wrap).map_err(error)
     }
 
     /// A classifier from classifier.json text (as TextureClassifier.to_json gives); messages
@@ -203,15 +214,13 @@ impl TextureClassifier {
     #[staticmethod]
     fn from_json(text: &Bound<'_, PyAny>) -> PyResult<Self> {
         let text = str_arg(text, "text")?;
-        pipeline::TextureClassifier::from_json(&text, "classifier")
-            .map(|inner| Self { inner })
-            .map_err(error)
+        pipeline::TextureClassifier::from_json(&text, "classifier").map(Self::wrap).map_err(error)
     }
 
     /// The classifier as classifier.json text (read back exactly by from_json, and by the
     /// command line once saved to a file).
     fn to_json(&self) -> PyResult<String> {
-        serde_json::to_string(&self.inner).map_err(|e| error(format!("classifier: {e}")))
+        serde_json::to_string(&*self.inner).map_err(|e| error(format!("classifier: {e}")))
     }
 
     /// Class names, in the order of the probability columns.
