@@ -224,9 +224,10 @@ mod tests {
         // One class above: the two share their mean.
         let mut p = vec![0.49128, 0.491111, 0.017609];
         with_mode(&mut p, 1);
-        assert_eq!(p[0], p[1]);
-        assert!((p[0] - (0.49128 + 0.491111) / 2.0).abs() < 1e-15 && p[2] == 0.017609);
-        // Two above, only the largest reached: (0.5 + 0.2) / 2 = 0.35 > 0.3.
+        assert_eq!(p[0].to_bits(), p[1].to_bits()); // exactly tied
+        assert!((p[0] - (0.49128 + 0.491111) / 2.0).abs() < 1e-15);
+        assert_eq!(p[2].to_bits(), 0.017609f64.to_bits()); // untouched
+                                                           // Two above, only the largest reached: (0.5 + 0.2) / 2 = 0.35 > 0.3.
         let mut p = vec![0.5, 0.3, 0.2];
         with_mode(&mut p, 2);
         assert_eq!(p, [0.35, 0.3, 0.35]);
