@@ -8,7 +8,9 @@ into classifications and :func:`soft_evidence` their class probabilities into li
 :func:`default_model` is the traverse model the command line's ``run`` uses;
 :func:`fit_supervised` and :func:`baum_welch` estimate models, and :class:`CategoricalHMM` is an
 estimator in hmmlearn's shape (``fit(X, lengths)``, ``predict``, ``score``...) with hmmlearn's
-answers. :func:`sweep` reruns the seed paper's simulation grid. :class:`UnitMap` reads the
+answers. :func:`plan_images` is the command line's ``run`` in one call: from a folder of images (and
+a manifest) to a :class:`Plan`, written as plan.csv, plan.json and report.html byte for byte as
+``run`` writes them. :func:`sweep` reruns the seed paper's simulation grid. :class:`UnitMap` reads the
 geologists' unit map (GeoJSON): :func:`label_from_map` labels images from their positions,
 :func:`map_probabilities` and :func:`map_state_probabilities` give each position's unit
 probabilities, and ``map=`` in :func:`select`, :func:`evaluate` and :meth:`Hmm.posterior` enters
@@ -17,8 +19,12 @@ the map as evidence.
 Names: ``n_states`` is a number of states, ``state_names`` their names, ``labels`` a sequence
 of state indices; several sequences are given as a list of sequences or as hmmlearn's
 ``X, lengths``. Former keyword names (``states=``, ``symbols=``, ``d=``) still work for this
-release, with a DeprecationWarning. Hmm, Posterior, BaumWelchResult, TextureClassifier, UnitMap,
-MapLabels and CategoricalHMM pickle.
+release, with a DeprecationWarning. Hmm, Posterior, Selection, Plan, BaumWelchResult,
+TextureClassifier, UnitMap, MapLabels and CategoricalHMM pickle.
+
+Long calls (select, evaluate, classify, baum_welch, CategoricalHMM.fit, plan_images, sweep) run
+in a worker thread with the interpreter released: other Python threads run meanwhile, and
+Ctrl-C raises KeyboardInterrupt at once (the abandoned work finishes in the background).
 
 Everything is computed by the Rust library ``downlink`` (this package only converts arguments
 and results); every error is raised as :class:`DownlinkError`, a :class:`ValueError` carrying
@@ -34,6 +40,7 @@ from ._downlink import (
     DownlinkError,
     Hmm,
     MapLabels,
+    Plan,
     Posterior,
     Selection,
     TextureClassifier,
@@ -46,6 +53,7 @@ from ._downlink import (
     label_from_map,
     map_probabilities,
     map_state_probabilities,
+    plan_images,
     select,
     soft_evidence,
     sweep,
@@ -60,6 +68,7 @@ __all__ = [
     "DownlinkError",
     "Hmm",
     "MapLabels",
+    "Plan",
     "Posterior",
     "Selection",
     "TextureClassifier",
@@ -72,6 +81,7 @@ __all__ = [
     "label_from_map",
     "map_probabilities",
     "map_state_probabilities",
+    "plan_images",
     "select",
     "soft_evidence",
     "sweep",

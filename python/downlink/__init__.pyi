@@ -373,6 +373,141 @@ class ClassifyIter:
     def __iter__(self) -> "ClassifyIter": ...
     def __next__(self) -> Tuple[str, npt.NDArray[np.float64]]: ...
 
+class Plan:
+    """A downlink plan: what plan_images decided about a traverse and everything the report
+    shows (per image: classification, posterior, entropies before and after the return, the
+    send order). write(folder) writes plan.csv, plan.json and report.html as `downlink run`
+    does; Plan.from_json reads plan.json back. Pickles as its JSON."""
+
+    @staticmethod
+    def from_json(text: str) -> "Plan":
+        """A plan from plan.json text, every field checked (messages name it "plan.json")."""
+    def to_json(self) -> str:
+        """plan.json text (byte for byte what `downlink run` writes for the same inputs)."""
+    def to_csv(self) -> str:
+        """plan.csv text, one row per image."""
+    def render_report(self) -> str:
+        """report.html: the ground report as one self-contained HTML page."""
+    def write(self, folder: _Path) -> None:
+        """Writes plan.csv, plan.json and report.html into `folder` (created if needed), all or
+        nothing, as `downlink run --out` does; other files there are kept."""
+    @property
+    def selected(self) -> npt.NDArray[np.int64]:
+        """The returned images, (k,) int64, 0-based, ascending."""
+    @property
+    def selected_files(self) -> List[str]:
+        """Their files."""
+    @property
+    def files(self) -> List[str]:
+        """Every planned image's file, in traverse order (skipped images left out)."""
+    @property
+    def state_names(self) -> List[str]:
+        """The states (the classifier's classes), in column order."""
+    @property
+    def method(self) -> str:
+        """The method whose subset is returned."""
+    @property
+    def budget(self) -> int:
+        """A number of images, or a total in the unit of budget_unit."""
+    @property
+    def budget_unit(self) -> str:
+        """"images", or the cost column of a cost budget."""
+    @property
+    def expected_residual_entropy_bits(self) -> float:
+        """ER(selected) in bits."""
+    @property
+    def prior_residual_entropy_bits(self) -> float:
+        """ER of returning nothing, bits."""
+    @property
+    def information_gain_bits(self) -> float:
+        """prior_residual_entropy_bits - expected_residual_entropy_bits."""
+    @property
+    def log_likelihood(self) -> float:
+        """ln P(classifications) under the model, nats."""
+    @property
+    def classification(self) -> List[str]:
+        """The onboard classification of each image."""
+    @property
+    def class_probabilities(self) -> npt.NDArray[np.float64]:
+        """The classifier's class probabilities, (T, d) (NaN where it gave none)."""
+    @property
+    def posterior(self) -> npt.NDArray[np.float64]:
+        """Posterior marginals P(X_t | all classifications), (T, d)."""
+    @property
+    def viterbi(self) -> npt.NDArray[np.int64]:
+        """The Viterbi state of each image, (T,)."""
+    @property
+    def entropy_before_bits(self) -> npt.NDArray[np.float64]:
+        """H(X_t | classifications) before the return, bits, (T,)."""
+    @property
+    def entropy_after_bits(self) -> npt.NDArray[np.float64]:
+        """Expected H(X_t) after the return, bits, (T,) (0 for a returned image)."""
+    @property
+    def send_order(self) -> npt.NDArray[np.int64]:
+        """The returned images in the order to send them (first = most informative)."""
+    @property
+    def send_reasons(self) -> List[Optional[str]]:
+        """Why each image of send_order was chosen, one line each, in that order."""
+    @property
+    def skipped_images(self) -> List[Tuple[str, str]]:
+        """(file, error) of every image left out as unreadable (skip_bad_images=True)."""
+    @property
+    def comparison(self) -> Dict[str, float]:
+        """ER in bits of the chosen method (first) and each baseline, by method name."""
+    @property
+    def classification_accuracy(self) -> Optional[float]:
+        """Fraction classified as their true state, when the manifest has the labels."""
+    @property
+    def viterbi_accuracy(self) -> Optional[float]:
+        """Fraction whose Viterbi state is the truth, when the manifest has the labels."""
+    @property
+    def inputs(self) -> List[Tuple[str, str]]:
+        """The inputs and their provenance, in order: (name, value) pairs."""
+    @property
+    def title(self) -> str:
+        """The report's title."""
+    def __len__(self) -> int:
+        """Number of planned images."""
+    def __eq__(self, other: object) -> bool: ...
+
+def plan_images(
+    images: _Path,
+    budget: Optional[int] = None,
+    cost_budget: Optional[int] = None,
+    *,
+    manifest: Optional[_Path] = None,
+    cost_column: str = "cost",
+    classifier: Optional[Union["TextureClassifier", _Path]] = None,
+    model: Optional[Union[Hmm, _Path]] = None,
+    evidence: Literal["soft", "hard"] = "soft",
+    method: str = "optimal",
+    baselines: Union[str, Sequence[str]] = ("periodic", "random"),
+    seed: int = 0,
+    must: _Ints = (),
+    must_not: _Ints = (),
+    label_column: str = "label",
+    segment_column: Optional[str] = None,
+    adapt_transitions: bool = False,
+    prior_strength: float = 100.0,
+    skip_bad_images: bool = False,
+    thumbnail: int = 96,
+    map: Optional["UnitMap"] = None,
+    map_trust: _Trust = 0.25,
+    position_columns: Optional[Tuple[str, str]] = None,
+    sigma_column: Optional[str] = None,
+    position_sigma: Optional[float] = None,
+    out: Optional[_Path] = None,
+) -> Plan:
+    """From a folder of traverse images to a Plan, as `downlink run` does (the same library
+    call, defaults and plan.json): the images of `manifest` (a CSV in traverse order: `file`
+    relative to `images`; optional `known`, `label_column`, a cost column, positions), or every
+    image of the folder in file-name order, classified by `classifier` (None: the built-in one)
+    into `evidence` for `model` (None: the built-in one); `method` chooses `budget` images or
+    at most `cost_budget` of `cost_column`, `baselines` scored beside it. With `map` (a
+    UnitMap), the map's evidence enters at the manifest's positions with `position_sigma` or
+    `sigma_column`, weighted by `map_trust`. With `out`, also writes plan.csv, plan.json and
+    report.html there. Ctrl-C interrupts it."""
+
 def sweep(
     length: int = 30,
     budget: int = 6,

@@ -1,8 +1,9 @@
 //! `downlink._downlink`: the Python bindings of the `downlink` library.
 //!
-//! Everything here converts Python values into the library's types, calls the library with the
-//! interpreter detached (so other Python threads run during long calls), and converts the answer
-//! back into NumPy arrays and Python objects. Every error, the library's and a bad argument's
+//! Everything here converts Python values into the library's types, calls the library in a
+//! worker thread with the interpreter released (so other Python threads run during long calls,
+//! and Ctrl-C ends them at once: [`interrupt`]), and converts the answer back into NumPy arrays
+//! and Python objects. Every error, the library's and a bad argument's
 //! alike, is raised as `downlink.DownlinkError` (a `ValueError`) with one line of text: the
 //! library's own message where the library found the fault.
 
@@ -17,6 +18,7 @@ mod fit;
 mod interrupt;
 mod map;
 mod model;
+mod plan;
 mod selection;
 mod sweep;
 mod texture;
@@ -42,11 +44,13 @@ fn _downlink(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<map::MapLabels>()?;
     m.add_class::<fit::BaumWelchResult>()?;
     m.add_class::<texture::ClassifyIter>()?;
+    m.add_class::<plan::Plan>()?;
     m.add_function(wrap_pyfunction!(selection::select, m)?)?;
     m.add_function(wrap_pyfunction!(selection::evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(fit::fit_supervised, m)?)?;
     m.add_function(wrap_pyfunction!(fit::baum_welch, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(plan::plan_images, m)?)?;
     m.add_function(wrap_pyfunction!(map::label_from_map, m)?)?;
     m.add_function(wrap_pyfunction!(map::map_probabilities, m)?)?;
     m.add_function(wrap_pyfunction!(map::map_state_probabilities, m)?)?;

@@ -46,7 +46,8 @@ const GEOJSON: &str = "geojson";
 /// `UnitMap.load(path)` or `UnitMap.from_geojson(text_or_mapping)`.
 #[pyclass(name = "UnitMap", module = "downlink", frozen)]
 pub struct UnitMap {
-    inner: lib::UnitMap,
+    /// The library's map.
+    pub inner: lib::UnitMap,
     /// The GeoJSON it was read from (for pickling).
     source: Vec<u8>,
 }
@@ -555,7 +556,7 @@ pub fn map_state_probabilities<'py>(
 
 /// `map_trust`: a weight in [0, 1], or "auto"; without it the library's default (the command
 /// line's).
-fn trust_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<MapTrust> {
+pub fn trust_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<MapTrust> {
     let Some(obj) = obj else { return Ok(DEFAULT_MAP_TRUST) };
     if let Ok(s) = obj.cast::<PyString>() {
         return s.to_cow()?.parse::<MapTrust>().map_err(|e| error(format!("map_trust: {e}")));

@@ -4,6 +4,8 @@ import itertools
 import os
 import pathlib
 import shutil
+import struct
+import zlib
 
 import numpy as np
 import pytest
@@ -110,3 +112,19 @@ def cli():
         pytest.skip("the downlink binary is absent (build it with cargo build --release, or set "
                     "DOWNLINK_BIN)")
     return path
+
+
+def png(path, pixels):
+    """Writes an 8-bit PNG: grey for an (h, w) array, RGB for (h, w, 3) (no dependency beyond
+    zlib)."""
+    h, w = pixels.shape[:2]
+    colour = 2 if pixels.ndim == 3 else 0
+    raw = b"".join(b"\x00" + pixels[r].astype(np.uint8).tobytes() for r in range(h))
+
+    def chunk(kind, data):
+        return (struct.pack(">I", len(data)) + kind + data
+                + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF))
+
+    ihdr = struct.pack(">IIBBBBB", w, h, 8, colour, 0, 0, 0)
+    path.write_bytes(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(raw))
+                     + chunk(b"IEND", b""))

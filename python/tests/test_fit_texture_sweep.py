@@ -1,10 +1,8 @@
 """Fitting, the texture classifier and the sweep."""
 
-import struct
-import zlib
-
 import numpy as np
 import pytest
+from conftest import png
 
 import downlink
 
@@ -55,22 +53,6 @@ def test_baum_welch_reports_the_likelihood_of_its_model(rng):
     ref.startprob_, ref.transmat_, ref.emissionprob_ = hmm.initial, hmm.transition, hmm.emission
     ref.n_features = 2
     assert abs(ref.score(np.concatenate(seqs).reshape(-1, 1), [200] * 3) - ll) < 1e-6 * abs(ll)
-
-
-def png(path, pixels):
-    """Writes an 8-bit PNG: grey for an (h, w) array, RGB for (h, w, 3) (no dependency beyond
-    zlib)."""
-    h, w = pixels.shape[:2]
-    colour = 2 if pixels.ndim == 3 else 0
-    raw = b"".join(b"\x00" + pixels[r].astype(np.uint8).tobytes() for r in range(h))
-
-    def chunk(kind, data):
-        return (struct.pack(">I", len(data)) + kind + data
-                + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF))
-
-    ihdr = struct.pack(">IIBBBBB", w, h, 8, colour, 0, 0, 0)
-    path.write_bytes(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(raw))
-                     + chunk(b"IEND", b""))
 
 
 def test_texture_classifier_files_and_arrays_agree(tmp_path, rng):
