@@ -227,3 +227,31 @@ def test_the_defaults_are_runs(cli):
         checked.append(name)
     assert {"cost_column", "thumbnail", "prior_strength", "baselines", "method", "seed",
             "evidence", "label_column", "map_trust", "adapt_transitions"} <= set(checked)
+
+
+def test_plan_images_equals_run_with_a_map(cli, folder, tmp_path):
+    """On a synthetic traverse with a unit map and positions in the manifest, plan_images and
+    `downlink run --map` write the same three files, byte for byte."""
+    files = sorted(p.name for p in folder.iterdir())
+    manifest = tmp_path / "m.csv"
+    rows = [f"{f},{10.0 * i},5.0,{'soil' if i < 4 else 'sand'}" for i, f in enumerate(files)]
+    manifest.write_text("file,x,y,label\n" + "\n".join(rows) + "\n")
+    units = [("soil", -5, 35), ("sand", 35, 80)]
+    features = ",".join(
+        '{"type": "Feature", "properties": {"unit": "%s"}, "geometry": {"type": "Polygon", '
+        '"coordinates": [[[%d, -10], [%d, -10], [%d, 20], [%d, 20], [%d, -10]]]}}'
+        % (u, a, b, b, a, a) for u, a, b in units)
+    geojson = tmp_path / "units.geojson"
+    geojson.write_text('{"type": "FeatureCollection", "features": [%s]}' % features)
+    run_out, py_out = tmp_path / "run", tmp_path / "py"
+    subprocess.run([cli, "run", "--images", str(folder), "--manifest", str(manifest),
+                    "--budget", "3", "--map", str(geojson), "--position-sigma", "2",
+                    "--map-trust", "0.5", "--out", str(run_out)], check=True,
+                   capture_output=True)
+    plan = downlink.plan_images(folder, 3, manifest=manifest, map=downlink.UnitMap.load(geojson),
+                                position_sigma=2.0, map_trust=0.5, out=py_out)
+    assert "map" in dict(plan.inputs) and plan.classification_accuracy is not None
+    for name in ["plan.json", "plan.csv", "report.html"]:
+        assert (py_out / name).read_bytes() == (run_out / name).read_bytes(), name
+    with pytest.raises(downlink.DownlinkError, match="position_sigma"):
+        downlink.plan_images(folder, 3, manifest=manifest, map=downlink.UnitMap.load(geojson))
