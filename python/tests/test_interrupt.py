@@ -49,6 +49,8 @@ def test_a_long_select_stops_on_ctrl_c():
 
 
 def test_a_long_sweep_stops_on_ctrl_c():
-    # The command line's 625-cell grid at 200 trials: far longer than the interrupt's delay.
-    latency = interrupted_after(0.3, lambda: downlink.sweep(length=60, budget=10))
+    # 144 cells of 200 trials: a few seconds (the abandoned rest runs on in the background).
+    grid = [0.02 + 0.04 * i for i in range(12)]
+    latency = interrupted_after(
+        0.3, lambda: downlink.sweep(length=60, budget=10, switch=grid, error=grid))
     assert latency < 1.0, f"{latency:.3f} s from the interrupt to KeyboardInterrupt"
