@@ -495,3 +495,49 @@ impl LogProduct {
         self.log + self.product.ln()
     }
 }
+
+#[cfg(test)]
+mod tiny_transitions {
+    use super::*;
+    use crate::hmm::{posterior_chain, viterbi, Evidence, Hmm};
+    use crate::matrix::Matrix;
+    use crate::select::{self, Budget, Prepared, Route, RouteOptions};
+
+    /// Valid models whose off-diagonal transitions are as small as `f64` allows (down to the
+    /// least subnormal) give finite posteriors, chains, entropies and selections on a traverse
+    /// whose classifications switch once (an event the model deems nearly impossible).
+    #[test]
+    fn tiny_off_diagonals_give_finite_answers() {
+        for &eps in &[1e-150, 1e-163, 1e-200, 1e-300, 5e-324] {
+            for d in [2usize, 3, 5] {
+                let mut a = Matrix::zeros(d, d);
+                for u in 0..d {
+                    for v in 0..d {
+                        a.set(u, v, if u == v { 1.0 - (d - 1) as f64 * eps } else { eps });
+                    }
+                }
+                let names: Vec<String> = (0..d).map(|i| i.to_string()).collect();
+                let b = Matrix::symmetric_stochastic(d, 0.9);
+                let init = vec![1.0 / d as f64; d];
+                let hmm = Hmm::new(names.clone(), init, a, Some((names, b))).unwrap();
+                let obs: Vec<usize> = (0..200).map(|t| usize::from(t >= 100)).collect();
+                let ev = Evidence::from_symbols(&hmm, &obs).unwrap();
+                let at = format!("eps {eps:e}, d {d}");
+                let p = posterior(&hmm, &ev).unwrap();
+                assert!(p.marginals.as_slice().iter().all(|x| x.is_finite()), "{at}");
+                assert!(p.log_likelihood.is_finite(), "{at}");
+                let chain = posterior_chain(&hmm, &ev).unwrap();
+                assert!(chain.marginal_entropies().iter().all(|h| h.is_finite()), "{at}");
+                let costs = select::SegmentCosts::compute(&chain);
+                let best = select::optimal(&costs, &Budget::Count(3), &Default::default()).unwrap();
+                assert!(best.expected_residual_entropy_bits.is_finite(), "{at}");
+                let opts = RouteOptions { route: Route::Banded, ..Default::default() };
+                let banded = Prepared::with_options(&chain, opts)
+                    .optimal(&Budget::Count(3), &Default::default())
+                    .unwrap();
+                assert!(banded.gap_bits.is_finite() && banded.gap_bits >= 0.0, "{at}");
+                assert!(viterbi(&hmm, &ev).unwrap().log_joint.is_finite(), "{at}");
+            }
+        }
+    }
+}

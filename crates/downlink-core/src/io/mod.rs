@@ -25,6 +25,7 @@ mod atomic;
 mod error;
 pub mod fault;
 mod model_file;
+mod split;
 mod table;
 mod text;
 mod traverse;
@@ -36,6 +37,7 @@ pub use model_file::{
     model_to_toml, model_to_toml_with_comment, parse_model, read_model, write_model,
     write_model_with_comment,
 };
+pub use split::{split_table, DatasetSplit, SplitParams, SplitRule};
 pub use table::{is_image, labelled_runs, parse_table, read_table, runs, Table};
 pub use text::{read_text, read_text_file, MAX_TEXT_BYTES};
 pub use traverse::{locate_hmm_error, parse_traverse, read_traverse, Traverse};

@@ -51,6 +51,7 @@ pub mod images;
 mod map;
 mod priority;
 mod render;
+mod simulation;
 mod thumbnail_json;
 
 pub use build::{make_plan, PlanInput};
@@ -60,6 +61,7 @@ pub use images::{
     ImagePlanInput, ImagePlanParams, MapSource,
 };
 pub use map::{PlanMap, PlanMapInput};
+pub use simulation::SimulationRecord;
 
 use crate::report::Thumbnail;
 use downlink_core::eval::MethodOutcome;

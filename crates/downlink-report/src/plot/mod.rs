@@ -64,12 +64,14 @@
 //! `sans-serif` (normal, bold and oblique), replacing any font registered there before.
 
 mod error;
+mod figures;
 mod heatmap;
 mod map;
 mod text;
 mod traverse;
 
 pub use error::PlotError;
+pub use figures::{draw_simulation, draw_sweep, pair, traverse_figure, Files};
 pub use heatmap::{heatmap_png, heatmap_svg, Heatmap};
 pub use map::{map_png, map_svg, MAP_FIGURE_WIDTH};
 pub use traverse::{traverse_png, traverse_svg, TraverseFigure};

@@ -4,12 +4,9 @@
 use crate::output::{emit, Output};
 use anyhow::{bail, Result};
 use clap::Args;
-use downlink::io::{read_table, write_atomic, Table};
-use rand::seq::SliceRandom;
-use rand::SeedableRng;
+use downlink::io::{read_table, split_table, write_atomic, SplitParams, SplitRule};
 use serde::Serialize;
-use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 #[derive(Args, Debug)]
 #[command(about = "Split a manifest into train and test sets by whole groups (e.g. sites)")]
@@ -85,116 +82,22 @@ impl Output for Split {
     }
 }
 
-fn write_rows(path: &Path, table: &Table, rows: &[usize]) -> Result<()> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record(&table.header)?;
-    for &i in rows {
-        w.write_record(&table.records[i])?;
-    }
-    write_atomic(path, &w.into_inner()?)?;
-    Ok(())
-}
-
-/// The rows kept after --exclude-label; every excluded label must occur (a typo is an error,
-/// not a silently different split).
-fn kept_rows(a: &SplitArgs, table: &Table) -> Result<Vec<usize>> {
-    if a.exclude_label.is_empty() {
-        return Ok((0..table.len()).collect());
-    }
-    let labels = table.values(&a.label_column)?;
-    if let Some(x) = a.exclude_label.iter().find(|x| !labels.contains(&x.as_str())) {
-        bail!("--exclude-label: no row of {} has {} {x:?}", table.file, a.label_column);
-    }
-    Ok((0..table.len()).filter(|&i| !a.exclude_label.iter().any(|x| x == labels[i])).collect())
-}
-
-/// The rows of each group.
-type Groups = BTreeMap<String, Vec<usize>>;
-
-/// Groups in order of first appearance, with their rows.
-fn groups(table: &Table, column: &str, rows: &[usize]) -> Result<(Vec<String>, Groups)> {
-    let keys = table.values(column)?;
-    let mut map: BTreeMap<String, Vec<usize>> = BTreeMap::new();
-    let mut order = Vec::new();
-    for &i in rows {
-        if !map.contains_key(keys[i]) {
-            order.push(keys[i].to_owned());
+impl SplitArgs {
+    /// The library's parameters.
+    fn params(&self) -> SplitParams {
+        let rule = match (self.train_per_class, self.test_groups.is_empty()) {
+            (Some(n), _) => SplitRule::PerClass(n),
+            (None, false) => SplitRule::Groups(self.test_groups.clone()),
+            (None, true) => SplitRule::Fraction(self.test_fraction),
+        };
+        SplitParams {
+            group_column: self.segment_column.clone(),
+            label_column: self.label_column.clone(),
+            exclude_labels: self.exclude_label.clone(),
+            rule,
+            seed: self.seed,
         }
-        map.entry(keys[i].to_owned()).or_default().push(i);
     }
-    if map.len() < 2 {
-        bail!(
-            "{}: column '{column}' has {} group(s); a split needs at least 2",
-            table.file,
-            map.len()
-        );
-    }
-    Ok((order, map))
-}
-
-/// The test groups: the given ones (each must exist), or whole groups drawn at random until
-/// the test fraction of the rows is reached (at least one group stays for training).
-fn test_groups(
-    a: &SplitArgs,
-    order: &[String],
-    map: &BTreeMap<String, Vec<usize>>,
-    rows: usize,
-) -> Result<Vec<String>> {
-    if !a.test_groups.is_empty() {
-        if let Some(w) = a.test_groups.iter().find(|w| !map.contains_key(*w)) {
-            bail!("--test-groups: no group {w:?} in column '{}'", a.segment_column);
-        }
-        return Ok(a.test_groups.clone());
-    }
-    if !(a.test_fraction > 0.0 && a.test_fraction < 1.0) {
-        bail!("--test-fraction must be strictly between 0 and 1, got {}", a.test_fraction);
-    }
-    let mut shuffled = order.to_vec();
-    shuffled.shuffle(&mut rand_chacha::ChaCha8Rng::seed_from_u64(a.seed));
-    let target = (a.test_fraction * rows as f64).round() as usize;
-    let (mut taken, mut n) = (Vec::new(), 0);
-    for key in shuffled {
-        if n >= target || taken.len() + 1 == map.len() {
-            break;
-        }
-        n += map[&key].len();
-        taken.push(key);
-    }
-    taken.sort_by(|x, y| {
-        x.parse::<f64>().ok().zip(y.parse::<f64>().ok()).map_or(x.cmp(y), |(p, q)| p.total_cmp(&q))
-    });
-    Ok(taken)
-}
-
-/// N random rows of every label for training, the rest for testing.
-fn per_class(
-    a: &SplitArgs,
-    table: &Table,
-    rows: &[usize],
-    n: usize,
-) -> Result<(Vec<usize>, Vec<usize>)> {
-    let labels = table.values(&a.label_column)?;
-    let mut by_label: BTreeMap<&str, Vec<usize>> = BTreeMap::new();
-    for &i in rows {
-        by_label.entry(labels[i]).or_default().push(i);
-    }
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(a.seed);
-    let (mut train, mut test) = (Vec::new(), Vec::new());
-    for (label, mut idx) in by_label {
-        if idx.len() <= n {
-            bail!(
-                "{}: label {label:?} has {} rows; --train-per-class {n} leaves none to test",
-                table.file,
-                idx.len()
-            );
-        }
-        idx.shuffle(&mut rng);
-        train.extend_from_slice(&idx[..n]);
-        test.extend_from_slice(&idx[n..]);
-    }
-    train.sort_unstable();
-    test.sort_unstable();
-    Ok((train, test))
 }
 
 pub fn run(a: SplitArgs) -> Result<()> {
@@ -202,28 +105,14 @@ pub fn run(a: SplitArgs) -> Result<()> {
         bail!("--train-out, --test-out and --manifest must be three different files");
     }
     let table = read_table(&a.manifest)?;
-    let rows = kept_rows(&a, &table)?;
-    let (train, test, groups_out) = match a.train_per_class {
-        Some(n) => {
-            let (train, test) = per_class(&a, &table, &rows, n)?;
-            (train, test, None)
-        }
-        None => {
-            let (order, map) = groups(&table, &a.segment_column, &rows)?;
-            let test = test_groups(&a, &order, &map, rows.len())?;
-            let keys = table.values(&a.segment_column)?;
-            let (te, tr): (Vec<usize>, Vec<usize>) =
-                rows.iter().partition(|&&i| test.iter().any(|g| g == keys[i]));
-            (tr, te, Some((map.len() - test.len(), test)))
-        }
-    };
-    write_rows(&a.train_out, &table, &train)?;
-    write_rows(&a.test_out, &table, &test)?;
+    let split = split_table(&table, &a.params())?;
+    write_atomic(&a.train_out, &table.rows_csv(&split.train)?)?;
+    write_atomic(&a.test_out, &table.rows_csv(&split.test)?)?;
     let out = Split {
-        train_rows: train.len(),
-        test_rows: test.len(),
-        train_groups: groups_out.as_ref().map(|g| g.0),
-        test_groups: groups_out.map(|g| g.1).unwrap_or_default(),
+        train_rows: split.train.len(),
+        test_rows: split.test.len(),
+        train_groups: split.train_groups,
+        test_groups: split.test_groups,
         per_class: a.train_per_class,
         train_out: a.train_out.display().to_string(),
         test_out: a.test_out.display().to_string(),

@@ -224,35 +224,8 @@ fn exclude_rare(
     (rows, labels, kept, excluded)
 }
 
-pub fn run(a: TrainArgs) -> Result<()> {
-    let start = Instant::now();
-    let table = read_table(&a.manifest)?;
-    let (rows, labels, classes) = labelled_rows(&a, &table)?;
-    let (rows, labels, classes, excluded) = exclude_rare(rows, labels, classes, a.min_class_images);
-    if classes.len() < 2 {
-        bail!(
-            "{}: {} class(es) with at least --min-class-images {} images; a classifier needs at \
-             least 2",
-            table.file,
-            classes.len(),
-            a.min_class_images
-        );
-    }
-    let groups: Option<Vec<String>> = match &a.segment_column {
-        Some(g) => {
-            let v = table.values(g)?;
-            Some(rows.iter().map(|&i| v[i].to_owned()).collect())
-        }
-        None => None,
-    };
-    let paths = table.image_paths(&a.images, &rows)?;
-    let features = FeatureParams {
-        crop: a.crop.clone(),
-        texton_images: a.texton_images,
-        seed: a.seed,
-        ..FeatureParams::default()
-    };
-    let cv = CvParams { folds: a.folds, seed: a.seed, ..CvParams::default() };
+/// The search space of the preset, with the grids given on the command line in place of its own.
+fn search_space(a: &TrainArgs) -> Result<SearchSpace> {
     let mut space = match a.preset {
         Preset::Search => SearchSpace::default(),
         Preset::Seed => SearchSpace::seed(),
@@ -278,6 +251,49 @@ pub fn run(a: TrainArgs) -> Result<()> {
     if !a.normalisation.is_empty() {
         space.normalisations = a.normalisation.clone();
     }
+    Ok(space)
+}
+
+/// The --segment-column value of every training row, when given.
+fn group_values(a: &TrainArgs, table: &Table, rows: &[usize]) -> Result<Option<Vec<String>>> {
+    Ok(match &a.segment_column {
+        Some(g) => {
+            let v = table.values(g)?;
+            Some(rows.iter().map(|&i| v[i].to_owned()).collect())
+        }
+        None => None,
+    })
+}
+
+/// A classifier needs at least two classes with --min-class-images images.
+fn check_class_count(a: &TrainArgs, table: &Table, classes: usize) -> Result<()> {
+    if classes < 2 {
+        bail!(
+            "{}: {classes} class(es) with at least --min-class-images {} images; a classifier \
+             needs at least 2",
+            table.file,
+            a.min_class_images
+        );
+    }
+    Ok(())
+}
+
+pub fn run(a: TrainArgs) -> Result<()> {
+    let start = Instant::now();
+    let table = read_table(&a.manifest)?;
+    let (rows, labels, classes) = labelled_rows(&a, &table)?;
+    let (rows, labels, classes, excluded) = exclude_rare(rows, labels, classes, a.min_class_images);
+    check_class_count(&a, &table, classes.len())?;
+    let groups = group_values(&a, &table, &rows)?;
+    let paths = table.image_paths(&a.images, &rows)?;
+    let features = FeatureParams {
+        crop: a.crop.clone(),
+        texton_images: a.texton_images,
+        seed: a.seed,
+        ..FeatureParams::default()
+    };
+    let cv = CvParams { folds: a.folds, seed: a.seed, ..CvParams::default() };
+    let space = search_space(&a)?;
     let passes = (a.texton_images.min(paths.len()) + paths.len()) as u64;
     let bar = progress_bar(passes, "images");
     let groups = a.segment_column.as_deref().zip(groups.as_deref());
