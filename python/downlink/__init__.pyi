@@ -239,7 +239,9 @@ def select(
     first, or the training set's class balance is counted again at every image). Methods: "optimal" (exact), "periodic", "random", "uncertainty",
     "greedy". For "optimal", `route` "auto" takes the exact table when it fits `max_memory`
     bytes (2 GiB) and the certified banded route otherwise ("exact" and "banded" force one);
-    `tolerance` bounds the banded route's gap in bits (default 1e-6 x the prior ER).
+    `tolerance` bounds the banded route's gap in bits (default 1e-6 x the prior ER); the
+    result's exact, lower_bound_bits, gap_bits, tolerance_bits, band and route_reason say what
+    was proven and why that route. The work runs in another thread: Ctrl-C interrupts it.
 
     With `map` (a UnitMap), `positions` (T x 2, in the map's coordinates) and `sigma` (the
     localisation sigma in metres, a number or T), each image's unit probabilities on the map,
