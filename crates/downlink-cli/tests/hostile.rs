@@ -395,3 +395,25 @@ fn selection_work_above_the_limit_names_its_estimate() {
     assert!(e.contains("t.csv: selecting from 5000 images on 100 states"), "{e}");
     assert!(e.contains("multiply-adds"), "{e}");
 }
+
+/// Sweeps whose figures of merit are undefined in every cell (no boundary at switch 0; no gaps
+/// with nothing returned) write the figures that have data instead of failing on the others.
+#[test]
+fn sweeps_without_boundaries_or_returns_still_draw() {
+    let dir = tempfile::tempdir().unwrap();
+    for (out, extra) in [("a", ["--switch", "0"]), ("b", ["--budget", "0"])] {
+        let mut args = vec!["sweep", "--trials", "3", "--error", "0.1", "--out", out];
+        if extra[0] != "--switch" {
+            args.extend(["--switch", "0.1"]);
+        }
+        args.extend(extra);
+        let o = downlink().current_dir(dir.path()).args(&args).output().unwrap();
+        assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+        assert!(dir.path().join(out).join("sweep.csv").is_file());
+        let svgs = std::fs::read_dir(dir.path().join(out))
+            .unwrap()
+            .filter(|e| e.as_ref().unwrap().path().extension().is_some_and(|x| x == "svg"))
+            .count();
+        assert!(svgs > 0, "{args:?}: no figure");
+    }
+}

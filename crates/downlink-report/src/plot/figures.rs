@@ -182,6 +182,11 @@ impl<'a> Grid<'a> {
     }
 }
 
+/// Whether no cell of a grid has a value.
+fn no_data(values: &[Vec<f64>]) -> bool {
+    values.iter().flatten().all(|v| v.is_nan())
+}
+
 /// log2 of the ratio, so that "half" and "double" sit symmetrically about 0; NaN unless both
 /// are positive.
 fn log2_ratio(a: &[Vec<f64>], b: &[Vec<f64>]) -> Vec<Vec<f64>> {
@@ -189,7 +194,9 @@ fn log2_ratio(a: &[Vec<f64>], b: &[Vec<f64>]) -> Vec<Vec<f64>> {
     a.iter().zip(b).map(|(p, q)| p.iter().zip(q).map(|(x, y)| ratio(x, y)).collect()).collect()
 }
 
-/// Heat maps of every figure of merit for every method, and the ratio optimal / periodic.
+/// Heat maps of every figure of merit for every method, and the ratio optimal / periodic. A
+/// map with no value in any cell (the boundary distance when no cell has a boundary, switch
+/// probability 0; gap variances and ratios at budget 0) is left out, not drawn empty.
 ///
 /// # Errors
 /// [`PlotError::Chart`] for no rows or a grid that cannot be drawn.
@@ -205,13 +212,20 @@ pub fn draw_sweep(rows: &[SweepRow]) -> Result<Files, PlotError> {
         for method in &grid.methods {
             let title = format!("{} · {method} · {setting}", m.title);
             let unit = format!("{} ({})", m.what, m.unit);
-            let map = grid.heatmap(title, unit, grid.values(method, m.get), None);
+            let values = grid.values(method, m.get);
+            if no_data(&values) {
+                continue;
+            }
+            let map = grid.heatmap(title, unit, values, None);
             let stem = format!("{}_{method}", m.key);
             written.extend(pair(&stem, heatmap_svg(&map)?, heatmap_png(&map)?));
         }
         if m.ratio && has("optimal") && has("periodic") {
             let values =
                 log2_ratio(&grid.values("optimal", m.get), &grid.values("periodic", m.get));
+            if no_data(&values) {
+                continue;
+            }
             let title = format!("{} · optimal / periodic · {setting}", m.title);
             let label = "log2(optimal / periodic): 0 = equal, -1 = optimal halves it".to_owned();
             let map = grid.heatmap(title, label, values, Some(0.0));
