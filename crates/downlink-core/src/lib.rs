@@ -31,8 +31,9 @@
 //! let plan = select::optimal(&costs, &Budget::Count(2), &Constraints::default()).unwrap();
 //! // The two returned images straddle the likely boundary between images 3 and 4.
 //! assert_eq!(plan.selected, vec![3, 4]);
-//! // Returning them can only lower the expected entropy left over.
-//! assert!(plan.expected_residual_entropy_bits < costs.prior_residual_entropy_bits());
+//! // 1.4619 bits are expected to be left unknown with nothing returned, 0.4438 after the two.
+//! assert!((costs.prior_residual_entropy_bits() - 1.4619).abs() < 5e-5);
+//! assert!((plan.expected_residual_entropy_bits - 0.4438).abs() < 5e-5);
 //! ```
 #![deny(missing_docs)]
 #![warn(clippy::float_cmp)]

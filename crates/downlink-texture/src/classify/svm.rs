@@ -749,8 +749,9 @@ impl Svm {
 
     /// The predicted class by the one-vs-one vote ([`Svm::predict`]) and class probabilities
     /// that agree with it: the coupled Platt probabilities ([`Svm::predict_proba`]) moved to
-    /// the nearest distribution (Euclidean) in which the voted class is a most probable one
-    /// ([`with_mode`]). They differ from [`Svm::predict_proba`] only where the coupling ranks
+    /// the nearest distribution (Euclidean) in which the voted class is a most probable one:
+    /// the voted class and the classes above it that the projection reaches share their mean,
+    /// the others keep their values. They differ from [`Svm::predict_proba`] only where the coupling ranks
     /// another class above the vote, which happens near a tie of the pairwise machines (the
     /// Platt offsets `B_ab` move each pair's 50 % point away from `f_ab = 0`): on the 2,600
     /// AI4Mars Navcam images of the shipped classifier, 4. The vote stays the decision because

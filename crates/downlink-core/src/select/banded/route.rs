@@ -128,7 +128,7 @@ pub struct Certified {
     pub band_stop: Option<BandStop>,
 }
 
-/// Why [`optimal_banded`] stopped widening its band.
+/// Why [`optimal_banded`](super::optimal_banded) stopped widening its band.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum BandStop {
