@@ -252,8 +252,49 @@ mod tests {
     use crate::hmm::{posterior_chain, Evidence, Hmm};
     use crate::select::banded::bounds::BandedBounds;
     use crate::select::problem::Problem;
-    use crate::select::{Budget, Constraints};
+    use crate::select::{expected_residual_entropy, Budget, Constraints, SegmentCosts};
     use rand::{Rng, SeedableRng};
+
+    /// The same moves on the exact table ([`SegmentCosts`], the other [`SegmentCost`]): the
+    /// subset stays feasible with its required image, and its exact `ER` never rises (the
+    /// table's path value is the `ER` that `expected_residual_entropy` computes).
+    #[test]
+    fn local_moves_on_the_exact_table_lower_the_exact_er() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12);
+        let mut lowered = 0;
+        for case in 0..30 {
+            let hmm = Hmm::symmetric(2 + case % 2, 0.9, 0.8).unwrap();
+            let t_len = rng.gen_range(6..120);
+            let symbols: Vec<usize> = (0..t_len).map(|_| rng.gen_range(0..2 + case % 2)).collect();
+            let chain =
+                posterior_chain(&hmm, &Evidence::from_symbols(&hmm, &symbols).unwrap()).unwrap();
+            let costs: Vec<u64> = (0..t_len).map(|_| rng.gen_range(1..6)).collect();
+            let budget = Budget::Cost { costs: costs.clone(), budget: t_len as u64 };
+            let cons = Constraints { must: vec![t_len / 2], must_not: vec![] };
+            let prob = Problem::new(chain.known(), &budget, &cons).unwrap();
+            let nodes = Nodes::new(&prob);
+            let exact = SegmentCosts::compute(&chain);
+            let mut sel = vec![t_len / 2];
+            let mut spent = costs[t_len / 2];
+            for t in (0..t_len).step_by(4) {
+                if t != t_len / 2 && spent + costs[t] <= t_len as u64 {
+                    sel.push(t);
+                    spent += costs[t];
+                }
+            }
+            sel.sort_unstable();
+            let before = expected_residual_entropy(&chain, &sel).unwrap();
+            shift_moves(&exact, &nodes, &mut sel);
+            let how = if case % 2 == 0 { Exchange::Pareto } else { Exchange::BestPerGap };
+            exchange_moves(&exact, &nodes, &mut sel, how);
+            let after = expected_residual_entropy(&chain, &sel).unwrap();
+            assert!((exact.path_value(&sel) - after).abs() < 1e-9, "case {case}");
+            assert!(after <= before + 1e-9, "case {case}: {before} -> {after}");
+            assert!(prob.fits(&budget, &sel) && sel.contains(&(t_len / 2)), "case {case}");
+            lowered += usize::from(after < before - 1e-9);
+        }
+        assert!(lowered > 15, "only {lowered} of 30 lowered");
+    }
 
     /// `shift_moves` and both exchange searches keep a subset feasible, ascending, free of excluded
     /// images and with its required ones, and never raise its bound; on random chains from an
