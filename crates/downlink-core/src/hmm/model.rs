@@ -205,13 +205,14 @@ fn shape(what: &'static str, expected: String, got: usize) -> HmmError {
     HmmError::Shape { what, expected, got: got.to_string() }
 }
 
+/// The first name that occurs twice is the error; `O(n)` expected time (a hash set), so that
+/// large alphabets are checked in linear time.
 fn unique(names: &[String], what: &'static str) -> Result<(), HmmError> {
-    for (i, n) in names.iter().enumerate() {
-        if names[..i].contains(n) {
-            return Err(HmmError::DuplicateName { what, name: n.clone() });
-        }
+    let mut seen = std::collections::HashSet::with_capacity(names.len());
+    match names.iter().find(|n| !seen.insert(n.as_str())) {
+        Some(n) => Err(HmmError::DuplicateName { what, name: n.clone() }),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 fn check_row(matrix: &'static str, row: usize, p: &[f64]) -> Result<(), HmmError> {

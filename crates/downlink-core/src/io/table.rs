@@ -142,12 +142,13 @@ impl Table {
     /// error at the first row whose value is not among them.
     pub fn indices_of(&self, name: &str, names: &[String]) -> Result<Vec<usize>, IoError> {
         let j = self.require(name)?;
+        let index = name_index(names);
         self.records
             .iter()
             .enumerate()
             .map(|(i, r)| {
                 let v = &r[j];
-                names.iter().position(|n| n == v).ok_or_else(|| {
+                index.get(v.as_str()).copied().ok_or_else(|| {
                     self.error_at(
                         i,
                         name,
@@ -178,12 +179,13 @@ impl Table {
         names: &[String],
     ) -> Result<Vec<Option<usize>>, IoError> {
         let j = self.require(name)?;
+        let index = name_index(names);
         self.records
             .iter()
             .enumerate()
             .map(|(i, r)| match r[j].as_str() {
                 "" => Ok(None),
-                v => names.iter().position(|n| n == v).map(Some).ok_or_else(|| {
+                v => index.get(v).copied().map(Some).ok_or_else(|| {
                     let list = super::error::quoted_list(names);
                     self.error_at(i, name, format!("{v:?} is not one of {list} (or empty)"))
                 }),
@@ -450,4 +452,14 @@ impl Table {
             records: files.into_iter().map(|f| vec![f]).collect(),
         })
     }
+}
+
+/// Each name's first position: lookups in `O(1)` instead of a scan of the names, so that coding
+/// `n` rows against `m` names is `O(n + m)`.
+pub(crate) fn name_index(names: &[String]) -> std::collections::HashMap<&str, usize> {
+    let mut index = std::collections::HashMap::with_capacity(names.len());
+    for (i, n) in names.iter().enumerate() {
+        index.entry(n.as_str()).or_insert(i);
+    }
+    index
 }

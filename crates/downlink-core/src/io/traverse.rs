@@ -238,13 +238,15 @@ pub fn parse_traverse<R: Read>(reader: R, file: &str, hmm: &Hmm) -> Result<Trave
     let mut lik = Vec::new();
     let mut costs = Vec::new();
     let mut known = Vec::with_capacity(t_len);
+    // Symbol names to indices once: O(T + m), not O(T m), for large alphabets.
+    let symbol_of = super::table::name_index(hmm.symbols());
     for (t, (rec, &line)) in records.iter().zip(&lines).enumerate() {
         let at = Some(line);
         ids.push(id_col.map_or_else(|| t.to_string(), |j| rec[j].clone()));
         match &source {
             Source::Obs(j) => {
                 let v = &rec[*j];
-                let y = hmm.symbol_index(v).ok_or_else(|| {
+                let y = symbol_of.get(v.as_str()).copied().ok_or_else(|| {
                     err(
                         at,
                         Some("obs"),
