@@ -128,7 +128,7 @@ class Hmm:
         self, length: int, seed: int = 0
     ) -> Tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]]:
         """Draws a traverse of `length` images (ChaCha8 seeded with `seed`, as the library and
-        `downlink bench` do): (labels, obs), the state index and the symbol index of each
+        its benchmark harness do): (labels, obs), the state index and the symbol index of each
         image."""
     def __eq__(self, other: object) -> bool: ...
 
@@ -274,7 +274,8 @@ def fit_supervised(
     """A model counted from labelled sequences: `labels` (state indices) and `obs` (symbol
     indices, or None for no emission matrix), a list of sequences (one per segment) or one flat
     sequence cut by `lengths` (hmmlearn's X, lengths); a pseudocount is added to every count.
-    At most 4096 states and 2^20 symbols (refused before any allocation). The former keyword
+    At most 2^26 matrix cells (d^2 + d m, the library's shared limit, refused before any
+    allocation). The former keyword
     `states=` for `labels` still works, with a DeprecationWarning."""
 
 class BaumWelchResult:
@@ -316,8 +317,9 @@ def baum_welch(
     lengths: Optional[_Ints] = None,
 ) -> BaumWelchResult:
     """Baum-Welch EM on unlabelled sequences (a list, or one flat sequence cut by `lengths`),
-    `restarts` random starts from ChaCha8 seeded by `seed`. At most 2^20 symbols, 10^4
-    restarts and 2^31 cells of starting models (refused before any allocation)."""
+    `restarts` random starts from ChaCha8 seeded by `seed`. The library's limits apply, refused
+    before any allocation: at most 64 states, 1,000 restarts, 100,000 iterations, 2^26 matrix
+    cells and restarts x max_iter x images x states^2 of 3e9."""
 
 def default_model() -> Hmm:
     """The traverse model `downlink run` uses when no --model is given (AI4Mars Navcam:

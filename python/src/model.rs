@@ -262,8 +262,8 @@ impl Hmm {
     }
 
     /// Draws a traverse of `length` images from the model (a ChaCha8 generator seeded with
-    /// `seed`, as the library and `downlink bench` do): (labels, obs), the state index and the
-    /// symbol index of each image, two int64 arrays.
+    /// `seed`, as the library and its benchmark harness do): (labels, obs), the state index and
+    /// the symbol index of each image, two int64 arrays.
     #[pyo3(signature = (length, seed=args::int(0)), text_signature = "($self, length, seed=0)")]
     fn sample<'py>(
         &self,
