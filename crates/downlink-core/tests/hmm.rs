@@ -214,3 +214,18 @@ fn multiplied_rows_refuse_impossible_or_malformed_factors() {
     assert!(matches!(ev.multiply_rows(&short), Err(HmmError::Shape { .. })));
     assert_eq!(ev, before);
 }
+
+/// An emission matrix over no symbols is named for what it is, not as a shape mismatch whose
+/// two sides read the same ("expected 2 x 0, got 2 x 0").
+#[test]
+fn an_emission_matrix_without_symbols_says_so() {
+    use downlink_core::hmm::Hmm;
+    use downlink_core::Matrix;
+    let names = vec!["a".to_string(), "b".to_string()];
+    let a = Matrix::symmetric_stochastic(2, 0.9);
+    let e = Hmm::new(names, vec![0.5, 0.5], a, Some((Vec::new(), Matrix::zeros(2, 0))))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("at least one symbol"), "{e}");
+    assert!(!e.contains("2 x 0"), "{e}");
+}

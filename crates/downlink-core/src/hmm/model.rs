@@ -130,7 +130,13 @@ impl Hmm {
         }
         if let Some(b) = &self.emission {
             unique(&self.symbols, "symbol")?;
-            if self.symbols.is_empty() || b.rows() != d || b.cols() != self.symbols.len() {
+            if self.symbols.is_empty() {
+                return Err(HmmError::InvalidParameter {
+                    name: "symbols",
+                    reason: "an emission matrix needs at least one symbol, got none".into(),
+                });
+            }
+            if b.rows() != d || b.cols() != self.symbols.len() {
                 return Err(HmmError::Shape {
                     what: "emission",
                     expected: format!("{d} x {} (states x symbols)", self.symbols.len()),
