@@ -800,3 +800,16 @@ fn concurrent_writers_of_one_set_take_turns() {
         std::fs::read_dir(root.path(".")).unwrap().map(|e| e.unwrap().file_name()).collect();
     assert_eq!(names.len(), 1, "{names:?}"); // the set only: no staging folder, no lock file
 }
+
+/// Unquoted fields are trimmed; a quoted field keeps its spaces, so that a file name with a
+/// leading space can be named in a manifest.
+#[test]
+fn quoted_fields_keep_their_spaces() {
+    let csv = "file , label\n\" a.png\", soil\n  b.png  ,\"sand \"\n   \n\"c,\"\"d\"\" \",rock\n";
+    let t = downlink_core::io::parse_table(csv.as_bytes(), "m.csv").unwrap();
+    assert_eq!(t.header, ["file", "label"]);
+    assert_eq!(t.records[0], [" a.png", "soil"]);
+    assert_eq!(t.records[1], ["b.png", "sand "]);
+    assert_eq!(t.records[2], ["c,\"d\" ", "rock"]);
+    assert_eq!(t.lines, [2, 3, 5]);
+}

@@ -7,7 +7,8 @@ use std::io::Read;
 use std::ops::Range;
 use std::path::Path;
 
-/// A CSV file: header, rows of trimmed fields, and the 1-based file line of each row.
+/// A CSV file: header, rows of trimmed fields, and the 1-based file line of each row. A quoted
+/// field keeps its spaces (`" name.png"`).
 ///
 /// Whitespace-only lines are skipped anywhere, a UTF-8 byte-order mark is dropped, and every
 /// row must have as many fields as the header.
@@ -248,7 +249,7 @@ pub fn parse_table<R: Read>(reader: R, file: &str) -> Result<Table, IoError> {
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(false)
         .flexible(true)
-        .trim(csv::Trim::All)
+        .trim(csv::Trim::None)
         .from_reader(input);
     let mut rows = Vec::new();
     let mut record = csv::StringRecord::new();
@@ -257,13 +258,15 @@ pub fn parse_table<R: Read>(reader: R, file: &str) -> Result<Table, IoError> {
         match rdr.read_record(&mut record) {
             Ok(false) => break,
             Ok(true) => {
+                let start = record.position().map_or(0, csv::Position::byte);
+                let fields = trimmed_fields(&record, &input[usize::try_from(start).unwrap_or(0)..]);
                 // A whitespace-only line (e.g. a trailing one) is no record.
-                if record.len() == 1 && record[0].is_empty() {
+                if fields.len() == 1 && fields[0].is_empty() {
                     continue;
                 }
-                last_start = record.position().map_or(0, csv::Position::byte);
+                last_start = start;
                 let line = record.position().map_or(rows.len() + 1, |p| index.line_at(p.byte()));
-                rows.push((line, record.iter().map(str::to_owned).collect::<Vec<_>>()));
+                rows.push((line, fields));
             }
             Err(e) => {
                 let line = e.position().map(|p| index.line_at(p.byte()));
@@ -350,6 +353,50 @@ impl LineIndex<'_> {
         self.line += newlines(&self.bytes[self.pos..start]);
         self.pos = start;
         self.line
+    }
+}
+
+/// The fields of `record` with the whitespace around unquoted fields removed; a quoted field is
+/// kept exactly as written between its quotes, so that a value with leading or trailing spaces
+/// (a file name, say) can be given as `" name.png"`. `raw` is the input from the record's first
+/// byte. `O(length of the record)`.
+fn trimmed_fields(record: &csv::StringRecord, raw: &[u8]) -> Vec<String> {
+    let quoted = quoted_fields(raw);
+    record
+        .iter()
+        .enumerate()
+        .map(|(j, f)| if quoted.get(j) == Some(&true) { f.to_owned() } else { f.trim().to_owned() })
+        .collect()
+}
+
+/// Which fields of the CSV record starting at `raw[0]` open with a quote, up to the first line
+/// break outside quotes.
+fn quoted_fields(raw: &[u8]) -> Vec<bool> {
+    let mut out = Vec::new();
+    let mut i = 0;
+    loop {
+        let quoted = raw.get(i) == Some(&b'"');
+        out.push(quoted);
+        if quoted {
+            i += 1;
+            while i < raw.len() {
+                if raw[i] == b'"' {
+                    if raw.get(i + 1) == Some(&b'"') {
+                        i += 2;
+                        continue;
+                    }
+                    break;
+                }
+                i += 1;
+            }
+        }
+        while i < raw.len() && !matches!(raw[i], b',' | b'\n' | b'\r') {
+            i += 1;
+        }
+        if i >= raw.len() || raw[i] != b',' {
+            return out;
+        }
+        i += 1;
     }
 }
 
