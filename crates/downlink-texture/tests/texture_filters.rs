@@ -21,7 +21,7 @@ const REFERENCE: &str = "mr8/rfs_49x49x38.f64le";
 /// is absent (the `data_*` tests are ignored unless asked for, so this only runs on request).
 fn shared_file(rel: &str) -> PathBuf {
     let Some(dir) = std::env::var_os("DOWNLINK_DATA") else {
-        panic!("needs DOWNLINK_DATA (the shared data folder, see README.md, Data): it is not set");
+        panic!("needs DOWNLINK_DATA (the shared data folder, see docs/data.md): it is not set");
     };
     let path = PathBuf::from(dir).join(rel);
     assert!(path.is_file(), "needs {} (DOWNLINK_DATA/{rel}): not found", path.display());

@@ -171,7 +171,7 @@ fn kmeans_is_seeded_and_thread_independent() {
 /// `data_*` tests are ignored unless asked for, so this only runs on request).
 fn shared_data() -> PathBuf {
     let Some(dir) = std::env::var_os("DOWNLINK_DATA") else {
-        panic!("needs DOWNLINK_DATA (the shared data folder, see README.md, Data): it is not set");
+        panic!("needs DOWNLINK_DATA (the shared data folder, see docs/data.md): it is not set");
     };
     let dir = PathBuf::from(dir);
     let manifest = dir.join("ai4mars/manifest.csv");
