@@ -813,3 +813,26 @@ fn quoted_fields_keep_their_spaces() {
     assert_eq!(t.records[2], ["c,\"d\" ", "rock"]);
     assert_eq!(t.lines, [2, 3, 5]);
 }
+
+/// A read-only output folder is refused with one line and left as it was, with no staging
+/// folder beside it.
+#[cfg(unix)]
+#[test]
+fn a_read_only_output_folder_is_left_alone() {
+    use std::os::unix::fs::PermissionsExt;
+    let root = tempfile::tempdir().unwrap();
+    let out = root.path().join("sim");
+    std::fs::create_dir(&out).unwrap();
+    std::fs::write(out.join("old.txt"), "old").unwrap();
+    std::fs::set_permissions(&out, std::fs::Permissions::from_mode(0o555)).unwrap();
+    let e = downlink_core::io::write_set(&out, &[("new.txt", b"new")]).unwrap_err().to_string();
+    std::fs::set_permissions(&out, std::fs::Permissions::from_mode(0o755)).unwrap();
+    assert!(e.contains("read-only") && e.contains("sim"), "{e}");
+    let names: Vec<String> = std::fs::read_dir(root.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names, ["sim"]);
+    assert_eq!(std::fs::read_to_string(out.join("old.txt")).unwrap(), "old");
+    assert!(!out.join("new.txt").exists());
+}

@@ -147,6 +147,12 @@ pub fn write_set(dir: &Path, files: &[(&str, &[u8])]) -> Result<(), IoError> {
             let e = io::Error::new(io::ErrorKind::InvalidInput, "it exists and is not a folder");
             return Err(err("will not write into", e));
         }
+        // A folder made read-only is left as it is (replacing it would bypass the protection,
+        // and its old set could not be removed afterwards).
+        if m.permissions().readonly() {
+            let e = io::Error::new(io::ErrorKind::PermissionDenied, "the folder is read-only");
+            return Err(err("will not write into", e));
+        }
     }
     if holds_current_dir(dir) {
         return files.iter().try_for_each(|(f, bytes)| write_atomic(&dir.join(f), bytes));
