@@ -153,7 +153,7 @@ pub use labels::{
 };
 pub use params::{Crs, MapParams, PositionParams, MARS_RADIUS_M, MAX_MAP_BYTES};
 pub use positions::{Positions, Track};
-pub use projected::{BoundingBox, DrawnFeature, MapDrawing, ProjectedMap};
-pub use projection::{haversine_m, tangential_scale, Projection};
+pub use projected::{DrawnFeature, MapDrawing, ProjectedMap};
+pub use projection::{haversine_m, tangential_scale, BoundingBox, Projection};
 pub use track::{mapped_crossings, track_distances, Crossing};
 pub use unit_map::UnitMap;

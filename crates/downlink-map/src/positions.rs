@@ -2,8 +2,7 @@
 //! (projected metres, with each image's localisation sigma).
 
 use crate::params::{Crs, PositionParams};
-use crate::projected::BoundingBox;
-use crate::{MapError, Projection};
+use crate::{BoundingBox, MapError, Projection};
 use downlink_core::io::Table;
 use serde::{Deserialize, Serialize};
 

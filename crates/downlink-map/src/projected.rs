@@ -3,33 +3,12 @@
 
 use crate::regions::resolve;
 use crate::rings::RingSet;
-use crate::{Crs, Projection, UnitMap};
+use crate::{BoundingBox, Crs, Projection};
 use geo::{Coord, LineString, Polygon};
 use serde::{Deserialize, Serialize};
 
-/// An axis-aligned box in projected metres.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct BoundingBox {
-    /// Lower-left corner `[x, y]`.
-    pub min: [f64; 2],
-    /// Upper-right corner `[x, y]`.
-    pub max: [f64; 2],
-}
-
-impl BoundingBox {
-    /// The box of a set of points (min > max when there are none).
-    pub fn of(points: impl IntoIterator<Item = [f64; 2]>) -> BoundingBox {
-        let mut b = BoundingBox { min: [f64::INFINITY; 2], max: [f64::NEG_INFINITY; 2] };
-        for p in points {
-            b.min = [b.min[0].min(p[0]), b.min[1].min(p[1])];
-            b.max = [b.max[0].max(p[0]), b.max[1].max(p[1])];
-        }
-        b
-    }
-}
-
-/// A unit map projected to planar metres ([`UnitMap::project`] or [`UnitMap::place`]),
-/// ready for point queries.
+/// A unit map projected to planar metres ([`crate::UnitMap::project`] or
+/// [`crate::UnitMap::place`]), ready for point queries.
 ///
 /// It holds two R-trees of edges: one of every ring as given (point location by the
 /// first-feature rule, distance to the nearest boundary, crossings), and one of the
@@ -57,13 +36,18 @@ pub struct ProjectedMap {
 }
 
 impl ProjectedMap {
-    pub(crate) fn new(map: &UnitMap, projection: Projection) -> ProjectedMap {
-        let polygons: Vec<Vec<Polygon<f64>>> = map
-            .features()
-            .iter()
-            .map(|f| f.polygons.iter().map(|p| project_polygon(p, &projection)).collect())
-            .collect();
-        let feature_units: Vec<usize> = map.features().iter().map(|f| f.unit).collect();
+    /// The map of `file` with unit names `units` and its features in file order, each a unit
+    /// index and its polygons in the map's coordinates, under `projection`.
+    pub(crate) fn new<'a>(
+        file: &str,
+        units: &[String],
+        features: impl IntoIterator<Item = (usize, &'a [Polygon<f64>])>,
+        projection: Projection,
+    ) -> ProjectedMap {
+        let (feature_units, polygons): (Vec<usize>, Vec<Vec<Polygon<f64>>>) = features
+            .into_iter()
+            .map(|(u, ps)| (u, ps.iter().map(|p| project_polygon(p, &projection)).collect()))
+            .unzip();
         let bbox = BoundingBox::of(
             polygons
                 .iter()
@@ -82,9 +66,9 @@ impl ProjectedMap {
                 .flat_map(|(ps, &u)| ps.iter().map(move |p| (u as u32, p))),
         );
         ProjectedMap {
-            file: map.file().to_owned(),
+            file: file.to_owned(),
             projection,
-            units: map.units().to_vec(),
+            units: units.to_vec(),
             feature_units,
             polygons,
             bbox,

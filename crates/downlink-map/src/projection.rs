@@ -1,4 +1,5 @@
-//! [`Projection`]: from the map's coordinates to planar metres around the track.
+//! [`Projection`]: from the map's coordinates to planar metres around the track; [`BoundingBox`],
+//! a box in those metres.
 //!
 //! Planar maps are used as they are ([`Projection::Identity`]). Lon/lat maps are projected
 //! with the azimuthal equidistant projection on a sphere of radius `R` centred on the track
@@ -143,6 +144,27 @@ impl Projection {
             Projection::Identity => crate::Crs::Planar,
             Projection::AzimuthalEquidistant { .. } => crate::Crs::LonLat,
         }
+    }
+}
+
+/// An axis-aligned box in projected metres.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BoundingBox {
+    /// Lower-left corner `[x, y]`.
+    pub min: [f64; 2],
+    /// Upper-right corner `[x, y]`.
+    pub max: [f64; 2],
+}
+
+impl BoundingBox {
+    /// The box of a set of points (min > max when there are none).
+    pub fn of(points: impl IntoIterator<Item = [f64; 2]>) -> BoundingBox {
+        let mut b = BoundingBox { min: [f64::INFINITY; 2], max: [f64::NEG_INFINITY; 2] };
+        for p in points {
+            b.min = [b.min[0].min(p[0]), b.min[1].min(p[1])];
+            b.max = [b.max[0].max(p[0]), b.max[1].max(p[1])];
+        }
+        b
     }
 }
 

@@ -383,10 +383,6 @@ impl UnitMap {
         self.features.get(i).map(|f| f.unit)
     }
 
-    pub(crate) fn features(&self) -> &[MapFeature] {
-        &self.features
-    }
-
     /// The projection for a track on this map: [`Projection::Identity`] for a planar map,
     /// the azimuthal equidistant projection centred on the track
     /// ([`Projection::centred_on`]) for a lon/lat map.
@@ -417,7 +413,8 @@ impl UnitMap {
                 ),
             });
         }
-        Ok(ProjectedMap::new(self, *projection))
+        let features = self.features.iter().map(|f| (f.unit, f.polygons.as_slice()));
+        Ok(ProjectedMap::new(&self.file, &self.units, features, *projection))
     }
 
     /// Projects the map and the track together ([`UnitMap::projection_for`]) and checks that
