@@ -48,18 +48,20 @@ mod check_plan;
 mod error;
 mod files;
 pub mod images;
+mod input;
 mod map;
 mod priority;
 mod render;
 mod simulation;
 mod thumbnail_json;
 
-pub use build::{make_plan, PlanInput};
+pub use build::make_plan;
 pub use error::PlanError;
 pub use images::{
     classify_table, from_images, input_provenance, BudgetSpec, Classified, EvidenceKind, ImagePlan,
     ImagePlanInput, ImagePlanParams, MapSource,
 };
+pub use input::PlanInput;
 pub use map::{PlanMap, PlanMapInput};
 pub use simulation::SimulationRecord;
 

@@ -2,7 +2,8 @@
 //! curve ([`downlink_core::select::priority`], [`downlink_core::eval::reasons()`]), made with the
 //! plan and checked with it.
 
-use super::{Plan, PlanError, PlanInput};
+use super::input::PlanInput;
+use super::{Plan, PlanError};
 use downlink_core::eval::reasons;
 use downlink_core::hmm::{Evidence, PosteriorChain};
 use downlink_core::select::{PrefixPoint, Prepared};
