@@ -12,6 +12,7 @@
 use crate::convert::{error, matrix, matrix_out, vector};
 use crate::fit::sequences;
 use crate::interrupt::interruptible;
+use downlink::hmm::estimate::expected_counts;
 use downlink::hmm::{forward_backward, viterbi, Evidence, Hmm, HmmError};
 use downlink::Matrix;
 use numpy::{PyArray1, PyArray2};
@@ -111,75 +112,12 @@ pub fn _categorical_estep<'py>(
 ) -> PyResult<(Bound<'py, PyArray1<f64>>, Floats2<'py>, Floats2<'py>, f64)> {
     let (hmm, seqs) = inputs(&model, x, lengths)?;
     let c = interruptible(py, move || expected_counts(&hmm, &seqs))?.map_err(error)?;
-    Ok((PyArray1::from_vec(py, c.start), matrix_out(py, &c.trans)?, matrix_out(py, &c.obs)?, c.ll))
-}
-
-/// Expected sufficient statistics.
-struct Counts {
-    start: Vec<f64>,
-    trans: Matrix,
-    obs: Matrix,
-    ll: f64,
-}
-
-/// The E-step over every sequence (the recurrences of the library's Baum-Welch:
-/// `gamma_t ∝ alpha_t beta_t`, `xi_t(u, v) ∝ alpha_{t-1}(u) A(u, v) e_t(v) beta_t(v)`).
-fn expected_counts(hmm: &Hmm, seqs: &[Vec<usize>]) -> Result<Counts, HmmError> {
-    let d = hmm.n_states();
-    let m = hmm.symbols().len();
-    let a = hmm.transition();
-    let mut c = Counts {
-        start: vec![0.0; d],
-        trans: Matrix::zeros(d, d),
-        obs: Matrix::zeros(d, m),
-        ll: 0.0,
-    };
-    let mut g = vec![0.0; d];
-    let mut w = vec![0.0; d];
-    let mut xi = vec![0.0; d * d];
-    for seq in seqs {
-        let ev = Evidence::from_symbols(hmm, seq)?;
-        let fb = forward_backward(hmm, &ev)?;
-        c.ll += fb.log_likelihood;
-        for (t, &y) in seq.iter().enumerate() {
-            let (al, be) = (fb.alpha.row(t), fb.beta.row(t));
-            let mut z = 0.0;
-            for ((gx, a), b) in g.iter_mut().zip(al).zip(be) {
-                *gx = a * b;
-                z += *gx;
-            }
-            if z > 0.0 {
-                for (x, gx) in g.iter().enumerate() {
-                    let p = gx / z;
-                    c.obs.set(x, y, c.obs.get(x, y) + p);
-                    if t == 0 {
-                        c.start[x] += p;
-                    }
-                }
-            }
-            if t == 0 {
-                continue;
-            }
-            let prev = fb.alpha.row(t - 1);
-            for v in 0..d {
-                w[v] = ev.at(t, v) * be[v];
-            }
-            let mut z = 0.0;
-            for u in 0..d {
-                for v in 0..d {
-                    let p = prev[u] * a.get(u, v) * w[v];
-                    xi[u * d + v] = p;
-                    z += p;
-                }
-            }
-            if z > 0.0 {
-                for (s, p) in c.trans.as_mut_slice().iter_mut().zip(&xi) {
-                    *s += p / z;
-                }
-            }
-        }
-    }
-    Ok(c)
+    Ok((
+        PyArray1::from_vec(py, c.pi),
+        matrix_out(py, &c.a)?,
+        matrix_out(py, &c.b)?,
+        c.log_likelihood,
+    ))
 }
 
 /// Refuses a model of `states` and `symbols` above the library's limit on model cells

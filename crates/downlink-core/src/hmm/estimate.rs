@@ -557,16 +557,29 @@ fn log_prior(hmm: &Hmm, c: f64) -> f64 {
     c * s
 }
 
-/// Expected sufficient statistics of the E-step.
-struct Counts {
-    pi: Vec<f64>,
-    a: Matrix,
-    b: Matrix,
-    log_likelihood: f64,
+/// Expected sufficient statistics of the Baum-Welch E-step ([`expected_counts`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Counts {
+    /// `sum over sequences of gamma_0(x)`: the posteriors of each sequence's first image.
+    pub pi: Vec<f64>,
+    /// `sum_t xi_t(u, v)`: the expected transitions, `d x d`.
+    pub a: Matrix,
+    /// `sum_{t: Y_t = y} gamma_t(x)`: the posteriors summed per symbol, `d x m`.
+    pub b: Matrix,
+    /// `ln P(Y)` in nats, summed over the sequences.
+    pub log_likelihood: f64,
 }
 
-/// E-step: `sum gamma_0`, `sum xi`, `sum gamma` per symbol, and `ln P(Y)`, over all sequences.
-fn expected_counts(hmm: &Hmm, sequences: &[Vec<usize>]) -> Result<Counts, HmmError> {
+/// The E-step of Baum-Welch (Rabiner 1989, eqs. 37-40a) over all sequences of symbol indices:
+/// `gamma_t ∝ alpha_t beta_t` and `xi_t(u, v) ∝ alpha_{t-1}(u) A(u, v) e_t(v) beta_t(v)`,
+/// summed into [`Counts`]. A front end with its own M-step (hmmlearn's priors, say) calls this.
+///
+/// # Complexity
+/// `O(T d^2)` time and `O(T d + d m)` memory.
+///
+/// # Errors
+/// [`HmmError`] for a symbol outside the model's alphabet or impossible evidence.
+pub fn expected_counts(hmm: &Hmm, sequences: &[Vec<usize>]) -> Result<Counts, HmmError> {
     let d = hmm.n_states();
     let m = hmm.symbols().len();
     let a = hmm.transition();
