@@ -582,7 +582,17 @@ pub struct MapArgs<'a, 'py> {
     pub trust: Option<&'a Bound<'py, PyAny>>,
 }
 
-impl MapArgs<'_, '_> {
+impl<'a, 'py> MapArgs<'a, 'py> {
+    /// The map's arguments of a call: the map, positions and sigma when given, and the trust.
+    pub fn new(
+        map: Option<&'a Bound<'py, PyAny>>,
+        positions: Option<&'a Bound<'py, PyAny>>,
+        sigma: Option<&'a Bound<'py, PyAny>>,
+        trust: &'a Bound<'py, PyAny>,
+    ) -> Self {
+        Self { map, positions, sigma, trust: Some(trust) }
+    }
+
     /// Multiplies the map's evidence into `evidence` as the command line's --map does
     /// (`downlink::map::apply_map_evidence`, on the model's state names); None without a map.
     pub fn apply(

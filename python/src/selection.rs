@@ -6,8 +6,9 @@ use crate::convert::{error, evidence, f64_arg, indices, indices_out, str_arg, u6
 use crate::interrupt::interruptible;
 use crate::map::MapArgs;
 use crate::model::hmm_arg;
-use downlink::hmm::posterior_chain;
+use downlink::hmm::{posterior_chain, Evidence, Hmm};
 use downlink::limits::human_bytes;
+use downlink::map::MapEvidence;
 use downlink::select::{
     expected_residual_entropy, BandedReason, Budget, Constraints, Method, Outcome, Prepared,
     RouteOptions,
@@ -292,15 +293,8 @@ pub fn select(
     map_trust: Py<PyAny>,
 ) -> PyResult<Selection> {
     let given = args::given;
-    let model = hmm_arg(hmm)?.get().inner.clone();
-    let mut ev = evidence(&model, given(obs), given(lik), given(known))?;
-    let map_args = MapArgs {
-        map: given(map),
-        positions: given(positions),
-        sigma: given(sigma),
-        trust: Some(map_trust.bind(py)),
-    };
-    let used = map_args.apply(py, model.states(), &mut ev)?;
+    let map_args = MapArgs::new(given(map), given(positions), given(sigma), map_trust.bind(py));
+    let (model, ev, used) = traverse(py, hmm, [given(obs), given(lik), given(known)], &map_args)?;
     let budget = budget_arg(given(budget), given(cost_budget), given(costs))?;
     let method = method_arg(method.bind(py), "method")?;
     let seed = u64_arg(seed.bind(py), "seed")?;
@@ -324,6 +318,20 @@ pub fn select(
     })?
     .map_err(error)?;
     Ok(Selection::new(py, &outcome, used.map(|u| u.trust)))
+}
+
+/// The model of `hmm` and the traverse's evidence: `[obs, lik, known]` with the map's evidence
+/// multiplied in (and what the map gave, with a map).
+fn traverse(
+    py: Python<'_>,
+    hmm: &Bound<'_, PyAny>,
+    [obs, lik, known]: [Option<&Bound<'_, PyAny>>; 3],
+    map_args: &MapArgs<'_, '_>,
+) -> PyResult<(Hmm, Evidence, Option<MapEvidence>)> {
+    let model = hmm_arg(hmm)?.get().inner.clone();
+    let mut ev = evidence(&model, obs, lik, known)?;
+    let used = map_args.apply(py, model.states(), &mut ev)?;
+    Ok((model, ev, used))
 }
 
 /// The expected residual entropy ER(subset) in bits of returning the images `subset` (any
@@ -350,15 +358,8 @@ pub fn evaluate(
     map_trust: Py<PyAny>,
 ) -> PyResult<f64> {
     let given = args::given;
-    let model = hmm_arg(hmm)?.get().inner.clone();
-    let mut ev = evidence(&model, given(obs), given(lik), given(known))?;
-    let map_args = MapArgs {
-        map: given(map),
-        positions: given(positions),
-        sigma: given(sigma),
-        trust: Some(map_trust.bind(py)),
-    };
-    map_args.apply(py, model.states(), &mut ev)?;
+    let map_args = MapArgs::new(given(map), given(positions), given(sigma), map_trust.bind(py));
+    let (model, ev, _) = traverse(py, hmm, [given(obs), given(lik), given(known)], &map_args)?;
     let subset = indices(subset, "subset")?;
     interruptible(py, move || {
         let chain = posterior_chain(&model, &ev).map_err(|e| e.to_string())?;
