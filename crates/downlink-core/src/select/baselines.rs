@@ -2,6 +2,7 @@
 
 use super::evaluate::expected_residual_entropy;
 use super::problem::{within, Problem};
+use super::segment_costs::SegmentCost;
 use super::{BandedBounds, Budget, Constraints, SegmentCosts, SelectError, Selection};
 use crate::hmm::PosteriorChain;
 use rand::Rng;
@@ -165,99 +166,27 @@ pub fn uncertainty(
 /// from the table). `I(S) = ER({}) - ER(S)` is monotone submodular on the chain, so for a count
 /// budget greedy reaches at least `(1 - 1/e)` of the optimal gain (Nemhauser, Wolsey and Fisher
 /// 1978). For a cost budget it adds the largest drop per unit cost while anything fits, and
-/// returns the better of that and the best single image (Krause and Guestrin 2005).
+/// returns the better of that and the best single image (Krause and Guestrin 2005). Ties go to
+/// the earliest image.
 ///
 /// # Complexity
-/// `O(k T)` after the [`SegmentCosts`].
+/// `O(T log T)` for evenly split segments (`O(k T)` at worst) after the [`SegmentCosts`].
 pub fn greedy(
     costs: &SegmentCosts,
     budget: &Budget,
     constraints: &Constraints,
 ) -> Result<Selection, SelectError> {
-    let prob = Problem::new(costs.known(), budget, constraints)?;
-    let t_len = prob.t_len;
-    let mut selected = vec![false; t_len];
-    // Problem::new checked that the required images fit, so this sum cannot wrap.
-    let mut spent: u64 = 0;
-    for t in prob.must() {
-        selected[t] = true;
-        spent += budget.image_cost(t);
-    }
-    let free = free_candidates(&prob);
-    let mut next = vec![0usize; t_len];
-    loop {
-        // next[t]: node of the first selected image after t (or the virtual end).
-        let mut nxt = t_len + 1;
-        for t in (0..t_len).rev() {
-            next[t] = nxt;
-            if selected[t] {
-                nxt = t + 1;
-            }
-        }
-        let mut best: Option<(f64, usize)> = None;
-        let mut prev_node = 0;
-        let mut fi = 0;
-        for t in 0..t_len {
-            if fi < free.len() && free[fi] == t {
-                fi += 1;
-                let c = budget.image_cost(t);
-                if !selected[t] && within(spent, c, prob.budget).is_some() {
-                    let (l, j, r) = (prev_node, t + 1, next[t]);
-                    let drop =
-                        costs.node_cost(l, r) - costs.node_cost(l, j) - costs.node_cost(j, r);
-                    let score = if prob.is_count { drop } else { drop / c as f64 };
-                    if best.is_none_or(|(b, _)| score > b) {
-                        best = Some((score, t));
-                    }
-                }
-            }
-            if selected[t] {
-                prev_node = t + 1;
-            }
-        }
-        match best {
-            Some((_, t)) => {
-                selected[t] = true;
-                spent += budget.image_cost(t); // checked to fit above
-            }
-            None => break,
-        }
-    }
-    let chosen: Vec<usize> = (0..t_len).filter(|&t| selected[t]).collect();
-    let mut result =
-        Selection { expected_residual_entropy_bits: costs.path_value(&chosen), selected: chosen };
-    if !prob.is_count {
-        let mut base = prob.must();
-        // Problem::new checked that the required images fit, so this sum cannot wrap.
-        let base_cost: u64 = base.iter().map(|&t| budget.image_cost(t)).sum();
-        let mut best_single: Option<Selection> = None;
-        for &t in &free {
-            if within(base_cost, budget.image_cost(t), prob.budget).is_some() {
-                base.push(t);
-                let mut s = base.clone();
-                s.sort_unstable();
-                base.pop();
-                let v = costs.path_value(&s);
-                if best_single.as_ref().is_none_or(|b| v < b.expected_residual_entropy_bits) {
-                    best_single =
-                        Some(Selection { selected: s, expected_residual_entropy_bits: v });
-                }
-            }
-        }
-        if let Some(b) = best_single {
-            if b.expected_residual_entropy_bits < result.expected_residual_entropy_bits {
-                result = b;
-            }
-        }
-    }
-    Ok(result)
+    let score = |selected: Vec<usize>| {
+        let v = costs.path_value(&selected);
+        Ok(Selection { selected, expected_residual_entropy_bits: v })
+    };
+    greedy_on(costs, costs.known(), budget, constraints, score)
 }
 
 /// Greedy in `O(T w)` memory: the same rule as [`greedy`], with the drops
 /// `L(l, r) - L(l, j) - L(j, r)` taken from [`BandedBounds`] instead of the `O(T^2)` table
 /// (identical to [`greedy`]'s drops whenever `r - l <= 2w`, where the bounds are exact). The
-/// best insertion of each current segment sits in a max-heap, so a step costs the length of the
-/// two segments it creates, not `T`. The returned subset is scored exactly.
+/// returned subset is scored exactly.
 ///
 /// # Complexity
 /// `O(T log T)` for evenly split segments (`O(k T)` at worst) after the bounds, plus
@@ -284,7 +213,22 @@ pub fn greedy_banded(
     budget: &Budget,
     constraints: &Constraints,
 ) -> Result<Selection, SelectError> {
-    let prob = Problem::new(chain.known(), budget, constraints)?;
+    greedy_on(bounds, chain.known(), budget, constraints, |s| scored(chain, s))
+}
+
+/// The greedy of [`greedy`] and [`greedy_banded`] on any segment costs: the best insertion of
+/// each current segment sits in a max-heap (by drop, or drop per unit cost; ties to the earliest
+/// image), so a step costs the length of the two segments it creates, not `T`. An entry whose
+/// image no longer fits the budget left is replaced by its segment's best that does. `score`
+/// gives a subset its `ER`.
+fn greedy_on<C: SegmentCost>(
+    costs: &C,
+    known: &[bool],
+    budget: &Budget,
+    constraints: &Constraints,
+    score: impl Fn(Vec<usize>) -> Result<Selection, SelectError>,
+) -> Result<Selection, SelectError> {
+    let prob = Problem::new(known, budget, constraints)?;
     let t_len = prob.t_len;
     let mut free = vec![false; t_len];
     for t in free_candidates(&prob) {
@@ -303,14 +247,14 @@ pub fn greedy_banded(
     next[prev_node] = t_len + 1;
     // Best insertion into segment (l, r) among the free images whose cost fits `room`.
     let best_in = |l: usize, r: usize, room: u64, per_cost: bool| -> Option<(f64, usize)> {
-        let whole = bounds.node_bound(l, r);
+        let whole = costs.node_cost(l, r);
         let mut best: Option<(f64, usize)> = None;
         for n in l + 1..r {
             let t = n - 1;
             if !free[t] || budget.image_cost(t) > room {
                 continue;
             }
-            let drop = whole - bounds.node_bound(l, n) - bounds.node_bound(n, r);
+            let drop = whole - costs.node_cost(l, n) - costs.node_cost(n, r);
             let score = if per_cost { drop / budget.image_cost(t) as f64 } else { drop };
             if best.is_none_or(|(b, _)| score > b) {
                 best = Some((score, t));
@@ -361,12 +305,12 @@ pub fn greedy_banded(
         chosen.push(n - 1);
         n = next[n];
     }
-    let mut result = scored(chain, chosen)?;
+    let mut result = score(chosen)?;
     if let Some((_, t)) = single {
         let mut s = must.clone();
         s.push(t);
         s.sort_unstable();
-        let alt = scored(chain, s)?;
+        let alt = score(s)?;
         if alt.expected_residual_entropy_bits < result.expected_residual_entropy_bits {
             result = alt;
         }
