@@ -5,6 +5,7 @@
 
 mod args;
 mod commands;
+mod examples;
 mod figures;
 mod output;
 mod render;
@@ -164,7 +165,7 @@ fn arm_fault_injection() {
 fn main() -> ExitCode {
     reset_sigpipe();
     arm_fault_injection();
-    let parsed = allow_negative_numbers(Cli::command())
+    let parsed = allow_negative_numbers(examples::with_examples(Cli::command()))
         .try_get_matches()
         .and_then(|m| Cli::from_arg_matches(&m));
     let cli = match parsed {
@@ -221,6 +222,9 @@ mod tests {
         fn walk(cmd: &mut clap::Command, path: &str, seen: &mut usize) {
             let help = cmd.render_long_help().to_string();
             assert!(help.contains("Usage:"), "{path}: no usage in --help");
+            if cmd.get_subcommands().next().is_none() && cmd.get_name() != "help" {
+                assert!(help.contains("Example:\n  downlink"), "{path}: no example in --help");
+            }
             for arg in cmd.get_arguments() {
                 let id = arg.get_id().as_str();
                 if id != "help" && id != "version" {
@@ -234,7 +238,7 @@ mod tests {
             }
         }
         let mut seen = 0;
-        walk(&mut Cli::command(), "downlink", &mut seen);
+        walk(&mut super::examples::with_examples(Cli::command()), "downlink", &mut seen);
         assert!(seen >= 17, "only {seen} commands walked");
     }
 }
