@@ -1,0 +1,216 @@
+//! Rotation-invariant uniform local binary patterns, `LBP^{riu2}_{P,R}` (Ojala, Pietikainen and
+//! Maenpaa, "Multiresolution gray-scale and rotation invariant texture classification with local
+//! binary patterns", IEEE PAMI 24(7), 2002, eq. 12).
+//!
+//! # The operator
+//! Around each pixel `g_c` (row `r`, column `c`), `P` neighbours `g_p` are sampled on a circle of
+//! radius `R`, at row `r - R sin(2 pi p / P)` and column `c + R cos(2 pi p / P)`
+//! (`p = 0 .. P-1`, offsets rounded to 5 decimals), by bilinear interpolation, with `0` outside
+//! the image. With `s_p = 1` if `g_p - g_c >= 0` and `0` otherwise, and `U` the number of changes
+//! `s_p != s_{p+1}` for `p = 0 .. P-2`,
+//!
+//! ```text
+//! LBP^{riu2}_{P,R} = sum_p s_p   if U <= 2 (a "uniform" pattern),
+//!                    P + 1       otherwise,
+//! ```
+//!
+//! a code in `0 ..= P + 1`. (The paper's `U` also counts the change from `s_{P-1}` to `s_0`;
+//! it is even, and the one here is that count or one less, so `U <= 2` selects the same
+//! patterns.) The sampling, the rounding of the offsets, the border and the order of every
+//! floating-point operation are those of scikit-image's
+//! `skimage.feature.local_binary_pattern(image, P, R, method="uniform")`, so that the codes agree
+//! exactly: `bench/descriptors_skimage.py` checks it on real images.
+//!
+//! The descriptor of an image is the histogram of the codes, `P + 2` bins each the fraction of
+//! pixels with that code, at every scale of [`LbpScale`], concatenated.
+//!
+//! # Complexity
+//! `O(N P)` for `N` pixels per scale; the scales share nothing but the pass over the image (the
+//! sample points of different radii differ), so the three default scales cost `O(48 N)`.
+
+use super::super::GreyImage;
+use serde::{Deserialize, Serialize};
+
+/// One scale of the operator: `points` neighbours on a circle of `radius` pixels.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LbpScale {
+    /// Number of neighbours `P` (1 to [`MAX_LBP_POINTS`]).
+    pub points: usize,
+    /// Radius `R` in pixels (finite, `> 0`, at most [`MAX_LBP_RADIUS`]).
+    pub radius: f64,
+}
+
+/// The largest number of neighbours of one scale: codes must fit in a byte.
+pub const MAX_LBP_POINTS: usize = 64;
+
+/// The largest radius of one scale, in pixels.
+pub const MAX_LBP_RADIUS: f64 = 64.0;
+
+/// The three scales of Ojala et al. (2002): `(P, R) = (8, 1), (16, 2), (24, 3)`.
+pub const DEFAULT_LBP_SCALES: [LbpScale; 3] = [
+    LbpScale { points: 8, radius: 1.0 },
+    LbpScale { points: 16, radius: 2.0 },
+    LbpScale { points: 24, radius: 3.0 },
+];
+
+impl LbpScale {
+    /// Number of histogram bins, `P + 2`.
+    pub fn bins(&self) -> usize {
+        self.points + 2
+    }
+
+    /// `true` for `1 <= P <= 64` and a finite radius in `(0, 64]`.
+    pub fn is_valid(&self) -> bool {
+        (1..=MAX_LBP_POINTS).contains(&self.points)
+            && self.radius.is_finite()
+            && self.radius > 0.0
+            && self.radius <= MAX_LBP_RADIUS
+    }
+
+    /// The neighbour offsets `(row, column)`, rounded to 5 decimals as scikit-image rounds them
+    /// (`numpy.round`: scale by `10^5`, round half to even, divide).
+    fn offsets(&self) -> Vec<(f64, f64)> {
+        let p = self.points as f64;
+        (0..self.points)
+            .map(|i| {
+                let angle = 2.0 * std::f64::consts::PI * i as f64 / p;
+                (round5(-self.radius * angle.sin()), round5(self.radius * angle.cos()))
+            })
+            .collect()
+    }
+}
+
+fn round5(x: f64) -> f64 {
+    (x * 1e5).round_ties_even() / 1e5
+}
+
+/// The pixel at `(r, c)`, `0` outside the image.
+#[inline]
+fn pixel(img: &GreyImage, r: i64, c: i64) -> f64 {
+    let (h, w) = (img.height() as i64, img.width() as i64);
+    if r < 0 || c < 0 || r >= h || c >= w {
+        0.0
+    } else {
+        img.data()[r as usize * w as usize + c as usize]
+    }
+}
+
+/// Bilinear interpolation at `(r, c)` with `0` outside, in scikit-image's order of operations.
+#[inline]
+fn bilinear(img: &GreyImage, r: f64, c: f64) -> f64 {
+    let (r0, c0) = (r.floor(), c.floor());
+    let (r1, c1) = (r.ceil(), c.ceil());
+    let (dr, dc) = (r - r0, c - c0);
+    let (r0, c0, r1, c1) = (r0 as i64, c0 as i64, r1 as i64, c1 as i64);
+    let top = (1.0 - dc) * pixel(img, r0, c0) + dc * pixel(img, r0, c1);
+    let bottom = (1.0 - dc) * pixel(img, r1, c0) + dc * pixel(img, r1, c1);
+    (1.0 - dr) * top + dr * bottom
+}
+
+/// The `LBP^{riu2}_{P,R}` code of every pixel, row-major (see the [module docs](self)).
+///
+/// A pixel on a flat patch has every neighbour equal to it, so all `s_p = 1` and its code is
+/// `P`; at the border the missing neighbours count as `0`:
+///
+/// ```
+/// use downlink_texture::texture::descriptors::lbp::{codes, LbpScale};
+/// use downlink_texture::texture::GreyImage;
+/// let flat = GreyImage::new(5, 5, vec![0.5; 25]).unwrap();
+/// let c = codes(&flat, LbpScale { points: 8, radius: 1.0 });
+/// assert_eq!(c[2 * 5 + 2], 8); // the centre: uniform, all eight bits set
+/// assert_eq!(c[0], 3); // a corner sees three neighbours, five zeros: uniform, 3 bits
+/// ```
+///
+/// # Panics
+/// Never for a scale that [`LbpScale::is_valid`]; an invalid one gives codes that mean nothing
+/// (it is checked where scales enter, in the descriptor parameters).
+pub fn codes(img: &GreyImage, scale: LbpScale) -> Vec<u8> {
+    let offsets = scale.offsets();
+    let p = scale.points;
+    let mut out = Vec::with_capacity(img.width() * img.height());
+    let mut bits = vec![false; p];
+    for r in 0..img.height() {
+        for c in 0..img.width() {
+            let centre = img.data()[r * img.width() + c];
+            let (rf, cf) = (r as f64, c as f64);
+            for (b, &(dr, dc)) in bits.iter_mut().zip(&offsets) {
+                *b = bilinear(img, rf + dr, cf + dc) - centre >= 0.0;
+            }
+            let changes = bits.windows(2).filter(|w| w[0] != w[1]).count();
+            let code = if changes <= 2 { bits.iter().filter(|&&b| b).count() } else { p + 1 };
+            out.push(code as u8);
+        }
+    }
+    out
+}
+
+/// The code histogram of one scale: `P + 2` fractions of the pixels (all zeros for an empty
+/// image).
+pub fn histogram(img: &GreyImage, scale: LbpScale) -> Vec<f64> {
+    let mut h = vec![0.0; scale.bins()];
+    let c = codes(img, scale);
+    for &v in &c {
+        h[v as usize] += 1.0;
+    }
+    if !c.is_empty() {
+        let n = c.len() as f64;
+        h.iter_mut().for_each(|v| *v /= n);
+    }
+    h
+}
+
+/// The histograms of every scale, concatenated (`sum (P + 2)` values; 54 for
+/// [`DEFAULT_LBP_SCALES`]).
+pub fn multiscale_histogram(img: &GreyImage, scales: &[LbpScale]) -> Vec<f64> {
+    scales.iter().flat_map(|&s| histogram(img, s)).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The patterns by brute force over every sign vector of `P = 8`: the count of uniform
+    /// patterns with the wrap-around change counted (the paper's `U`) equals the count here.
+    #[test]
+    fn uniform_rule_matches_the_papers() {
+        for m in 0u32..256 {
+            let s: Vec<bool> = (0..8).map(|i| m >> i & 1 == 1).collect();
+            let open = s.windows(2).filter(|w| w[0] != w[1]).count();
+            let wrap = open + usize::from(s[7] != s[0]);
+            assert_eq!(open <= 2, wrap <= 2, "pattern {m:08b}");
+        }
+    }
+
+    #[test]
+    fn default_offsets_are_the_published_ones() {
+        let o = LbpScale { points: 8, radius: 1.0 }.offsets();
+        assert_eq!(o[0], (0.0, 1.0));
+        assert_eq!(o[2], (-1.0, 0.0));
+        assert_eq!(o[1], (-0.70711, 0.70711));
+        let bins: usize = DEFAULT_LBP_SCALES.iter().map(LbpScale::bins).sum();
+        assert_eq!(bins, 54);
+    }
+
+    /// A vertical step edge, with `P = 4, R = 1` (integer offsets, so no interpolation): on
+    /// the dark side every neighbour is `>=` the centre; on the bright side the left one is
+    /// darker, which leaves three bits, a uniform pattern.
+    #[test]
+    fn step_edge_codes() {
+        let w = 6;
+        let img =
+            GreyImage::new(w, 5, (0..30).map(|i| if i % w < 3 { 0.0 } else { 1.0 }).collect())
+                .unwrap();
+        let scale = LbpScale { points: 4, radius: 1.0 };
+        assert_eq!(scale.offsets(), [(-0.0, 1.0), (-1.0, 0.0), (-0.0, -1.0), (1.0, 0.0)]);
+        let c = codes(&img, scale);
+        assert_eq!(c[2 * w + 2], 4);
+        assert_eq!(c[2 * w + 3], 3);
+        // The top-right corner (bright): right and up are outside (0), left and down are
+        // bright: bits 0, 0, 1, 1, one change, two bits.
+        assert_eq!(c[w - 1], 2);
+        let h = histogram(&img, scale);
+        assert!((h.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+        assert_eq!(h.len(), 6);
+    }
+}
