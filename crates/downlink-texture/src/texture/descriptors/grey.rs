@@ -66,6 +66,8 @@ pub fn statistics(img: &GreyImage, bins: usize) -> Vec<f64> {
 }
 
 #[cfg(test)]
+// The values compared are exact: fractions of small counts, and a flat image's zeros.
+#[allow(clippy::float_cmp)]
 mod tests {
     use super::*;
 

@@ -187,7 +187,9 @@ mod tests {
         let o = LbpScale { points: 8, radius: 1.0 }.offsets();
         assert_eq!(o[0], (0.0, 1.0));
         assert_eq!(o[2], (-1.0, 0.0));
-        assert_eq!(o[1], (-0.70711, 0.70711));
+        // 1/sqrt(2) rounded to 5 decimals, as scikit-image rounds it.
+        let s = 70711.0 / 1e5;
+        assert_eq!(o[1], (-s, s));
         let bins: usize = DEFAULT_LBP_SCALES.iter().map(LbpScale::bins).sum();
         assert_eq!(bins, 54);
     }
