@@ -342,20 +342,14 @@ fn model_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<(hmm::Hmm, Option<Strin
 }
 
 /// The classifier's and the model's provenance, as the command line gives it: the built-in
-/// pair's name, version and training data, else the two and the cross-validated accuracy.
+/// pair's name, version and training data, else the two; then the classifier's descriptors and
+/// cross-validated accuracy.
 fn models_provenance(
     clf: &pipeline::TextureClassifier,
     clf_name: Option<String>,
     model_name: Option<String>,
 ) -> Vec<(String, String)> {
-    if clf_name.is_none() && model_name.is_none() {
-        return defaults::provenance(clf);
-    }
-    vec![
-        ("classifier".into(), clf_name.unwrap_or_else(defaults::label)),
-        ("model".into(), model_name.unwrap_or_else(defaults::label)),
-        ("cross-validated accuracy".into(), format!("{:.4}", clf.cv().accuracy())),
-    ]
+    defaults::models_provenance(clf, clf_name, model_name)
 }
 
 /// Method names: one str (names separated by commas, as on the command line) or an iterable of

@@ -60,12 +60,33 @@ pub fn label() -> String {
 }
 
 /// The provenance of the shipped pair for plans and reports: `classifier` (name and version),
-/// `training data`, and the classifier's cross-validated accuracy.
+/// `training data`, and the classifier's [`provenance`](TextureClassifier::provenance) (its
+/// descriptors and cross-validated accuracy).
 pub fn provenance(clf: &TextureClassifier) -> Vec<(String, String)> {
-    vec![
+    let mut out = vec![
         ("classifier".into(), label()),
         ("model".into(), label()),
         ("training data".into(), TRAINING_DATA.into()),
-        ("cross-validated accuracy".into(), format!("{:.4}", clf.cv().accuracy())),
-    ]
+    ];
+    out.extend(clf.provenance());
+    out
+}
+
+/// The provenance of a classifier and a model as plans and reports show it: [`provenance`] when
+/// both are the built-in pair (`None`), else the names given (the built-in one's [`label`] for a
+/// `None`), then the classifier's [`provenance`](TextureClassifier::provenance).
+pub fn models_provenance(
+    clf: &TextureClassifier,
+    classifier: Option<String>,
+    model: Option<String>,
+) -> Vec<(String, String)> {
+    if classifier.is_none() && model.is_none() {
+        return provenance(clf);
+    }
+    let mut out = vec![
+        ("classifier".into(), classifier.unwrap_or_else(label)),
+        ("model".into(), model.unwrap_or_else(label)),
+    ];
+    out.extend(clf.provenance());
+    out
 }

@@ -57,16 +57,10 @@ impl ClassifierInputs {
     }
 
     /// The classifier's and the model's provenance: name, version and training data for the
-    /// built-in pair, else the files, and the cross-validated accuracy.
+    /// built-in pair, else the files, and the classifier's descriptors and cross-validated accuracy.
     pub fn models_provenance(&self, clf: &TextureClassifier) -> Vec<(String, String)> {
-        match (&self.classifier, &self.model) {
-            (None, None) => defaults::provenance(clf),
-            (c, m) => vec![
-                ("classifier".into(), shown(c)),
-                ("model".into(), shown(m)),
-                ("cross-validated accuracy".into(), format!("{:.4}", clf.cv().accuracy())),
-            ],
-        }
+        let name = |p: &Option<PathBuf>| p.as_ref().map(|p| p.display().to_string());
+        defaults::models_provenance(clf, name(&self.classifier), name(&self.model))
     }
 
     /// Inputs and their provenance, for summaries: [`Self::models_provenance`], then the

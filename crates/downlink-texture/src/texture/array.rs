@@ -1,8 +1,7 @@
 //! Classifying images that are already in memory (for bindings and callers that decode images
-//! themselves): the same stages as [`TextureClassifier::predict_images`] (foreground crop, MR8,
-//! texton histogram, SVM) applied to [`GreyImage`]s instead of files.
+//! themselves): the same stages as [`TextureClassifier::predict_images`] (foreground crop,
+//! descriptors, SVM) applied to [`GreyImage`]s instead of files.
 
-use super::histogram::histogram;
 use super::pipeline::{PipelineError, TextureClassifier};
 use super::{GreyImage, Mr8};
 use rayon::prelude::*;
@@ -20,7 +19,8 @@ use rayon::prelude::*;
 ///
 /// # Complexity
 /// Per image as [`TextureClassifier::predict_images`]: `O(N log N)` for the MR8 responses of
-/// `N` padded pixels and `O(N k)` for the texton histogram.
+/// `N` padded pixels and `O(N k)` for the texton histogram (when the descriptors include the
+/// textons), `O(N sum P)` for the LBP scales, `O(N)` for the grey-level statistics.
 ///
 /// ```
 /// use downlink_texture::texture::array::predict_grey_images;
@@ -48,8 +48,7 @@ pub fn predict_grey_images(
                 message,
             };
             let fg = img.crop(crop).map_err(|e| at(e.to_string()))?;
-            let r = mr8.responses(&fg).map_err(|e| at(e.to_string()))?;
-            let v = clf.features_of(&histogram(&r.data, clf.textons()));
+            let v = clf.feature_vector(mr8, &fg).map_err(|e| at(e.to_string()))?;
             Ok(clf.svm().predict_with_proba(&v)?)
         })
         .collect::<Vec<_>>();

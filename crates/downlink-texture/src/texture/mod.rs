@@ -24,6 +24,7 @@
 //!   filtering", IEEE Trans. Image Processing 12(8), 2003.
 
 pub mod array;
+pub mod describe;
 pub mod descriptors;
 mod error;
 mod fft2;

@@ -23,6 +23,8 @@
 //! * D. R. Thompson, T. Smith, D. Wettergreen, ICRA 2008 (bottom half of each navigation image,
 //!   16 textons, RBF SVM; the confusion matrix as the emission model).
 
+use super::describe::{describe, Needs};
+use super::descriptors::{Descriptor, DescriptorParams, DescriptorSet, Standardiser};
 use super::histogram::histogram;
 pub use super::search::{train, SearchSpace};
 use super::textons::{kmeans, KMeansError, KMeansParams, Textons, TextonsRaw};
@@ -462,7 +464,12 @@ impl CvSummary {
 pub struct TextureClassifier {
     pub(super) format: String,
     pub(super) features: FeatureParams,
-    pub(super) textons: Textons,
+    /// The descriptors beside (or instead of) the textons; none for a texton-only classifier.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) descriptors: Option<CombinedDescriptors>,
+    /// The textons; none for a classifier whose descriptors leave them out.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) textons: Option<Textons>,
     pub(super) svm: Svm,
     pub(super) cv: CvSummary,
     pub(super) emission: Vec<Vec<f64>>,
@@ -481,7 +488,10 @@ pub struct TextureClassifier {
 struct TextureClassifierRaw {
     format: String,
     features: FeatureParams,
-    textons: TextonsRaw,
+    #[serde(default)]
+    descriptors: Option<CombinedDescriptors>,
+    #[serde(default)]
+    textons: Option<TextonsRaw>,
     svm: SvmRaw,
     cv: CvSummaryRaw,
     emission: Vec<Vec<f64>>,
@@ -498,7 +508,12 @@ impl TryFrom<TextureClassifierRaw> for TextureClassifier {
         let clf = TextureClassifier {
             format: r.format,
             features: r.features,
-            textons: Textons::try_from(r.textons).map_err(|e| e.within("textons"))?,
+            descriptors: r.descriptors,
+            textons: r
+                .textons
+                .map(Textons::try_from)
+                .transpose()
+                .map_err(|e| e.within("textons"))?,
             svm: Svm::try_from(r.svm).map_err(|e| e.within("svm"))?,
             cv: CvSummary::try_from(r.cv).map_err(|e| e.within("cv"))?,
             emission: r.emission,
@@ -517,8 +532,27 @@ impl TryFrom<TextureClassifierRaw> for TextureClassifier {
     }
 }
 
-/// The format tag of [`TextureClassifier`] files.
+/// The format tag of [`TextureClassifier`] files whose feature vector is the texton histogram
+/// alone.
 pub const FORMAT: &str = "downlink-texture-classifier/1";
+
+/// The format tag of [`TextureClassifier`] files with [`CombinedDescriptors`] (a reader of
+/// [`FORMAT`] files alone would not know the `descriptors` field).
+pub const FORMAT_DESCRIPTORS: &str = "downlink-texture-classifier/2";
+
+/// The descriptors of a classifier whose feature vector is not the texton histogram alone: the
+/// families, their parameters and the [`Standardiser`] of the combined vector (see
+/// [`descriptors`](super::descriptors)).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CombinedDescriptors {
+    /// The families, e.g. `"textons+lbp+grey"`.
+    pub set: DescriptorSet,
+    /// The LBP and grey-level parameters.
+    pub params: DescriptorParams,
+    /// The scaling fitted on the training images.
+    pub standardiser: Standardiser,
+}
 
 /// Pseudocount added to every confusion cell before normalising it into the emission matrix.
 pub const EMISSION_PSEUDOCOUNT: f64 = 0.5;
@@ -526,33 +560,42 @@ pub const EMISSION_PSEUDOCOUNT: f64 = 0.5;
 impl TextureClassifier {
     /// The checks across parts listed in the type's docs (each part is valid by its type).
     fn check(&self) -> Result<(), FieldError> {
-        if self.format != FORMAT {
+        let format = if self.descriptors.is_some() { FORMAT_DESCRIPTORS } else { FORMAT };
+        if self.format != format {
             return Err(FieldError::expected(
                 "format",
-                format!("{FORMAT:?}"),
+                format!("{format:?}"),
                 format!("{:?}", self.format),
             ));
         }
         self.features.check().map_err(|e| e.within("features"))?;
-        let t = &self.textons;
-        if t.dim() != MR8_CHANNELS {
-            return Err(FieldError::expected(
-                "textons.dim",
-                format!("{MR8_CHANNELS} (the MR8 responses per pixel)"),
-                t.dim(),
-            ));
+        let wants_textons = self.set().contains(Descriptor::Textons);
+        match (&self.textons, wants_textons) {
+            (Some(t), true) => self.check_textons(t)?,
+            (None, false) => {}
+            (None, true) => {
+                return Err(FieldError::expected(
+                    "textons",
+                    "the textons of the descriptors",
+                    "none",
+                ))
+            }
+            (Some(_), false) => {
+                return Err(FieldError::expected(
+                    "textons",
+                    "none (the descriptors leave them out)",
+                    "textons",
+                ))
+            }
         }
-        if t.k() != self.features.kmeans.k {
-            return Err(FieldError::expected(
-                "textons.centres",
-                format!("{} centres (features.kmeans.k)", self.features.kmeans.k),
-                t.k(),
-            ));
-        }
-        if self.svm.dim() != t.k() {
+        let dim = match &self.descriptors {
+            None => self.textons.as_ref().map_or(0, Textons::k),
+            Some(c) => self.check_combined(c)?,
+        };
+        if self.svm.dim() != dim {
             return Err(FieldError::expected(
                 "svm.dim",
-                format!("{} (one histogram bin per texton)", t.k()),
+                format!("{dim} (the length of the feature vector)"),
                 self.svm.dim(),
             ));
         }
@@ -584,6 +627,116 @@ impl TextureClassifier {
             }
         }
         Ok(())
+    }
+
+    /// The texton checks: MR8 dimension, as many as `features.kmeans.k`.
+    fn check_textons(&self, t: &Textons) -> Result<(), FieldError> {
+        if t.dim() != MR8_CHANNELS {
+            return Err(FieldError::expected(
+                "textons.dim",
+                format!("{MR8_CHANNELS} (the MR8 responses per pixel)"),
+                t.dim(),
+            ));
+        }
+        if t.k() != self.features.kmeans.k {
+            return Err(FieldError::expected(
+                "textons.centres",
+                format!("{} centres (features.kmeans.k)", self.features.kmeans.k),
+                t.k(),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The checks of combined descriptors: valid parameters, a standardiser whose blocks are
+    /// those of the set. Returns the length of the feature vector.
+    fn check_combined(&self, c: &CombinedDescriptors) -> Result<usize, FieldError> {
+        c.params.check().map_err(|e| e.within("params").within("descriptors"))?;
+        if c.set.is_textons_only() {
+            return Err(FieldError::expected(
+                "descriptors.set",
+                "a set other than textons alone (a texton-only classifier has no descriptors field)",
+                "textons",
+            ));
+        }
+        let k = self.textons.as_ref().map_or(0, Textons::k);
+        let blocks: Vec<usize> =
+            c.set.families().iter().map(|&d| c.params.block_len(d, k)).collect();
+        if c.standardiser.blocks() != blocks {
+            return Err(FieldError::expected(
+                "descriptors.standardiser.blocks",
+                format!("{blocks:?} (the block sizes of {})", c.set),
+                format!("{:?}", c.standardiser.blocks()),
+            ));
+        }
+        Ok(c.standardiser.dim())
+    }
+
+    /// The descriptor families of the feature vector (the texton histogram alone for a
+    /// classifier without [`CombinedDescriptors`]).
+    pub fn set(&self) -> DescriptorSet {
+        self.descriptors.as_ref().map_or_else(DescriptorSet::textons, |c| c.set.clone())
+    }
+
+    /// The combined descriptors, for a classifier whose feature vector is not the texton
+    /// histogram alone.
+    pub fn descriptors(&self) -> Option<&CombinedDescriptors> {
+        self.descriptors.as_ref()
+    }
+
+    /// The SVM's feature vector of one foreground (the crop already taken): the texton
+    /// histogram under the classifier's normalisation, or the standardised combined vector of
+    /// its descriptors. The MR8 responses are computed only when the descriptors include the
+    /// textons.
+    ///
+    /// # Errors
+    /// The MR8 filtering's, for a foreground too large to filter.
+    pub fn feature_vector(&self, mr8: &Mr8, fg: &GreyImage) -> Result<Vec<f64>, TextureError> {
+        let params = self.descriptors.as_ref().map(|c| &c.params);
+        let default_params;
+        let params = match params {
+            Some(p) => p,
+            None => {
+                default_params = DescriptorParams::default();
+                &default_params
+            }
+        };
+        let set = self.set();
+        let needs = Needs {
+            mr8,
+            textons: self.textons.as_slice(),
+            lbp: set.contains(Descriptor::Lbp),
+            grey: set.contains(Descriptor::Grey),
+            params,
+        };
+        let raw = describe(fg, &needs)?;
+        let mut v = raw.combined(&set, 0, self.features.normalisation);
+        if let Some(c) = &self.descriptors {
+            c.standardiser.apply(&mut v);
+        }
+        Ok(v)
+    }
+
+    /// The descriptors in words, as plans and reports show them: `textons (64, hellinger)`,
+    /// `textons+lbp+grey (64 textons, hellinger)`, `lbp+grey`.
+    pub fn descriptors_summary(&self) -> String {
+        let set = self.set();
+        match &self.textons {
+            Some(t) if set.is_textons_only() => {
+                format!("textons ({}, {})", t.k(), self.features.normalisation)
+            }
+            Some(t) => format!("{set} ({} textons, {})", t.k(), self.features.normalisation),
+            None => set.to_string(),
+        }
+    }
+
+    /// The provenance lines every plan and report shows of a classifier: its `descriptors`
+    /// ([`Self::descriptors_summary`]) and its `cross-validated accuracy` (4 decimals).
+    pub fn provenance(&self) -> Vec<(String, String)> {
+        vec![
+            ("descriptors".into(), self.descriptors_summary()),
+            ("cross-validated accuracy".into(), format!("{:.4}", self.cv.accuracy())),
+        ]
     }
 
     /// Records classes left out of training (see [`ExcludedClass`]).
@@ -669,9 +822,9 @@ impl TextureClassifier {
         &self.features
     }
 
-    /// The textons.
-    pub fn textons(&self) -> &Textons {
-        &self.textons
+    /// The textons (none when the descriptors leave them out).
+    pub fn textons(&self) -> Option<&Textons> {
+        self.textons.as_ref()
     }
 
     /// The SVM trained on every training image at the chosen parameters.
@@ -701,8 +854,9 @@ impl TextureClassifier {
         crop_from_spec(&self.features.crop)
     }
 
-    /// The SVM's feature vector of an L1 texton histogram (as [`histograms`] gives): the
-    /// histogram under [`FeatureParams::normalisation`].
+    /// The SVM's feature vector of an L1 texton histogram (as [`histograms`] gives) for a
+    /// texton-only classifier: the histogram under [`FeatureParams::normalisation`]. (A
+    /// classifier with [`CombinedDescriptors`] needs the image: [`Self::feature_vector`].)
     pub fn features_of(&self, h: &[f64]) -> Vec<f64> {
         let mut v = h.to_vec();
         self.features.normalisation.apply(&mut v);
@@ -712,8 +866,46 @@ impl TextureClassifier {
     /// Class probabilities of one L1 texton histogram (the classifier's normalisation is
     /// applied first), the same as [`TextureClassifier::predict_images`] gives: the predicted
     /// class is a most probable one.
+    ///
+    /// # Errors
+    /// [`PipelineError::InvalidParameter`] for a classifier with [`CombinedDescriptors`], whose
+    /// feature vector is not a function of the texton histogram; the SVM's errors for a
+    /// histogram of the wrong length.
     pub fn classify_histogram(&self, h: &[f64]) -> Result<Vec<f64>, PipelineError> {
+        if let Some(c) = &self.descriptors {
+            return Err(PipelineError::InvalidParameter {
+                name: "classifier",
+                reason: format!(
+                    "its descriptors are {}, not the texton histogram alone: classify images",
+                    c.set
+                ),
+            });
+        }
         Ok(self.svm.predict_with_proba(&self.features_of(h))?.1)
+    }
+
+    /// The feature vector of every image file (parallel, in input order; `progress` once per
+    /// image; the first error in input order).
+    fn vectors(
+        &self,
+        mr8: &Mr8,
+        images: &[PathBuf],
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<Vec<Vec<f64>>, PipelineError> {
+        let crop = self.crop()?;
+        let out = images
+            .par_iter()
+            .map(|p| {
+                let fg = load_foreground(p, crop)?;
+                let v = self.feature_vector(mr8, &fg).map_err(|e| PipelineError::Image {
+                    path: p.clone(),
+                    message: e.to_string(),
+                })?;
+                progress(1);
+                Ok(v)
+            })
+            .collect::<Vec<Result<Vec<f64>, PipelineError>>>();
+        super::first_error_in_order(out)
     }
 
     /// The predicted class (the SVM's one-vs-one vote, the decision the cross-validated
@@ -726,8 +918,8 @@ impl TextureClassifier {
         images: &[PathBuf],
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<Vec<(usize, Vec<f64>)>, PipelineError> {
-        let h = histograms(mr8, &self.textons, self.crop()?, images, progress)?;
-        h.iter().map(|h| Ok(self.svm.predict_with_proba(&self.features_of(h))?)).collect()
+        let v = self.vectors(mr8, images, progress)?;
+        v.iter().map(|v| Ok(self.svm.predict_with_proba(v)?)).collect()
     }
 
     /// Class probabilities of images (parallel, in input order).
@@ -737,15 +929,16 @@ impl TextureClassifier {
         images: &[PathBuf],
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<Vec<Vec<f64>>, PipelineError> {
-        let h = histograms(mr8, &self.textons, self.crop()?, images, progress)?;
-        h.iter().map(|h| self.classify_histogram(h)).collect()
+        let v = self.vectors(mr8, images, progress)?;
+        v.iter().map(|v| Ok(self.svm.predict_with_proba(v)?.1)).collect()
     }
 }
 
 /// Builds the classifier from its parts and checks it.
 pub(super) fn assemble(
     features: FeatureParams,
-    textons: Textons,
+    descriptors: Option<CombinedDescriptors>,
+    textons: Option<Textons>,
     svm: Svm,
     report: &CvReport,
     grouped_by: Option<&str>,
@@ -761,9 +954,11 @@ pub(super) fn assemble(
         grid: report.grid.clone(),
         confusion: report.confusion.clone(),
     };
+    let format = if descriptors.is_some() { FORMAT_DESCRIPTORS } else { FORMAT };
     let clf = TextureClassifier {
-        format: FORMAT.into(),
+        format: format.into(),
         features,
+        descriptors,
         textons,
         svm,
         cv: summary,

@@ -39,8 +39,11 @@
 //! * C.-W. Hsu, C.-C. Chang, C.-J. Lin, "A practical guide to support vector classification",
 //!   2003 (model selection by cross-validation).
 
+use super::describe::{describe_images, Needs, RawDescriptors};
+use super::descriptors::{Descriptor, DescriptorParams, DescriptorSet, Standardiser};
 use super::pipeline::{
-    assemble, histogram_sets, learn_texton_sets, FeatureParams, PipelineError, TextureClassifier,
+    assemble, learn_texton_sets, CombinedDescriptors, FeatureParams, PipelineError,
+    TextureClassifier,
 };
 use super::textons::KMeansParams;
 use super::types::Normalisation;
@@ -53,18 +56,43 @@ use std::path::PathBuf;
 /// The configurations [`train_search`] tries (see the [module docs](self)).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SearchSpace {
-    /// Numbers of textons (each 2 to 65535).
+    /// Numbers of textons (each 2 to 65535), for every set with the textons.
     pub textons: Vec<usize>,
-    /// Histogram normalisations.
+    /// Histogram normalisations, for every set with the textons.
     pub normalisations: Vec<Normalisation>,
-    /// Kernels.
+    /// Kernels of the texton histogram alone (the other sets use the RBF kernel).
     pub kernels: Vec<Kernel>,
-    /// Values of `C` (for every kernel).
+    /// Values of `C` (for every kernel of the texton histogram alone).
     pub c_grid: Vec<f64>,
-    /// Values of `gamma` for the RBF kernel.
+    /// Values of `gamma` for the RBF kernel on the texton histogram alone.
     pub rbf_gamma_grid: Vec<f64>,
     /// Values of `gamma` for the chi-squared kernel.
     pub chi2_gamma_grid: Vec<f64>,
+    /// The descriptor sets to try, in order (default of [`SearchSpace::textons`] and
+    /// [`SearchSpace::seed`]: the texton histogram alone).
+    #[serde(default = "textons_only")]
+    pub descriptor_sets: Vec<DescriptorSet>,
+    /// Parameters of the LBP and grey-level descriptors.
+    #[serde(default)]
+    pub descriptor_params: DescriptorParams,
+    /// Values of `C` for the standardised sets (every set but the texton histogram alone).
+    #[serde(default = "standardised_c")]
+    pub standardised_c_grid: Vec<f64>,
+    /// Values of the RBF `gamma` for the standardised sets.
+    #[serde(default = "standardised_gamma")]
+    pub standardised_gamma_grid: Vec<f64>,
+}
+
+fn textons_only() -> Vec<DescriptorSet> {
+    vec![DescriptorSet::textons()]
+}
+
+fn standardised_c() -> Vec<f64> {
+    pow_grid(4.0, 0, 3)
+}
+
+fn standardised_gamma() -> Vec<f64> {
+    pow_grid(2.0, -4, 3)
 }
 
 fn pow_grid(base: f64, first: i32, n: i32) -> Vec<f64> {
@@ -72,7 +100,35 @@ fn pow_grid(base: f64, first: i32, n: i32) -> Vec<f64> {
 }
 
 impl Default for SearchSpace {
+    /// The descriptor search: every non-empty subset of textons (64, Hellinger), LBP and
+    /// grey-level statistics; the texton histogram alone with the RBF kernel and the grids of
+    /// [`SearchSpace::textons`], the standardised sets with the RBF kernel, `C` in `{1, 4, 16}`
+    /// and `gamma` in `{1/16, 1/8, 1/4}`.
     fn default() -> Self {
+        Self {
+            textons: vec![64],
+            normalisations: vec![Normalisation::Hellinger],
+            kernels: vec![Kernel::Rbf],
+            descriptor_sets: DescriptorSet::all_subsets(&Descriptor::ALL),
+            ..Self::textons()
+        }
+    }
+}
+
+impl SearchSpace {
+    /// The texton search: 16, 32 or 64 textons, L1 or Hellinger histograms, the RBF,
+    /// chi-squared or intersection kernel, each with its grids (see the [module docs](self)),
+    /// on the texton histogram alone.
+    ///
+    /// ```
+    /// use downlink_texture::texture::search::SearchSpace;
+    /// let s = SearchSpace::textons();
+    /// assert_eq!(s.textons, [16, 32, 64]);
+    /// assert_eq!(s.size(), 42);
+    /// assert_eq!(s.chi2_gamma_grid, [0.5, 2.0, 8.0]);
+    /// assert_eq!(SearchSpace::default().descriptor_sets.len(), 7);
+    /// ```
+    pub fn textons() -> Self {
         Self {
             textons: vec![16, 32, 64],
             normalisations: Normalisation::ALL.to_vec(),
@@ -80,11 +136,13 @@ impl Default for SearchSpace {
             c_grid: pow_grid(8.0, 1, 3),
             rbf_gamma_grid: pow_grid(8.0, 0, 3),
             chi2_gamma_grid: pow_grid(4.0, 0, 3).iter().map(|g| g / 2.0).collect(),
+            descriptor_sets: textons_only(),
+            descriptor_params: DescriptorParams::default(),
+            standardised_c_grid: standardised_c(),
+            standardised_gamma_grid: standardised_gamma(),
         }
     }
-}
 
-impl SearchSpace {
     /// The seed configuration: 16 textons, L1, RBF, the grids of [`CvParams::default`].
     ///
     /// ```
@@ -92,15 +150,13 @@ impl SearchSpace {
     /// let s = SearchSpace::seed();
     /// assert_eq!(s.textons, [16]);
     /// assert_eq!(s.rbf_gamma_grid, [0.5, 2.0, 8.0, 32.0, 128.0, 512.0]);
-    /// assert_eq!(SearchSpace::default().size(), 42);
-    /// assert_eq!(SearchSpace::default().chi2_gamma_grid, [0.5, 2.0, 8.0]);
     /// ```
     pub fn seed() -> Self {
         Self::single(&FeatureParams::default(), &CvParams::default())
     }
 
-    /// The single configuration of `features` (textons, normalisation) and `cv` (kernel, grids;
-    /// `cv.gamma_grid` serves the RBF and chi-squared kernels alike).
+    /// The single texton configuration of `features` (textons, normalisation) and `cv`
+    /// (kernel, grids; `cv.gamma_grid` serves the RBF and chi-squared kernels alike).
     pub fn single(features: &FeatureParams, cv: &CvParams) -> Self {
         Self {
             textons: vec![features.kmeans.k],
@@ -109,10 +165,12 @@ impl SearchSpace {
             c_grid: cv.c_grid.clone(),
             rbf_gamma_grid: cv.gamma_grid.clone(),
             chi2_gamma_grid: cv.gamma_grid.clone(),
+            ..Self::textons()
         }
     }
 
-    /// The gamma grid of a kernel (one nominal `1.0` for the intersection, which ignores it).
+    /// The gamma grid of a kernel on the texton histogram alone (one nominal `1.0` for the
+    /// intersection, which ignores it).
     pub fn gamma_grid(&self, kernel: Kernel) -> Vec<f64> {
         match kernel {
             Kernel::Rbf => self.rbf_gamma_grid.clone(),
@@ -124,16 +182,36 @@ impl SearchSpace {
     /// Number of Gram matrices (configurations times their gamma values).
     pub fn size(&self) -> usize {
         let per: usize = self.kernels.iter().map(|&k| self.gamma_grid(k).len()).sum();
-        self.textons.len() * self.normalisations.len() * per
+        let texton_configs = self.textons.len() * self.normalisations.len();
+        self.descriptor_sets
+            .iter()
+            .map(|s| {
+                let t = if s.contains(Descriptor::Textons) { texton_configs } else { 1 };
+                if s.is_textons_only() {
+                    t * per
+                } else {
+                    t * self.standardised_gamma_grid.len()
+                }
+            })
+            .sum()
     }
 
-    /// Checks non-empty lists without repeats, 2 to 65535 textons, and grids of finite values
-    /// `> 0` (the grids of kernels not in the space are not checked).
+    /// Whether any set needs the textons.
+    fn needs(&self, d: Descriptor) -> bool {
+        self.descriptor_sets.iter().any(|s| s.contains(d))
+    }
+
+    /// Checks non-empty lists without repeats, 2 to 65535 textons, grids of finite values
+    /// `> 0` (the grids of kernels and sets not in the space are not checked), and the
+    /// descriptor parameters.
     pub fn validate(&self) -> Result<(), PipelineError> {
         let bad =
             |name: &'static str, reason: String| PipelineError::InvalidParameter { name, reason };
         fn repeats<T: PartialEq>(v: &[T]) -> bool {
             v.iter().enumerate().any(|(i, x)| v[..i].contains(x))
+        }
+        if self.descriptor_sets.is_empty() || repeats(&self.descriptor_sets) {
+            return Err(bad("descriptor_sets", "must be a non-empty list without repeats".into()));
         }
         if self.textons.is_empty() || repeats(&self.textons) {
             return Err(bad("textons", "must be a non-empty list without repeats".into()));
@@ -144,15 +222,23 @@ impl SearchSpace {
         if self.normalisations.is_empty() || repeats(&self.normalisations) {
             return Err(bad("normalisations", "must be a non-empty list without repeats".into()));
         }
-        if self.kernels.is_empty() || repeats(&self.kernels) {
+        let alone = self.descriptor_sets.iter().any(DescriptorSet::is_textons_only);
+        if alone && (self.kernels.is_empty() || repeats(&self.kernels)) {
             return Err(bad("kernels", "must be a non-empty list without repeats".into()));
         }
-        let mut grids = vec![("c_grid", &self.c_grid)];
-        if self.kernels.contains(&Kernel::Rbf) {
-            grids.push(("rbf_gamma_grid", &self.rbf_gamma_grid));
+        let mut grids = Vec::new();
+        if alone {
+            grids.push(("c_grid", &self.c_grid));
+            if self.kernels.contains(&Kernel::Rbf) {
+                grids.push(("rbf_gamma_grid", &self.rbf_gamma_grid));
+            }
+            if self.kernels.contains(&Kernel::Chi2) {
+                grids.push(("chi2_gamma_grid", &self.chi2_gamma_grid));
+            }
         }
-        if self.kernels.contains(&Kernel::Chi2) {
-            grids.push(("chi2_gamma_grid", &self.chi2_gamma_grid));
+        if self.descriptor_sets.iter().any(|s| !s.is_textons_only()) {
+            grids.push(("standardised_c_grid", &self.standardised_c_grid));
+            grids.push(("standardised_gamma_grid", &self.standardised_gamma_grid));
         }
         for (name, grid) in grids {
             if grid.is_empty() {
@@ -162,7 +248,7 @@ impl SearchSpace {
                 return Err(bad(name, format!("values must be finite and > 0, got {v}")));
             }
         }
-        Ok(())
+        self.descriptor_params.check().map_err(|e| PipelineError::Invalid(e.within("descriptors")))
     }
 }
 
@@ -180,13 +266,17 @@ pub struct Searched {
     pub results: Vec<SearchResult>,
 }
 
-/// The outcome of [`search_features`].
+/// The outcome of [`search_features`] and [`search_descriptors`].
 #[derive(Debug, Clone)]
 pub struct FeatureSearch {
-    /// Index of the winning histogram set.
-    pub set: usize,
-    /// The winning normalisation.
+    /// The winning descriptor set.
+    pub descriptors: DescriptorSet,
+    /// Index of the winning texton set (none for a set without textons).
+    pub set: Option<usize>,
+    /// The winning normalisation (of the texton block).
     pub normalisation: Normalisation,
+    /// The winner's standardiser (none for the texton histogram alone).
+    pub standardiser: Option<Standardiser>,
     /// The cross-validation report of the winner (its `best` holds the kernel, `C`, `gamma`).
     pub report: CvReport,
     /// The winner's feature vectors.
@@ -195,10 +285,10 @@ pub struct FeatureSearch {
     pub results: Vec<SearchResult>,
 }
 
-/// The search of [`train_search`] on given L1 histograms: `sets` holds, per texton count, the
-/// count and one histogram per sample; every normalisation and kernel of `space` is
-/// cross-validated (`space.textons` is not used: the counts come with the sets) and the best
-/// kept (ties to the first tried).
+/// The search of [`train_search`] on given L1 texton histograms alone: `sets` holds, per
+/// texton count, the count and one histogram per sample; every normalisation and kernel of
+/// `space` is cross-validated (`space.textons` and `space.descriptor_sets` are not used: the
+/// counts come with the sets) and the best kept (ties to the first tried).
 ///
 /// # Errors
 /// [`PipelineError::Classify`] from [`cross_validate`](crate::classify::cross_validate);
@@ -214,68 +304,177 @@ pub fn search_features(
     space: &SearchSpace,
     cv: &CvParams,
 ) -> Result<FeatureSearch, PipelineError> {
+    let n = sets.first().map_or(0, |s| s.1.len());
+    let raw: Vec<RawDescriptors> = (0..n)
+        .map(|i| RawDescriptors {
+            textons: sets.iter().map(|s| s.1.get(i).cloned().unwrap_or_default()).collect(),
+            ..RawDescriptors::default()
+        })
+        .collect();
+    let counts: Vec<usize> = sets.iter().map(|s| s.0).collect();
+    let space = SearchSpace { descriptor_sets: textons_only(), ..space.clone() };
+    search_descriptors(&raw, &counts, labels, class_names, groups, &space, cv)
+}
+
+/// One configuration: the set, its texton set and normalisation.
+struct Config<'a> {
+    descriptors: &'a DescriptorSet,
+    set: Option<usize>,
+    norm: Normalisation,
+}
+
+/// The search of [`train_search`] on given raw descriptors (`counts[s]` textons in texton set
+/// `s` of every [`RawDescriptors::textons`]): every set of `space.descriptor_sets`, in order,
+/// and within it every texton count and normalisation (for a set with the textons), every
+/// kernel (texton histogram alone) or the RBF (standardised sets), each with its grids, by
+/// [`cross_validate`](crate::classify::cross_validate); the best kept (ties to the first
+/// tried). The standardiser of each standardised configuration is fitted on all `raw` (the
+/// standardisation is unsupervised; see the [module docs](self)).
+///
+/// # Errors
+/// As [`search_features`]; also an invalid descriptor value (not finite).
+///
+/// # Complexity
+/// One [`cross_validate`](crate::classify::cross_validate) per configuration, plus `O(n d)` per
+/// standardised configuration.
+pub fn search_descriptors(
+    raw: &[RawDescriptors],
+    counts: &[usize],
+    labels: &[usize],
+    class_names: &[String],
+    groups: Option<&[String]>,
+    space: &SearchSpace,
+    cv: &CvParams,
+) -> Result<FeatureSearch, PipelineError> {
     space.validate()?;
     let mut results = Vec::new();
     let mut best: Option<FeatureSearch> = None;
-    for (s, &(k, h)) in sets.iter().enumerate() {
-        for &norm in &space.normalisations {
-            let mut x = h.to_vec();
-            x.iter_mut().for_each(|v| norm.apply(v));
-            for &kernel in &space.kernels {
-                let params = CvParams {
-                    c_grid: space.c_grid.clone(),
-                    gamma_grid: space.gamma_grid(kernel),
-                    svm: classify::SvmParams { kernel, ..cv.svm.clone() },
-                    ..cv.clone()
-                };
-                let report = classify::cross_validate(&x, labels, class_names, groups, &params)?;
-                results.push(SearchResult {
-                    textons: k,
-                    normalisation: norm,
-                    kernel,
-                    c: report.best.c,
-                    gamma: report.best.gamma,
-                    cv_accuracy: report.accuracy,
-                });
-                if best.as_ref().is_none_or(|b| report.accuracy > b.report.accuracy) {
-                    best = Some(FeatureSearch {
-                        set: s,
-                        normalisation: norm,
-                        report,
-                        features: x.clone(),
-                        results: Vec::new(),
-                    });
+    for descriptors in &space.descriptor_sets {
+        let texton_sets: Vec<Option<usize>> = if descriptors.contains(Descriptor::Textons) {
+            (0..counts.len()).map(Some).collect()
+        } else {
+            vec![None]
+        };
+        let norms = if descriptors.contains(Descriptor::Textons) {
+            space.normalisations.clone()
+        } else {
+            vec![Normalisation::L1]
+        };
+        for &set in &texton_sets {
+            for &norm in &norms {
+                let config = Config { descriptors, set, norm };
+                let tried =
+                    try_config(raw, counts, labels, class_names, groups, space, cv, &config)?;
+                for (result, candidate) in tried {
+                    let better =
+                        best.as_ref().is_none_or(|b| candidate.report.accuracy > b.report.accuracy);
+                    results.push(result);
+                    if better {
+                        best = Some(candidate);
+                    }
                 }
             }
         }
     }
     let mut best = best.ok_or_else(|| PipelineError::InvalidParameter {
         name: "search",
-        reason: "no histogram sets".into(),
+        reason: "no configurations (no texton sets or descriptor sets)".into(),
     })?;
     best.results = results;
     Ok(best)
 }
 
-/// Learns textons of every count in `space` (one pixel sample), the histograms of every count
-/// (one MR8 pass), cross-validates every configuration of `space` (folds as in `cv`, grouped by
-/// `groups` when given), and trains the final SVM of the best one on all images (see the
+/// Cross-validates one configuration under every kernel it takes: its results and candidates.
+#[allow(clippy::too_many_arguments)]
+fn try_config(
+    raw: &[RawDescriptors],
+    counts: &[usize],
+    labels: &[usize],
+    class_names: &[String],
+    groups: Option<&[String]>,
+    space: &SearchSpace,
+    cv: &CvParams,
+    config: &Config,
+) -> Result<Vec<(SearchResult, FeatureSearch)>, PipelineError> {
+    let mut x: Vec<Vec<f64>> = raw
+        .iter()
+        .map(|r| r.combined(config.descriptors, config.set.unwrap_or(0), config.norm))
+        .collect();
+    let standardised = !config.descriptors.is_textons_only();
+    let standardiser = if standardised {
+        let k = config.set.map_or(0, |s| counts[s]);
+        let blocks: Vec<usize> = config
+            .descriptors
+            .families()
+            .iter()
+            .map(|&d| space.descriptor_params.block_len(d, k))
+            .collect();
+        let s = Standardiser::fit(&x, &blocks)
+            .map_err(|reason| PipelineError::InvalidParameter { name: "descriptors", reason })?;
+        x.iter_mut().for_each(|v| s.apply(v));
+        Some(s)
+    } else {
+        None
+    };
+    let kernels = if standardised { vec![Kernel::Rbf] } else { space.kernels.clone() };
+    let mut out = Vec::new();
+    for kernel in kernels {
+        let (c_grid, gamma_grid) = if standardised {
+            (space.standardised_c_grid.clone(), space.standardised_gamma_grid.clone())
+        } else {
+            (space.c_grid.clone(), space.gamma_grid(kernel))
+        };
+        let params = CvParams {
+            c_grid,
+            gamma_grid,
+            svm: classify::SvmParams { kernel, ..cv.svm.clone() },
+            ..cv.clone()
+        };
+        let report = classify::cross_validate(&x, labels, class_names, groups, &params)?;
+        let result = SearchResult {
+            descriptors: config.descriptors.clone(),
+            textons: config.set.map_or(0, |s| counts[s]),
+            normalisation: config.norm,
+            kernel,
+            c: report.best.c,
+            gamma: report.best.gamma,
+            cv_accuracy: report.accuracy,
+        };
+        let candidate = FeatureSearch {
+            descriptors: config.descriptors.clone(),
+            set: config.set,
+            normalisation: config.norm,
+            standardiser: standardiser.clone(),
+            report,
+            features: x.clone(),
+            results: Vec::new(),
+        };
+        out.push((result, candidate));
+    }
+    Ok(out)
+}
+
+/// Learns textons of every count in `space` (one pixel sample; only when a set has the
+/// textons), computes every image's descriptors in one pass ([`describe_images`]),
+/// cross-validates every configuration of `space` (folds as in `cv`, grouped by `groups` when
+/// given), and trains the final SVM of the best one on all images (see the
 /// [module docs](self) for the space and the choice).
 ///
 /// `features` gives the crop, texton images, pixel samples, k-means iteration cap and seed (its
 /// `kmeans.k` and `normalisation` are replaced by each configuration's); `cv` the folds, their
 /// seed and the SVM settings (its grids and kernel are replaced by the space's). `progress` is
-/// called once per image in each of the two image passes.
+/// called once per image in each image pass (the texton pass only when textons are learned).
 ///
 /// Deterministic: the result depends on the inputs and seeds only, not on the thread count.
 ///
 /// # Errors
 /// [`PipelineError::InvalidParameter`] for an invalid space, the errors of the texton and
-/// histogram passes ([`PipelineError::Texture`], [`PipelineError::Image`],
+/// descriptor passes ([`PipelineError::Texture`], [`PipelineError::Image`],
 /// [`PipelineError::KMeans`]) and of the SVM ([`PipelineError::Classify`]).
 ///
 /// # Complexity
-/// One MR8 pass over the texton images and one over all images, then per configuration a
+/// One MR8 pass over the texton images (when textons are learned) and one descriptor pass over
+/// all images, then per configuration a
 /// [`cross_validate`](crate::classify::cross_validate), then one [`train`](crate::classify::train).
 #[allow(clippy::too_many_arguments)]
 pub fn train_search(
@@ -291,25 +490,53 @@ pub fn train_search(
 ) -> Result<Searched, PipelineError> {
     space.validate()?;
     let crop = features.validate()?;
-    let sets = learn_texton_sets(mr8, images, features, &space.textons, progress)?;
-    let hists = histogram_sets(mr8, &sets, crop, images, progress)?;
-    let counts: Vec<(usize, &[Vec<f64>])> =
-        space.textons.iter().zip(&hists).map(|(&k, h)| (k, h.as_slice())).collect();
-    let best = search_features(&counts, labels, class_names, groups.map(|g| g.1), space, cv)?;
-    let (s, norm, report, x, results) =
-        (best.set, best.normalisation, best.report, best.features, best.results);
-    let svm = classify::train(&x, labels, class_names, &report.best)?;
-    let chosen = FeatureParams {
-        kmeans: KMeansParams { k: space.textons[s], ..features.kmeans },
-        normalisation: norm,
-        ..features.clone()
+    let sets = if space.needs(Descriptor::Textons) {
+        learn_texton_sets(mr8, images, features, &space.textons, progress)?
+    } else {
+        Vec::new()
     };
-    let textons = sets.into_iter().nth(s).ok_or_else(|| PipelineError::InvalidParameter {
-        name: "search",
-        reason: "internal error: missing texton set".into(),
-    })?;
-    let classifier = assemble(chosen, textons, svm, &report, groups.map(|g| g.0), results.clone())?;
-    Ok(Searched { classifier, report, features: x, results })
+    let needs = Needs {
+        mr8,
+        textons: &sets,
+        lbp: space.needs(Descriptor::Lbp),
+        grey: space.needs(Descriptor::Grey),
+        params: &space.descriptor_params,
+    };
+    let raw = describe_images(images, crop, &needs, progress)?;
+    let best = search_descriptors(
+        &raw,
+        &space.textons,
+        labels,
+        class_names,
+        groups.map(|g| g.1),
+        space,
+        cv,
+    )?;
+    let svm = classify::train(&best.features, labels, class_names, &best.report.best)?;
+    let chosen = match best.set {
+        Some(s) => FeatureParams {
+            kmeans: KMeansParams { k: space.textons[s], ..features.kmeans },
+            normalisation: best.normalisation,
+            ..features.clone()
+        },
+        None => features.clone(),
+    };
+    let textons = best.set.and_then(|s| sets.into_iter().nth(s));
+    let descriptors = best.standardiser.map(|standardiser| CombinedDescriptors {
+        set: best.descriptors.clone(),
+        params: space.descriptor_params.clone(),
+        standardiser,
+    });
+    let classifier = assemble(
+        chosen,
+        descriptors,
+        textons,
+        svm,
+        &best.report,
+        groups.map(|g| g.0),
+        best.results.clone(),
+    )?;
+    Ok(Searched { classifier, report: best.report, features: best.features, results: best.results })
 }
 
 /// Trains a [`TextureClassifier`]: textons, histograms, cross-validated `(C, gamma)` (folds

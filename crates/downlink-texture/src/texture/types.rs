@@ -1,8 +1,9 @@
 //! The records that the trained classifier stores and that training and the model search share:
 //! the histogram [`Normalisation`], each configuration the search tried ([`SearchResult`]) and
 //! the classes left out of training ([`ExcludedClass`]). A leaf: it depends on no other texture
-//! module.
+//! module but the descriptor set's.
 
+use super::descriptors::{Descriptor, DescriptorSet};
 use crate::classify::Kernel;
 use downlink_core::field::{positive, unit_interval, FieldError};
 use serde::{Deserialize, Serialize};
@@ -72,11 +73,16 @@ impl std::str::FromStr for Normalisation {
 }
 
 /// One configuration of the search and its best grid point, as stored in the classifier file
-/// (`search`): `textons >= 2`, `c` and `gamma` finite and `> 0`, `cv_accuracy` in `[0, 1]`.
+/// (`search`): `textons >= 2` for a set with the textons and `0` for one without, `c` and `gamma`
+/// finite and `> 0`, `cv_accuracy` in `[0, 1]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "SearchResultRaw")]
 pub struct SearchResult {
-    /// Number of textons.
+    /// The descriptor families (not written for the texton histogram alone, so that texton-only
+    /// searches keep their files).
+    #[serde(default, skip_serializing_if = "DescriptorSet::is_textons_only")]
+    pub descriptors: DescriptorSet,
+    /// Number of textons (`0` for a set without them).
     pub textons: usize,
     /// Histogram normalisation.
     pub normalisation: Normalisation,
@@ -94,6 +100,8 @@ pub struct SearchResult {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct SearchResultRaw {
+    #[serde(default)]
+    descriptors: DescriptorSet,
     textons: usize,
     normalisation: Normalisation,
     kernel: Kernel,
@@ -106,13 +114,22 @@ impl TryFrom<SearchResultRaw> for SearchResult {
     type Error = FieldError;
 
     fn try_from(r: SearchResultRaw) -> Result<Self, FieldError> {
-        if r.textons < 2 {
-            return Err(FieldError::expected("textons", "at least 2", r.textons));
+        if r.descriptors.contains(Descriptor::Textons) {
+            if r.textons < 2 {
+                return Err(FieldError::expected("textons", "at least 2", r.textons));
+            }
+        } else if r.textons != 0 {
+            return Err(FieldError::expected(
+                "textons",
+                format!("0 (the descriptors {} have none)", r.descriptors),
+                r.textons,
+            ));
         }
         positive("c", r.c)?;
         positive("gamma", r.gamma)?;
         unit_interval("cv_accuracy", r.cv_accuracy)?;
         Ok(SearchResult {
+            descriptors: r.descriptors,
             textons: r.textons,
             normalisation: r.normalisation,
             kernel: r.kernel,

@@ -40,11 +40,14 @@ pub struct ClassifyArgs {
 #[derive(Serialize)]
 struct Classified {
     classifier: String,
+    descriptors: String,
     cv_accuracy: f64,
     images: usize,
     classes: Vec<String>,
     predictions: String,
     accuracy: Option<f64>,
+    /// Per true class, the fraction of its images classified as it (recall).
+    class_accuracy: Option<Vec<f64>>,
     confusion: Option<Vec<Vec<usize>>>,
     #[serde(skip)]
     table: Option<String>,
@@ -54,13 +57,37 @@ impl Output for Classified {
     fn text(&self) -> String {
         let mut s = format!("{} images classified -> {}\n", self.images, self.predictions);
         if let (Some(acc), Some(table)) = (self.accuracy, &self.table) {
+            let per: Vec<String> = self
+                .classes
+                .iter()
+                .zip(self.class_accuracy.iter().flatten())
+                .map(|(c, a)| format!("{c} {:.2}%", 100.0 * a))
+                .collect();
             s += &format!(
-                "accuracy {:.2}%\n\nconfusion (rows = true, columns = predicted):\n{table}\n",
-                100.0 * acc
+                "accuracy {:.2}% ({})\n\nconfusion (rows = true, columns = predicted):\n{table}\n",
+                100.0 * acc,
+                per.join(", ")
             );
         }
         s
     }
+}
+
+/// Per true class (row), the fraction of its images on the diagonal (`NaN`-free: a class with
+/// no images gets 0).
+fn class_accuracy(c: &ConfusionMatrix) -> Vec<f64> {
+    c.counts()
+        .iter()
+        .enumerate()
+        .map(|(i, row)| {
+            let n: usize = row.iter().sum();
+            if n == 0 {
+                0.0
+            } else {
+                row[i] as f64 / n as f64
+            }
+        })
+        .collect()
 }
 
 /// predictions.csv: `file, predicted, p_<class>...`, then the manifest's other columns.
@@ -117,11 +144,13 @@ pub fn run(a: ClassifyArgs) -> Result<()> {
             .classifier
             .as_ref()
             .map_or_else(downlink::defaults::label, |p| p.display().to_string()),
+        descriptors: clf.descriptors_summary(),
         cv_accuracy: clf.cv().accuracy(),
         images: paths.len(),
         classes,
         predictions: a.out.display().to_string(),
         accuracy: confusion.as_ref().map(|c| c.accuracy()),
+        class_accuracy: confusion.as_ref().map(class_accuracy),
         table: confusion.as_ref().map(|c| c.to_string()),
         confusion: confusion.map(|c| c.counts().to_vec()),
     };

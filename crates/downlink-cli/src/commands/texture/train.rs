@@ -5,6 +5,7 @@ use anyhow::{bail, Result};
 use clap::Args;
 use downlink::classify::{CvParams, Kernel};
 use downlink::io::{read_table, write_atomic, Table};
+use downlink::texture::descriptors::{Descriptor, DescriptorSet};
 use downlink::texture::pipeline::{ExcludedClass, FeatureParams, Normalisation};
 use downlink::texture::search::{self, SearchResult, SearchSpace};
 use downlink::texture::Mr8;
@@ -14,8 +15,8 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 #[derive(Args, Debug)]
-#[command(about = "Learn textons and an SVM from labelled images (textons, histogram \
-                   normalisation, kernel, C and gamma by cross-validation); write classifier.json \
+#[command(about = "Learn descriptors and an SVM from labelled images (descriptor families, \
+                   textons, kernel, C and gamma by cross-validation); write classifier.json \
                    with the cross-validated confusion matrix P(predicted | true), the HMM \
                    emission matrix")]
 pub struct TrainArgs {
@@ -34,11 +35,17 @@ pub struct TrainArgs {
     /// Cross-validation folds
     #[arg(long, default_value_t = 10)]
     pub folds: usize,
-    /// Configurations to search: `search` (16, 32, 64 textons x l1, hellinger x rbf, chi2,
-    /// intersection, with C and gamma grids; the best by cross-validated accuracy) or `seed`
-    /// (16 textons, l1, rbf: the seed paper's classifier)
-    #[arg(long, value_enum, default_value_t = Preset::Search)]
+    /// Configurations to search: `descriptors` (every combination of 64-texton Hellinger
+    /// histograms, LBP and grey-level statistics, RBF kernel, C and gamma grids), `textons`
+    /// (16, 32, 64 textons x l1, hellinger x rbf, chi2, intersection, with C and gamma grids)
+    /// or `seed` (16 textons, l1, rbf: the seed paper's classifier); the best by
+    /// cross-validated accuracy
+    #[arg(long, value_enum, default_value_t = Preset::Descriptors)]
     pub preset: Preset,
+    /// Descriptor sets to try, each families joined by '+' (e.g. `lbp+grey,textons+lbp+grey`;
+    /// comma-separated; replaces the preset's)
+    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    pub descriptors: Vec<DescriptorSet>,
     /// Numbers of textons to try (comma-separated; replaces the preset's)
     #[arg(long, value_name = "LIST", value_delimiter = ',')]
     pub textons: Vec<usize>,
@@ -81,10 +88,23 @@ pub struct TrainArgs {
 /// The configurations `texture train` searches.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Preset {
-    /// The default model search.
-    Search,
+    /// The default search, over descriptor families.
+    Descriptors,
+    /// The search over texton configurations alone.
+    #[value(alias = "search")]
+    Textons,
     /// The seed paper's configuration.
     Seed,
+}
+
+impl Preset {
+    fn name(self) -> &'static str {
+        match self {
+            Preset::Descriptors => "descriptors",
+            Preset::Textons => "textons",
+            Preset::Seed => "seed",
+        }
+    }
 }
 
 /// What `texture train` prints.
@@ -95,6 +115,7 @@ struct Trained {
     images: usize,
     classes: Vec<String>,
     excluded_classes: Vec<ExcludedClass>,
+    descriptors: DescriptorSet,
     textons: usize,
     normalisation: Normalisation,
     kernel: Kernel,
@@ -111,18 +132,41 @@ struct Trained {
     confusion_table: String,
 }
 
+impl Trained {
+    /// The chosen descriptors in words: `64 textons, hellinger histograms` for the texton
+    /// histogram alone, the families (with the textons' configuration) otherwise.
+    fn chosen(&self) -> String {
+        let textons = format!("{} textons, {} histograms", self.textons, self.normalisation);
+        if self.descriptors.is_textons_only() {
+            textons
+        } else if self.descriptors.contains(Descriptor::Textons) {
+            format!("descriptors {} ({textons})", self.descriptors)
+        } else {
+            format!("descriptors {}", self.descriptors)
+        }
+    }
+}
+
 impl Output for Trained {
     fn text(&self) -> String {
         let grouped =
             self.grouped_by.as_ref().map_or(String::new(), |g| format!(" grouped by '{g}'"));
-        let mut table =
-            String::from("textons  histogram  kernel        C        gamma    CV accuracy\n");
+        let mut table = String::from(
+            "descriptors       textons  histogram  kernel        C        gamma    CV accuracy\n",
+        );
         for r in &self.search {
             let gamma = if r.kernel.uses_gamma() { r.gamma.to_string() } else { "-".into() };
+            let with_textons = r.descriptors.contains(Descriptor::Textons);
+            let (textons, hist) = if with_textons {
+                (r.textons.to_string(), r.normalisation.name())
+            } else {
+                ("-".into(), "-")
+            };
             table += &format!(
-                "{:>7}  {:<9}  {:<12}  {:<7}  {:<7}  {:>6.2}%\n",
-                r.textons,
-                r.normalisation.name(),
+                "{:<16}  {:>7}  {:<9}  {:<12}  {:<7}  {:<7}  {:>6.2}%\n",
+                r.descriptors.to_string(),
+                textons,
+                hist,
                 r.kernel.name(),
                 r.c,
                 gamma,
@@ -131,16 +175,14 @@ impl Output for Trained {
         }
         format!(
             "{} images, {} classes; {}-fold cross-validation{grouped}, preset {}\n\n{table}\n\
-             chosen {} textons, {} histograms, {} kernel, C = {}, gamma = {}: cross-validated \
-             accuracy {:.2}%\n\n\
+             chosen {}, {} kernel, C = {}, gamma = {}: cross-validated accuracy {:.2}%\n\n\
              confusion (rows = true, columns = predicted), out-of-fold:\n{}\n\
              wrote {} in {:.1} s\n",
             self.images,
             self.classes.len(),
             self.folds,
             self.preset,
-            self.textons,
-            self.normalisation,
+            self.chosen(),
             self.kernel,
             self.c,
             self.gamma,
@@ -227,9 +269,13 @@ fn exclude_rare(
 /// The search space of the preset, with the grids given on the command line in place of its own.
 fn search_space(a: &TrainArgs) -> Result<SearchSpace> {
     let mut space = match a.preset {
-        Preset::Search => SearchSpace::default(),
+        Preset::Descriptors => SearchSpace::default(),
+        Preset::Textons => SearchSpace::textons(),
         Preset::Seed => SearchSpace::seed(),
     };
+    if !a.descriptors.is_empty() {
+        space.descriptor_sets = a.descriptors.clone();
+    }
     for (name, given) in [("--c-grid", &a.c_grid), ("--gamma-grid", &a.gamma_grid)] {
         if let Some(&v) = given.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
             bail!("{name}: values must be positive, got {v}");
@@ -294,7 +340,9 @@ pub fn run(a: TrainArgs) -> Result<()> {
     };
     let cv = CvParams { folds: a.folds, seed: a.seed, ..CvParams::default() };
     let space = search_space(&a)?;
-    let passes = (a.texton_images.min(paths.len()) + paths.len()) as u64;
+    let learns_textons = space.descriptor_sets.iter().any(|s| s.contains(Descriptor::Textons));
+    let texton_pass = if learns_textons { a.texton_images.min(paths.len()) } else { 0 };
+    let passes = (texton_pass + paths.len()) as u64;
     let bar = progress_bar(passes, "images");
     let groups = a.segment_column.as_deref().zip(groups.as_deref());
     let found = search::train_search(
@@ -314,14 +362,12 @@ pub fn run(a: TrainArgs) -> Result<()> {
     write_atomic(&a.out, serde_json::to_string(&clf)?.as_bytes())?;
     let out = Trained {
         classifier: a.out.display().to_string(),
-        preset: match a.preset {
-            Preset::Search => "search",
-            Preset::Seed => "seed",
-        },
+        preset: a.preset.name(),
         images: paths.len(),
         classes,
         excluded_classes: excluded,
-        textons: clf.textons().k(),
+        descriptors: clf.set(),
+        textons: clf.textons().map_or(0, |t| t.k()),
         normalisation: clf.features().normalisation,
         kernel: report.best.kernel,
         cv_accuracy: report.accuracy,
