@@ -9,7 +9,7 @@ the classifier sees it, written by the Rust example ``descriptor_dump``):
   of every pixel at every scale.
 * Quantisation: ``glcm::quantise`` against ``np.minimum(np.floor(g * L), L - 1)`` (32 levels);
   exact.
-* GLCM counts: ``glcm::cooccurrence`` against ``skimage.feature.graycomatrix(q, [1, 2, 4],
+* GLCM counts: ``glcm::cooccurrence`` against ``skimage.feature.graycomatrix(q, [1, 3, 5],
   [0, pi/4, pi/2, 3 pi/4], levels=32, symmetric=True, normed=False)``, with ``q`` quantised
   here; exact equality of every cell.
 * GLCM properties: ``glcm::properties`` against ``skimage.feature.graycoprops`` of the same

@@ -206,6 +206,7 @@ fn the_search_picks_the_best_cross_validated_configuration() {
         c_grid: vec![1.0],
         rbf_gamma_grid: vec![1.0],
         chi2_gamma_grid: vec![1.0],
+        ..SearchSpace::textons()
     };
     let cv = CvParams { folds: 5, ..CvParams::default() };
     let found = search_features(&[(12, &x)], &y, &names, Some(&groups), &space, &cv).unwrap();

@@ -9,9 +9,9 @@
 //! # Complexity
 //! Per image of `N` foreground pixels: `O(N log N)` for the MR8 responses and `O(N D sum_s k_s)`
 //! for the texton assignments (when textons are needed), `O(N sum P)` for the LBP scales, `O(N)`
-//! for the grey-level statistics.
+//! for the grey-level statistics, `O(N)` per distance and angle for the co-occurrences.
 
-use super::descriptors::{grey, lbp, Descriptor, DescriptorParams, DescriptorSet};
+use super::descriptors::{glcm, grey, lbp, Descriptor, DescriptorParams, DescriptorSet};
 use super::histogram::histogram;
 use super::pipeline::{load_foreground, PipelineError};
 use super::textons::Textons;
@@ -31,13 +31,15 @@ pub struct Needs<'a> {
     pub lbp: bool,
     /// Whether the grey-level statistics are wanted.
     pub grey: bool,
-    /// The parameters of the LBP and grey-level descriptors.
+    /// Whether the co-occurrence statistics are wanted.
+    pub glcm: bool,
+    /// The parameters of the LBP, grey-level and co-occurrence descriptors.
     pub params: &'a DescriptorParams,
 }
 
 /// The descriptors of one foreground, before any normalisation or standardisation: the L1
-/// texton histogram of every requested texton set, the concatenated LBP histograms and the
-/// grey-level statistics (each empty when not requested).
+/// texton histogram of every requested texton set, the concatenated LBP histograms, the
+/// grey-level statistics and the co-occurrence statistics (each empty when not requested).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct RawDescriptors {
     /// One L1 texton histogram per texton set, in the order of [`Needs::textons`].
@@ -46,6 +48,8 @@ pub struct RawDescriptors {
     pub lbp: Vec<f64>,
     /// [`grey::statistics`] with [`DescriptorParams::grey_bins`] bins.
     pub grey: Vec<f64>,
+    /// [`glcm::properties`] with [`DescriptorParams::glcm`].
+    pub glcm: Vec<f64>,
 }
 
 impl RawDescriptors {
@@ -62,6 +66,7 @@ impl RawDescriptors {
                 }
                 Descriptor::Lbp => v.extend_from_slice(&self.lbp),
                 Descriptor::Grey => v.extend_from_slice(&self.grey),
+                Descriptor::Glcm => v.extend_from_slice(&self.glcm),
             }
         }
         v
@@ -85,7 +90,8 @@ pub fn describe(fg: &GreyImage, needs: &Needs) -> Result<RawDescriptors, Texture
         Vec::new()
     };
     let grey = if needs.grey { grey::statistics(fg, needs.params.grey_bins) } else { Vec::new() };
-    Ok(RawDescriptors { textons, lbp, grey })
+    let glcm = if needs.glcm { glcm::properties(fg, &needs.params.glcm) } else { Vec::new() };
+    Ok(RawDescriptors { textons, lbp, grey, glcm })
 }
 
 /// [`describe`] of the foreground (`crop`) of every image file, in parallel, in input order;
@@ -119,6 +125,7 @@ mod tests {
             textons: vec![vec![0.25, 0.75], vec![1.0, 0.0, 0.0]],
             lbp: vec![0.5, 0.5],
             grey: vec![7.0],
+            glcm: vec![],
         };
         let set: DescriptorSet = "grey+textons".parse().unwrap();
         assert_eq!(raw.combined(&set, 0, Normalisation::Hellinger), vec![0.5, 0.75f64.sqrt(), 7.0]);
@@ -131,9 +138,10 @@ mod tests {
         let fg = GreyImage::new(8, 8, (0..64).map(|i| (i % 5) as f64 / 4.0).collect()).unwrap();
         let params = DescriptorParams::default();
         let mr8 = Mr8::rfs();
-        let needs = Needs { mr8: &mr8, textons: &[], lbp: true, grey: true, params: &params };
+        let needs =
+            Needs { mr8: &mr8, textons: &[], lbp: true, grey: true, glcm: true, params: &params };
         let d = describe(&fg, &needs).unwrap();
         assert!(d.textons.is_empty());
-        assert_eq!((d.lbp.len(), d.grey.len()), (54, 18));
+        assert_eq!((d.lbp.len(), d.grey.len(), d.glcm.len()), (54, 18, 15));
     }
 }

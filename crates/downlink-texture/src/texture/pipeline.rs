@@ -707,6 +707,7 @@ impl TextureClassifier {
             textons: self.textons.as_slice(),
             lbp: set.contains(Descriptor::Lbp),
             grey: set.contains(Descriptor::Grey),
+            glcm: set.contains(Descriptor::Glcm),
             params,
         };
         let raw = describe(fg, &needs)?;

@@ -500,6 +500,7 @@ pub fn train_search(
         textons: &sets,
         lbp: space.needs(Descriptor::Lbp),
         grey: space.needs(Descriptor::Grey),
+        glcm: space.needs(Descriptor::Glcm),
         params: &space.descriptor_params,
     };
     let raw = describe_images(images, crop, &needs, progress)?;

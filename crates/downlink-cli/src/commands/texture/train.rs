@@ -68,10 +68,12 @@ pub struct TrainArgs {
     /// Only these classes (comma-separated); rows of other classes are left out
     #[arg(long, value_name = "LIST", value_delimiter = ',')]
     pub classes: Vec<String>,
-    /// C values to try (comma-separated; default 0.5, 2, 8, ..., 512)
+    /// C values to try, for every kernel and descriptor set (comma-separated; default: the
+    /// preset's)
     #[arg(long, value_name = "LIST", value_delimiter = ',')]
     pub c_grid: Vec<f64>,
-    /// gamma values to try for the rbf and chi2 kernels (comma-separated; default: the preset's)
+    /// gamma values to try for the rbf and chi2 kernels, for every descriptor set
+    /// (comma-separated; default: the preset's)
     #[arg(long, value_name = "LIST", value_delimiter = ',')]
     pub gamma_grid: Vec<f64>,
     /// Seed of texton sampling, k-means++ and the folds
@@ -283,10 +285,12 @@ fn search_space(a: &TrainArgs) -> Result<SearchSpace> {
     }
     if !a.c_grid.is_empty() {
         space.c_grid = a.c_grid.clone();
+        space.standardised_c_grid = a.c_grid.clone();
     }
     if !a.gamma_grid.is_empty() {
         space.rbf_gamma_grid = a.gamma_grid.clone();
         space.chi2_gamma_grid = a.gamma_grid.clone();
+        space.standardised_gamma_grid = a.gamma_grid.clone();
     }
     if !a.textons.is_empty() {
         space.textons = a.textons.clone();

@@ -26,7 +26,9 @@
 //! 3 pi/4     (1, -1)  (1, -1)  (3, -3)
 //! ```
 //!
-//! so at `d = 2` the diagonal matrices are those of `d = 1` (`round(2 / sqrt 2) = 1`).
+//! so at `d = 2` the diagonal matrices are those of `d = 1` (`round(2 / sqrt 2) = 1`). The
+//! default distances are therefore `1, 3, 5`, whose diagonal offsets `(1, 1), (2, 2), (4, 4)`
+//! all differ.
 //!
 //! # The properties
 //! With `P = S / sum(S)` (all zeros when there is no pair, as when `d` is not smaller than the
@@ -91,7 +93,7 @@ pub const CORRELATION_MIN_SD: f64 = 1e-15;
 /// ```
 /// use downlink_texture::texture::descriptors::glcm::GlcmParams;
 /// let p = GlcmParams::default();
-/// assert_eq!((p.levels, p.distances.as_slice()), (32, &[1, 2, 4][..]));
+/// assert_eq!((p.levels, p.distances.as_slice()), (32, &[1, 3, 5][..]));
 /// assert_eq!(p.len(), 15);
 /// assert!(p.validate().is_ok());
 /// assert!(GlcmParams { levels: 1, distances: vec![1] }.validate().is_err());
@@ -107,9 +109,9 @@ pub struct GlcmParams {
 }
 
 impl Default for GlcmParams {
-    /// 32 grey levels at distances 1, 2 and 4.
+    /// 32 grey levels at distances 1, 3 and 5 (distinct offsets on the diagonals too).
     fn default() -> Self {
-        GlcmParams { levels: 32, distances: vec![1, 2, 4] }
+        GlcmParams { levels: 32, distances: vec![1, 3, 5] }
     }
 }
 
@@ -474,11 +476,11 @@ mod tests {
 
     #[test]
     fn flat_image_properties() {
-        let flat = GreyImage::new(7, 5, vec![0.61; 35]).unwrap();
+        let flat = GreyImage::new(7, 6, vec![0.61; 42]).unwrap();
         let p = properties(&flat, &GlcmParams::default());
         assert_eq!(p, [0.0, 0.0, 1.0, 1.0, 1.0].repeat(3));
-        // A distance as wide as the image: every matrix empty.
-        let p = properties(&flat, &GlcmParams { levels: 8, distances: vec![7] });
+        // A distance wider than the image on every angle (offsets 8, (6, 6)): every matrix empty.
+        let p = properties(&flat, &GlcmParams { levels: 8, distances: vec![8] });
         assert_eq!(p, [0.0, 0.0, 0.0, 0.0, 1.0]);
         let one = GreyImage::new(1, 1, vec![1.0]).unwrap();
         let p = properties(&one, &GlcmParams::default());
@@ -548,7 +550,7 @@ mod tests {
         assert_eq!(p(256, &[64, 1]).validate(), Ok(()));
         assert!(p(2, &[]).is_empty());
         let json = serde_json::to_string(&GlcmParams::default()).unwrap();
-        assert_eq!(json, r#"{"levels":32,"distances":[1,2,4]}"#);
+        assert_eq!(json, r#"{"levels":32,"distances":[1,3,5]}"#);
         assert_eq!(serde_json::from_str::<GlcmParams>(&json).unwrap(), GlcmParams::default());
         let extra = r#"{"levels":32,"distances":[1],"angles":[0]}"#;
         assert!(serde_json::from_str::<GlcmParams>(extra).is_err());

@@ -24,6 +24,7 @@
 //! # Complexity
 //! [`Standardiser::fit`]: `O(n d)` for `n` images of `d` numbers; [`Standardiser::apply`]: `O(d)`.
 
+use super::glcm::GlcmParams;
 use super::grey::{DEFAULT_GREY_BINS, MAX_GREY_BINS};
 use super::lbp::{LbpScale, DEFAULT_LBP_SCALES};
 use downlink_core::field::{all_finite, FieldError};
@@ -40,18 +41,22 @@ pub enum Descriptor {
     Lbp,
     /// Grey-level statistics ([`grey`](super::grey)).
     Grey,
+    /// Grey-level co-occurrence statistics ([`glcm`](super::glcm)).
+    Glcm,
 }
 
 impl Descriptor {
     /// Every family, in the order their blocks are concatenated.
-    pub const ALL: [Descriptor; 3] = [Descriptor::Textons, Descriptor::Lbp, Descriptor::Grey];
+    pub const ALL: [Descriptor; 4] =
+        [Descriptor::Textons, Descriptor::Lbp, Descriptor::Grey, Descriptor::Glcm];
 
-    /// The name used in files and on the command line: `textons`, `lbp`, `grey`.
+    /// The name used in files and on the command line: `textons`, `lbp`, `grey`, `glcm`.
     pub fn name(self) -> &'static str {
         match self {
             Descriptor::Textons => "textons",
             Descriptor::Lbp => "lbp",
             Descriptor::Grey => "grey",
+            Descriptor::Glcm => "glcm",
         }
     }
 }
@@ -146,7 +151,7 @@ impl FromStr for DescriptorSet {
             let d =
                 Descriptor::ALL.into_iter().find(|d| d.name() == part.trim()).ok_or_else(|| {
                     format!(
-                    "expected descriptor families textons, lbp or grey joined by '+', got {s:?}"
+                    "expected descriptor families textons, lbp, grey or glcm joined by '+', got {s:?}"
                 )
                 })?;
             if v.contains(&d) {
@@ -180,17 +185,25 @@ pub struct DescriptorParams {
     pub lbp_scales: Vec<LbpScale>,
     /// Bins of the grey-level histogram (default [`DEFAULT_GREY_BINS`], 16).
     pub grey_bins: usize,
+    /// The co-occurrence parameters (default [`GlcmParams::default`]: 32 levels, distances 1,
+    /// 3, 5).
+    #[serde(default)]
+    pub glcm: GlcmParams,
 }
 
 impl Default for DescriptorParams {
     fn default() -> Self {
-        Self { lbp_scales: DEFAULT_LBP_SCALES.to_vec(), grey_bins: DEFAULT_GREY_BINS }
+        Self {
+            lbp_scales: DEFAULT_LBP_SCALES.to_vec(),
+            grey_bins: DEFAULT_GREY_BINS,
+            glcm: GlcmParams::default(),
+        }
     }
 }
 
 impl DescriptorParams {
     /// Checks every field: 1 to 8 valid LBP scales without repeats, 1 to
-    /// [`MAX_GREY_BINS`] grey bins.
+    /// [`MAX_GREY_BINS`] grey bins, valid co-occurrence parameters.
     ///
     /// ```
     /// use downlink_texture::texture::descriptors::DescriptorParams;
@@ -226,7 +239,7 @@ impl DescriptorParams {
                 self.grey_bins,
             ));
         }
-        Ok(())
+        self.glcm.validate().map_err(|e| FieldError::new("glcm", e.to_string()))
     }
 
     /// The size `d_f` of a family's block (`textons` is the number of textons).
@@ -235,6 +248,7 @@ impl DescriptorParams {
             Descriptor::Textons => textons,
             Descriptor::Lbp => self.lbp_scales.iter().map(LbpScale::bins).sum(),
             Descriptor::Grey => self.grey_bins + 2,
+            Descriptor::Glcm => self.glcm.len(),
         }
     }
 }
@@ -393,10 +407,10 @@ mod tests {
     #[test]
     fn subsets_and_names() {
         let all = DescriptorSet::all_subsets(&Descriptor::ALL);
-        assert_eq!(all.len(), 7);
+        assert_eq!(all.len(), 15);
         assert_eq!(all[0].to_string(), "textons");
-        assert_eq!(all[6].to_string(), "textons+lbp+grey");
-        assert_eq!(all[3].to_string(), "textons+lbp");
+        assert_eq!(all[14].to_string(), "textons+lbp+grey+glcm");
+        assert_eq!(all[4].to_string(), "textons+lbp");
         for s in &all {
             assert_eq!(s.to_string().parse::<DescriptorSet>().unwrap(), *s);
         }
