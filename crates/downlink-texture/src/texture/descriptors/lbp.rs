@@ -85,27 +85,33 @@ fn round5(x: f64) -> f64 {
     (x * 1e5).round_ties_even() / 1e5
 }
 
-/// The pixel at `(r, c)`, `0` outside the image.
-#[inline]
-fn pixel(img: &GreyImage, r: i64, c: i64) -> f64 {
-    let (h, w) = (img.height() as i64, img.width() as i64);
-    if r < 0 || c < 0 || r >= h || c >= w {
-        0.0
-    } else {
-        img.data()[r as usize * w as usize + c as usize]
-    }
+/// Where neighbour `i` samples along one axis, for every position `x` of that axis:
+/// `v = x + offset_i` as a float, `floor(v) = x + lo_i`, `ceil(v) = x + hi_i` and the fraction
+/// `v - floor(v)`, exactly as a per-pixel computation gives it (the fraction depends on `x` in
+/// its last bits). `floor(x + o) = x + floor(o)` holds because `o` has 5 decimals and `x` is
+/// far below `2^30`: the rounding of the sum (under `2^-22`) cannot cross an integer.
+struct Axis {
+    /// `floor(offset_i)` and `ceil(offset_i)` per neighbour.
+    lo: Vec<i64>,
+    hi: Vec<i64>,
+    /// `frac[i * n + x]`.
+    frac: Vec<f64>,
 }
 
-/// Bilinear interpolation at `(r, c)` with `0` outside, in scikit-image's order of operations.
-#[inline]
-fn bilinear(img: &GreyImage, r: f64, c: f64) -> f64 {
-    let (r0, c0) = (r.floor(), c.floor());
-    let (r1, c1) = (r.ceil(), c.ceil());
-    let (dr, dc) = (r - r0, c - c0);
-    let (r0, c0, r1, c1) = (r0 as i64, c0 as i64, r1 as i64, c1 as i64);
-    let top = (1.0 - dc) * pixel(img, r0, c0) + dc * pixel(img, r0, c1);
-    let bottom = (1.0 - dc) * pixel(img, r1, c0) + dc * pixel(img, r1, c1);
-    (1.0 - dr) * top + dr * bottom
+impl Axis {
+    fn new(n: usize, offsets: &[f64]) -> Axis {
+        let lo = offsets.iter().map(|o| o.floor() as i64).collect();
+        let hi = offsets.iter().map(|o| o.ceil() as i64).collect();
+        let mut frac = Vec::with_capacity(n * offsets.len());
+        for &o in offsets {
+            for x in 0..n {
+                let v = x as f64 + o;
+                debug_assert_eq!(v.floor() as i64, x as i64 + o.floor() as i64);
+                frac.push(v - v.floor());
+            }
+        }
+        Axis { lo, hi, frac }
+    }
 }
 
 /// The `LBP^{riu2}_{P,R}` code of every pixel, row-major (see the [module docs](self)).
@@ -127,18 +133,49 @@ fn bilinear(img: &GreyImage, r: f64, c: f64) -> f64 {
 /// (it is checked where scales enter, in the descriptor parameters).
 pub fn codes(img: &GreyImage, scale: LbpScale) -> Vec<u8> {
     let offsets = scale.offsets();
-    let p = scale.points;
-    let mut out = Vec::with_capacity(img.width() * img.height());
-    let mut bits = vec![false; p];
-    for r in 0..img.height() {
-        for c in 0..img.width() {
-            let centre = img.data()[r * img.width() + c];
-            let (rf, cf) = (r as f64, c as f64);
-            for (b, &(dr, dc)) in bits.iter_mut().zip(&offsets) {
-                *b = bilinear(img, rf + dr, cf + dc) - centre >= 0.0;
+    let p = scale.points.min(MAX_LBP_POINTS);
+    let (w, h) = (img.width(), img.height());
+    // A zero border wider than the radius: every sample reads inside the buffer, and the
+    // border reads the 0 of scikit-image's constant mode.
+    let pad = scale.radius.clamp(0.0, MAX_LBP_RADIUS).ceil() as usize + 1;
+    let pw = w + 2 * pad;
+    let mut padded = vec![0.0; pw * (h + 2 * pad)];
+    for (r, row) in img.data().chunks_exact(w.max(1)).enumerate() {
+        padded[(r + pad) * pw + pad..][..w].copy_from_slice(row);
+    }
+    let row_offsets: Vec<f64> = offsets.iter().map(|o| o.0).collect();
+    let col_offsets: Vec<f64> = offsets.iter().map(|o| o.1).collect();
+    let rows = Axis::new(h, &row_offsets);
+    let cols = Axis::new(w, &col_offsets);
+    let at = |x: usize, d: i64| (x as i64 + d + pad as i64) as usize;
+    let transitions = if p > 1 { (1u64 << (p - 1)) - 1 } else { 0 };
+    let mut out = Vec::with_capacity(w * h);
+    let mut bits = vec![0u64; w];
+    for r in 0..h {
+        bits.fill(0);
+        let centre = &img.data()[r * w..][..w];
+        // One neighbour at a time along the row: the four corners of its samples are contiguous
+        // runs of the padded image, and the loop over columns vectorises.
+        for i in 0..p {
+            let dr = rows.frac[i * h + r];
+            let (top_row, bottom_row) = (at(r, rows.lo[i]) * pw, at(r, rows.hi[i]) * pw);
+            let (left, right) = (at(0, cols.lo[i]), at(0, cols.hi[i]));
+            let tl = &padded[top_row + left..][..w];
+            let tr = &padded[top_row + right..][..w];
+            let bl = &padded[bottom_row + left..][..w];
+            let br = &padded[bottom_row + right..][..w];
+            let fc = &cols.frac[i * w..][..w];
+            for c in 0..w {
+                let dc = fc[c];
+                let top = (1.0 - dc) * tl[c] + dc * tr[c];
+                let bottom = (1.0 - dc) * bl[c] + dc * br[c];
+                let v = (1.0 - dr) * top + dr * bottom;
+                bits[c] |= u64::from(v - centre[c] >= 0.0) << i;
             }
-            let changes = bits.windows(2).filter(|w| w[0] != w[1]).count();
-            let code = if changes <= 2 { bits.iter().filter(|&&b| b).count() } else { p + 1 };
+        }
+        for &b in &bits {
+            let changes = ((b ^ (b >> 1)) & transitions).count_ones();
+            let code = if changes <= 2 { b.count_ones() as usize } else { p + 1 };
             out.push(code as u8);
         }
     }
@@ -169,6 +206,67 @@ pub fn multiscale_histogram(img: &GreyImage, scales: &[LbpScale]) -> Vec<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    // The direct per-pixel computation (floor, ceil and bounds per sample), the oracle of the
+    // table-driven [`codes`].
+    /// The pixel at `(r, c)`, `0` outside the image.
+    fn pixel(img: &GreyImage, r: i64, c: i64) -> f64 {
+        let (h, w) = (img.height() as i64, img.width() as i64);
+        if r < 0 || c < 0 || r >= h || c >= w {
+            0.0
+        } else {
+            img.data()[r as usize * w as usize + c as usize]
+        }
+    }
+
+    /// Bilinear interpolation at `(r, c)` with `0` outside, in scikit-image's order of operations.
+    fn bilinear(img: &GreyImage, r: f64, c: f64) -> f64 {
+        let (r0, c0) = (r.floor(), c.floor());
+        let (r1, c1) = (r.ceil(), c.ceil());
+        let (dr, dc) = (r - r0, c - c0);
+        let (r0, c0, r1, c1) = (r0 as i64, c0 as i64, r1 as i64, c1 as i64);
+        let top = (1.0 - dc) * pixel(img, r0, c0) + dc * pixel(img, r0, c1);
+        let bottom = (1.0 - dc) * pixel(img, r1, c0) + dc * pixel(img, r1, c1);
+        (1.0 - dr) * top + dr * bottom
+    }
+
+    fn codes_direct(img: &GreyImage, scale: LbpScale) -> Vec<u8> {
+        let offsets = scale.offsets();
+        let p = scale.points;
+        let mut out = Vec::new();
+        for r in 0..img.height() {
+            for c in 0..img.width() {
+                let centre = img.data()[r * img.width() + c];
+                let bits: Vec<bool> = offsets
+                    .iter()
+                    .map(|&(dr, dc)| bilinear(img, r as f64 + dr, c as f64 + dc) - centre >= 0.0)
+                    .collect();
+                let changes = bits.windows(2).filter(|w| w[0] != w[1]).count();
+                let ones = bits.iter().filter(|&&b| b).count();
+                out.push(if changes <= 2 { ones } else { p + 1 } as u8);
+            }
+        }
+        out
+    }
+
+    /// Random images with few grey levels (ties everywhere) and fine steps, at several scales
+    /// and sizes (down to 1 x 1): the tables give the direct computation's codes exactly.
+    #[test]
+    fn tables_match_the_direct_computation() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let scales = [(8, 1.0), (16, 2.0), (24, 3.0), (4, 1.0), (12, 1.5), (1, 0.5), (64, 5.0)];
+        for t in 0..40 {
+            let (w, h) = (rng.gen_range(1..30), rng.gen_range(1..30));
+            let levels = [2, 3, 256][t % 3];
+            let data = (0..w * h).map(|_| rng.gen_range(0..levels) as f64 / 255.0).collect();
+            let img = GreyImage::new(w, h, data).unwrap();
+            for &(points, radius) in &scales {
+                let s = LbpScale { points, radius };
+                assert_eq!(codes(&img, s), codes_direct(&img, s), "{w}x{h} P={points} R={radius}");
+            }
+        }
+    }
 
     /// The patterns by brute force over every sign vector of `P = 8`: the count of uniform
     /// patterns with the wrap-around change counted (the paper's `U`) equals the count here.
