@@ -5,7 +5,7 @@
 # docs/benchmarks.md from those blocks.
 #
 # Usage: bash bench/readme_numbers.sh [SECTION...]
-#   SECTION: tests demo bench criterion sweep simulate texture traverse run defaults train python
+#   SECTION: tests demo bench criterion sweep simulate texture traverse descriptors run defaults train python
 #            large (default: all), or docs (only render docs/benchmarks.md from the blocks
 #            already in bench/readme_numbers.txt; measures nothing).
 #   Re-running some sections replaces only their blocks in bench/readme_numbers.txt.
@@ -20,7 +20,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT="$PWD"
-ALL=(tests demo bench criterion sweep simulate texture traverse run defaults train python large)
+ALL=(tests demo bench criterion sweep simulate texture traverse descriptors run defaults train python large)
 OUT="$ROOT/bench/readme_numbers.txt"
 DOCS="$ROOT/docs/benchmarks.md"
 
@@ -400,6 +400,11 @@ sec_traverse() {
   show bash bench/traverse_eval.sh "$DATA" "$WORK/traverse" 1 2 3
 }
 
+sec_descriptors() {
+  need_data descriptors
+  show bash bench/descriptors_eval.sh "$DATA" "$WORK/descriptors" 1 2 3
+}
+
 sec_defaults() {
   # The built-in classifier (bench/train_default.sh made it): its provenance and its
   # cross-validated accuracy and confusion, as the binary reports them.
@@ -411,13 +416,14 @@ sec_defaults() {
 import json, sys
 c = json.load(open(sys.argv[1]))
 cv = c["cv"]
-print(f"built-in classifier: classes {cv['confusion']['classes']}, {cv['folds']} folds grouped by "
-      f"{cv['grouped_by']}, C = {cv['c']}, gamma = {cv['gamma']}, "
+d = c.get("descriptors", {}).get("set", "textons")
+print(f"built-in classifier: descriptors {d}, classes {cv['confusion']['classes']}, {cv['folds']} "
+      f"folds grouped by {cv['grouped_by']}, C = {cv['c']}, gamma = {cv['gamma']}, "
       f"cross-validated accuracy {cv['accuracy']:.4f}")
 print("confusion (rows true, columns predicted):", cv["confusion"]["counts"])
 for r in c.get("search", []):
-    print(f"  {r['textons']:>3} textons  {r['normalisation']:<10} {r['kernel']:<13} C {r['c']:<6} "
-          f"gamma {r['gamma']}  CV accuracy {r['cv_accuracy']:.4f}")
+    print(f"  {r.get('descriptors', 'textons'):<22} {r['textons']:>3} textons  {r['normalisation']:<10} "
+          f"{r['kernel']:<13} C {r['c']:<6} gamma {r['gamma']}  CV accuracy {r['cv_accuracy']:.4f}")
 EOF
 }
 

@@ -359,6 +359,9 @@ class TextureClassifier:
     @property
     def accuracy(self) -> float:
         """Cross-validated accuracy."""
+    @property
+    def descriptors(self) -> str:
+        """The descriptor families, e.g. "textons+lbp+grey+glcm (64 textons, hellinger)"."""
     def classify(
         self, images: _Images, batch_size: int = 64
     ) -> Tuple[List[str], npt.NDArray[np.float64]]:

@@ -253,6 +253,13 @@ impl TextureClassifier {
         self.inner.cv().accuracy()
     }
 
+    /// The descriptor families of the feature vector, e.g. "textons+lbp+grey+glcm (64 textons,
+    /// hellinger)" or "textons (16, l1)".
+    #[getter]
+    fn descriptors(&self) -> String {
+        self.inner.descriptors_summary()
+    }
+
     /// Classifies images: `images` is one image or any iterable of them (a list, a generator):
     /// image paths (PNG or JPEG), 2-D grey arrays (height x width) or RGB arrays (height x
     /// width x 3, converted to grey by ITU-R BT.601 luma, 0.299 R + 0.587 G + 0.114 B, as image
@@ -318,7 +325,11 @@ impl TextureClassifier {
     }
 
     fn __repr__(&self) -> String {
-        format!("TextureClassifier(classes={:?})", self.inner.classes())
+        format!(
+            "TextureClassifier(classes={:?}, descriptors={:?})",
+            self.inner.classes(),
+            self.inner.descriptors_summary()
+        )
     }
 }
 

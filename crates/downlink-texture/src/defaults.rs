@@ -5,8 +5,10 @@
 //! Curiosity Navcam terrain labels (Swan et al., "AI4MARS: A Dataset for Terrain-Aware
 //! Autonomous Driving on Mars", CVPR Workshops 2021): every site, the classes with at least 20
 //! images (bedrock, sand, soil; `big_rock`, 2 images, is left out). The classifier is the
-//! configuration of [`crate::texture::search`] (textons, histogram normalisation, kernel, C and
-//! gamma) with the best 10-fold cross-validated accuracy, folds grouped by site; the model's emissions are its cross-validated confusion matrix and its
+//! configuration of the descriptor search of [`crate::texture::search`] (descriptor families,
+//! kernel, C and gamma) with the best 10-fold cross-validated accuracy, folds grouped by site:
+//! MR8 textons (64, Hellinger), local binary patterns and co-occurrence statistics. The model's
+//! emissions are the classifier's cross-validated (out-of-fold) confusion matrix and its
 //! transitions are counted over the label sequences of the sites (in spacecraft-clock order).
 //! The files are compiled into the library (`crates/downlink-texture/models/ai4mars-navcam/`), read and
 //! checked like any other file on first use.
@@ -29,7 +31,7 @@ pub const NAME: &str = "ai4mars-navcam";
 
 /// Version of the shipped pair; raised whenever `bench/train_default.sh` is rerun with other
 /// data or settings.
-pub const VERSION: &str = "2";
+pub const VERSION: &str = "3";
 
 /// What the shipped pair was trained on.
 pub const TRAINING_DATA: &str = "AI4Mars Curiosity Navcam terrain labels (Swan et al. 2021): \

@@ -1,8 +1,23 @@
-//! Model search: the number of textons, the histogram normalisation, the kernel and `(C, gamma)`
-//! chosen together by (grouped) cross-validation.
+//! Model search: the descriptor families, the number of textons, the histogram normalisation,
+//! the kernel and `(C, gamma)` chosen together by (grouped) cross-validation.
 //!
-//! # Search space
-//! [`SearchSpace::default`] is the product
+//! # Search spaces
+//! [`SearchSpace::default`], the descriptor search (`texture train`'s default), tries every
+//! non-empty subset of the four descriptor families ([`Descriptor`]: MR8 textons, LBP,
+//! grey-level statistics, co-occurrence statistics), 15 sets:
+//!
+//! * the texton histogram alone (64 textons, Hellinger) with the RBF kernel, `C` in `{16, 64}`
+//!   and `gamma` in `{1, 4}` (the texton search below chose 64 textons, Hellinger, RBF, `C = 64`,
+//!   `gamma = 1` on every AI4Mars site);
+//! * every other set standardised ([`Standardiser`]: every block of unit total variance, so two
+//!   images of `B` blocks are `2B` apart in squared distance on average), with the RBF kernel,
+//!   `C` in `{16, 64, 256}` and `gamma` in `{1/128, 1/64, 1/32}` (on AI4Mars, grouped
+//!   cross-validation over a wider `5 x 6` grid, `C` from 1/4 to 64 and `gamma` from 1/64 to
+//!   1/2, peaked along the ridge `C gamma ~ 1` towards large `C`).
+//!
+//! `4 + 14 x 9 = 130` grid points over `2 + 14 x 3 = 44` Gram matrices.
+//!
+//! [`SearchSpace::textons`], the texton search, is the product
 //!
 //! * textons `k` in `{16, 32, 64}`,
 //! * normalisation in `{l1, hellinger}` ([`Normalisation`]),
@@ -14,30 +29,38 @@
 //!   2007 set `gamma` to the inverse of their mean, of order 1 to 10), and none for the
 //!   intersection,
 //!
-//! `3 x 2 x (3 + 3 + 1) = 42` Gram matrices and `42 x 3 = 126` grid points (the seed grid has 36:
-//! the search costs about 3.5 times the seed's cross-validation, plus the shared MR8 passes). [`SearchSpace::seed`] is
-//! the seed paper's configuration as trained before the search existed: 16 textons, L1, RBF and
-//! the `6 x 6` grid of [`CvParams::default`].
+//! on the texton histogram alone: `3 x 2 x (3 + 3 + 1) = 42` Gram matrices and `42 x 3 = 126`
+//! grid points. [`SearchSpace::seed`] is the seed paper's configuration: 16 textons, L1, RBF
+//! and the `6 x 6` grid of [`CvParams::default`].
 //!
 //! # Cost
 //! The textons of every count are learned from one pixel sample (one MR8 pass over the texton
-//! images), and the histograms of every count from one MR8 pass over the training images
-//! ([`learn_texton_sets`], [`histogram_sets`]): the filtering, which dominates, is done once
-//! whatever the size of the space. Each configuration then costs one
-//! [`cross_validate`](crate::classify::cross_validate) on the histograms.
+//! images, only when a set has the textons), and every descriptor of every image from one pass
+//! ([`describe_images`]: one decode, one MR8 filtering shared by every texton set): the
+//! filtering, which dominates, is done once whatever the size of the space. Each configuration
+//! then costs one [`cross_validate`](crate::classify::cross_validate).
 //!
 //! # Choice
 //! The configuration with the highest cross-validated accuracy wins; ties go to the one tried
-//! first, in the order textons, normalisation, kernel of the space's lists (so, by default, to
-//! fewer textons, L1, RBF: the simpler model). Within a configuration `(C, gamma)` ties go to the
+//! first: sets in the order of the space's list (by default smaller sets first), then texton
+//! count, normalisation and kernel in the order of theirs (so, in the texton search, to fewer
+//! textons, L1, RBF: the simpler model). Within a configuration `(C, gamma)` ties go to the
 //! smaller `C`, then the smaller `gamma`.
+//!
+//! # Standardisation and cross-validation
+//! The standardiser of a configuration, like the textons, is fitted on all the training images
+//! before the folds are cut: both are unsupervised (they see no label), and refitting them per
+//! fold would cost one MR8 pass per fold. The cross-validated accuracy is therefore that of the
+//! SVM given these features, as in the seed paper's protocol.
 //!
 //! # References
 //! * D. R. Thompson, T. Smith, D. Wettergreen, ICRA 2008 (16 textons, RBF SVM).
 //! * J. Zhang, M. Marszalek, S. Lazebnik, C. Schmid, IJCV 73(2), 2007 (chi-squared kernel).
 //! * S. Maji, A. C. Berg, J. Malik, CVPR 2008 (intersection kernel).
 //! * C.-W. Hsu, C.-C. Chang, C.-J. Lin, "A practical guide to support vector classification",
-//!   2003 (model selection by cross-validation).
+//!   2003 (model selection by cross-validation; features scaled before the RBF kernel).
+//! * T. Ojala, M. Pietikainen, T. Maenpaa, IEEE PAMI 24(7), 2002 (multi-scale LBP).
+//! * R. M. Haralick, K. Shanmugam, I. Dinstein, IEEE SMC 3(6), 1973 (co-occurrence).
 
 use super::describe::{describe_images, Needs, RawDescriptors};
 use super::descriptors::{Descriptor, DescriptorParams, DescriptorSet, Standardiser};
@@ -100,16 +123,20 @@ fn pow_grid(base: f64, first: i32, n: i32) -> Vec<f64> {
 }
 
 impl Default for SearchSpace {
-    /// The descriptor search: every non-empty subset of textons (64, Hellinger), LBP and
-    /// grey-level statistics; the texton histogram alone with the RBF kernel and the grids of
-    /// [`SearchSpace::textons`], the standardised sets with the RBF kernel, `C` in `{1, 4, 16}`
-    /// and `gamma` in `{1/16, 1/8, 1/4}`.
+    /// The descriptor search: every non-empty subset of textons (64, Hellinger), LBP,
+    /// grey-level and co-occurrence statistics; the texton histogram alone with the RBF kernel,
+    /// `C` in `{16, 64}` and `gamma` in `{1, 4}`, the standardised sets with the RBF kernel, `C`
+    /// in `{16, 64, 256}` and `gamma` in `{1/128, 1/64, 1/32}`.
     fn default() -> Self {
         Self {
             textons: vec![64],
             normalisations: vec![Normalisation::Hellinger],
             kernels: vec![Kernel::Rbf],
+            c_grid: vec![16.0, 64.0],
+            rbf_gamma_grid: vec![1.0, 4.0],
             descriptor_sets: DescriptorSet::all_subsets(&Descriptor::ALL),
+            standardised_c_grid: vec![16.0, 64.0, 256.0],
+            standardised_gamma_grid: vec![1.0 / 128.0, 1.0 / 64.0, 1.0 / 32.0],
             ..Self::textons()
         }
     }
@@ -126,7 +153,8 @@ impl SearchSpace {
     /// assert_eq!(s.textons, [16, 32, 64]);
     /// assert_eq!(s.size(), 42);
     /// assert_eq!(s.chi2_gamma_grid, [0.5, 2.0, 8.0]);
-    /// assert_eq!(SearchSpace::default().descriptor_sets.len(), 7);
+    /// let d = SearchSpace::default();
+    /// assert_eq!((d.descriptor_sets.len(), d.size()), (15, 44));
     /// ```
     pub fn textons() -> Self {
         Self {

@@ -154,7 +154,7 @@ impl Output for Trained {
         let grouped =
             self.grouped_by.as_ref().map_or(String::new(), |g| format!(" grouped by '{g}'"));
         let mut table = String::from(
-            "descriptors       textons  histogram  kernel        C        gamma    CV accuracy\n",
+            "descriptors             textons  histogram  kernel        C        gamma      CV accuracy\n",
         );
         for r in &self.search {
             let gamma = if r.kernel.uses_gamma() { r.gamma.to_string() } else { "-".into() };
@@ -165,7 +165,7 @@ impl Output for Trained {
                 ("-".into(), "-")
             };
             table += &format!(
-                "{:<16}  {:>7}  {:<9}  {:<12}  {:<7}  {:<7}  {:>6.2}%\n",
+                "{:<22}  {:>7}  {:<9}  {:<12}  {:<7}  {:<9}  {:>6.2}%\n",
                 r.descriptors.to_string(),
                 textons,
                 hist,
