@@ -196,7 +196,8 @@ fn feature_vector_is_the_standardised_concatenation() {
 
 /// `classify_histogram` takes a texton histogram, which is not the feature vector of a
 /// combined classifier: it is an `InvalidParameter` error naming the descriptors, even for a
-/// histogram of the right length; on a texton-only classifier (the built-in one) it works.
+/// histogram of the right length; on a texton-only classifier of the same textons it works, and
+/// gives the probabilities `predict_images` gives for an image of that histogram.
 #[test]
 fn classify_histogram_on_a_combined_classifier_is_an_error() {
     let t = trained("textons+lbp");
@@ -204,10 +205,16 @@ fn classify_histogram_on_a_combined_classifier_is_an_error() {
     let e = t.clf.classify_histogram(&h).unwrap_err();
     assert!(matches!(e, PipelineError::InvalidParameter { .. }), "{e:?}");
     assert!(e.to_string().contains("textons+lbp"), "{e}");
-    let builtin = downlink_texture::defaults::classifier().unwrap();
-    let k = builtin.textons().unwrap().k();
-    let p = builtin.classify_histogram(&vec![1.0 / k as f64; k]).unwrap();
-    assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-9);
+    let alone = trained("textons");
+    assert!(alone.clf.descriptors().is_none());
+    assert_eq!(alone.clf.format(), pipeline::FORMAT);
+    let mr8 = Mr8::rfs();
+    let p = &alone.test[..1];
+    let h = pipeline::histograms(&mr8, alone.clf.textons().unwrap(), Crop::Full, p, &|_| {})
+        .unwrap()
+        .remove(0);
+    let probs = alone.clf.classify_histogram(&h).unwrap();
+    assert_eq!(probs, alone.clf.predict_images(&mr8, p, &|_| {}).unwrap()[0].1);
 }
 
 /// For combined classifiers with and without textons, `predict_grey_images` on images decoded
