@@ -322,8 +322,8 @@ fn rare_classes_are_excluded_with_one_warning() {
     let clf = dir.path().join("clf.json");
     let out = downlink()
         .args(["texture", "train", "--crop", "full", "--folds", "3", "--texton-images", "12"])
-        .args(["--textons", "4,8", "--c-grid", "1,16", "--gamma-grid", "1,8"])
-        .args(["--min-class-images", "5", "--json", "--images"])
+        .args(["--preset", "textons", "--textons", "4,8", "--c-grid", "1,16"])
+        .args(["--gamma-grid", "1,8", "--min-class-images", "5", "--json", "--images"])
         .arg(&images)
         .arg("--manifest")
         .arg(&manifest)

@@ -125,7 +125,8 @@ fn the_trained_classifier_round_trips() {
     let f = fixture();
     let clf = load(&f.json).unwrap();
     assert_eq!(clf.classes(), ["stripes", "noise"]);
-    assert_eq!((clf.textons().dim(), clf.textons().k(), clf.svm().dim()), (8, 4, 4));
+    let t = clf.textons().expect("a texton classifier has textons");
+    assert_eq!((t.dim(), t.k(), clf.svm().dim()), (8, 4, 4));
     let p = clf.classify_images(&f.mr8, std::slice::from_ref(&f.image), &|_| {}).unwrap();
     approx::assert_abs_diff_eq!(p[0].iter().sum::<f64>(), 1.0, epsilon = 1e-9);
     // Serialising what was read gives the same file (floats round-trip exactly).

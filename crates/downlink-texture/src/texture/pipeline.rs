@@ -24,7 +24,9 @@
 //!   16 textons, RBF SVM; the confusion matrix as the emission model).
 
 use super::describe::{describe, Needs};
-use super::descriptors::{Descriptor, DescriptorParams, DescriptorSet, Standardiser};
+use super::descriptors::{
+    Descriptor, DescriptorParams, DescriptorSet, Standardiser, StandardiserRaw,
+};
 use super::histogram::histogram;
 pub use super::search::{train, SearchSpace};
 use super::textons::{kmeans, KMeansError, KMeansParams, Textons, TextonsRaw};
@@ -489,7 +491,7 @@ struct TextureClassifierRaw {
     format: String,
     features: FeatureParams,
     #[serde(default)]
-    descriptors: Option<CombinedDescriptors>,
+    descriptors: Option<CombinedDescriptorsRaw>,
     #[serde(default)]
     textons: Option<TextonsRaw>,
     svm: SvmRaw,
@@ -508,7 +510,11 @@ impl TryFrom<TextureClassifierRaw> for TextureClassifier {
         let clf = TextureClassifier {
             format: r.format,
             features: r.features,
-            descriptors: r.descriptors,
+            descriptors: r
+                .descriptors
+                .map(CombinedDescriptors::try_from)
+                .transpose()
+                .map_err(|e| e.within("descriptors"))?,
             textons: r
                 .textons
                 .map(Textons::try_from)
@@ -539,6 +545,28 @@ pub const FORMAT: &str = "downlink-texture-classifier/1";
 /// The format tag of [`TextureClassifier`] files with [`CombinedDescriptors`] (a reader of
 /// [`FORMAT`] files alone would not know the `descriptors` field).
 pub const FORMAT_DESCRIPTORS: &str = "downlink-texture-classifier/2";
+
+/// The serialised form of [`CombinedDescriptors`].
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CombinedDescriptorsRaw {
+    set: DescriptorSet,
+    params: DescriptorParams,
+    standardiser: StandardiserRaw,
+}
+
+impl TryFrom<CombinedDescriptorsRaw> for CombinedDescriptors {
+    type Error = FieldError;
+
+    fn try_from(r: CombinedDescriptorsRaw) -> Result<Self, FieldError> {
+        Ok(CombinedDescriptors {
+            set: r.set,
+            params: r.params,
+            standardiser: Standardiser::try_from(r.standardiser)
+                .map_err(|e| e.within("standardiser"))?,
+        })
+    }
+}
 
 /// The descriptors of a classifier whose feature vector is not the texton histogram alone: the
 /// families, their parameters and the [`Standardiser`] of the combined vector (see

@@ -14,4 +14,5 @@ pub mod grey;
 pub mod lbp;
 mod set;
 
+pub(crate) use set::StandardiserRaw;
 pub use set::{Descriptor, DescriptorParams, DescriptorSet, Standardiser};

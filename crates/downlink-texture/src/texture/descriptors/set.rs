@@ -265,9 +265,11 @@ pub struct Standardiser {
     sd: Vec<f64>,
 }
 
+/// The serialised form of a [`Standardiser`], checked by `TryFrom` (so that an outer type can
+/// prefix the field path of an error).
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-struct StandardiserRaw {
+pub(crate) struct StandardiserRaw {
     blocks: Vec<usize>,
     mean: Vec<f64>,
     sd: Vec<f64>,
