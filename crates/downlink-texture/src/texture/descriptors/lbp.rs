@@ -132,6 +132,32 @@ impl Axis {
 /// Never for a scale that [`LbpScale::is_valid`]; an invalid one gives codes that mean nothing
 /// (it is checked where scales enter, in the descriptor parameters).
 pub fn codes(img: &GreyImage, scale: LbpScale) -> Vec<u8> {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(cpu) = crate::texture::strip::Avx2Fma::detect() {
+        // SAFETY: `cpu` proves the processor has AVX2, the only requirement of `codes_avx2`.
+        return unsafe { codes_avx2(cpu, img, scale) };
+    }
+    codes_body(img, scale)
+}
+
+/// [`codes_body`] compiled for AVX2: four columns per 256-bit register in the loop over a row.
+///
+/// # Safety
+/// `_cpu` proves that the processor has AVX2, which `#[target_feature]` requires of the caller;
+/// nothing else (the body is safe code, and no multiply-add is fused: Rust never contracts
+/// `a * b + c`, so the codes are those of the plain build).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn codes_avx2(
+    _cpu: crate::texture::strip::Avx2Fma,
+    img: &GreyImage,
+    scale: LbpScale,
+) -> Vec<u8> {
+    codes_body(img, scale)
+}
+
+#[inline(always)]
+fn codes_body(img: &GreyImage, scale: LbpScale) -> Vec<u8> {
     let offsets = scale.offsets();
     let p = scale.points.min(MAX_LBP_POINTS);
     let (w, h) = (img.width(), img.height());
@@ -263,7 +289,9 @@ mod tests {
             let img = GreyImage::new(w, h, data).unwrap();
             for &(points, radius) in &scales {
                 let s = LbpScale { points, radius };
-                assert_eq!(codes(&img, s), codes_direct(&img, s), "{w}x{h} P={points} R={radius}");
+                let direct = codes_direct(&img, s);
+                assert_eq!(codes(&img, s), direct, "{w}x{h} P={points} R={radius}");
+                assert_eq!(codes_body(&img, s), direct, "{w}x{h} P={points} R={radius}");
             }
         }
     }
