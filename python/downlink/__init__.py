@@ -4,7 +4,8 @@ A traverse is a hidden Markov model (:class:`Hmm`) over an ordered sequence of i
 unit label per image and a noisy onboard classification. :func:`select` chooses the images to
 send home that minimise the expected residual entropy (bits) of the labels left unseen, exactly;
 :func:`evaluate` scores any subset on the same scale. :class:`TextureClassifier` turns images
-into classifications and :func:`soft_evidence` their class probabilities into likelihoods;
+into classifications (:func:`train_texture` trains one) and :func:`soft_evidence` their class
+probabilities into likelihoods;
 :func:`default_model` is the traverse model the command line's ``run`` uses;
 :func:`fit_supervised` and :func:`baum_welch` estimate models, and :class:`CategoricalHMM` is an
 estimator in hmmlearn's shape (``fit(X, lengths)``, ``predict``, ``score``...) with hmmlearn's
@@ -22,7 +23,8 @@ of state indices; several sequences are given as a list of sequences or as hmmle
 release, with a DeprecationWarning. Hmm, Posterior, Selection, Plan, BaumWelchResult,
 TextureClassifier, UnitMap, MapLabels and CategoricalHMM pickle.
 
-Long calls (select, evaluate, classify, baum_welch, CategoricalHMM.fit, plan_images, sweep) run
+Long calls (select, evaluate, classify, baum_welch, CategoricalHMM.fit, plan_images, sweep,
+train_texture) run
 in a worker thread with the interpreter released: other Python threads run meanwhile, and
 Ctrl-C raises KeyboardInterrupt at once (the abandoned work finishes in the background).
 
@@ -57,6 +59,7 @@ from ._downlink import (
     select,
     soft_evidence,
     sweep,
+    train_texture,
 )
 from ._estimator import CategoricalHMM, ConvergenceMonitor
 
@@ -85,4 +88,5 @@ __all__ = [
     "select",
     "soft_evidence",
     "sweep",
+    "train_texture",
 ]

@@ -360,6 +360,10 @@ class TextureClassifier:
     def accuracy(self) -> float:
         """Cross-validated accuracy."""
     @property
+    def search(self) -> List[Dict[str, Any]]:
+        """Every configuration the model search tried, in order: dicts with `descriptors`,
+        `textons` (0 without), `normalisation`, `kernel`, `c`, `gamma`, `cv_accuracy`."""
+    @property
     def descriptors(self) -> str:
         """The descriptor families, e.g. "textons+lbp+grey+glcm (64 textons, hellinger)"."""
     def classify(
@@ -514,6 +518,26 @@ def plan_images(
     UnitMap), the map's evidence enters at the manifest's positions with `position_sigma` or
     `sigma_column`, weighted by `map_trust`. With `out`, also writes plan.csv, plan.json and
     report.html there. Ctrl-C interrupts it."""
+
+def train_texture(
+    images: Sequence[_Path],
+    labels: Sequence[str],
+    groups: Optional[Sequence[str]] = None,
+    *,
+    preset: Literal["descriptors", "textons", "seed"] = "descriptors",
+    descriptors: Optional[Sequence[str]] = None,
+    folds: int = 10,
+    seed: int = 0,
+    crop: str = "bottom:0.5",
+    texton_images: int = 200,
+) -> "TextureClassifier":
+    """Trains a texture classifier from labelled image files by the model search of `downlink
+    texture train` (the same library call, so the same classifier for the same arguments):
+    `images` are paths, `labels` their classes (the classes are the sorted distinct labels),
+    `groups` the values kept together in one fold (e.g. each image's site). `preset` is
+    "descriptors" (every combination of textons, LBP, grey-level and co-occurrence statistics),
+    "textons" (the texton search) or "seed" (the seed paper's classifier); `descriptors` lists
+    the sets to try instead of the preset's. The call can take minutes (Ctrl-C stops it)."""
 
 def sweep(
     length: int = 30,

@@ -22,6 +22,7 @@ mod plan;
 mod selection;
 mod sweep;
 mod texture;
+mod train;
 
 create_exception!(
     downlink,
@@ -51,6 +52,7 @@ fn _downlink(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(fit::baum_welch, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
     m.add_function(wrap_pyfunction!(plan::plan_images, m)?)?;
+    m.add_function(wrap_pyfunction!(train::train_texture, m)?)?;
     m.add_function(wrap_pyfunction!(map::label_from_map, m)?)?;
     m.add_function(wrap_pyfunction!(map::map_probabilities, m)?)?;
     m.add_function(wrap_pyfunction!(map::map_state_probabilities, m)?)?;

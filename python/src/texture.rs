@@ -24,7 +24,7 @@ pub struct TextureClassifier {
 }
 
 impl TextureClassifier {
-    fn wrap(inner: pipeline::TextureClassifier) -> Self {
+    pub(crate) fn wrap(inner: pipeline::TextureClassifier) -> Self {
         Self { inner: Arc::new(inner) }
     }
 }
@@ -251,6 +251,27 @@ impl TextureClassifier {
     #[getter]
     fn accuracy(&self) -> f64 {
         self.inner.cv().accuracy()
+    }
+
+    /// Every configuration the model search tried, in order: dicts with `descriptors`,
+    /// `textons` (0 without), `normalisation`, `kernel`, `c`, `gamma`, `cv_accuracy`.
+    #[getter]
+    fn search<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, pyo3::types::PyDict>>> {
+        self.inner
+            .search()
+            .iter()
+            .map(|r| {
+                let d = pyo3::types::PyDict::new(py);
+                d.set_item("descriptors", r.descriptors.to_string())?;
+                d.set_item("textons", r.textons)?;
+                d.set_item("normalisation", r.normalisation.name())?;
+                d.set_item("kernel", r.kernel.name())?;
+                d.set_item("c", r.c)?;
+                d.set_item("gamma", r.gamma)?;
+                d.set_item("cv_accuracy", r.cv_accuracy)?;
+                Ok(d)
+            })
+            .collect()
     }
 
     /// The descriptor families of the feature vector, e.g. "textons+lbp+grey+glcm (64 textons,

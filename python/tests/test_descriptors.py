@@ -232,3 +232,39 @@ def test_a_hand_edited_descriptor_classifier_is_refused(trained):
     bad = dict(doc, format="downlink-texture-classifier/1")
     with pytest.raises(downlink.DownlinkError, match="format: expected"):
         downlink.TextureClassifier.from_json(json.dumps(bad))
+
+
+
+def test_train_texture_gives_the_cli_classifier(tmp_path, descriptor_cli):
+    """downlink.train_texture is the library call of `texture train`: the same images, labels,
+    groups and arguments give the same classifier file as the command line (but for the name of
+    the grouping), and its search lists every descriptor set it was given."""
+    folder = tmp_path / "imgs"
+    _, files, labels = image_folder(folder, 8, seed=4)
+    groups = [f"site{i // 4}" for i in range(len(files))]
+    images = [folder / f for f in files]
+    sets = ["lbp+grey", "grey+glcm"]
+    clf = downlink.train_texture(images, labels, groups, descriptors=sets, folds=3, seed=2,
+                                 crop="full")
+    assert clf.classes == CLASSES
+    assert [r["descriptors"] for r in clf.search] == sets
+    assert clf.accuracy == max(r["cv_accuracy"] for r in clf.search)
+    manifest = tmp_path / "m.csv"
+    manifest.write_text("file,label,site\n" + "".join(
+        f"{f},{l},{g}\n" for f, l, g in zip(files, labels, groups)))
+    out = tmp_path / "cli.json"
+    subprocess.run([str(descriptor_cli), "texture", "train", "--images", str(folder),
+                    "--manifest", str(manifest), "--segment-column", "site", "--descriptors",
+                    ",".join(sets), "--folds", "3", "--seed", "2", "--crop", "full",
+                    "--min-class-images", "2",
+                    "--out", str(out)], check=True, capture_output=True)
+    cli = json.loads(out.read_text())
+    mine = json.loads(clf.to_json())
+    assert cli["cv"].pop("grouped_by") == "site" and mine["cv"].pop("grouped_by") == "groups"
+    assert mine == cli
+    with pytest.raises(downlink.DownlinkError, match="preset: expected"):
+        downlink.train_texture(images, labels, preset="gabor")
+    with pytest.raises(downlink.DownlinkError, match="descriptors: "):
+        downlink.train_texture(images, labels, descriptors=["lbp+gabor"])
+    with pytest.raises(downlink.DownlinkError, match="labels: expected one per image"):
+        downlink.train_texture(images, labels[:-1])

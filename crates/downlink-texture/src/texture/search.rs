@@ -171,6 +171,24 @@ impl SearchSpace {
         }
     }
 
+    /// The preset of `texture train --preset NAME`: `descriptors` ([`SearchSpace::default`]),
+    /// `textons` or `search` ([`SearchSpace::textons`]), `seed` ([`SearchSpace::seed`]); `None`
+    /// for any other name.
+    ///
+    /// ```
+    /// use downlink_texture::texture::search::SearchSpace;
+    /// assert_eq!(SearchSpace::preset("search"), Some(SearchSpace::textons()));
+    /// assert!(SearchSpace::preset("gabor").is_none());
+    /// ```
+    pub fn preset(name: &str) -> Option<SearchSpace> {
+        match name {
+            "descriptors" => Some(SearchSpace::default()),
+            "textons" | "search" => Some(SearchSpace::textons()),
+            "seed" => Some(SearchSpace::seed()),
+            _ => None,
+        }
+    }
+
     /// The seed configuration: 16 textons, L1, RBF, the grids of [`CvParams::default`].
     ///
     /// ```

@@ -270,11 +270,7 @@ fn exclude_rare(
 
 /// The search space of the preset, with the grids given on the command line in place of its own.
 fn search_space(a: &TrainArgs) -> Result<SearchSpace> {
-    let mut space = match a.preset {
-        Preset::Descriptors => SearchSpace::default(),
-        Preset::Textons => SearchSpace::textons(),
-        Preset::Seed => SearchSpace::seed(),
-    };
+    let mut space = SearchSpace::preset(a.preset.name()).unwrap_or_default();
     if !a.descriptors.is_empty() {
         space.descriptor_sets = a.descriptors.clone();
     }
