@@ -393,6 +393,7 @@ pub fn search_descriptors(
     cv: &CvParams,
 ) -> Result<FeatureSearch, PipelineError> {
     space.validate()?;
+    let problem = Problem { raw, counts, labels, class_names, groups, space, cv };
     let mut results = Vec::new();
     let mut best: Option<FeatureSearch> = None;
     for descriptors in &space.descriptor_sets {
@@ -409,8 +410,7 @@ pub fn search_descriptors(
         for &set in &texton_sets {
             for &norm in &norms {
                 let config = Config { descriptors, set, norm };
-                let tried =
-                    try_config(raw, counts, labels, class_names, groups, space, cv, &config)?;
+                let tried = try_config(&problem, &config)?;
                 for (result, candidate) in tried {
                     let better =
                         best.as_ref().is_none_or(|b| candidate.report.accuracy > b.report.accuracy);
@@ -430,18 +430,23 @@ pub fn search_descriptors(
     Ok(best)
 }
 
+/// The arguments of [`search_descriptors`] that every configuration shares.
+struct Problem<'a> {
+    raw: &'a [RawDescriptors],
+    counts: &'a [usize],
+    labels: &'a [usize],
+    class_names: &'a [String],
+    groups: Option<&'a [String]>,
+    space: &'a SearchSpace,
+    cv: &'a CvParams,
+}
+
 /// Cross-validates one configuration under every kernel it takes: its results and candidates.
-#[allow(clippy::too_many_arguments)]
 fn try_config(
-    raw: &[RawDescriptors],
-    counts: &[usize],
-    labels: &[usize],
-    class_names: &[String],
-    groups: Option<&[String]>,
-    space: &SearchSpace,
-    cv: &CvParams,
+    p: &Problem,
     config: &Config,
 ) -> Result<Vec<(SearchResult, FeatureSearch)>, PipelineError> {
+    let Problem { raw, counts, labels, class_names, groups, space, cv } = *p;
     let mut x: Vec<Vec<f64>> = raw
         .iter()
         .map(|r| r.combined(config.descriptors, config.set.unwrap_or(0), config.norm))
