@@ -12,6 +12,8 @@
 //!   outputs.
 //! * [`estimate_crossings`]: where the posterior places each mapped unit boundary along the
 //!   track.
+//! * [`bootstrap_fit`]: whether the model fits the traverse (the predictive log-likelihood
+//!   against a parametric bootstrap from the model), per traverse and per window.
 //! * [`reasons`](mod@reasons): why each returned image was chosen, one line each, from the
 //!   posterior around it.
 //!
@@ -37,6 +39,7 @@ mod crossings;
 mod error;
 mod field;
 pub mod metrics;
+mod model_fit;
 pub mod reasons;
 mod score;
 
@@ -45,6 +48,9 @@ pub use error::EvalError;
 pub use field::{
     evaluate_field, evaluate_field_data, windows, FieldData, FieldParams, FieldReport,
     FieldSummary, MethodSummary, Segment, WindowResult,
+};
+pub use model_fit::{
+    bootstrap_fit, predictive_log_likelihoods, window_means, FitCheckParams, FitMethod, ModelFit,
 };
 pub use reasons::{
     change_probabilities, reasons, Reason, ReasonKind, BOUNDARY_PROBABILITY, UNCERTAIN_FRACTION,

@@ -348,6 +348,15 @@ impl Evidence {
         -(steps as f64) * f64::from(RESCALE_STEP) * std::f64::consts::LN_2
     }
 
+    /// `ln` of one rescaling step, `512 ln 2`: a row listed by [`Evidence::rescaled_rows`] with
+    /// `k` steps is stored multiplied by `exp(k RESCALE_LN)`.
+    pub const RESCALE_LN: f64 = RESCALE_STEP as f64 * std::f64::consts::LN_2;
+
+    /// The rows stored scaled up (to avoid underflow), with their numbers of steps, by row.
+    pub fn rescaled_rows(&self) -> &[(usize, u32)] {
+        &self.rescaled
+    }
+
     /// Known labels, one entry per image.
     pub fn known(&self) -> &[Option<usize>] {
         &self.known
