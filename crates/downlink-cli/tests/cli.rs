@@ -566,3 +566,54 @@ fn argument_errors_are_one_line() {
         .stdout(predicate::str::contains("--segment-column"));
     downlink().arg("--version").assert().success();
 }
+
+/// `posterior` checks the classifications against the model (a parametric bootstrap): a
+/// traverse drawn like the model's is inside the envelope; one whose labels alternate at every
+/// image, under a model that expects long runs, is outside, with one warning line naming the
+/// p-value; an invalid level is one error line, exit 2.
+#[test]
+fn posterior_reports_the_model_fit() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |name: &str, obs: &dyn Fn(usize) -> usize| {
+        let body: String = (0..100).map(|t| format!("{}\n", obs(t))).collect();
+        let tr = write(dir.path(), name, &format!("obs\n{body}"));
+        downlink()
+            .args(["posterior", "--states", "2", "--stay", "0.95", "--accuracy", "0.9", "--json"])
+            .arg(&tr)
+            .output()
+            .unwrap()
+    };
+    // Runs of 25 (about what stay 0.95 gives), no error.
+    let out = run("runs.csv", &|t| (t / 25) % 2);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let fit = &json(&out.stdout)["model_fit"];
+    assert_eq!(fit["method"], "bootstrap");
+    assert_eq!(fit["window"], 20);
+    assert_eq!(fit["p_values"].as_array().unwrap().len(), 5);
+    assert!(fit["p_value"].as_f64().unwrap() > 0.05, "{fit}");
+    assert!(out.stderr.is_empty(), "{}", String::from_utf8_lossy(&out.stderr));
+    // Alternating at every image: far outside.
+    let out = run("alternating.csv", &|t| t % 2);
+    assert!(out.status.success());
+    let fit = &json(&out.stdout)["model_fit"];
+    assert!(fit["p_value"].as_f64().unwrap() < 0.01, "{fit}");
+    assert_eq!(fit["any_outside"], true);
+    assert_eq!(fit["outside"].as_array().unwrap().len(), 5);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.starts_with("downlink: warning: the classifications lie outside"), "{err}");
+    // The same seed gives the same answer.
+    let again = run("alternating.csv", &|t| t % 2);
+    assert_eq!(json(&again.stdout)["model_fit"], *fit);
+    let tr = dir.path().join("runs.csv");
+    let out = downlink()
+        .args(["posterior", "--states", "2", "--stay", "0.95", "--accuracy", "0.9"])
+        .args(["--fit-alpha", "NaN"])
+        .arg(&tr)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.trim_end(), "downlink: error: --fit-alpha: expected a level in (0, 1), got NaN");
+    assert!(out.stdout.is_empty());
+}

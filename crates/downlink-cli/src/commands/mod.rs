@@ -8,6 +8,7 @@ pub mod fit_classifier;
 pub mod fitted;
 pub mod label_from_map;
 pub mod map;
+pub mod model_fit;
 pub mod plot;
 pub mod posterior;
 pub mod run;

@@ -17,6 +17,8 @@ pub struct PosteriorArgs {
     pub model: ModelArgs,
     #[command(flatten)]
     pub map: crate::commands::map::MapEvidenceArgs,
+    #[command(flatten)]
+    pub fit: crate::commands::model_fit::FitArgs,
     /// Print JSON instead of a table
     #[arg(long)]
     pub json: bool,
@@ -40,13 +42,19 @@ struct Posterior {
     prior_residual_entropy_bits: f64,
     #[serde(skip_serializing_if = "Option::is_none")]
     map: Option<crate::args::MapUsed>,
+    /// The model-fit check of the classifications (none for soft evidence).
+    model_fit: Option<downlink::eval::ModelFit>,
 }
 
 impl Output for Posterior {
     fn text(&self) -> String {
         let map = self.map.as_ref().map_or(String::new(), |m| m.line() + "\n");
+        let fit = self
+            .model_fit
+            .as_ref()
+            .map_or(String::new(), |f| crate::commands::model_fit::summary(f) + "\n");
         format!(
-            "{map}log-likelihood  {:.6} nats\nsum of H(X_t)   {:.6} bits\n\n{}",
+            "{map}{fit}log-likelihood  {:.6} nats\nsum of H(X_t)   {:.6} bits\n\n{}",
             self.log_likelihood,
             self.prior_residual_entropy_bits,
             render::posterior_table(
@@ -67,6 +75,7 @@ pub fn run(a: PosteriorArgs) -> Result<()> {
     let path = viterbi(&loaded.hmm, &tr.evidence).map_err(|e| locate_hmm_error(tr, &e))?;
     let names = loaded.hmm.states();
     let entropy_bits = loaded.chain.marginal_entropies();
+    let model_fit = a.fit.check(&loaded.hmm, tr.obs.as_deref())?;
     let out = Posterior {
         states: names.to_vec(),
         images: tr.len(),
@@ -79,6 +88,7 @@ pub fn run(a: PosteriorArgs) -> Result<()> {
         viterbi: path.states.iter().map(|&s| names[s].clone()).collect(),
         viterbi_log_joint: path.log_joint,
         map: loaded.map.clone(),
+        model_fit,
     };
     emit(&out, a.json)
 }

@@ -51,6 +51,7 @@ pub use field::{
 };
 pub use model_fit::{
     bootstrap_fit, predictive_log_likelihoods, window_means, FitCheckParams, FitMethod, ModelFit,
+    MAX_FIT_WORK,
 };
 pub use reasons::{
     change_probabilities, reasons, Reason, ReasonKind, BOUNDARY_PROBABILITY, UNCERTAIN_FRACTION,

@@ -32,7 +32,7 @@
 //!
 //! # Complexity
 //! `O(T d^2)` for the statistic, `O(B T (d^2 + m))` for the bootstrap (`m` symbols), parallel
-//! over replicates; `O(T d + B T / w)` memory.
+//! over replicates, with `B T d^2` capped at [`MAX_FIT_WORK`]; `O(T d + B T / w)` memory.
 
 use super::EvalError;
 use crate::hmm::{forward_backward, sample, Evidence, Hmm, HmmError};
@@ -48,7 +48,8 @@ pub struct FitCheckParams {
     pub window: usize,
     /// Level of the test, in `(0, 1)` (default 0.05).
     pub alpha: f64,
-    /// Bootstrap replicates `B`, 19 to 100,000 (default 999).
+    /// Bootstrap replicates `B`, 19 to 100,000 (default 999; fewer for long traverses:
+    /// [`FitCheckParams::replicates_for`]).
     pub replicates: usize,
     /// Seed of the replicates (default 0).
     pub seed: u64,
@@ -60,7 +61,28 @@ impl Default for FitCheckParams {
     }
 }
 
+/// The work of the bootstrap is capped at this many multiply-adds, `B T d^2`: a long traverse
+/// gets fewer replicates (never fewer than 19, the fewest that can reach `p < 0.05`), so that the
+/// check stays a fraction of a second beside the posterior it accompanies.
+pub const MAX_FIT_WORK: f64 = 2e8;
+
 impl FitCheckParams {
+    /// The replicates used for a traverse of `len` images and `d` states: `replicates`, or fewer
+    /// when `B T d^2` would exceed [`MAX_FIT_WORK`] (at least 19).
+    ///
+    /// ```
+    /// use downlink_core::eval::FitCheckParams;
+    /// let p = FitCheckParams::default();
+    /// assert_eq!(p.replicates_for(200, 3), 999);
+    /// assert_eq!(p.replicates_for(1_000_000, 3), 22);
+    /// assert_eq!(p.replicates_for(100_000_000, 3), 19);
+    /// ```
+    pub fn replicates_for(&self, len: usize, d: usize) -> usize {
+        let per = (len as f64) * (d * d) as f64;
+        let affordable = (MAX_FIT_WORK / per.max(1.0)).floor() as usize;
+        self.replicates.min(affordable.max(19))
+    }
+
     /// Checks every field; errors name the command-line flag.
     ///
     /// ```
@@ -185,7 +207,7 @@ pub fn bootstrap_fit(
 ) -> Result<ModelFit, EvalError> {
     params.validate()?;
     let (statistic, windows) = statistics(hmm, obs, params.window)?;
-    let replicates: Vec<(f64, Vec<f64>)> = (0..params.replicates)
+    let replicates: Vec<(f64, Vec<f64>)> = (0..params.replicates_for(obs.len(), hmm.n_states()))
         .into_par_iter()
         .map(|b| {
             let mut rng = ChaCha8Rng::seed_from_u64(params.seed);

@@ -1,0 +1,68 @@
+//! The model-fit check of a traverse's classifications (`--fit-*` flags), shared by the commands
+//! that read a traverse.
+
+use anyhow::Result;
+use clap::Args;
+use downlink::eval::{bootstrap_fit, FitCheckParams, ModelFit};
+use downlink::hmm::Hmm;
+
+/// The flags of the model-fit check.
+#[derive(Args, Debug, Clone)]
+pub struct FitArgs {
+    /// Images per window of the model-fit check
+    #[arg(long, default_value_t = 20)]
+    pub fit_window: usize,
+    /// Level of the model-fit test: the traverse (and each window) is outside the model's
+    /// likelihood envelope when its p-value is below it
+    #[arg(long, default_value_t = 0.05)]
+    pub fit_alpha: f64,
+    /// Traverses sampled from the model for the bootstrap null distribution
+    #[arg(long, default_value_t = 999)]
+    pub fit_replicates: usize,
+    /// Seed of the bootstrap
+    #[arg(long, default_value_t = 0)]
+    pub fit_seed: u64,
+}
+
+impl FitArgs {
+    /// The library's parameters, checked.
+    fn params(&self) -> Result<FitCheckParams> {
+        let p = FitCheckParams {
+            window: self.fit_window,
+            alpha: self.fit_alpha,
+            replicates: self.fit_replicates,
+            seed: self.fit_seed,
+        };
+        p.validate()?;
+        Ok(p)
+    }
+
+    /// The check of discrete classifications `obs` against `hmm` (none for soft evidence, which
+    /// the bootstrap cannot simulate), with one warning line on standard error when the
+    /// traverse lies outside the envelope.
+    pub fn check(&self, hmm: &Hmm, obs: Option<&[usize]>) -> Result<Option<ModelFit>> {
+        let params = self.params()?;
+        let Some(obs) = obs else { return Ok(None) };
+        let fit = bootstrap_fit(hmm, obs, &params)?;
+        if fit.misfit() {
+            eprintln!("downlink: warning: {}", summary(&fit));
+        }
+        Ok(Some(fit))
+    }
+}
+
+/// One line: the traverse's p-value against the level and the windows outside.
+pub fn summary(fit: &ModelFit) -> String {
+    let verdict = if fit.misfit() { "outside" } else { "inside" };
+    let windows = if fit.outside.is_empty() {
+        "no window outside".to_owned()
+    } else {
+        let list: Vec<String> = fit.outside.iter().map(|k| k.to_string()).collect();
+        format!("windows of {} outside: {}", fit.window, list.join(", "))
+    };
+    format!(
+        "the classifications lie {verdict} the model's likelihood envelope (bootstrap p = {:.4}, \
+         alpha {}; {windows})",
+        fit.p_value, fit.alpha
+    )
+}
