@@ -35,7 +35,7 @@
 //! over replicates, with `B T d^2` capped at [`MAX_FIT_WORK`]; `O(T d + B T / w)` memory.
 
 use super::EvalError;
-use crate::hmm::{forward_backward, sample, Evidence, Hmm, HmmError};
+use crate::hmm::{forward_scales, sample, Evidence, Hmm, HmmError};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -163,10 +163,9 @@ impl ModelFit {
 /// ```
 ///
 /// # Errors
-/// Those of the forward pass ([`forward_backward`]).
+/// Those of the forward pass ([`forward_scales`]).
 pub fn predictive_log_likelihoods(hmm: &Hmm, ev: &Evidence) -> Result<Vec<f64>, HmmError> {
-    let fb = forward_backward(hmm, ev)?;
-    let mut l: Vec<f64> = fb.scale.iter().map(|c| c.ln()).collect();
+    let mut l: Vec<f64> = forward_scales(hmm, ev)?.iter().map(|c| c.ln()).collect();
     for &(t, steps) in ev.rescaled_rows() {
         l[t] -= f64::from(steps) * Evidence::RESCALE_LN;
     }
@@ -283,7 +282,7 @@ mod tests {
         let ev = Evidence::from_likelihoods(&hmm, lik).unwrap();
         let l = predictive_log_likelihoods(&hmm, &ev).unwrap();
         // The forward pass carries the rescaling back into its log-likelihood.
-        let total = forward_backward(&hmm, &ev).unwrap().log_likelihood;
+        let total = crate::hmm::forward_backward(&hmm, &ev).unwrap().log_likelihood;
         let sum: f64 = l.iter().sum();
         assert!((sum - total).abs() < 1e-9 * total.abs(), "{sum} vs {total}");
         assert!(l[0] < -700.0);

@@ -95,6 +95,19 @@ fn forward_backward_width(steps: &Steps, d: usize) -> Result<ForwardBackward, Hm
     Ok(ForwardBackward { alpha, beta, scale, log_likelihood })
 }
 
+/// The forward scale factors alone, `c_t = P(Y_t | Y_0..Y_{t-1})` for the stored evidence (as
+/// [`ForwardBackward::scale`], without the backward pass).
+///
+/// # Errors
+/// As [`forward_backward`].
+///
+/// # Complexity
+/// `O(T d^2)` time, `O(T d)` memory.
+pub fn forward_scales(hmm: &Hmm, ev: &Evidence) -> Result<Vec<f64>, HmmError> {
+    let steps = Steps::new(hmm, ev)?;
+    Ok(steps.forward(steps.d, true)?.1)
+}
+
 /// Posterior marginals `P(X_t | C)` and `ln P(C)`: the recursions of [`forward_backward`],
 /// with messages rescaled by powers of two only when they drift far from 1 (see
 /// `posterior_width` in the source) instead of normalised at every step, and the marginals

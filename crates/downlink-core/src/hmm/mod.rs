@@ -41,7 +41,9 @@ pub use adapt::{
 pub use chain::{posterior_chain, PosteriorChain};
 pub use error::HmmError;
 pub use evidence::Evidence;
-pub use forward_backward::{forward_backward, posterior, ForwardBackward, Posterior};
+pub use forward_backward::{
+    forward_backward, forward_scales, posterior, ForwardBackward, Posterior,
+};
 pub use mixing::{
     fit_mixing_weight, mixed_factors, mixed_log_likelihood, MixingFit, MixingFitParams,
 };
