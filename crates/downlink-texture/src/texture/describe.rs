@@ -37,6 +37,15 @@ pub struct Needs<'a> {
     pub params: &'a DescriptorParams,
 }
 
+impl<'a> Needs<'a> {
+    /// The histograms of the texton sets `textons` alone.
+    pub fn textons(mr8: &'a Mr8, textons: &'a [Textons]) -> Self {
+        static NONE: std::sync::LazyLock<DescriptorParams> =
+            std::sync::LazyLock::new(DescriptorParams::default);
+        Needs { mr8, textons, lbp: false, grey: false, glcm: false, params: &NONE }
+    }
+}
+
 /// The descriptors of one foreground, before any normalisation or standardisation: the L1
 /// texton histogram of every requested texton set, the concatenated LBP histograms, the
 /// grey-level statistics and the co-occurrence statistics (each empty when not requested).

@@ -23,11 +23,10 @@
 //! * D. R. Thompson, T. Smith, D. Wettergreen, ICRA 2008 (bottom half of each navigation image,
 //!   16 textons, RBF SVM; the confusion matrix as the emission model).
 
-use super::describe::{describe, Needs};
+use super::describe::{describe, describe_images, Needs, RawDescriptors};
 use super::descriptors::{
     Descriptor, DescriptorParams, DescriptorSet, Standardiser, StandardiserRaw,
 };
-use super::histogram::histogram;
 pub use super::search::{train, SearchSpace};
 use super::textons::{kmeans, KMeansError, KMeansParams, Textons, TextonsRaw};
 use super::types::SearchResultRaw;
@@ -326,19 +325,12 @@ pub fn histogram_sets(
     images: &[PathBuf],
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<Vec<Vec<Vec<f64>>>, PipelineError> {
-    let per_image = images
-        .par_iter()
-        .map(|p| {
-            let r = responses_of(mr8, p, crop)?;
-            progress(1);
-            Ok(sets.iter().map(|t| histogram(&r.data, t)).collect())
-        })
-        .collect::<Vec<Result<Vec<Vec<f64>>, PipelineError>>>();
-    let per_image = super::first_error_in_order(per_image)?;
+    let needs = Needs::textons(mr8, sets);
+    let per_image = describe_images(images, crop, &needs, progress)?;
     let mut out: Vec<Vec<Vec<f64>>> =
         sets.iter().map(|_| Vec::with_capacity(images.len())).collect();
-    for hs in per_image {
-        for (o, h) in out.iter_mut().zip(hs) {
+    for raw in per_image {
+        for (o, h) in out.iter_mut().zip(raw.textons) {
             o.push(h);
         }
     }
@@ -720,30 +712,33 @@ impl TextureClassifier {
     /// # Errors
     /// The MR8 filtering's, for a foreground too large to filter.
     pub fn feature_vector(&self, mr8: &Mr8, fg: &GreyImage) -> Result<Vec<f64>, TextureError> {
-        let params = self.descriptors.as_ref().map(|c| &c.params);
-        let default_params;
-        let params = match params {
-            Some(p) => p,
-            None => {
-                default_params = DescriptorParams::default();
-                &default_params
-            }
-        };
         let set = self.set();
-        let needs = Needs {
-            mr8,
-            textons: self.textons.as_slice(),
-            lbp: set.contains(Descriptor::Lbp),
-            grey: set.contains(Descriptor::Grey),
-            glcm: set.contains(Descriptor::Glcm),
-            params,
-        };
-        let raw = describe(fg, &needs)?;
-        let mut v = raw.combined(&set, 0, self.features.normalisation);
+        Ok(self.finish(&describe(fg, &self.needs(mr8, &set))?, &set))
+    }
+
+    /// What [`describe`] must compute for this classifier's descriptor families `set`.
+    fn needs<'a>(&'a self, mr8: &'a Mr8, set: &DescriptorSet) -> Needs<'a> {
+        match &self.descriptors {
+            None => Needs::textons(mr8, self.textons.as_slice()),
+            Some(c) => Needs {
+                mr8,
+                textons: self.textons.as_slice(),
+                lbp: set.contains(Descriptor::Lbp),
+                grey: set.contains(Descriptor::Grey),
+                glcm: set.contains(Descriptor::Glcm),
+                params: &c.params,
+            },
+        }
+    }
+
+    /// The SVM's feature vector of raw descriptors: the blocks of `set` (the texton block under
+    /// the classifier's normalisation), standardised when the classifier has descriptors.
+    fn finish(&self, raw: &RawDescriptors, set: &DescriptorSet) -> Vec<f64> {
+        let mut v = raw.combined(set, 0, self.features.normalisation);
         if let Some(c) = &self.descriptors {
             c.standardiser.apply(&mut v);
         }
-        Ok(v)
+        v
     }
 
     /// The descriptors in words, as plans and reports show them: `textons (64, hellinger)`,
@@ -921,20 +916,9 @@ impl TextureClassifier {
         images: &[PathBuf],
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<Vec<Vec<f64>>, PipelineError> {
-        let crop = self.crop()?;
-        let out = images
-            .par_iter()
-            .map(|p| {
-                let fg = load_foreground(p, crop)?;
-                let v = self.feature_vector(mr8, &fg).map_err(|e| PipelineError::Image {
-                    path: p.clone(),
-                    message: e.to_string(),
-                })?;
-                progress(1);
-                Ok(v)
-            })
-            .collect::<Vec<Result<Vec<f64>, PipelineError>>>();
-        super::first_error_in_order(out)
+        let set = self.set();
+        let raw = describe_images(images, self.crop()?, &self.needs(mr8, &set), progress)?;
+        Ok(raw.iter().map(|r| self.finish(r, &set)).collect())
     }
 
     /// The predicted class (the SVM's one-vs-one vote, the decision the cross-validated
