@@ -410,15 +410,7 @@ pub fn search_descriptors(
         for &set in &texton_sets {
             for &norm in &norms {
                 let config = Config { descriptors, set, norm };
-                let tried = try_config(&problem, &config)?;
-                for (result, candidate) in tried {
-                    let better =
-                        best.as_ref().is_none_or(|b| candidate.report.accuracy > b.report.accuracy);
-                    results.push(result);
-                    if better {
-                        best = Some(candidate);
-                    }
-                }
+                try_config(&problem, &config, &mut results, &mut best)?;
             }
         }
     }
@@ -441,11 +433,14 @@ struct Problem<'a> {
     cv: &'a CvParams,
 }
 
-/// Cross-validates one configuration under every kernel it takes: its results and candidates.
+/// Cross-validates one configuration under every kernel it takes, appending each result to
+/// `results` and keeping it in `best` when its accuracy is higher than the best so far.
 fn try_config(
     p: &Problem,
     config: &Config,
-) -> Result<Vec<(SearchResult, FeatureSearch)>, PipelineError> {
+    results: &mut Vec<SearchResult>,
+    best: &mut Option<FeatureSearch>,
+) -> Result<(), PipelineError> {
     let Problem { raw, counts, labels, class_names, groups, space, cv } = *p;
     let mut x: Vec<Vec<f64>> = raw
         .iter()
@@ -468,7 +463,6 @@ fn try_config(
         None
     };
     let kernels = if standardised { vec![Kernel::Rbf] } else { space.kernels.clone() };
-    let mut out = Vec::new();
     for kernel in kernels {
         let (c_grid, gamma_grid) = if standardised {
             (space.standardised_c_grid.clone(), space.standardised_gamma_grid.clone())
@@ -482,7 +476,7 @@ fn try_config(
             ..cv.clone()
         };
         let report = classify::cross_validate(&x, labels, class_names, groups, &params)?;
-        let result = SearchResult {
+        results.push(SearchResult {
             descriptors: config.descriptors.clone(),
             textons: config.set.map_or(0, |s| counts[s]),
             normalisation: config.norm,
@@ -490,19 +484,20 @@ fn try_config(
             c: report.best.c,
             gamma: report.best.gamma,
             cv_accuracy: report.accuracy,
-        };
-        let candidate = FeatureSearch {
-            descriptors: config.descriptors.clone(),
-            set: config.set,
-            normalisation: config.norm,
-            standardiser: standardiser.clone(),
-            report,
-            features: x.clone(),
-            results: Vec::new(),
-        };
-        out.push((result, candidate));
+        });
+        if best.as_ref().is_none_or(|b| report.accuracy > b.report.accuracy) {
+            *best = Some(FeatureSearch {
+                descriptors: config.descriptors.clone(),
+                set: config.set,
+                normalisation: config.norm,
+                standardiser: standardiser.clone(),
+                report,
+                features: x.clone(),
+                results: Vec::new(),
+            });
+        }
     }
-    Ok(out)
+    Ok(())
 }
 
 /// Learns textons of every count in `space` (one pixel sample; only when a set has the
