@@ -47,6 +47,7 @@ pub mod hmm;
 pub mod io;
 pub mod limits;
 pub mod matrix;
+pub mod novelty;
 pub mod select;
 pub mod sim;
 
