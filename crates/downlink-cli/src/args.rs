@@ -17,13 +17,14 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct MethodName(pub Method);
 
-/// Every method, in [`Method::ALL`] order.
-static METHODS: [MethodName; 5] = [
-    MethodName(Method::ALL[0]),
-    MethodName(Method::ALL[1]),
-    MethodName(Method::ALL[2]),
-    MethodName(Method::ALL[3]),
-    MethodName(Method::ALL[4]),
+/// Every method, in [`Method::EVERY`] order.
+static METHODS: [MethodName; 6] = [
+    MethodName(Method::EVERY[0]),
+    MethodName(Method::EVERY[1]),
+    MethodName(Method::EVERY[2]),
+    MethodName(Method::EVERY[3]),
+    MethodName(Method::EVERY[4]),
+    MethodName(Method::EVERY[5]),
 ];
 
 impl ValueEnum for MethodName {

@@ -92,7 +92,10 @@ fn train_then_classify_generated_textures() {
     assert!(v["accuracy"].as_f64().unwrap() > 0.85, "{v}");
     let csv = std::fs::read_to_string(&pred).unwrap();
     let header = csv.lines().next().unwrap();
-    assert_eq!(header, "file,predicted,p_checks,p_noise,p_stripes,label");
+    assert_eq!(
+        header,
+        "file,predicted,p_checks,p_noise,p_stripes,novelty,novelty_score,novelty_features,label"
+    );
     assert_eq!(csv.lines().count(), 1 + 18);
 }
 
@@ -207,6 +210,10 @@ fn preset_seed_reproduces_the_seed_classifier() {
     let o = v.as_object_mut().unwrap();
     assert_eq!(o.remove("excluded_classes"), Some(serde_json::json!([])));
     o.remove("search");
+    // Written after the seed classifier's golden file: the novelty model and the out-of-fold
+    // training traverses (checked in their own tests).
+    assert!(o.remove("novelty").is_some());
+    assert!(o.remove("training_traverses").is_some());
     let golden: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(
             Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/seed_preset_classifier.json"),

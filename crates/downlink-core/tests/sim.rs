@@ -189,6 +189,7 @@ fn field_boundary_distance_in_metres_follows_the_track() {
         truth: &truth,
         segments: &segments,
         along_track_m: Some(&unit),
+        novelty: None,
     };
     let report = evaluate_field_data(&hmm, &data, &params).unwrap();
     assert!(report.along_track);

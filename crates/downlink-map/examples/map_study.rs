@@ -226,6 +226,7 @@ fn score(hmm: &Hmm, ev: &Evidence, w: &World, tally: &mut Tally) {
         truth: &w.truth,
         segments: &segments,
         along_track_m: Some(&along),
+        novelty: None,
     };
     let params = FieldParams {
         window: 50,

@@ -40,7 +40,7 @@
 //! ```
 #![deny(missing_docs)]
 
-pub use downlink_core::{entropy, eval, field, hmm, io, limits, matrix, select, sim};
+pub use downlink_core::{entropy, eval, field, hmm, io, limits, matrix, novelty, select, sim};
 pub use downlink_core::{FieldError, Matrix};
 pub use downlink_map as map;
 #[cfg(feature = "plot")]

@@ -1,6 +1,7 @@
 //! `downlink evaluate-traverses`: the seed paper's field protocol on labelled held-out data.
 
 use super::map::MapEvidenceArgs;
+use super::novelty::NoveltyArgs;
 use super::traverse_common::{classify_manifest, ClassifierInputs};
 use crate::args::MapUsed;
 use crate::args::{methods, MethodName};
@@ -55,6 +56,8 @@ pub struct EvaluateTraversesArgs {
     /// Seed of the random method (window w uses SEED xor w)
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    #[command(flatten)]
+    pub novelty: NoveltyArgs,
     /// Output folder (windows.csv, summary.json)
     #[arg(long, value_name = "DIR", display_order = 4)]
     pub out: PathBuf,
@@ -162,9 +165,12 @@ pub fn run(a: EvaluateTraversesArgs) -> Result<()> {
         methods: methods(&a.methods),
         seed: a.seed,
         adapt: a.inputs.adapt(),
+        novelty_budget: a.novelty.novelty_budget,
     };
     params.validate()?;
-    let (clf, hmm, c) = classify_manifest(&a.inputs, Some(&a.manifest), false)?;
+    let needs_novelty = a.novelty.wanted(&params.methods);
+    let (clf, hmm, c) = classify_manifest(&a.inputs, Some(&a.manifest), false, true)?;
+    let basis = a.novelty.basis(&clf, needs_novelty)?;
     let Some(truth) = &c.truth else {
         bail!(
             "{}: no '{}' column: evaluation needs the true labels",
@@ -173,6 +179,7 @@ pub fn run(a: EvaluateTraversesArgs) -> Result<()> {
         );
     };
     let (segments, mut evidence) = segmented_evidence(&a, &clf, &hmm, &c)?;
+    a.novelty.flatten_novel(&clf, &c.features, &mut evidence)?;
     let starts: Vec<usize> = segments.iter().skip(1).map(|s| s.rows.start).collect();
     let placed = a.map.place(&c.table)?;
     let used = a.map.apply(placed.as_ref(), &mut evidence, hmm.states())?;
@@ -183,6 +190,7 @@ pub fn run(a: EvaluateTraversesArgs) -> Result<()> {
         truth,
         segments: &segments,
         along_track_m: along.as_deref(),
+        novelty: basis.map(|b| (b, c.features.as_slice())),
     };
     let report = evaluate_field_data(&hmm, &data, &params)
         .map_err(|e| anyhow::anyhow!("{}: {e}", a.manifest.display()))?;

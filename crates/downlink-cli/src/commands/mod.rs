@@ -9,6 +9,7 @@ pub mod fitted;
 pub mod label_from_map;
 pub mod map;
 pub mod model_fit;
+pub mod novelty;
 pub mod plot;
 pub mod posterior;
 pub mod run;

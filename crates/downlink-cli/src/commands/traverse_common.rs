@@ -103,19 +103,26 @@ fn check_match(clf: &TextureClassifier, hmm: &Hmm, clf_name: &str, model_name: &
 
 /// Reads everything and classifies every image of the manifest (rows in file order), or of the
 /// folder in file-name order without a manifest ([`classify_table`], with a progress bar).
+///
+/// With `foreign_truth`, a true label that is no class of the classifier is allowed and read as
+/// the index `d` ([`Table::indices_or_foreign`]); without it, it is an error.
 pub fn classify_manifest(
     inputs: &ClassifierInputs,
     manifest: Option<&Path>,
     skip_bad: bool,
+    foreign_truth: bool,
 ) -> Result<(TextureClassifier, Hmm, Classified)> {
     let (clf, hmm) = inputs.load()?;
     let table = read_manifest(inputs, manifest)?;
     let bar = progress_bar(table.len() as u64, "images");
-    let c =
-        classify_table(&clf, &hmm, &inputs.images, table, &inputs.label_column, skip_bad, &|n| {
-            bar.inc(n)
-        })?;
+    // With foreign labels, the truth is read leniently below, not by classify_table.
+    let label = if foreign_truth { "" } else { inputs.label_column.as_str() };
+    let mut c =
+        classify_table(&clf, &hmm, &inputs.images, table, label, skip_bad, &|n| bar.inc(n))?;
     bar.finish_and_clear();
+    if foreign_truth && c.table.column(&inputs.label_column).is_some() {
+        c.truth = Some(c.table.indices_or_foreign(&inputs.label_column, hmm.states())?);
+    }
     Ok((clf, hmm, c))
 }
 

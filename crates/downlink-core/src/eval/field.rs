@@ -2,10 +2,11 @@
 //! returned from each window by every method, every return scored against the true labels.
 
 use super::metrics::boundary_distance_along;
-use super::score::{agreement, check_truth, score_methods, MethodOutcome};
+use super::score::{agreement, check_truth, score_methods_with, MethodOutcome, Scored};
 use super::EvalError;
 use crate::hmm::{adapt_transitions, posterior_chain, viterbi, AdaptParams, Evidence, Hmm};
-use crate::select::{Budget, Constraints, Method, Prepared};
+use crate::novelty::NoveltyBasis;
+use crate::select::{Budget, Constraints, Method, NoveltyInput, Prepared};
 use rayon::prelude::*;
 use serde::ser::SerializeMap;
 use serde::{Serialize, Serializer};
@@ -27,6 +28,10 @@ pub struct FieldParams {
     /// Re-estimate the transitions on each window before selecting
     /// ([`crate::hmm::adapt_transitions`]; default `None`: the model as given).
     pub adapt: Option<AdaptParams>,
+    /// Images of each window's optimal return picked for their novelty first
+    /// ([`crate::select::run_with_novelty`]; default 0: the plain optimum). Needs
+    /// [`FieldData::novelty`].
+    pub novelty_budget: usize,
 }
 
 impl Default for FieldParams {
@@ -38,12 +43,14 @@ impl Default for FieldParams {
             methods: Method::ALL.to_vec(),
             seed: 0,
             adapt: None,
+            novelty_budget: 0,
         }
     }
 }
 
 impl FieldParams {
-    /// Checks `window >= 1`, `budget <= window`, `stride >= 1` and at least one method.
+    /// Checks `window >= 1`, `budget <= window`, `stride >= 1`, at least one method and
+    /// `novelty_budget <= budget`.
     pub fn validate(&self) -> Result<(), EvalError> {
         let bad = |name, reason: String| Err(EvalError::InvalidParameter { name, reason });
         if self.window == 0 {
@@ -63,6 +70,15 @@ impl FieldParams {
         }
         if self.methods.is_empty() {
             return bad("--methods", "give at least one method".into());
+        }
+        if self.novelty_budget > self.budget {
+            return bad(
+                "--novelty-budget",
+                format!(
+                    "{} novel images do not fit in a budget of {}",
+                    self.novelty_budget, self.budget
+                ),
+            );
         }
         if let Some(a) = &self.adapt {
             a.validate()?;
@@ -197,6 +213,9 @@ pub struct FieldData<'a> {
     /// Each image's distance along its track in metres (non-decreasing within a segment), when
     /// the images' positions are known: the boundary distances are then also given in metres.
     pub along_track_m: Option<&'a [f64]>,
+    /// The novelty model and each image's feature vector, for [`Method::Demud`] and
+    /// [`FieldParams::novelty_budget`].
+    pub novelty: Option<(&'a NoveltyBasis, &'a [Vec<f64>])>,
 }
 
 /// Runs the field protocol on a classified, labelled sequence: `evidence` (from the
@@ -220,7 +239,8 @@ pub fn evaluate_field(
     segments: &[Segment],
     params: &FieldParams,
 ) -> Result<FieldReport, EvalError> {
-    let data = FieldData { evidence, classification, truth, segments, along_track_m: None };
+    let data =
+        FieldData { evidence, classification, truth, segments, along_track_m: None, novelty: None };
     evaluate_field_data(hmm, &data, params)
 }
 
@@ -236,15 +256,34 @@ pub fn evaluate_field_data(
     data: &FieldData<'_>,
     params: &FieldParams,
 ) -> Result<FieldReport, EvalError> {
-    let FieldData { evidence, classification, truth, segments, along_track_m } = *data;
+    let FieldData { evidence, classification, truth, segments, along_track_m, novelty } = *data;
     params.validate()?;
     let n = evidence.len();
-    check_truth(truth, n, hmm.n_states())?;
-    check_truth(classification, n, hmm.n_states()).map_err(|_| EvalError::Shape {
-        what: "classification",
-        expected: format!("one state index below {} per image ({n})", hmm.n_states()),
-        got: format!("{} labels", classification.len()),
-    })?;
+    check_truth(truth, n)?;
+    if classification.len() != n || classification.iter().any(|&c| c >= hmm.n_states()) {
+        return Err(EvalError::Shape {
+            what: "classification",
+            expected: format!("one state index below {} per image ({n})", hmm.n_states()),
+            got: format!("{} labels", classification.len()),
+        });
+    }
+    let needs_novelty = params.novelty_budget > 0 || params.methods.contains(&Method::Demud);
+    match novelty {
+        None if needs_novelty => {
+            return Err(EvalError::InvalidParameter {
+                name: "--novelty-budget",
+                reason: "demud and a novelty budget need a classifier with a novelty model".into(),
+            })
+        }
+        Some((_, f)) if f.len() != n => {
+            return Err(EvalError::Shape {
+                what: "features",
+                expected: format!("one feature vector per image ({n})"),
+                got: format!("{} vectors", f.len()),
+            })
+        }
+        _ => {}
+    }
     if let Some(s) = segments.iter().find(|s| s.rows.end > n || s.rows.start > s.rows.end) {
         return Err(EvalError::Shape {
             what: "segment",
@@ -269,16 +308,7 @@ pub fn evaluate_field_data(
         .par_iter()
         .enumerate()
         .map(|(wi, (s, rows))| {
-            let mut w = score_window(
-                hmm,
-                evidence,
-                classification,
-                truth,
-                params,
-                wi,
-                &segments[*s],
-                rows,
-            )?;
+            let mut w = score_window(hmm, data, params, wi, &segments[*s], rows)?;
             if let Some(along) = along_track_m {
                 for o in &mut w.outcomes {
                     let local: Vec<usize> = o.selected.iter().map(|s| s - rows.start).collect();
@@ -317,18 +347,15 @@ fn check_along_track(along: &[f64], n: usize, segments: &[Segment]) -> Result<()
     Ok(())
 }
 
-#[allow(clippy::too_many_arguments)]
 fn score_window(
     hmm: &Hmm,
-    evidence: &Evidence,
-    classification: &[usize],
-    truth: &[usize],
+    data: &FieldData<'_>,
     params: &FieldParams,
     wi: usize,
     segment: &Segment,
     rows: &Range<usize>,
 ) -> Result<WindowResult, EvalError> {
-    let ev = evidence.window(rows.clone())?;
+    let ev = data.evidence.window(rows.clone())?;
     let adapted = match &params.adapt {
         Some(a) => Some(adapt_transitions(hmm, &ev, a)?.hmm),
         None => None,
@@ -336,25 +363,32 @@ fn score_window(
     let hmm = adapted.as_ref().unwrap_or(hmm);
     let chain = posterior_chain(hmm, &ev)?;
     let vit = viterbi(hmm, &ev)?;
-    let t = &truth[rows.clone()];
-    let mut outcomes = score_methods(
+    let t = &data.truth[rows.clone()];
+    let novelty = data.novelty.map(|(basis, f)| NoveltyInput {
+        basis,
+        features: &f[rows.clone()],
+        budget: params.novelty_budget as f64,
+        top: 3,
+    });
+    let prepared = Prepared::new(&chain);
+    let scored = Scored {
         hmm,
-        &ev,
-        &Prepared::new(&chain),
-        Some(t),
-        &Budget::Count(params.budget),
-        &Constraints::default(),
-        &params.methods,
-        params.seed ^ wi as u64,
-    )?;
+        evidence: &ev,
+        prepared: &prepared,
+        truth: Some(t),
+        budget: &Budget::Count(params.budget),
+        constraints: &Constraints::default(),
+        seed: params.seed ^ wi as u64,
+    };
+    let mut outcomes = score_methods_with(&scored, &params.methods, novelty.as_ref())?;
     for o in &mut outcomes {
-        o.selected.iter_mut().for_each(|s| *s += rows.start);
+        o.selected.iter_mut().chain(o.novel.iter_mut()).for_each(|s| *s += rows.start);
     }
     Ok(WindowResult {
         window: wi,
         segment: segment.name.clone(),
         first_row: rows.start,
-        classification_accuracy: agreement(&classification[rows.clone()], t),
+        classification_accuracy: agreement(&data.classification[rows.clone()], t),
         viterbi_accuracy: agreement(&vit.states, t),
         outcomes,
     })

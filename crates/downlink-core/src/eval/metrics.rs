@@ -33,7 +33,9 @@ pub fn gap_variance(selected: &[usize]) -> f64 {
 }
 
 /// The posterior after revealing the true labels of `selected`: `evidence` with
-/// `known = truth` at the returned images.
+/// `known = truth` at the returned images. A returned image whose true label is no state of the
+/// model (an index `>= d`: a foreign object, a class the model was built without) reveals that
+/// its classification said nothing about the terrain: its observation becomes missing.
 fn revealed(
     hmm: &Hmm,
     evidence: &Evidence,
@@ -42,13 +44,18 @@ fn revealed(
 ) -> Result<crate::Matrix, HmmError> {
     let mut ev = evidence.clone();
     for &s in selected {
-        ev.set_known(s, truth[s])?;
+        if truth[s] < hmm.n_states() {
+            ev.set_known(s, truth[s])?;
+        } else {
+            ev.set_missing(s)?;
+        }
     }
     Ok(forward_backward(hmm, &ev)?.marginals())
 }
 
 /// Residual entropy in bits once the true labels of the returned images are seen:
-/// `sum_{t not in S} H(X_t | X_S = truth_S, Y)` under `hmm` (the model the rover assumed).
+/// `sum_{t not in S} H(X_t | X_S = truth_S, Y)` under `hmm` (the model the rover assumed), over
+/// the images whose truth is a state of the model (index `< d`).
 ///
 /// # Errors
 /// [`HmmError::ImpossibleEvidence`] if the truth has probability zero under `hmm` (possible
@@ -65,12 +72,18 @@ pub fn realised_residual_entropy(
     let g = revealed(hmm, evidence, truth, selected)?;
     let mut returned = vec![false; truth.len()];
     selected.iter().for_each(|&s| returned[s] = true);
-    Ok((0..truth.len()).filter(|&t| !returned[t]).map(|t| entropy_bits(g.row(t))).sum())
+    let d = hmm.n_states();
+    Ok((0..truth.len())
+        .filter(|&t| !returned[t] && truth[t] < d)
+        .map(|t| entropy_bits(g.row(t)))
+        .sum())
 }
 
 /// Both realised figures from one forward-backward pass: (residual entropy in bits, label
 /// error rate). The label error is over all `T` images (returned ones are right by
-/// construction); ties in the posterior go to the lowest state index.
+/// construction); ties in the posterior go to the lowest state index. An image whose true label
+/// is no state of the model (an index `>= d`) is always wrong and has no residual entropy of its
+/// own (no state of the model is its truth).
 pub fn realised_outcome(
     hmm: &Hmm,
     evidence: &Evidence,
@@ -84,7 +97,7 @@ pub fn realised_outcome(
     let mut wrong = 0usize;
     for t in 0..truth.len() {
         let row = g.row(t);
-        if !returned[t] {
+        if !returned[t] && truth[t] < row.len() {
             h += entropy_bits(row);
         }
         let mut best = 0;

@@ -56,4 +56,4 @@ pub use model_fit::{
 pub use reasons::{
     change_probabilities, reasons, Reason, ReasonKind, BOUNDARY_PROBABILITY, UNCERTAIN_FRACTION,
 };
-pub use score::{agreement, score_methods, MethodOutcome};
+pub use score::{agreement, score_methods, score_methods_with, MethodOutcome, Scored};

@@ -3,7 +3,7 @@
 use super::metrics::{boundary_distance, gap_variance, realised_outcome};
 use super::EvalError;
 use crate::hmm::{Evidence, Hmm};
-use crate::select::{Budget, Constraints, Method, Prepared};
+use crate::select::{run_with_novelty, Budget, Constraints, Method, NoveltyInput, Prepared};
 use serde::{Deserialize, Serialize};
 
 /// One method's return on one traverse and its figures of merit.
@@ -32,6 +32,10 @@ pub struct MethodOutcome {
     /// the truth, a boundary or the images' positions.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub boundary_distance_m: Option<f64>,
+    /// The returned images picked for their novelty, in the order picked (all of them for
+    /// DEMUD, the novelty budget's for the optimum, none otherwise).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub novel: Vec<usize>,
 }
 
 /// Runs every method of `methods` on one prepared traverse (the segment costs are built once
@@ -73,13 +77,58 @@ pub fn score_methods(
     methods: &[Method],
     seed: u64,
 ) -> Result<Vec<MethodOutcome>, EvalError> {
+    let problem = Scored { hmm, evidence, prepared, truth, budget, constraints, seed };
+    score_methods_with(&problem, methods, None)
+}
+
+/// The arguments of [`score_methods`], for [`score_methods_with`].
+#[derive(Debug, Clone, Copy)]
+pub struct Scored<'a> {
+    /// The model.
+    pub hmm: &'a Hmm,
+    /// The traverse's evidence.
+    pub evidence: &'a Evidence,
+    /// Its posterior chain, prepared for selection.
+    pub prepared: &'a Prepared<'a>,
+    /// One true label per image, if known (an index `>= d` is no state of the model).
+    pub truth: Option<&'a [usize]>,
+    /// The budget.
+    pub budget: &'a Budget,
+    /// Required and excluded images.
+    pub constraints: &'a Constraints,
+    /// Seed of the random method.
+    pub seed: u64,
+}
+
+/// [`score_methods`] with the images' novelty ([`NoveltyInput`]): [`Method::Demud`] can run,
+/// and [`Method::Optimal`] spends the novelty budget first
+/// ([`run_with_novelty`](crate::select::run_with_novelty)).
+///
+/// # Errors
+/// As [`score_methods`]; [`EvalError::Select`] for DEMUD without novelty or an invalid
+/// novelty budget.
+pub fn score_methods_with(
+    p: &Scored<'_>,
+    methods: &[Method],
+    novelty: Option<&NoveltyInput<'_>>,
+) -> Result<Vec<MethodOutcome>, EvalError> {
+    let Scored { hmm, evidence, prepared, truth, budget, constraints, seed } = *p;
     if let Some(t) = truth {
-        check_truth(t, evidence.len(), hmm.n_states())?;
+        check_truth(t, evidence.len())?;
     }
     methods
         .iter()
         .map(|&method| {
-            let sel = prepared.run(method, budget, constraints, seed)?;
+            let run = run_with_novelty(
+                (hmm, evidence),
+                prepared,
+                method,
+                budget,
+                constraints,
+                seed,
+                novelty,
+            )?;
+            let sel = run.selection;
             let realised = match truth {
                 Some(t) => Some(realised_outcome(hmm, evidence, t, &sel.selected)?),
                 None => None,
@@ -92,26 +141,22 @@ pub fn score_methods(
                 label_error: realised.map(|r| r.1),
                 boundary_distance: truth.and_then(|t| boundary_distance(t, &sel.selected)),
                 boundary_distance_m: None,
+                novel: run.novel.iter().map(|p| p.index).collect(),
                 selected: sel.selected,
             })
         })
         .collect()
 }
 
-/// Checks that `truth` has one state index below `d` per image.
-pub(crate) fn check_truth(truth: &[usize], len: usize, d: usize) -> Result<(), EvalError> {
+/// Checks that `truth` has one label per image. A label `>= d` is allowed: it is no state of
+/// the model (a foreign object, a class the model was built without) and counts as a wrong label
+/// (see [`realised_outcome`]).
+pub(crate) fn check_truth(truth: &[usize], len: usize) -> Result<(), EvalError> {
     if truth.len() != len {
         return Err(EvalError::Shape {
             what: "truth",
             expected: format!("one label per image ({len})"),
             got: format!("{} labels", truth.len()),
-        });
-    }
-    if let Some((t, &x)) = truth.iter().enumerate().find(|(_, &x)| x >= d) {
-        return Err(EvalError::Shape {
-            what: "truth",
-            expected: format!("state indices below {d}"),
-            got: format!("{x} at image {t}"),
         });
     }
     Ok(())

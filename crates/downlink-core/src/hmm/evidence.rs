@@ -168,6 +168,35 @@ impl Evidence {
         Ok(Self { lik, known, starts: Vec::new(), rescaled })
     }
 
+    /// Makes image `t`'s observation missing: its likelihood row becomes uniform (all ones), so
+    /// that it says nothing about the state (a frame that is no terrain, an observation marked
+    /// missing). A known label stays known.
+    ///
+    /// ```
+    /// use downlink_core::hmm::{posterior, Evidence, Hmm};
+    /// let hmm = Hmm::symmetric(2, 0.5, 0.9).unwrap();
+    /// let mut ev = Evidence::from_symbols(&hmm, &[1, 1]).unwrap();
+    /// ev.set_missing(0).unwrap();
+    /// let post = posterior(&hmm, &ev).unwrap();
+    /// // Independent images (stay 0.5): the missing one is back at the prior.
+    /// approx::assert_abs_diff_eq!(post.marginals.get(0, 0), 0.5, epsilon = 1e-12);
+    /// ```
+    ///
+    /// # Errors
+    /// [`HmmError::Shape`] for `t` past the end.
+    pub fn set_missing(&mut self, t: usize) -> Result<(), HmmError> {
+        if t >= self.len() {
+            return Err(HmmError::Shape {
+                what: "missing observation",
+                expected: format!("an image index < {}", self.len()),
+                got: t.to_string(),
+            });
+        }
+        self.lik.row_mut(t).iter_mut().for_each(|v| *v = 1.0);
+        self.rescaled.retain(|&(r, _)| r != t);
+        Ok(())
+    }
+
     /// Marks the true label of image `t` as known to be `state`.
     pub fn set_known(&mut self, t: usize, state: usize) -> Result<(), HmmError> {
         let d = self.lik.cols();

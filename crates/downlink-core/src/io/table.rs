@@ -162,6 +162,34 @@ impl Table {
 }
 
 impl Table {
+    /// As [`Table::indices_of`], with a value that is none of `names` read as `names.len()` (a
+    /// label that is no state of the model: a foreign object, a class the model was built
+    /// without). An empty cell stays an error.
+    ///
+    /// ```
+    /// use downlink_core::io::parse_table;
+    /// let t = parse_table("file,label\na,rock\nb,wheel\nc,sand\n".as_bytes(), "m.csv").unwrap();
+    /// let names = ["rock".to_string(), "sand".to_string()];
+    /// assert_eq!(t.indices_or_foreign("label", &names).unwrap(), [0, 2, 1]);
+    /// let e = parse_table("file,label\na,\n".as_bytes(), "m.csv").unwrap();
+    /// assert!(e.indices_or_foreign("label", &names).is_err());
+    /// ```
+    ///
+    /// # Errors
+    /// [`IoError`] for a missing column or an empty cell (file, line, column).
+    pub fn indices_or_foreign(&self, name: &str, names: &[String]) -> Result<Vec<usize>, IoError> {
+        let j = self.require(name)?;
+        let index = name_index(names);
+        self.records
+            .iter()
+            .enumerate()
+            .map(|(i, r)| match r[j].as_str() {
+                "" => Err(self.error_at(i, name, "empty; expected a label")),
+                v => Ok(index.get(v).copied().unwrap_or(names.len())),
+            })
+            .collect()
+    }
+
     /// As [`Table::indices_of`], with an empty cell read as `None` (an unlabelled row, e.g. an
     /// image too close to a mapped boundary to be labelled).
     ///

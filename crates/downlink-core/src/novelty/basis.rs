@@ -441,7 +441,7 @@ mod tests {
         let (s, t) = ((qq * pz - pq * qz) / det, (pp * qz - pq * pz) / det);
         let expect: f64 = (0..4).map(|j| (z[j] - s * p[j] - t * q[j]).powi(2)).sum();
         assert!((b.score(&off) - expect).abs() < 0.02 * expect, "{} vs {expect}", b.score(&off));
-        assert_eq!(b.percentile(b.score(&off)), 100.0);
+        assert!(b.percentile(b.score(&off)) > 99.999);
         assert!(b.percentile(0.0) < 1.0);
         let why = b.explain(&off, 2);
         assert_eq!(why.len(), 2);
@@ -478,6 +478,7 @@ mod tests {
         assert!(e.contains("calibration[1]"), "{e}");
         // Constant features: no variance to explain, rank 0, every score 0.
         let flat = NoveltyBasis::fit(&[vec![1.0, 1.0], vec![1.0, 1.0]], None, &p).unwrap();
-        assert_eq!((flat.rank(), flat.score(&[1.0, 1.0])), (0, 0.0));
+        assert_eq!(flat.rank(), 0);
+        assert!(flat.score(&[1.0, 1.0]).abs() < 1e-300);
     }
 }

@@ -28,12 +28,12 @@ pub struct DemudPick {
 ///
 /// ```
 /// use downlink_core::novelty::{demud, NoveltyBasis, NoveltyParams};
-/// // Training on the x axis; two copies of (0, 5) and one (0, -4) are new.
-/// let train: Vec<Vec<f64>> = (0..20).map(|i| vec![i as f64, 0.01 * (i % 3) as f64]).collect();
+/// // Training along x; two images 5 along y and one 4 along z are new.
+/// let train: Vec<Vec<f64>> = (0..20).map(|i| vec![i as f64, 0.0, 0.0]).collect();
 /// let b = NoveltyBasis::fit(&train, None, &NoveltyParams::default()).unwrap();
-/// let cand = vec![vec![3.0, 5.0], vec![4.0, 5.0], vec![5.0, 0.0], vec![6.0, -4.0]];
+/// let cand = vec![vec![3.0, 5.0, 0.0], vec![4.0, 5.0, 0.0], vec![5.0, 0.0, 0.0], vec![6.0, 0.0, -4.0]];
 /// let picks = demud(&b, &cand, 2, &[], &[], 1).unwrap();
-/// // The first copy of (., 5) is picked, then its twin is no longer new: (., -4) is.
+/// // The first image along y is picked, then its twin is no longer new: the one along z is.
 /// let order: Vec<usize> = picks.iter().map(|p| p.index).collect();
 /// assert_eq!(order, vec![0, 3]);
 /// assert_eq!(picks[0].explanation[0].0, 1);

@@ -30,7 +30,10 @@ fn free_candidates(prob: &Problem) -> Vec<usize> {
     prob.cands.iter().zip(&prob.forced).filter(|(_, f)| !**f).map(|(t, _)| *t).collect()
 }
 
-fn scored(chain: &PosteriorChain, selected: Vec<usize>) -> Result<Selection, SelectError> {
+pub(super) fn scored(
+    chain: &PosteriorChain,
+    selected: Vec<usize>,
+) -> Result<Selection, SelectError> {
     let er = expected_residual_entropy(chain, &selected)?;
     Ok(Selection { selected, expected_residual_entropy_bits: er })
 }

@@ -51,9 +51,14 @@ pub enum SelectError {
     /// Costs of the wrong length, or a zero cost.
     #[error("costs: {0}")]
     BadCosts(String),
-    /// A method name that is none of [`super::Method::ALL`].
-    #[error("unknown method {0:?}; expected optimal, periodic, random, uncertainty or greedy")]
+    /// A method name that is none of [`super::Method::EVERY`].
+    #[error(
+        "unknown method {0:?}; expected optimal, periodic, random, uncertainty, greedy or demud"
+    )]
     UnknownMethod(String),
+    /// DEMUD or a novelty budget without what they need, or an invalid novelty budget.
+    #[error("{0}")]
+    Novelty(String),
     /// A cost budget too large for the exact pseudo-polynomial DP.
     #[error(
         "cost budget {budget} needs a {cells}-cell table, above the limit of {limit}; \

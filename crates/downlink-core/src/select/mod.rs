@@ -49,6 +49,7 @@ mod baselines;
 mod dp;
 mod error;
 mod evaluate;
+mod novel;
 mod outcome;
 mod prepared;
 pub mod priority;
@@ -62,6 +63,7 @@ pub use error::SelectError;
 pub use evaluate::{
     expected_residual_entropy, residual_entropies, segment_cost, segment_entropies,
 };
+pub use novel::{run_with_novelty, NovelSelection, NoveltyInput};
 pub use outcome::{BandedReason, Certificate, Outcome};
 pub use prepared::Prepared;
 pub use priority::{
@@ -137,12 +139,26 @@ pub enum Method {
     Uncertainty,
     /// Greedy: repeatedly add the image with the largest drop in ER ([`greedy`]).
     Greedy,
+    /// DEMUD: the most novel images, the novelty basis updated after each pick
+    /// ([`run_with_novelty`]; needs the images' feature vectors).
+    Demud,
 }
 
 impl Method {
-    /// All methods, in the order above.
+    /// The methods that need only the posterior chain, in the order above ([`Method::Demud`],
+    /// which needs the images' feature vectors, is not among them).
     pub const ALL: [Method; 5] =
         [Method::Optimal, Method::Periodic, Method::Random, Method::Uncertainty, Method::Greedy];
+
+    /// Every method, [`Method::ALL`] then [`Method::Demud`].
+    pub const EVERY: [Method; 6] = [
+        Method::Optimal,
+        Method::Periodic,
+        Method::Random,
+        Method::Uncertainty,
+        Method::Greedy,
+        Method::Demud,
+    ];
 
     /// Lower-case name, as used on the command line and in JSON.
     pub fn name(self) -> &'static str {
@@ -152,12 +168,13 @@ impl Method {
             Method::Random => "random",
             Method::Uncertainty => "uncertainty",
             Method::Greedy => "greedy",
+            Method::Demud => "demud",
         }
     }
 
     /// Parses a lower-case name.
     pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|m| m.name() == name)
+        Self::EVERY.into_iter().find(|m| m.name() == name)
     }
 }
 

@@ -218,6 +218,9 @@ impl<'a> Prepared<'a> {
                 random(self.chain, budget, constraints, &mut rng)
             }
             Method::Uncertainty => uncertainty(self.chain, budget, constraints),
+            Method::Demud => Err(SelectError::Novelty(
+                "demud needs the images' feature vectors: run it through run_with_novelty".into(),
+            )),
         }
     }
 }

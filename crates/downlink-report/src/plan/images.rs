@@ -17,7 +17,7 @@ use downlink_map::{
     apply_map_evidence, MapEvidence, MapTrust, PositionParams, Positions, ProjectedMap, Track,
     UnitMap,
 };
-use downlink_texture::texture::pipeline::TextureClassifier;
+use downlink_texture::texture::pipeline::{Analysed, TextureClassifier};
 use downlink_texture::texture::Mr8;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -155,6 +155,9 @@ pub struct Classified {
     pub probs: Vec<Vec<f64>>,
     /// True state per image, when the manifest has the label column.
     pub truth: Option<Vec<usize>>,
+    /// The classifier's feature vector per image, when it has a novelty model (empty
+    /// otherwise): what the novelty and DEMUD's picks are computed from.
+    pub features: Vec<Vec<f64>>,
     /// Images left out as unreadable, in manifest order.
     pub skipped: Vec<SkippedImage>,
 }
@@ -202,19 +205,27 @@ pub fn classify_table(
     } else {
         let rows: Vec<usize> = (0..table.len()).collect();
         let paths = table.image_paths(images, &rows)?;
-        let out = clf.predict_images(&mr8, &paths, progress)?;
+        let out = clf.analyse_images(&mr8, &paths, progress)?;
         (paths, out, Vec::new())
     };
     let truth = match table.column(label_column) {
         Some(_) => Some(table.indices_of(label_column, hmm.states())?),
         None => None,
     };
-    let (obs, probs) = out.into_iter().unzip();
-    Ok(Classified { table, paths, obs, probs, truth, skipped })
+    let keep = clf.novelty().is_some();
+    let (mut obs, mut probs, mut features) = (Vec::new(), Vec::new(), Vec::new());
+    for a in out {
+        obs.push(a.predicted);
+        probs.push(a.proba);
+        if keep {
+            features.push(a.features);
+        }
+    }
+    Ok(Classified { table, paths, obs, probs, truth, features, skipped })
 }
 
-/// Predicted class and class probabilities of one image.
-type Prediction = (usize, Vec<f64>);
+/// Predicted class, class probabilities and feature vector of one image.
+type Prediction = Analysed;
 
 /// The readable images' paths and predictions, and the skipped ones.
 type Sorted = (Vec<PathBuf>, Vec<Prediction>, Vec<SkippedImage>);
@@ -234,7 +245,7 @@ fn classify_each(
         .map(|i| {
             let path = table.image_paths(base, &[i]).map_err(|e| e.to_string())?.remove(0);
             let mut out = clf
-                .predict_images(mr8, std::slice::from_ref(&path), progress)
+                .analyse_images(mr8, std::slice::from_ref(&path), progress)
                 .map_err(|e| e.to_string())?;
             Ok((path, out.remove(0)))
         })

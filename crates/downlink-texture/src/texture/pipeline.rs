@@ -37,6 +37,7 @@ use crate::classify::{Svm, SvmRaw};
 use downlink_core::field::{positive, stochastic_rows, unit_interval, FieldError};
 use downlink_core::hmm::STOCHASTIC_TOLERANCE;
 use downlink_core::io::{one_line, quoted_list};
+use downlink_core::novelty::NoveltyBasis;
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -473,6 +474,25 @@ pub struct TextureClassifier {
     /// Every configuration the model search tried (empty in files written before the field).
     #[serde(default)]
     pub(super) search: Vec<SearchResult>,
+    /// The novelty model of the feature space (none in files written before the field).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(super) novelty: Option<NoveltyBasis>,
+    /// The out-of-fold classifications of the training images, traverse by traverse (empty in
+    /// files written before the field).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub(super) training_traverses: Vec<TrainingTraverse>,
+}
+
+/// The out-of-fold classifications of one training traverse (a run of consecutive training
+/// images of one group, in the training manifest's order): what the cross-validated classifier
+/// said of images it had not seen, the material of the model-fit envelope.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainingTraverse {
+    /// The group (e.g. the site), or empty without groups.
+    pub group: String,
+    /// The out-of-fold predicted class of each image, in order (indices into the classes).
+    pub predicted: Vec<usize>,
 }
 
 /// The serialised form of a [`TextureClassifier`]; its parts are in their serialised forms too,
@@ -493,6 +513,10 @@ struct TextureClassifierRaw {
     excluded_classes: Vec<ExcludedClass>,
     #[serde(default)]
     search: Vec<SearchResultRaw>,
+    #[serde(default)]
+    novelty: Option<NoveltyBasis>,
+    #[serde(default)]
+    training_traverses: Vec<TrainingTraverse>,
 }
 
 impl TryFrom<TextureClassifierRaw> for TextureClassifier {
@@ -524,6 +548,8 @@ impl TryFrom<TextureClassifierRaw> for TextureClassifier {
                     SearchResult::try_from(e).map_err(|e| e.within_index(i).within("search"))
                 })
                 .collect::<Result<_, _>>()?,
+            novelty: r.novelty,
+            training_traverses: r.training_traverses,
         };
         clf.check()?;
         Ok(clf)
@@ -629,6 +655,26 @@ impl TextureClassifier {
         }
         let k = classes.len();
         stochastic_rows("emission", &self.emission, k, k, STOCHASTIC_TOLERANCE)?;
+        if let Some(n) = &self.novelty {
+            if n.dim() != dim {
+                return Err(FieldError::expected(
+                    "novelty.mean",
+                    format!("{dim} numbers (the length of the feature vector)"),
+                    n.dim(),
+                ));
+            }
+        }
+        for (i, t) in self.training_traverses.iter().enumerate() {
+            if let Some(j) = t.predicted.iter().position(|&c| c >= k) {
+                return Err(FieldError::expected(
+                    "predicted",
+                    format!("class indices below {k}"),
+                    t.predicted[j],
+                )
+                .within_index(i)
+                .within("training_traverses"));
+            }
+        }
         for (i, e) in self.excluded_classes.iter().enumerate() {
             let at = |f: FieldError| f.within_index(i).within("excluded_classes");
             if e.class.is_empty() || classes.contains(&e.class) {
@@ -935,6 +981,106 @@ impl TextureClassifier {
         v.iter().map(|v| Ok(self.svm.predict_with_proba(v)?)).collect()
     }
 
+    /// The predicted class, the class probabilities and the SVM's feature vector of images
+    /// (parallel, in input order): [`Self::predict_images`] with the vectors that the novelty
+    /// of each image ([`Self::novelty`]) is computed from.
+    ///
+    /// # Errors
+    /// As [`Self::predict_images`].
+    pub fn analyse_images(
+        &self,
+        mr8: &Mr8,
+        images: &[PathBuf],
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<Vec<Analysed>, PipelineError> {
+        let v = self.vectors(mr8, images, progress)?;
+        v.into_iter()
+            .map(|features| {
+                let (predicted, proba) = self.svm.predict_with_proba(&features)?;
+                Ok(Analysed { predicted, proba, features })
+            })
+            .collect()
+    }
+
+    /// The novelty model of the feature space ([`downlink_core::novelty`]): fitted on the
+    /// training images' feature vectors by [`train`] and calibrated against their out-of-fold
+    /// scores; none for a classifier file written without it.
+    pub fn novelty(&self) -> Option<&NoveltyBasis> {
+        self.novelty.as_ref()
+    }
+
+    /// The novelty of one image's feature vector (as [`Self::analyse_images`] gives it): its
+    /// score, its percentile among the training images' out-of-fold scores, and the `top`
+    /// features with the largest shares of its residual, by name ([`Self::feature_names`]);
+    /// none without a novelty model.
+    pub fn novelty_of(&self, features: &[f64], top: usize) -> Option<Novelty> {
+        let basis = self.novelty.as_ref()?;
+        let names = self.feature_names();
+        let score = basis.score(features);
+        let name = |j: usize| names.get(j).cloned().unwrap_or_else(|| format!("feature {j}"));
+        Some(Novelty {
+            score,
+            percentile: basis.percentile(score),
+            explanation: basis
+                .explain(features, top)
+                .into_iter()
+                .map(|(j, s)| (name(j), s))
+                .collect(),
+        })
+    }
+
+    /// The out-of-fold classifications of the training traverses (empty for a classifier file
+    /// written without them).
+    pub fn training_traverses(&self) -> &[TrainingTraverse] {
+        &self.training_traverses
+    }
+
+    /// A short name of every number of the feature vector, in order: `texton 12`,
+    /// `lbp P8 R1 code 3` (`non-uniform` for the last code), `grey z -0.38 to 0.00`, `grey mean`,
+    /// `grey sd`, `glcm contrast d1`.
+    pub fn feature_names(&self) -> Vec<String> {
+        let set = self.set();
+        let k = self.textons.as_ref().map_or(0, Textons::k);
+        let params = self.descriptors.as_ref().map(|c| &c.params);
+        let mut names = Vec::new();
+        for &d in set.families() {
+            match (d, params) {
+                (Descriptor::Textons, _) => names.extend((0..k).map(|j| format!("texton {j}"))),
+                (Descriptor::Lbp, Some(p)) => {
+                    for sc in &p.lbp_scales {
+                        for c in 0..sc.bins() {
+                            let code = if c + 1 == sc.bins() {
+                                "non-uniform".to_owned()
+                            } else {
+                                format!("code {c}")
+                            };
+                            names.push(format!("lbp P{} R{} {code}", sc.points, sc.radius));
+                        }
+                    }
+                }
+                (Descriptor::Grey, Some(p)) => {
+                    let z = super::descriptors::grey::GREY_Z_RANGE;
+                    let w = 2.0 * z / p.grey_bins as f64;
+                    for b in 0..p.grey_bins {
+                        let lo = -z + w * b as f64;
+                        names.push(format!("grey z {lo:.2} to {:.2}", lo + w));
+                    }
+                    names.push("grey mean".into());
+                    names.push("grey sd".into());
+                }
+                (Descriptor::Glcm, Some(p)) => {
+                    for dist in &p.glcm.distances {
+                        for prop in super::descriptors::glcm::GLCM_PROPERTIES {
+                            names.push(format!("glcm {prop} d{dist}"));
+                        }
+                    }
+                }
+                (_, None) => {}
+            }
+        }
+        names
+    }
+
     /// Class probabilities of images (parallel, in input order).
     pub fn classify_images(
         &self,
@@ -945,6 +1091,37 @@ impl TextureClassifier {
         let v = self.vectors(mr8, images, progress)?;
         v.iter().map(|v| Ok(self.svm.predict_with_proba(v)?.1)).collect()
     }
+}
+
+/// The novelty of one image ([`TextureClassifier::novelty_of`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Novelty {
+    /// The squared residual of the feature vector on the training basis.
+    pub score: f64,
+    /// Its percentile among the training images' out-of-fold scores, in `[0, 100]`.
+    pub percentile: f64,
+    /// The features with the largest shares of the residual, largest first: `(name, share)`.
+    pub explanation: Vec<(String, f64)>,
+}
+
+impl Novelty {
+    /// The explanation in one line: `texton 5 41%; lbp P8 R1 code 3 20%`.
+    pub fn why(&self) -> String {
+        let parts: Vec<String> =
+            self.explanation.iter().map(|(n, s)| format!("{n} {:.0}%", 100.0 * s)).collect();
+        parts.join("; ")
+    }
+}
+
+/// What [`TextureClassifier::analyse_images`] gives of one image.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Analysed {
+    /// The predicted class (the SVM's one-vs-one vote).
+    pub predicted: usize,
+    /// The class probabilities, in the classifier's class order.
+    pub proba: Vec<f64>,
+    /// The SVM's feature vector.
+    pub features: Vec<f64>,
 }
 
 /// Builds the classifier from its parts and checks it.
@@ -978,6 +1155,8 @@ pub(super) fn assemble(
         emission,
         excluded_classes: Vec::new(),
         search,
+        novelty: None,
+        training_traverses: Vec::new(),
     };
     clf.check().map_err(|e| PipelineError::InvalidParameter {
         name: "classifier",

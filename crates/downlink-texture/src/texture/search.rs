@@ -66,13 +66,14 @@ use super::describe::{describe_images, Needs, RawDescriptors};
 use super::descriptors::{Descriptor, DescriptorParams, DescriptorSet, Standardiser};
 use super::pipeline::{
     assemble, learn_texton_sets, CombinedDescriptors, FeatureParams, PipelineError,
-    TextureClassifier,
+    TextureClassifier, TrainingTraverse,
 };
 use super::textons::KMeansParams;
 use super::types::Normalisation;
 pub use super::types::{ExcludedClass, SearchResult};
 use super::Mr8;
 use crate::classify::{self, CvParams, CvReport, Kernel};
+use downlink_core::novelty::{NoveltyBasis, NoveltyParams};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
@@ -104,6 +105,10 @@ pub struct SearchSpace {
     /// Values of the RBF `gamma` for the standardised sets.
     #[serde(default = "standardised_gamma")]
     pub standardised_gamma_grid: Vec<f64>,
+    /// The novelty model fitted on the chosen configuration's features (default
+    /// [`NoveltyParams::default`]: the components explaining 90% of the variance).
+    #[serde(default)]
+    pub novelty: NoveltyParams,
 }
 
 fn textons_only() -> Vec<DescriptorSet> {
@@ -137,6 +142,7 @@ impl Default for SearchSpace {
             descriptor_sets: DescriptorSet::all_subsets(&Descriptor::ALL),
             standardised_c_grid: vec![16.0, 64.0, 256.0],
             standardised_gamma_grid: vec![1.0 / 128.0, 1.0 / 64.0, 1.0 / 32.0],
+            novelty: NoveltyParams::default(),
             ..Self::textons()
         }
     }
@@ -168,6 +174,7 @@ impl SearchSpace {
             descriptor_params: DescriptorParams::default(),
             standardised_c_grid: standardised_c(),
             standardised_gamma_grid: standardised_gamma(),
+            novelty: NoveltyParams::default(),
         }
     }
 
@@ -294,6 +301,7 @@ impl SearchSpace {
                 return Err(bad(name, format!("values must be finite and > 0, got {v}")));
             }
         }
+        self.novelty.validate().map_err(|e| bad("novelty", e.to_string()))?;
         self.descriptor_params.check().map_err(|e| PipelineError::Invalid(e.within("descriptors")))
     }
 }
@@ -574,7 +582,7 @@ pub fn train_search(
         params: space.descriptor_params.clone(),
         standardiser,
     });
-    let classifier = assemble(
+    let mut classifier = assemble(
         chosen,
         descriptors,
         textons,
@@ -583,7 +591,26 @@ pub fn train_search(
         groups.map(|g| g.0),
         best.results.clone(),
     )?;
+    let basis = NoveltyBasis::fit(&best.features, Some(&best.report.folds), &space.novelty)
+        .map_err(|e| PipelineError::InvalidParameter { name: "novelty", reason: e.to_string() })?;
+    classifier.novelty = Some(basis);
+    classifier.training_traverses =
+        training_traverses(&best.report.predictions, groups.map(|g| g.1));
     Ok(Searched { classifier, report: best.report, features: best.features, results: best.results })
+}
+
+/// The out-of-fold predictions cut into runs of consecutive images of one group (one run of
+/// every image without groups).
+fn training_traverses(predicted: &[usize], groups: Option<&[String]>) -> Vec<TrainingTraverse> {
+    let mut out: Vec<TrainingTraverse> = Vec::new();
+    for (i, &p) in predicted.iter().enumerate() {
+        let group = groups.map_or("", |g| g[i].as_str());
+        match out.last_mut() {
+            Some(t) if t.group == group => t.predicted.push(p),
+            _ => out.push(TrainingTraverse { group: group.to_owned(), predicted: vec![p] }),
+        }
+    }
+    out
 }
 
 /// Trains a [`TextureClassifier`]: textons, histograms, cross-validated `(C, gamma)` (folds

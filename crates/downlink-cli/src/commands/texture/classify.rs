@@ -5,7 +5,7 @@ use anyhow::Result;
 use clap::Args;
 use downlink::classify::ConfusionMatrix;
 use downlink::io::{read_table, write_atomic, Table};
-use downlink::texture::pipeline::TextureClassifier;
+use downlink::texture::pipeline::{Analysed, TextureClassifier};
 use downlink::texture::Mr8;
 use serde::Serialize;
 use std::path::PathBuf;
@@ -90,28 +90,40 @@ fn class_accuracy(c: &ConfusionMatrix) -> Vec<f64> {
         .collect()
 }
 
-/// predictions.csv: `file, predicted, p_<class>...`, then the manifest's other columns.
+/// predictions.csv: `file, predicted, p_<class>...`, with a novelty model `novelty,
+/// novelty_score, novelty_features`, then the manifest's other columns.
 fn predictions_csv(
     table: &Table,
-    classes: &[String],
-    predicted: &[usize],
-    probs: &[Vec<f64>],
+    clf: &TextureClassifier,
+    analysed: &[Analysed],
 ) -> Result<Vec<u8>> {
+    let classes = clf.classes();
     let mut w = csv::Writer::from_writer(Vec::new());
     let f = table.require("file")?;
     let mut header = vec!["file".to_owned(), "predicted".to_owned()];
     header.extend(classes.iter().map(|c| format!("p_{c}")));
+    let novel = clf.novelty().is_some();
+    if novel {
+        header.extend(NOVELTY_COLUMNS.iter().map(|c| c.to_string()));
+    }
     let others: Vec<usize> = (0..table.header.len()).filter(|&j| j != f).collect();
     header.extend(others.iter().map(|&j| table.header[j].clone()));
     w.write_record(&header)?;
-    for (i, rec) in table.records.iter().enumerate() {
-        let mut row = vec![rec[f].clone(), classes[predicted[i]].clone()];
-        row.extend(probs[i].iter().map(|p| format!("{p:.6}")));
+    for (rec, a) in table.records.iter().zip(analysed) {
+        let mut row = vec![rec[f].clone(), classes[a.predicted].clone()];
+        row.extend(a.proba.iter().map(|p| format!("{p:.6}")));
+        if let Some(n) = clf.novelty_of(&a.features, 3) {
+            row.extend([format!("{:.2}", n.percentile), format!("{:.6e}", n.score), n.why()]);
+        }
         row.extend(others.iter().map(|&j| rec[j].clone()));
         w.write_record(&row)?;
     }
     Ok(w.into_inner()?)
 }
+
+/// The novelty columns of predictions.csv: the percentile among the training images'
+/// out-of-fold scores, the score, and the features that contribute most to it.
+pub const NOVELTY_COLUMNS: [&str; 3] = ["novelty", "novelty_score", "novelty_features"];
 
 pub fn run(a: ClassifyArgs) -> Result<()> {
     let clf = match &a.classifier {
@@ -131,10 +143,10 @@ pub fn run(a: ClassifyArgs) -> Result<()> {
         None => None,
     };
     let bar = progress_bar(paths.len() as u64, "images");
-    let out = clf.predict_images(&Mr8::rfs(), &paths, &|n| bar.inc(n))?;
+    let analysed = clf.analyse_images(&Mr8::rfs(), &paths, &|n| bar.inc(n))?;
     bar.finish_and_clear();
-    let (predicted, probs): (Vec<usize>, Vec<Vec<f64>>) = out.into_iter().unzip();
-    write_atomic(&a.out, &predictions_csv(&table, &classes, &predicted, &probs)?)?;
+    let predicted: Vec<usize> = analysed.iter().map(|a| a.predicted).collect();
+    write_atomic(&a.out, &predictions_csv(&table, &clf, &analysed)?)?;
     let confusion = match &truth {
         Some(t) => Some(ConfusionMatrix::from_predictions(classes.clone(), t, &predicted)?),
         None => None,
