@@ -73,7 +73,16 @@ fn texture_classify_needs_neither_classifier_nor_manifest() {
     let mut rdr = csv::Reader::from_path(&pred).unwrap();
     assert_eq!(
         rdr.headers().unwrap().iter().collect::<Vec<_>>(),
-        ["file", "predicted", "p_bedrock", "p_sand", "p_soil"]
+        [
+            "file",
+            "predicted",
+            "p_bedrock",
+            "p_sand",
+            "p_soil",
+            "novelty",
+            "novelty_score",
+            "novelty_features"
+        ]
     );
     let rows: Vec<csv::StringRecord> = rdr.records().map(Result::unwrap).collect();
     assert_eq!(rows.len(), 4);

@@ -165,7 +165,7 @@ pub fn run(a: EvaluateTraversesArgs) -> Result<()> {
         methods: methods(&a.methods),
         seed: a.seed,
         adapt: a.inputs.adapt(),
-        novelty_budget: a.novelty.novelty_budget,
+        novelty_budget: a.novelty.count()?,
     };
     params.validate()?;
     let needs_novelty = a.novelty.wanted(&params.methods);

@@ -11,10 +11,11 @@ use downlink::texture::pipeline::TextureClassifier;
 /// The flags of novelty-aware returns.
 #[derive(Args, Debug, Clone)]
 pub struct NoveltyArgs {
-    /// Images of the optimal return picked for their novelty first (DEMUD's way), the rest by
-    /// the information objective with them required
-    #[arg(long, default_value_t = 0, value_name = "R")]
-    pub novelty_budget: usize,
+    /// Images of the optimal return picked for their novelty first (DEMUD's way; with
+    /// --cost-budget, the share of the budget they may use), the rest by the information
+    /// objective planned as if they revealed nothing
+    #[arg(long, default_value_t = 0.0, value_name = "R")]
+    pub novelty_budget: f64,
     /// Images whose novelty percentile is above P get uninformative evidence (a missing
     /// observation), so that a frame unlike any training image does not pretend to be a class
     #[arg(long, value_name = "P")]
@@ -22,10 +23,19 @@ pub struct NoveltyArgs {
 }
 
 impl NoveltyArgs {
+    /// The novelty budget as a count of images (for count budgets).
+    pub fn count(&self) -> Result<usize> {
+        let r = self.novelty_budget;
+        if !(r >= 0.0 && r.fract() == 0.0 && r < 1e9) {
+            bail!("--novelty-budget: expected a whole number of images, got {r}");
+        }
+        Ok(r as usize)
+    }
+
     /// Whether the novelty model is needed: DEMUD among `methods`, a novelty budget, or
     /// `--novel-evidence-above`.
     pub fn wanted(&self, methods: &[Method]) -> bool {
-        self.novelty_budget > 0
+        self.novelty_budget != 0.0
             || self.novel_evidence_above.is_some()
             || methods.contains(&Method::Demud)
     }

@@ -62,6 +62,8 @@ pub struct RunArgs {
     pub json: bool,
     #[command(flatten)]
     pub map: MapEvidenceArgs,
+    #[command(flatten)]
+    pub novelty: super::novelty::NoveltyArgs,
 }
 
 /// What `run` prints.
@@ -143,6 +145,8 @@ fn plan(a: &RunArgs) -> Result<Plan> {
         adapt: a.inputs.adapt(),
         skip_bad_images: a.skip_bad_images,
         thumbnail: a.thumbnail,
+        novelty_budget: a.novelty.novelty_budget,
+        novel_evidence_above: a.novelty.novel_evidence_above,
     };
     let input = ImagePlanInput {
         classifier: &clf,

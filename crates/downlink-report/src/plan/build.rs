@@ -1,9 +1,9 @@
 use super::input::PlanInput;
 use super::priority::send_order;
 use super::{Plan, PlanError, PlanImage, PLAN_FORMAT};
-use downlink_core::eval::{agreement, score_methods};
+use downlink_core::eval::{agreement, score_methods_with, Scored};
 use downlink_core::hmm::{posterior_chain, viterbi};
-use downlink_core::select::{residual_entropies, Budget, Prepared};
+use downlink_core::select::{residual_entropies, Budget, NoveltyInput, Prepared};
 
 /// Makes the plan: forward-backward, Viterbi, the chosen method and the baselines on one
 /// prepared chain (segment costs built once), the residual entropy of every image after the
@@ -34,16 +34,22 @@ pub fn make_plan(input: &PlanInput<'_>) -> Result<Plan, PlanError> {
     methods.extend(input.baselines.iter().filter(|&&m| m != input.method));
     let prepared = Prepared::new(&chain);
     let truth = input.truth.as_deref();
-    let comparison = score_methods(
+    let scored = Scored {
         hmm,
-        ev,
-        &prepared,
+        evidence: ev,
+        prepared: &prepared,
         truth,
-        &input.budget,
-        &input.constraints,
-        &methods,
-        input.seed,
-    )?;
+        budget: &input.budget,
+        constraints: &input.constraints,
+        seed: input.seed,
+    };
+    let novelty = input.novelty.as_ref().map(|n| NoveltyInput {
+        basis: n.basis,
+        features: &n.features,
+        budget: n.budget,
+        top: 3,
+    });
+    let comparison = score_methods_with(&scored, &methods, novelty.as_ref())?;
     let chosen = &comparison[0];
     let before = chain.marginal_entropies();
     let after = residual_entropies(&chain, &chosen.selected)?;
@@ -55,7 +61,19 @@ pub fn make_plan(input: &PlanInput<'_>) -> Result<Plan, PlanError> {
         Budget::Cost { costs, .. } => Some(costs),
         Budget::Count(_) => None,
     };
-    let send = send_order(input, &prepared, &chain, ev, &chosen.selected)?;
+    let mut send = send_order(input, &prepared, &chain, ev, &chosen.selected)?;
+    let image_novelty = |t: usize| input.novelty.as_ref().and_then(|n| n.novelty.get(t).cloned());
+    let mut novel = vec![false; n];
+    for &t in &chosen.novel {
+        novel[t] = true;
+        if let Some(v) = image_novelty(t) {
+            let why = format!("novel: percentile {:.1} ({})", v.percentile, v.why());
+            send.reason[t] = Some(match send.reason[t].take() {
+                Some(r) => format!("{why}; {r}"),
+                None => why,
+            });
+        }
+    }
     let names = hmm.states();
     let (map, on_map) = match &input.map {
         Some(m) => {
@@ -87,6 +105,8 @@ pub fn make_plan(input: &PlanInput<'_>) -> Result<Plan, PlanError> {
             along_track_m: on_map[t].as_ref().map(|m| m.along_track_m),
             map_unit: on_map[t].as_ref().and_then(|m| m.unit.clone()),
             large_thumbnail: None,
+            novelty: image_novelty(t),
+            novel: novel[t],
         })
         .collect();
     let (budget, budget_unit) = match &input.budget {
@@ -124,5 +144,6 @@ pub fn make_plan(input: &PlanInput<'_>) -> Result<Plan, PlanError> {
         skipped_images: Vec::new(),
         priority_curve: send.curve,
         map,
+        novelty_budget: input.novelty.as_ref().map(|n| n.budget).filter(|&r| r > 0.0),
     })
 }

@@ -8,7 +8,8 @@ impl Plan {
     /// posterior_<state>..., viterbi, selected` (`yes`/`no`), `entropy_before_bits,
     /// entropy_after_bits`, then `truth`, `known`, `cost` and `segment` when the plan has them,
     /// then `priority` (1 = send first) and `reason` when it has a send order (both empty for
-    /// images not returned). Written by
+    /// images not returned), then `novelty` (the percentile), `novel` (`yes` for an image
+    /// returned for its novelty) and `novelty_features` when the images have a novelty. Written by
     /// `csv::Writer`, so file names with commas or quotes read back unchanged; probabilities
     /// and entropies with 6 decimals (the exact values are in `plan.json`).
     pub fn to_csv(&self) -> Vec<u8> {
@@ -34,6 +35,10 @@ impl Plan {
         }
         if send {
             header.extend(["priority", "reason"].map(String::from));
+        }
+        let novelty = has(|i| i.novelty.is_some());
+        if novelty {
+            header.extend(["novelty", "novel", "novelty_features"].map(String::from));
         }
         let name = |x: Option<usize>| x.map_or(String::new(), |x| self.states[x].clone());
         let six = |p: &f64| format!("{p:.6}");
@@ -68,6 +73,12 @@ impl Plan {
             if send {
                 rec.push(im.priority.map_or(String::new(), |p| p.to_string()));
                 rec.push(im.reason.clone().unwrap_or_default());
+            }
+            if novelty {
+                let v = im.novelty.as_ref();
+                rec.push(v.map_or(String::new(), |v| format!("{:.2}", v.percentile)));
+                rec.push(if im.novel { "yes" } else { "no" }.into());
+                rec.push(v.map_or(String::new(), |v| v.why()));
             }
             let _ = w.write_record(&rec);
         }

@@ -8,7 +8,7 @@
 //! Classification is `O(T P)` for `T` images of `P` pixels (parallel over images); the plan is
 //! that of [`make_plan`].
 
-use super::{make_plan, Plan, PlanError, PlanInput, PlanMapInput, SkippedImage};
+use super::{make_plan, Plan, PlanError, PlanInput, PlanMapInput, PlanNovelty, SkippedImage};
 use crate::report::thumbnail;
 use downlink_core::hmm::{adapt_transitions, AdaptParams, Evidence, Hmm};
 use downlink_core::io::Table;
@@ -119,6 +119,12 @@ pub struct ImagePlanParams {
     pub skip_bad_images: bool,
     /// Longest side of the report's thumbnails in pixels (default 96; 0: none).
     pub thumbnail: u32,
+    /// The novelty budget of the optimum: a count of images, or a share of a cost budget
+    /// (default 0: none; needs a classifier with a novelty model).
+    pub novelty_budget: f64,
+    /// Images whose novelty percentile is above this get uninformative evidence (a missing
+    /// observation; default `None`: off).
+    pub novel_evidence_above: Option<f64>,
 }
 
 /// Longest side of the large copies of the first and last returned images, in pixels.
@@ -138,6 +144,8 @@ impl Default for ImagePlanParams {
             adapt: None,
             skip_bad_images: false,
             thumbnail: 96,
+            novelty_budget: 0.0,
+            novel_evidence_above: None,
         }
     }
 }
@@ -348,6 +356,52 @@ pub struct ImagePlan {
     pub map: Option<MapEvidence>,
 }
 
+/// The images' novelty for the plan, when the classifier has a novelty model; with
+/// `novel_evidence_above`, the evidence of every image above that percentile made
+/// uninformative.
+///
+/// # Errors
+/// [`PlanError::Invalid`] for a novelty budget or `--novel-evidence-above` without a novelty
+/// model (naming `texture train`, which adds one), or a percentile outside `[0, 100]`.
+fn plan_novelty<'a>(
+    clf: &'a TextureClassifier,
+    c: &Classified,
+    p: &ImagePlanParams,
+    evidence: &mut Evidence,
+) -> Result<Option<PlanNovelty<'a>>, PlanError> {
+    let wanted = p.novelty_budget > 0.0
+        || p.novel_evidence_above.is_some()
+        || p.method == Method::Demud
+        || p.baselines.contains(&Method::Demud);
+    if let Some(q) = p.novel_evidence_above {
+        if !(0.0..=100.0).contains(&q) {
+            return Err(PlanError::invalid(
+                "--novel-evidence-above",
+                format!("expected a percentile in [0, 100], got {q}"),
+            ));
+        }
+    }
+    let Some(basis) = clf.novelty() else {
+        if wanted {
+            return Err(PlanError::invalid(
+                "--novelty-budget",
+                "demud, a novelty budget and --novel-evidence-above need a classifier with a \
+                 novelty model; retrain it with `downlink texture train`, which adds one",
+            ));
+        }
+        return Ok(None);
+    };
+    let novelty: Vec<_> = c.features.iter().filter_map(|x| clf.novelty_of(x, 3)).collect();
+    if let Some(q) = p.novel_evidence_above {
+        for (t, v) in novelty.iter().enumerate() {
+            if v.percentile > q {
+                evidence.set_missing(t)?;
+            }
+        }
+    }
+    Ok(Some(PlanNovelty { basis, features: c.features.clone(), novelty, budget: p.novelty_budget }))
+}
+
 /// The traverse placed on the map, and the evidence the map gave.
 struct Placed {
     map: ProjectedMap,
@@ -379,6 +433,7 @@ pub fn from_images(
     inputs.extend(provenance(input, &c));
     let budget = p.budget.resolve(&c.table)?;
     let mut evidence = c.evidence(clf, hmm, p.evidence)?;
+    let novelty = plan_novelty(clf, &c, p, &mut evidence)?;
     let placed = match &input.map {
         Some(m) => Some(place(m, &c.table, &mut evidence, hmm.states())?),
         None => None,
@@ -415,6 +470,7 @@ pub fn from_images(
             trust: pl.used.trust,
             trust_fitted: pl.used.fitted,
         }),
+        novelty,
         ..PlanInput::new(adapted.as_ref().unwrap_or(hmm), evidence)
     };
     let mut plan = make_plan(&plan_input)

@@ -3,7 +3,9 @@
 use super::map::PlanMapInput;
 use super::PlanError;
 use downlink_core::hmm::{Evidence, Hmm};
+use downlink_core::novelty::NoveltyBasis;
 use downlink_core::select::{Budget, Constraints, Method};
+use downlink_texture::texture::pipeline::Novelty;
 
 /// What a plan is made from: the model, the evidence of every image, what the classifier said,
 /// and the decision's parameters. [`PlanInput::new`] fills in the defaults.
@@ -46,6 +48,22 @@ pub struct PlanInput<'a> {
     /// Where the images were taken, when known (default `None`): the plan then carries the
     /// map, each image's position and where the posterior places every mapped crossing.
     pub map: Option<PlanMapInput<'a>>,
+    /// The images' novelty, when the classifier has a novelty model (default `None`): each
+    /// image's novelty is in the plan, and DEMUD and the novelty budget can run.
+    pub novelty: Option<PlanNovelty<'a>>,
+}
+
+/// The novelty of a plan's images ([`PlanInput::novelty`]).
+#[derive(Debug, Clone)]
+pub struct PlanNovelty<'a> {
+    /// The classifier's novelty model.
+    pub basis: &'a NoveltyBasis,
+    /// Each image's feature vector.
+    pub features: Vec<Vec<f64>>,
+    /// Each image's novelty (score, percentile, explanation).
+    pub novelty: Vec<Novelty>,
+    /// The novelty budget of the optimum: a count, or a share of a cost budget (0: none).
+    pub budget: f64,
 }
 
 impl<'a> PlanInput<'a> {
@@ -74,6 +92,7 @@ impl<'a> PlanInput<'a> {
             inputs: Vec::new(),
             segments: Vec::new(),
             map: None,
+            novelty: None,
             evidence,
         }
     }

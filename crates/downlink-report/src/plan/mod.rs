@@ -61,13 +61,14 @@ pub use images::{
     classify_table, from_images, input_provenance, BudgetSpec, Classified, EvidenceKind, ImagePlan,
     ImagePlanInput, ImagePlanParams, MapSource,
 };
-pub use input::PlanInput;
+pub use input::{PlanInput, PlanNovelty};
 pub use map::{PlanMap, PlanMapInput};
 pub use simulation::SimulationRecord;
 
 use crate::report::Thumbnail;
 use downlink_core::eval::MethodOutcome;
 use downlink_core::select::{Method, PrefixPoint};
+use downlink_texture::texture::pipeline::Novelty;
 use serde::{Deserialize, Serialize};
 
 /// The format tag of `plan.json`; [`Plan::from_json`] refuses others.
@@ -130,6 +131,12 @@ pub struct PlanImage {
     /// A large copy of the image (the report's view of the first and last returned images).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub large_thumbnail: Option<Thumbnail>,
+    /// How unlike the training images this image is, when the classifier has a novelty model.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub novelty: Option<Novelty>,
+    /// Whether the image is returned for its novelty (DEMUD's pick, or the novelty budget's).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub novel: bool,
 }
 
 macro_rules! plan_struct {
@@ -215,6 +222,10 @@ plan_struct! {
         /// ([`PlanMap`]); absent without a map.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         pub map: Option<PlanMap>,
+        /// The novelty budget of the optimum (a count, or a share of a cost budget); absent
+        /// without one.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub novelty_budget: Option<f64>,
     }
 }
 

@@ -1094,7 +1094,7 @@ impl TextureClassifier {
 }
 
 /// The novelty of one image ([`TextureClassifier::novelty_of`]).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Novelty {
     /// The squared residual of the feature vector on the training basis.
     pub score: f64,
