@@ -409,6 +409,16 @@ class Plan:
     def selected_files(self) -> List[str]:
         """Their files."""
     @property
+    def novelty(self) -> Optional[npt.NDArray[np.float64]]:
+        """Each image's novelty percentile (T,) among the training images' out-of-fold
+        scores; None when the classifier has no novelty model."""
+    @property
+    def novelty_features(self) -> Optional[List[str]]:
+        """Why each image is novel: its residual's largest features, one line per image."""
+    @property
+    def novel(self) -> npt.NDArray[np.int64]:
+        """The returned images picked for their novelty, (r,) int64, ascending."""
+    @property
     def files(self) -> List[str]:
         """Every planned image's file, in traverse order (skipped images left out)."""
     @property
@@ -507,6 +517,8 @@ def plan_images(
     position_columns: Optional[Tuple[str, str]] = None,
     sigma_column: Optional[str] = None,
     position_sigma: Optional[float] = None,
+    novelty_budget: float = 0.0,
+    novel_evidence_above: Optional[float] = None,
     out: Optional[_Path] = None,
 ) -> Plan:
     """From a folder of traverse images to a Plan, as `downlink run` does (the same library

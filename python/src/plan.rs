@@ -176,6 +176,30 @@ impl Plan {
         self.inner.log_likelihood
     }
 
+    /// Each image's novelty percentile among the training images' out-of-fold scores, (T,)
+    /// float64; None when the classifier has no novelty model.
+    #[getter]
+    fn novelty<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        let v: Option<Vec<f64>> =
+            self.inner.images.iter().map(|i| i.novelty.as_ref().map(|n| n.percentile)).collect();
+        v.map(|v| PyArray1::from_vec(py, v))
+    }
+
+    /// Why each image is novel: the features with the largest shares of its residual, one
+    /// line per image ("texton 5 41%; ..."); None without a novelty model.
+    #[getter]
+    fn novelty_features(&self) -> Option<Vec<String>> {
+        self.inner.images.iter().map(|i| i.novelty.as_ref().map(|n| n.why())).collect()
+    }
+
+    /// The returned images picked for their novelty (DEMUD's picks, or the novelty budget's),
+    /// (r,) int64, ascending.
+    #[getter]
+    fn novel<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
+        let v: Vec<usize> = self.inner.images.iter().filter(|i| i.novel).map(|i| i.index).collect();
+        indices_out(py, &v)
+    }
+
     /// The onboard classification of each image (a state name).
     #[getter]
     fn classification(&self) -> Vec<String> {
@@ -504,7 +528,10 @@ impl Request {
 /// `adapt_transitions` re-estimates the transitions on the traverse (MAP-EM, prior worth
 /// `prior_strength` transitions per state); `skip_bad_images` leaves out unreadable images
 /// (listed in skipped_images) instead of failing; `thumbnail` is the report's thumbnail side in
-/// pixels. With `map` (a UnitMap) the map's evidence enters, weighted by `map_trust`, at the
+/// pixels. `novelty_budget` returns that many of the most novel images first (DEMUD's picks;
+/// with `cost_budget`, the share of it they may use) and `novel_evidence_above` makes the
+/// evidence of images above that novelty percentile uninformative, as `downlink run` does.
+/// With `map` (a UnitMap) the map's evidence enters, weighted by `map_trust`, at the
 /// manifest's positions (`position_columns`, default easting,northing, else x,y, else lon,lat)
 /// with the localisation sigma `position_sigma` (metres) or `sigma_column`. With `out`, the plan
 /// is also written there (see Plan.write). Returns a Plan. The work runs in another thread;
@@ -521,14 +548,16 @@ impl Request {
                  prior_strength=args::float(AdaptParams::default().prior_strength),
                  skip_bad_images=args::boolean(false), thumbnail=args::int(96), map=None,
                  map_trust=args::float(0.25), position_columns=None, sigma_column=None,
-                 position_sigma=None, out=None),
+                 position_sigma=None, novelty_budget=args::float(0.0),
+                 novel_evidence_above=None, out=None),
     text_signature = "(images, budget=None, cost_budget=None, *, manifest=None, \
                       cost_column=\"cost\", classifier=None, model=None, evidence=\"soft\", \
                       method=\"optimal\", baselines=(\"periodic\", \"random\"), seed=0, \
                       must=(), must_not=(), label_column=\"label\", segment_column=None, \
                       adapt_transitions=False, prior_strength=100.0, skip_bad_images=False, \
                       thumbnail=96, map=None, map_trust=0.25, position_columns=None, \
-                      sigma_column=None, position_sigma=None, out=None)"
+                      sigma_column=None, position_sigma=None, novelty_budget=0.0, \
+                      novel_evidence_above=None, out=None)"
 )]
 #[allow(clippy::too_many_arguments)]
 pub fn plan_images(
@@ -557,6 +586,8 @@ pub fn plan_images(
     position_columns: Option<&Bound<'_, PyAny>>,
     sigma_column: Option<&Bound<'_, PyAny>>,
     position_sigma: Option<&Bound<'_, PyAny>>,
+    novelty_budget: Py<PyAny>,
+    novel_evidence_above: Option<&Bound<'_, PyAny>>,
     out: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Plan> {
     let given = args::given;
@@ -582,6 +613,10 @@ pub fn plan_images(
         skip_bad_images: bool_arg(skip_bad_images.bind(py), "skip_bad_images")?,
         thumbnail: u32::try_from(thumbnail)
             .map_err(|_| error(format!("thumbnail: {thumbnail} pixels is too large")))?,
+        novelty_budget: f64_arg(novelty_budget.bind(py), "novelty_budget")?,
+        novel_evidence_above: given(novel_evidence_above)
+            .map(|v| f64_arg(v, "novel_evidence_above"))
+            .transpose()?,
     };
     let map = MapOptions {
         map: given(map),

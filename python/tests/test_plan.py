@@ -255,3 +255,25 @@ def test_plan_images_equals_run_with_a_map(cli, folder, tmp_path):
         assert (py_out / name).read_bytes() == (run_out / name).read_bytes(), name
     with pytest.raises(downlink.DownlinkError, match="position_sigma"):
         downlink.plan_images(folder, 3, manifest=manifest, map=downlink.UnitMap.load(geojson))
+
+
+def test_data_novelty_budget_returns_the_most_novel_images(tmp_path):
+    """With the shipped classifier (which has a novelty model), every image has a novelty
+    percentile; a novelty budget of 2 returns the two most novel images of the traverse (the
+    first pick is the highest score, so the highest percentile), marked novel, with the rest of
+    the budget chosen by the information objective; without a budget nothing is novel."""
+    folder = data_folder()
+    rows = (folder / "manifest.csv").read_text().splitlines()
+    manifest = tmp_path / "m.csv"
+    manifest.write_text("\n".join(rows[:41]) + "\n")
+    plain = downlink.plan_images(folder / "images", 6, manifest=manifest)
+    novel = downlink.plan_images(folder / "images", 6, manifest=manifest, novelty_budget=2)
+    assert plain.novelty is not None and len(plain.novelty) == 40
+    assert np.all((plain.novelty >= 0) & (plain.novelty <= 100))
+    assert len(plain.novel) == 0
+    assert len(novel.novel) == 2
+    assert set(novel.novel) <= set(novel.selected)
+    assert int(np.argmax(novel.novelty)) in set(novel.novel)
+    assert len(novel.selected) == 6
+    with pytest.raises(downlink.DownlinkError, match="novelty-budget"):
+        downlink.plan_images(folder / "images", 6, manifest=manifest, novelty_budget=7)
