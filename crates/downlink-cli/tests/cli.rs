@@ -570,7 +570,7 @@ fn argument_errors_are_one_line() {
 /// `posterior` checks the classifications against the model (a parametric bootstrap): a
 /// traverse drawn like the model's is inside the envelope; one whose labels alternate at every
 /// image, under a model that expects long runs, is outside, with one warning line naming the
-/// p-value; an invalid level is one error line, exit 2.
+/// p-value and the direction of the misfit; an invalid level is one error line, exit 2.
 #[test]
 fn posterior_reports_the_model_fit() {
     let dir = tempfile::tempdir().unwrap();
@@ -588,6 +588,12 @@ fn posterior_reports_the_model_fit() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let fit = &json(&out.stdout)["model_fit"];
     assert_eq!(fit["method"], "bootstrap");
+    assert_eq!(fit["traverse_test"], "min_p");
+    let components = fit["components"].as_array().unwrap();
+    let directions: Vec<&str> =
+        components.iter().map(|c| c["direction"].as_str().unwrap()).collect();
+    assert_eq!(directions, ["predictive", "more_switching", "worse_classifier"]);
+    assert_eq!(components[0]["statistic"].as_f64(), fit["statistic"].as_f64().map(|l| -l));
     assert_eq!(fit["window"], 20);
     assert_eq!(fit["p_values"].as_array().unwrap().len(), 5);
     assert!(fit["p_value"].as_f64().unwrap() > 0.05, "{fit}");
@@ -602,6 +608,7 @@ fn posterior_reports_the_model_fit() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(err.starts_with("downlink: warning: the classifications lie outside"), "{err}");
+    assert!(err.contains("bootstrap p = ") && err.contains("; most clearly "), "{err}");
     // The same seed gives the same answer.
     let again = run("alternating.csv", &|t| t % 2);
     assert_eq!(json(&again.stdout)["model_fit"], *fit);

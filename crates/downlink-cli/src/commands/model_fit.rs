@@ -51,9 +51,14 @@ impl FitArgs {
     }
 }
 
-/// One line: the traverse's p-value against the level and the windows outside.
+/// One line: the traverse's p-value against the level, the direction it departs in most
+/// clearly when outside, and the windows outside.
 pub fn summary(fit: &ModelFit) -> String {
     let verdict = if fit.misfit() { "outside" } else { "inside" };
+    let direction = match fit.strongest() {
+        Some(c) if fit.misfit() => format!("; most clearly {}", c.direction.describe()),
+        _ => String::new(),
+    };
     let windows = if fit.outside.is_empty() {
         "no window outside".to_owned()
     } else {
@@ -61,8 +66,10 @@ pub fn summary(fit: &ModelFit) -> String {
         format!("windows of {} outside: {}", fit.window, list.join(", "))
     };
     format!(
-        "the classifications lie {verdict} the model's likelihood envelope (bootstrap p = {:.4}, \
-         alpha {}; {windows})",
-        fit.p_value, fit.alpha
+        "the classifications lie {verdict} the model's likelihood envelope ({} p = {:.4}, \
+         alpha {}{direction}; {windows})",
+        fit.method.name(),
+        fit.p_value,
+        fit.alpha
     )
 }

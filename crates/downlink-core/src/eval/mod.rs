@@ -12,8 +12,10 @@
 //!   outputs.
 //! * [`estimate_crossings`]: where the posterior places each mapped unit boundary along the
 //!   track.
-//! * [`bootstrap_fit`]: whether the model fits the traverse (the predictive log-likelihood
-//!   against a parametric bootstrap from the model), per traverse and per window.
+//! * [`bootstrap_fit`]: whether the model fits the traverse (the predictive log-likelihood and
+//!   two directed likelihood ratios against a parametric bootstrap from the model, combined by
+//!   a calibrated min-p), per traverse and per window; [`monte_carlo_fit`] with replicates from
+//!   any source.
 //! * [`reasons`](mod@reasons): why each returned image was chosen, one line each, from the
 //!   posterior around it.
 //!
@@ -50,8 +52,8 @@ pub use field::{
     FieldSummary, MethodSummary, Segment, WindowResult,
 };
 pub use model_fit::{
-    bootstrap_fit, predictive_log_likelihoods, window_means, FitCheckParams, FitMethod, ModelFit,
-    MAX_FIT_WORK,
+    bootstrap_fit, monte_carlo_fit, predictive_log_likelihoods, window_means, FitCheckParams,
+    FitComponent, FitDirection, FitMethod, ModelFit, TraverseTest, FIT_PASSES, MAX_FIT_WORK,
 };
 pub use reasons::{
     change_probabilities, reasons, Reason, ReasonKind, BOUNDARY_PROBABILITY, UNCERTAIN_FRACTION,

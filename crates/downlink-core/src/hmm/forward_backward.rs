@@ -108,6 +108,33 @@ pub fn forward_scales(hmm: &Hmm, ev: &Evidence) -> Result<Vec<f64>, HmmError> {
     Ok(steps.forward(steps.d, true)?.1)
 }
 
+/// The log-likelihood `ln P(Y_0..Y_{T-1})` alone, by the forward pass (as
+/// [`ForwardBackward::log_likelihood`], without the backward pass or the scale factors).
+///
+/// ```
+/// use downlink_core::hmm::{forward_log_likelihood, posterior, Evidence, Hmm};
+/// let hmm = Hmm::symmetric(3, 0.9, 0.8).unwrap();
+/// let ev = Evidence::from_symbols(&hmm, &[0, 0, 2, 1, 1]).unwrap();
+/// let ll = forward_log_likelihood(&hmm, &ev).unwrap();
+/// approx::assert_abs_diff_eq!(ll, posterior(&hmm, &ev).unwrap().log_likelihood, epsilon = 1e-12);
+/// ```
+///
+/// # Errors
+/// As [`forward_backward`].
+///
+/// # Complexity
+/// `O(T d^2)` time, `O(T d)` memory.
+pub fn forward_log_likelihood(hmm: &Hmm, ev: &Evidence) -> Result<f64, HmmError> {
+    let steps = Steps::new(hmm, ev)?;
+    let ll = match steps.d {
+        2 => steps.forward(2, false),
+        3 => steps.forward(3, false),
+        4 => steps.forward(4, false),
+        d => steps.forward(d, false),
+    };
+    Ok(ll?.2)
+}
+
 /// Posterior marginals `P(X_t | C)` and `ln P(C)`: the recursions of [`forward_backward`],
 /// with messages rescaled by powers of two only when they drift far from 1 (see
 /// `posterior_width` in the source) instead of normalised at every step, and the marginals

@@ -7,7 +7,8 @@
 //!
 //! * [`Hmm`]: the model, validated once at construction.
 //! * [`Evidence`]: per-image likelihoods, from symbols, soft likelihoods, and known labels.
-//! * [`forward_backward`] / [`posterior`]: scaled forward-backward (log-likelihood, marginals).
+//! * [`forward_backward`] / [`posterior`]: scaled forward-backward (log-likelihood, marginals);
+//!   [`forward_scales`] and [`forward_log_likelihood`], the forward pass alone.
 //! * [`posterior_chain`]: the posterior `P(X | C)` as an inhomogeneous Markov chain, the input of
 //!   [`crate::select`].
 //! * [`viterbi`]: the most probable label sequence.
@@ -42,7 +43,7 @@ pub use chain::{posterior_chain, PosteriorChain};
 pub use error::HmmError;
 pub use evidence::Evidence;
 pub use forward_backward::{
-    forward_backward, forward_scales, posterior, ForwardBackward, Posterior,
+    forward_backward, forward_log_likelihood, forward_scales, posterior, ForwardBackward, Posterior,
 };
 pub use mixing::{
     fit_mixing_weight, mixed_factors, mixed_log_likelihood, MixingFit, MixingFitParams,
