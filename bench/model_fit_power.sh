@@ -8,14 +8,18 @@
 # cell with its binomial standard error, then the averages over models. The p-value of the mean
 # predictive log-likelihood alone (the first component) is reported beside it for comparison.
 # Usage: bash bench/model_fit_power.sh [OUT.txt]   (default: bench/model_fit_power.txt)
-# N (default 100) worlds per cell, REPLICATES (default 999), ALPHA (default 0.05),
-# JOBS (default: the number of cores) processes at a time, WORK (default: a temporary folder).
+# N (default 100) worlds per cell, REPLICATES (default 999), ALPHA (default 0.05), JOBS
+# processes at a time (default: twice the number of cores; the draws wait on the disk), WORK
+# (default: a temporary folder).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT="${1:-bench/model_fit_power.txt}"
 cargo build --release -q -p downlink-cli
 D="${CARGO_TARGET_DIR:-$PWD/target}/release/downlink"
-WORK="${WORK:-$(mktemp -d)}"
+if [ -z "${WORK:-}" ]; then
+  WORK="$(mktemp -d)"
+  trap 'rm -rf "$WORK"' EXIT
+fi
 mkdir -p "$WORK"
 started=$(date +%s)
 {
@@ -23,7 +27,7 @@ started=$(date +%s)
   echo "# cpu: $(lscpu | sed -n 's/^Model name: *//p' | head -1), $(nproc) cores"
   echo "# N=${N:-100} worlds per cell, REPLICATES=${REPLICATES:-999}, ALPHA=${ALPHA:-0.05}"
   BIN="$D" WORK="$WORK" N="${N:-100}" REPLICATES="${REPLICATES:-999}" ALPHA="${ALPHA:-0.05}" \
-    JOBS="${JOBS:-$(nproc)}" python3 - <<'EOF'
+    JOBS="${JOBS:-$(( 2 * $(nproc) ))}" python3 - <<'EOF'
 import concurrent.futures as cf
 import json
 import math

@@ -72,11 +72,14 @@
 //! hypothesis. The bootstrap's replicate `b` draws from its own ChaCha8 stream (`seed`, stream
 //! `b`), so the answer depends on the seed only, not on the number of threads.
 //!
-//! What it detects (`bench/model_fit_power.sh`, `B = 999`, `alpha = 0.05`, symmetric models of
-//! 2 to 4 states, stay 0.9 and 0.95, accuracy 0.8 and 0.9, `T = 200`): false alarms at about
-//! the level; almost always a world that switches four times as often or a classifier 20
-//! points less accurate; more often than not one that switches twice as often; most of the
-//! time a classifier 10 points less accurate.
+//! What it detects (`bench/model_fit_power.txt`: `B = 999`, `alpha = 0.05`, `T = 200`, the
+//! rate of `p < alpha` averaged over symmetric models of 2 to 4 states, stay 0.9 and 0.95,
+//! accuracy 0.8 and 0.9, 100 traverses each): false alarms 0.05 when the world is the model;
+//! 0.99 when it switches four times as often (off-diagonal mass times 4) and 1.00 when the
+//! classifier is 20 points less accurate (the emission diagonal 0.2 lower, the errors spread
+//! evenly); 0.69 when it switches twice as often (0.57 for `L` alone) and 0.87 when the
+//! classifier is 10 points less accurate. Shorter traverses say less: at `T = 50` the same
+//! rates are 0.77, 0.82, 0.27 and 0.40.
 //!
 //! # Complexity
 //! `O(T d^2)` for the statistics of one traverse ([`FIT_PASSES`] forward passes),
