@@ -15,7 +15,7 @@
 //! * [`bootstrap_fit`]: whether the model fits the traverse (the predictive log-likelihood and
 //!   two directed likelihood ratios against a parametric bootstrap from the model, combined by
 //!   a calibrated min-p), per traverse and per window; [`monte_carlo_fit`] with replicates from
-//!   any source.
+//!   any source; the tests are defined in [`model_fit`](mod@model_fit).
 //! * [`reasons`](mod@reasons): why each returned image was chosen, one line each, from the
 //!   posterior around it.
 //!
@@ -41,7 +41,7 @@ mod crossings;
 mod error;
 mod field;
 pub mod metrics;
-mod model_fit;
+pub mod model_fit;
 pub mod reasons;
 mod score;
 
