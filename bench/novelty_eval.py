@@ -5,6 +5,8 @@
   novelty PRED.csv UNSEEN                            share of novelty percentiles above 95
   score MANIFEST.csv EVAL_DIR TAG UNSEEN             per method: windows with UNSEEN returned,
                                                      UNSEEN images returned, realised entropy
+  alarms MANIFEST.csv EVAL_DIR UNSEEN                model-fit alarm rates on windows with and
+                                                     without UNSEEN
 """
 import csv
 import random
@@ -65,5 +67,25 @@ def score(manifest, folder, tag, unseen):
               f"realised entropy {a[4] / a[5]:.3f} bits over {a[5]} windows")
 
 
+def alarms(manifest, folder, unseen):
+    """Model-fit alarm rates (summary.json's model_fit) on windows with and without UNSEEN."""
+    import json
+    labels = [r["label"] for r in csv.DictReader(open(manifest))]
+    fit = json.load(open(f"{folder}/summary.json"))["model_fit"]
+    firsts = sorted({int(r["first_row"]) for r in csv.DictReader(open(f"{folder}/windows.csv"))})
+    outside = set(fit["outside"])
+    tally = {True: [0, 0], False: [0, 0]}
+    for k, first in enumerate(firsts):
+        has = unseen in labels[first:first + 50]
+        tally[has][0] += k in outside
+        tally[has][1] += 1
+    for has, name in ((True, "with"), (False, "without")):
+        a, n = tally[has]
+        rate = f"{a / n:.3f}" if n else "-"
+        print(f"  model-fit alarms ({fit['method']}, alpha {fit['alpha']}) on windows {name} "
+              f"{unseen}: {a}/{n} = {rate}")
+
+
 if __name__ == "__main__":
-    {"insert": insert, "novelty": novelty, "score": score}[sys.argv[1]](*sys.argv[2:])
+    commands = {"insert": insert, "novelty": novelty, "score": score, "alarms": alarms}
+    commands[sys.argv[1]](*sys.argv[2:])

@@ -6,6 +6,10 @@
 # set, textons+lbp+glcm, C and gamma by 10-fold CV grouped by site) and the model fitted from it
 # (`fit --from-classifier`). Then, on the held-out sites:
 #   * the share of novelty percentiles above 95 for the known classes and the unseen class;
+#   * the field protocol on the held-out sites as they are (windows of 50, 10 returned) by
+#     optimal with novelty budgets R = 0, 1, 2, DEMUD, periodic and random: the windows holding
+#     the unseen class in which one of its images is returned, the share of its images returned,
+#     the realised entropy, and the model-fit alarm rate on windows with and without it;
 #   * windows of 48 known-class images with 2 images of the unseen class inserted at seeded
 #     random places (`bench/novelty_eval.py insert`), 10 returned per window of 50, by optimal
 #     with novelty budgets R = 0, 1, 2, DEMUD, periodic and random: the windows in which an
@@ -52,6 +56,15 @@ for unseen in bedrock sand soil; do
   "$D" texture classify --classifier "$U/classifier.json" --images "$WORK/images" \
     --manifest "$WORK/test.rel.csv" --label-column none --out "$U/predictions.csv" > /dev/null
   $PY novelty "$U/predictions.csv" "$unseen"
+  echo " held-out sites as they are (windows of 50 inside each site):"
+  evaluate "$U/classifier.json" "$U/model.toml" "$WORK/test.rel.csv" "$U/n0" optimal,demud,periodic,random 0
+  $PY score "$WORK/test.rel.csv" "$U/n0" "R = 0" "$unseen"
+  $PY alarms "$WORK/test.rel.csv" "$U/n0" "$unseen"
+  for R in 1 2; do
+    evaluate "$U/classifier.json" "$U/model.toml" "$WORK/test.rel.csv" "$U/n$R" optimal "$R"
+    $PY score "$WORK/test.rel.csv" "$U/n$R" "R = $R" "$unseen"
+  done
+  echo " windows of 48 known-class images with 2 $unseen images inserted:"
   grep -e "^file," -e ",$unseen," "$WORK/test.rel.csv" > "$U/foreign.csv"
   $PY insert "$WORK/test.rel.csv" "$U/inserted.csv" "$SEED" "$unseen" "$U/foreign.csv"
   evaluate "$U/classifier.json" "$U/model.toml" "$U/inserted.csv" "$U/r0" optimal,demud,periodic,random 0

@@ -7,7 +7,7 @@ use clap::builder::PossibleValue;
 use clap::{Args, ValueEnum};
 use downlink::hmm::estimate::Criterion;
 use downlink::hmm::{posterior_chain, Hmm, PosteriorChain};
-use downlink::io::{locate_hmm_error, read_model, read_traverse, Table, Traverse};
+use downlink::io::{locate_hmm_error, read_model_file, read_traverse, ModelFile, Table, Traverse};
 use downlink::limits::human_bytes;
 use downlink::select::{Budget, Constraints, Method, SelectError};
 use std::path::{Path, PathBuf};
@@ -105,14 +105,17 @@ pub struct ModelArgs {
 }
 
 impl ModelArgs {
-    /// The validated model.
-    pub fn load(&self) -> Result<Hmm> {
+    /// The validated model, with the training envelope of its file if it has one.
+    pub fn load_file(&self) -> Result<ModelFile> {
         if let Some(path) = &self.model {
-            return Ok(read_model(path)?);
+            return Ok(read_model_file(path)?);
         }
         match (self.states, self.stay, self.accuracy) {
-            (Some(d), Some(stay), Some(acc)) => Hmm::symmetric(d, stay, acc)
-                .with_context(|| format!("--states {d} --stay {stay} --accuracy {acc}")),
+            (Some(d), Some(stay), Some(acc)) => Ok(ModelFile {
+                hmm: Hmm::symmetric(d, stay, acc)
+                    .with_context(|| format!("--states {d} --stay {stay} --accuracy {acc}"))?,
+                envelope: None,
+            }),
             _ => bail!("give a model: --model MODEL.toml, or --states D --stay P --accuracy P"),
         }
     }
@@ -202,12 +205,14 @@ pub struct Loaded {
     pub chain: PosteriorChain,
     /// The map's evidence, when `--map` was given (already in `traverse.evidence`).
     pub map: Option<MapUsed>,
+    /// The training envelope of the model file, if it has one.
+    pub envelope: Option<downlink::eval::Envelope>,
 }
 
 /// Reads the model and the traverse, multiplies in the map's evidence (with `--map`) and runs
 /// forward-backward, placing an impossible-evidence error at its line of the traverse file.
 pub fn load(model: &ModelArgs, traverse: &Path, map: &MapEvidenceArgs) -> Result<Loaded> {
-    let hmm = model.load()?;
+    let ModelFile { hmm, envelope } = model.load_file()?;
     let mut traverse = read_traverse(traverse, &hmm)?;
     // The traverse's rows as a table for the positions, built only when there is a map.
     let placed = match &map.map {
@@ -224,7 +229,7 @@ pub fn load(model: &ModelArgs, traverse: &Path, map: &MapEvidenceArgs) -> Result
     let chain =
         posterior_chain(&hmm, &traverse.evidence).map_err(|e| locate_hmm_error(&traverse, &e))?;
     let map = used.zip(map.map.as_ref()).map(|(u, file)| MapUsed::new(file, &u));
-    Ok(Loaded { hmm, traverse, chain, map })
+    Ok(Loaded { hmm, traverse, chain, map, envelope })
 }
 
 /// What outputs say of the map's evidence.

@@ -624,3 +624,57 @@ fn posterior_reports_the_model_fit() {
     assert_eq!(err.trim_end(), "downlink: error: --fit-alpha: expected a level in (0, 1), got NaN");
     assert!(out.stdout.is_empty());
 }
+
+/// A model file with an `[envelope]` (the training traverses' classifications): `--fit-check
+/// auto` uses it, `--fit-check bootstrap` does not, and `--fit-check envelope` on a file without
+/// one is one error line naming the command that writes one.
+#[test]
+fn posterior_uses_the_training_envelope_of_the_model_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = "states = [\"a\", \"b\"]\nsymbols = [\"a\", \"b\"]\ninitial = [0.5, 0.5]\n\
+                 transition = [[0.95, 0.05], [0.05, 0.95]]\nemission = [[0.9, 0.1], [0.1, 0.9]]\n";
+    let training: Vec<String> = (0..8)
+        .map(|k| {
+            let t: Vec<String> = (0..60).map(|t| (((t + 7 * k) / 20) % 2).to_string()).collect();
+            format!("  [{}],", t.join(", "))
+        })
+        .collect();
+    let with = write(
+        dir.path(),
+        "with.toml",
+        &format!("{model}[envelope]\ntraverses = [\n{}\n]\n", training.join("\n")),
+    );
+    let without = write(dir.path(), "without.toml", model);
+    let body: String = (0..100).map(|t| format!("{}\n", (t / 20) % 2)).collect();
+    let tr = write(dir.path(), "tr.csv", &format!("obs\n{body}"));
+    let fit = |m: &Path, check: &str| {
+        let out = downlink()
+            .args(["posterior", "--json", "--fit-check", check, "--model"])
+            .arg(m)
+            .arg(&tr)
+            .output()
+            .unwrap();
+        (
+            out.status.code(),
+            json_or_null(&out.stdout),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
+    };
+    let (code, v, _) = fit(&with, "auto");
+    assert_eq!(code, Some(0));
+    assert_eq!(v["model_fit"]["method"], "envelope");
+    assert!(v["model_fit"]["p_value"].as_f64().unwrap() > 0.05, "{v}");
+    let (_, v, _) = fit(&with, "bootstrap");
+    assert_eq!(v["model_fit"]["method"], "bootstrap");
+    let (_, v, _) = fit(&without, "auto");
+    assert_eq!(v["model_fit"]["method"], "bootstrap");
+    let (code, v, err) = fit(&without, "envelope");
+    assert_eq!(code, Some(2));
+    assert!(v.is_null());
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("fit --from-classifier"), "{err}");
+}
+
+fn json_or_null(bytes: &[u8]) -> serde_json::Value {
+    serde_json::from_slice(bytes).unwrap_or(serde_json::Value::Null)
+}

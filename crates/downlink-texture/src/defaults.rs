@@ -56,6 +56,15 @@ pub fn model() -> Result<Hmm, IoError> {
     parse_model(MODEL_TOML, "built-in model")
 }
 
+/// The shipped model with the envelope of its training traverses
+/// ([`parse_model_file`](downlink_core::io::parse_model_file)).
+///
+/// # Errors
+/// As [`model`].
+pub fn model_file() -> Result<downlink_core::io::ModelFile, IoError> {
+    downlink_core::io::parse_model_file(MODEL_TOML, "built-in model")
+}
+
 /// How outputs name the shipped classifier or model: `ai4mars-navcam vN (built in)`.
 pub fn label() -> String {
     format!("{NAME} v{VERSION} (built in)")

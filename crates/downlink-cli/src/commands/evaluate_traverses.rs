@@ -8,7 +8,9 @@ use crate::args::{methods, MethodName};
 use crate::output::{emit, shown, wrote, Output};
 use anyhow::{bail, Result};
 use clap::Args;
-use downlink::eval::{evaluate_field_data, FieldData, FieldParams, FieldSummary, Segment};
+use downlink::eval::{
+    evaluate_field_data, Envelope, FieldData, FieldParams, FieldReport, FieldSummary, Segment,
+};
 use downlink::hmm::{posterior_chain, Evidence, Hmm};
 use downlink::io::write_set;
 use downlink::map::{crossing_reports, track_distances, CrossingReport};
@@ -58,6 +60,8 @@ pub struct EvaluateTraversesArgs {
     pub seed: u64,
     #[command(flatten)]
     pub novelty: NoveltyArgs,
+    #[command(flatten)]
+    pub fit: super::model_fit::FitArgs,
     /// Output folder (windows.csv, summary.json)
     #[arg(long, value_name = "DIR", display_order = 4)]
     pub out: PathBuf,
@@ -66,6 +70,41 @@ pub struct EvaluateTraversesArgs {
     pub json: bool,
     #[command(flatten)]
     pub map: MapEvidenceArgs,
+}
+
+/// The model-fit check of each window of the protocol (its classifications as one traverse).
+#[derive(Serialize)]
+struct WindowFits {
+    /// `envelope` or `bootstrap`.
+    method: &'static str,
+    /// Level of the test.
+    alpha: f64,
+    /// Each window's traverse-level p-value, in window order.
+    p_values: Vec<f64>,
+    /// The windows whose p-value is below `alpha`.
+    outside: Vec<usize>,
+}
+
+/// The model-fit check of every window of `report` (no warning line: the protocol reports
+/// the alarms in summary.json).
+fn window_fits(
+    a: &EvaluateTraversesArgs,
+    hmm: &Hmm,
+    envelope: Option<&Envelope>,
+    obs: &[usize],
+    report: &FieldReport,
+) -> Result<WindowFits> {
+    let mut fits = Vec::new();
+    for w in &report.windows {
+        let rows = w.first_row..w.first_row + report.summary.window;
+        fits.push(a.fit.test(hmm, envelope, &obs[rows])?);
+    }
+    Ok(WindowFits {
+        method: fits.first().map_or("bootstrap", |f| f.method.name()),
+        alpha: a.fit.fit_alpha,
+        outside: (0..fits.len()).filter(|&k| fits[k].misfit()).collect(),
+        p_values: fits.iter().map(|f| f.p_value).collect(),
+    })
 }
 
 /// What `evaluate-traverses` prints and writes as summary.json.
@@ -81,6 +120,8 @@ struct Evaluated {
     /// Every mapped crossing and where the posterior places it, with `--map`.
     #[serde(skip_serializing_if = "Option::is_none")]
     crossings: Option<Vec<CrossingReport>>,
+    /// The model-fit check of every window's classifications.
+    model_fit: WindowFits,
     #[serde(skip)]
     written: Vec<String>,
 }
@@ -123,6 +164,15 @@ impl Output for Evaluated {
         if let Some(c) = &self.crossings {
             t.push_str(&crossings_table(c));
         }
+        let f = &self.model_fit;
+        let _ = writeln!(
+            t,
+            "\nmodel fit ({}, alpha {}): {} of {} windows outside the envelope",
+            f.method,
+            f.alpha,
+            f.outside.len(),
+            f.p_values.len()
+        );
         t + &wrote(&self.written)
     }
 }
@@ -201,7 +251,10 @@ pub fn run(a: EvaluateTraversesArgs) -> Result<()> {
         }
         None => None,
     };
+    let envelope = a.inputs.envelope()?;
+    let model_fit = window_fits(&a, &hmm, envelope.as_ref(), &c.obs, &report)?;
     let mut out = Evaluated {
+        model_fit,
         summary: report.summary.clone(),
         inputs: a.inputs.provenance(&clf, &a.manifest.display().to_string()).into_iter().collect(),
         map: used.zip(a.map.map.as_ref()).map(|(u, f)| MapUsed::new(f, &u)),

@@ -3,8 +3,10 @@
 use super::fitted::Fitted;
 use crate::args::probability;
 use anyhow::{bail, Context, Result};
+use downlink::eval::Envelope;
 use downlink::hmm::estimate::{fit_supervised, LabelledSequence, SupervisedParams};
 use downlink::hmm::Hmm;
+use downlink::io::envelope_to_toml;
 use downlink::io::{labelled_runs, read_table, runs};
 use downlink::texture::pipeline::TextureClassifier;
 use downlink::Matrix;
@@ -107,5 +109,13 @@ pub fn run(o: &FromClassifier<'_>) -> Result<Fitted> {
     let hmm = Hmm::new(states.clone(), initial, transition, Some((states, emission)))
         .with_context(|| format!("{}: the fitted model is invalid", o.classifier.display()))?;
     fitted.description = format!("{how}; {ehow}.");
-    fitted.write(&hmm, o.out)
+    // The training traverses' out-of-fold classifications: the model-fit envelope.
+    let traverses: Vec<Vec<usize>> =
+        clf.training_traverses().iter().map(|t| t.predicted.clone()).collect();
+    let envelope = if traverses.is_empty() {
+        String::new()
+    } else {
+        envelope_to_toml(&Envelope::new(traverses, d)?)
+    };
+    fitted.write_with(&hmm, o.out, &envelope)
 }

@@ -4,7 +4,7 @@ use crate::output::Output;
 use anyhow::Result;
 use downlink::hmm::estimate::ModelScore;
 use downlink::hmm::Hmm;
-use downlink::io::write_model_with_comment;
+use downlink::io::{model_to_toml_with_comment, write_atomic};
 use serde::Serialize;
 use std::fmt::Write;
 
@@ -67,10 +67,16 @@ impl Output for Fitted {
 impl Fitted {
     /// Writes the model with the command line and the description as its header comment, and
     /// fills in the model's names and matrices.
-    pub fn write(mut self, hmm: &Hmm, out: &std::path::Path) -> Result<Self> {
+    pub fn write(self, hmm: &Hmm, out: &std::path::Path) -> Result<Self> {
+        self.write_with(hmm, out, "")
+    }
+
+    /// [`Self::write`] with `extra` TOML (the envelope table) after the model.
+    pub fn write_with(mut self, hmm: &Hmm, out: &std::path::Path, extra: &str) -> Result<Self> {
         let command: Vec<String> = std::env::args().collect();
         let comment = format!("Written by: {}\n{}", command.join(" "), self.description);
-        write_model_with_comment(out, hmm, &comment)?;
+        let text = model_to_toml_with_comment(hmm, &comment) + extra;
+        write_atomic(out, text.as_bytes())?;
         self.out = out.display().to_string();
         self.states = hmm.states().to_vec();
         self.symbols = hmm.symbols().to_vec();

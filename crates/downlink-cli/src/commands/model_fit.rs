@@ -1,9 +1,9 @@
 //! The model-fit check of a traverse's classifications (`--fit-*` flags), shared by the commands
 //! that read a traverse.
 
-use anyhow::Result;
+use anyhow::{bail, Result};
 use clap::Args;
-use downlink::eval::{bootstrap_fit, FitCheckParams, ModelFit};
+use downlink::eval::{bootstrap_fit, envelope_fit, Envelope, FitCheckParams, ModelFit};
 use downlink::hmm::Hmm;
 
 /// The flags of the model-fit check.
@@ -22,6 +22,22 @@ pub struct FitArgs {
     /// Seed of the bootstrap
     #[arg(long, default_value_t = 0)]
     pub fit_seed: u64,
+    /// Null distribution of the model-fit check: the training envelope stored in the model file
+    /// (`fit --from-classifier` writes it), traverses sampled from the model, or auto (the
+    /// envelope when the model file has one)
+    #[arg(long, value_enum, default_value = "auto")]
+    pub fit_check: FitCheck,
+}
+
+/// `--fit-check`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FitCheck {
+    /// The envelope when the model file has one, else the bootstrap
+    Auto,
+    /// The training envelope (an error when the model file has none)
+    Envelope,
+    /// Traverses sampled from the model
+    Bootstrap,
 }
 
 impl FitArgs {
@@ -40,14 +56,38 @@ impl FitArgs {
     /// The check of discrete classifications `obs` against `hmm` (none for soft evidence, which
     /// the bootstrap cannot simulate), with one warning line on standard error when the
     /// traverse lies outside the envelope.
-    pub fn check(&self, hmm: &Hmm, obs: Option<&[usize]>) -> Result<Option<ModelFit>> {
-        let params = self.params()?;
+    pub fn check(
+        &self,
+        hmm: &Hmm,
+        envelope: Option<&Envelope>,
+        obs: Option<&[usize]>,
+    ) -> Result<Option<ModelFit>> {
+        let envelope = match (self.fit_check, envelope) {
+            (FitCheck::Bootstrap, _) => None,
+            (FitCheck::Envelope, None) => bail!(
+                "--fit-check envelope: the model file has no [envelope]; write the model with \
+                 `downlink fit --from-classifier` from a classifier trained by `texture train`"
+            ),
+            (_, e) => e,
+        };
         let Some(obs) = obs else { return Ok(None) };
-        let fit = bootstrap_fit(hmm, obs, &params)?;
+        let fit = self.test(hmm, envelope, obs)?;
         if fit.misfit() {
             eprintln!("downlink: warning: {}", summary(&fit));
         }
         Ok(Some(fit))
+    }
+}
+
+impl FitArgs {
+    /// The check of `obs` against `hmm`, with the envelope unless `--fit-check bootstrap` (no
+    /// warning line).
+    pub fn test(&self, hmm: &Hmm, envelope: Option<&Envelope>, obs: &[usize]) -> Result<ModelFit> {
+        let params = self.params()?;
+        Ok(match envelope.filter(|_| self.fit_check != FitCheck::Bootstrap) {
+            Some(e) => envelope_fit(hmm, obs, &params, e)?,
+            None => bootstrap_fit(hmm, obs, &params)?,
+        })
     }
 }
 

@@ -72,6 +72,14 @@ impl ClassifierInputs {
         out
     }
 
+    /// The training envelope of the model file (or of the built-in model), if it has one.
+    pub fn envelope(&self) -> Result<Option<downlink::eval::Envelope>> {
+        Ok(match &self.model {
+            Some(p) => downlink::io::read_model_file(p)?.envelope,
+            None => defaults::model_file()?.envelope,
+        })
+    }
+
     /// The adaptation of the transitions asked for, if any.
     pub fn adapt(&self) -> Option<AdaptParams> {
         (self.adapt_transitions == Switch::On)

@@ -185,6 +185,9 @@ impl FitCheckParams {
 pub enum FitMethod {
     /// Traverses sampled from the model ([module docs](self)).
     Bootstrap,
+    /// Traverses cut from the out-of-fold classifications of the training traverses
+    /// ([`Envelope`], [`envelope_fit`]).
+    Envelope,
 }
 
 impl FitMethod {
@@ -192,6 +195,7 @@ impl FitMethod {
     pub fn name(self) -> &'static str {
         match self {
             FitMethod::Bootstrap => "bootstrap",
+            FitMethod::Envelope => "envelope",
         }
     }
 }
@@ -560,10 +564,132 @@ pub fn bootstrap_fit(
     monte_carlo_fit(hmm, obs, params, FitMethod::Bootstrap, &draw)
 }
 
+/// The envelope of the training data: the out-of-fold classifications of the training
+/// traverses (what the cross-validated classifier said of images it had not seen), as symbol
+/// indices, one sequence per traverse. Written into the model file by
+/// `fit --from-classifier` (`[envelope]`).
+///
+/// Its null replicates ([`envelope_fit`]) are traverses of the observed length cut from these
+/// sequences: from a uniformly chosen position of the concatenated training traverses, images
+/// are taken in order to the end of that traverse, then again from a new uniformly chosen
+/// position, until the length is reached. The replicates so carry the real terrain's runs and
+/// the real classifier's errors, Markov or not, and the test asks whether today's traverse
+/// looks like the training ones did to the model, not whether either is exactly Markov.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct Envelope {
+    traverses: Vec<Vec<usize>>,
+}
+
+impl Envelope {
+    /// The envelope of `traverses` (symbol indices below `symbols`).
+    ///
+    /// # Errors
+    /// [`EvalError::Shape`] for no traverse, an empty one, or a symbol index `>= symbols`.
+    pub fn new(traverses: Vec<Vec<usize>>, symbols: usize) -> Result<Self, EvalError> {
+        let bad =
+            |expected: String, got: String| EvalError::Shape { what: "envelope", expected, got };
+        if traverses.is_empty() {
+            return Err(bad("at least one training traverse".into(), "none".into()));
+        }
+        for (i, t) in traverses.iter().enumerate() {
+            if t.is_empty() {
+                return Err(bad("images in every traverse".into(), format!("traverse {i} empty")));
+            }
+            if let Some(&x) = t.iter().find(|&&x| x >= symbols) {
+                return Err(bad(
+                    format!("symbol indices below {symbols}"),
+                    format!("{x} in traverse {i}"),
+                ));
+            }
+        }
+        Ok(Self { traverses })
+    }
+
+    /// The training traverses' symbols.
+    pub fn traverses(&self) -> &[Vec<usize>] {
+        &self.traverses
+    }
+
+    /// Replicate `b` of length `len` (see the type's docs), from ChaCha8 stream `b` of `seed`.
+    pub fn replicate(&self, len: usize, seed: u64, b: usize) -> Vec<usize> {
+        use rand::Rng;
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        rng.set_stream(b as u64);
+        let total: usize = self.traverses.iter().map(Vec::len).sum();
+        let mut out = Vec::with_capacity(len);
+        while out.len() < len {
+            let mut at = rng.gen_range(0..total);
+            let t = self
+                .traverses
+                .iter()
+                .find(|t| {
+                    let inside = at < t.len();
+                    if !inside {
+                        at -= t.len();
+                    }
+                    inside
+                })
+                .unwrap_or(&self.traverses[0]);
+            let take = (t.len() - at).min(len - out.len());
+            out.extend_from_slice(&t[at..at + take]);
+        }
+        out
+    }
+}
+
+/// The model-fit check of `obs` against `hmm` with the training envelope as the null
+/// ([`monte_carlo_fit`] with replicates from [`Envelope::replicate`]).
+///
+/// # Errors
+/// As [`monte_carlo_fit`]; [`EvalError::Shape`] for an envelope with symbols the model does not
+/// have.
+pub fn envelope_fit(
+    hmm: &Hmm,
+    obs: &[usize],
+    params: &FitCheckParams,
+    envelope: &Envelope,
+) -> Result<ModelFit, EvalError> {
+    let m = hmm.emission().map_or(0, |e| e.cols());
+    Envelope::new(envelope.traverses.clone(), m)?;
+    let draw = |b: usize| Ok(envelope.replicate(obs.len(), params.seed, b));
+    monte_carlo_fit(hmm, obs, params, FitMethod::Envelope, &draw)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::Matrix;
+
+    /// Traverses drawn from the model make an envelope whose test keeps its level on fresh
+    /// traverses of the model, and rejects a world that switches four times as often.
+    #[test]
+    fn the_envelope_of_training_traverses_keeps_its_level() {
+        let hmm = model(3, 0.95, 0.85);
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let training: Vec<Vec<usize>> =
+            (0..60).map(|_| sample(&hmm, 80, &mut rng).unwrap().symbols).collect();
+        let env = Envelope::new(training, 3).unwrap();
+        let params = FitCheckParams { replicates: 199, ..FitCheckParams::default() };
+        let mut rate = |world: &Hmm, n: usize| {
+            (0..n)
+                .filter(|&i| {
+                    let s = sample(world, 200, &mut rng).unwrap();
+                    let p = FitCheckParams { seed: 77 + i as u64, ..params.clone() };
+                    envelope_fit(&hmm, &s.symbols, &p, &env).unwrap().misfit()
+                })
+                .count() as f64
+                / n as f64
+        };
+        let null = rate(&hmm, 100);
+        assert!(null <= 1.5 * 0.05 + 0.04, "false alarms {null}");
+        let switching = rate(&model(3, 0.80, 0.85), 30);
+        assert!(switching >= 0.9, "switching detected {switching}");
+        let r = env.replicate(500, 3, 1);
+        assert_eq!(r.len(), 500);
+        assert_eq!(r, env.replicate(500, 3, 1));
+        assert!(Envelope::new(vec![vec![0, 3]], 3).is_err());
+        assert!(Envelope::new(vec![], 3).is_err());
+    }
 
     /// A symmetric model with the given stay probability and accuracy.
     fn model(d: usize, stay: f64, accuracy: f64) -> Hmm {

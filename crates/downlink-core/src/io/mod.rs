@@ -34,8 +34,8 @@ pub use atomic::{lock_output, write_atomic, write_set, OutputLock};
 pub use error::{clip, clip_quoted, IoError, VALUE_MAX};
 pub use error::{one_line, quoted_list};
 pub use model_file::{
-    model_to_toml, model_to_toml_with_comment, parse_model, read_model, write_model,
-    write_model_with_comment,
+    envelope_to_toml, model_to_toml, model_to_toml_with_comment, parse_model, parse_model_file,
+    read_model, read_model_file, write_model, write_model_with_comment, ModelFile,
 };
 pub use split::{split_table, DatasetSplit, SplitParams, SplitRule};
 pub use table::{is_image, labelled_runs, parse_table, read_table, runs, Table};

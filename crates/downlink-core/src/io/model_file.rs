@@ -1,4 +1,5 @@
 use super::{write_atomic, IoError};
+use crate::eval::Envelope;
 use crate::field::{number, sum_text};
 use crate::hmm::{Hmm, HmmError, STOCHASTIC_TOLERANCE};
 use crate::Matrix;
@@ -24,9 +25,99 @@ struct RawModel {
     initial: Option<Spanned<Vec<Spanned<f64>>>>,
     transition: Option<Table>,
     emission: Option<Table>,
+    envelope: Option<Spanned<RawEnvelope>>,
+}
+
+/// The `[envelope]` table: the out-of-fold classifications of the training traverses.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawEnvelope {
+    traverses: Vec<Vec<usize>>,
+}
+
+/// A model file's contents: the model and, when the file has one, the envelope of its training
+/// data ([`Envelope`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelFile {
+    /// The model.
+    pub hmm: Hmm,
+    /// The `[envelope]` table, if any.
+    pub envelope: Option<Envelope>,
+}
+
+/// Reads a model file with its envelope (format: see [`parse_model_file`]).
+///
+/// # Errors
+/// As [`read_model`].
+pub fn read_model_file(path: &Path) -> Result<ModelFile, IoError> {
+    let file = path.display().to_string();
+    let text = super::read_text_file(path)?;
+    parse_model_file(&text, &file)
+}
+
+/// [`parse_model`], with the optional table of the training envelope after the model's keys:
+///
+/// ```toml
+/// [envelope]
+/// traverses = [[0, 0, 1, 1], [1, 1, 0]]   # symbol indices, one list per training traverse
+/// ```
+///
+/// ```
+/// use downlink_core::io::parse_model_file;
+/// let text = "states = [\"a\", \"b\"]\nsymbols = [\"a\", \"b\"]\ninitial = [0.5, 0.5]\n\
+///             transition = [[0.9, 0.1], [0.1, 0.9]]\nemission = [[0.8, 0.2], [0.2, 0.8]]\n\
+///             [envelope]\ntraverses = [[0, 0, 1], [1, 2]]\n";
+/// let e = parse_model_file(text, "m.toml").unwrap_err();
+/// assert_eq!(
+///     e.to_string(),
+///     "m.toml:6: field 'envelope': expected symbol indices below 2, got 2 in traverse 1"
+/// );
+/// let ok = parse_model_file(&text.replace("[1, 2]", "[1, 0]"), "m.toml").unwrap();
+/// assert_eq!(ok.envelope.unwrap().traverses(), &[vec![0, 0, 1], vec![1, 0]]);
+/// ```
+///
+/// # Errors
+/// As [`parse_model`]; also an envelope without an emission matrix, with an empty traverse or a
+/// symbol index the model does not have.
+pub fn parse_model_file(text: &str, file: &str) -> Result<ModelFile, IoError> {
+    let ctx = Ctx { text, file };
+    let raw: RawModel = toml::from_str(text).map_err(|e| toml_error(&ctx, &e))?;
+    let hmm = parse_raw(&ctx, &raw)?;
+    let envelope = match &raw.envelope {
+        None => None,
+        Some(e) => {
+            let m = hmm.emission().map_or(0, |b| b.cols());
+            let env = Envelope::new(e.get_ref().traverses.clone(), m).map_err(|err| {
+                let message = match err {
+                    crate::eval::EvalError::Shape { expected, got, .. } => {
+                        format!("expected {expected}, got {got}")
+                    }
+                    other => other.to_string(),
+                };
+                ctx.spanned(e, "envelope", message)
+            })?;
+            Some(env)
+        }
+    };
+    Ok(ModelFile { hmm, envelope })
+}
+
+/// The `[envelope]` table of [`parse_model_file`], to append to [`model_to_toml`]'s text.
+pub fn envelope_to_toml(envelope: &Envelope) -> String {
+    let mut s = String::from(
+        "\n# The out-of-fold classifications of the training traverses (symbol indices): the\n\
+         # null of the model-fit check (--fit-check envelope).\n[envelope]\ntraverses = [\n",
+    );
+    for t in envelope.traverses() {
+        let v: Vec<String> = t.iter().map(usize::to_string).collect();
+        let _ = writeln!(s, "  [{}],", v.join(", "));
+    }
+    s.push_str("]\n");
+    s
 }
 
 /// Turns byte spans into located errors.
+#[derive(Clone, Copy)]
 struct Ctx<'a> {
     text: &'a str,
     file: &'a str,
@@ -93,8 +184,12 @@ pub fn read_model(path: &Path) -> Result<Hmm, IoError> {
 /// assert!(hmm.emission().is_none());
 /// ```
 pub fn parse_model(text: &str, file: &str) -> Result<Hmm, IoError> {
-    let ctx = Ctx { text, file };
-    let raw: RawModel = toml::from_str(text).map_err(|e| toml_error(&ctx, &e))?;
+    Ok(parse_model_file(text, file)?.hmm)
+}
+
+/// The model of a parsed file, checked.
+fn parse_raw(ctx: &Ctx<'_>, raw: &RawModel) -> Result<Hmm, IoError> {
+    let ctx = *ctx;
     let missing =
         |key: &str, what: &str| ctx.at(None, Some(key), format!("missing key, expected {what}"));
     let states = raw.states.as_ref().ok_or_else(|| missing("states", "a list of state names"))?;
@@ -148,7 +243,7 @@ pub fn parse_model(text: &str, file: &str) -> Result<Hmm, IoError> {
         }
     };
     let pi: Vec<f64> = initial.get_ref().iter().map(|v| *v.get_ref()).collect();
-    Hmm::new(names(states), pi, a, b).map_err(|e| locate(&ctx, &raw, &e))
+    Hmm::new(names(states), pi, a, b).map_err(|e| locate(&ctx, raw, &e))
 }
 
 fn names(list: &Names) -> Vec<String> {
