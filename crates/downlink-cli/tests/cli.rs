@@ -645,7 +645,7 @@ fn posterior_uses_the_training_envelope_of_the_model_file() {
         &format!("{model}[envelope]\ntraverses = [\n{}\n]\n", training.join("\n")),
     );
     let without = write(dir.path(), "without.toml", model);
-    let body: String = (0..100).map(|t| format!("{}\n", (t / 20) % 2)).collect();
+    let body: String = (0..100).map(|t| format!("{}\n", ["a", "b"][(t / 20) % 2])).collect();
     let tr = write(dir.path(), "tr.csv", &format!("obs\n{body}"));
     let fit = |m: &Path, check: &str| {
         let out = downlink()
