@@ -12,10 +12,13 @@ use crate::model::Hmm;
 use crate::selection::{constraints_arg, method_arg};
 use crate::texture::TextureClassifier;
 use downlink::defaults;
+use downlink::eval::FitCheckParams;
 use downlink::hmm::{self, AdaptParams};
-use downlink::io::{read_model, read_table, write_set, Table};
+use downlink::io::{read_model_file, read_table, write_set, ModelFile, Table};
 use downlink::map::PositionParams;
-use downlink::plan::{self as lib, BudgetSpec, EvidenceKind, ImagePlanInput, ImagePlanParams};
+use downlink::plan::{
+    self as lib, BudgetSpec, EvidenceKind, ImagePlanInput, ImagePlanParams, PlanFit,
+};
 use downlink::select::Method;
 use downlink::texture::pipeline;
 use downlink::Matrix;
@@ -353,16 +356,18 @@ fn classifier_arg(
 
 /// The model: None (the built-in one), a downlink.Hmm, or a MODEL.toml path; with how outputs
 /// name it.
-fn model_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<(hmm::Hmm, Option<String>)> {
-    let Some(obj) = obj else { return Ok((defaults::model().map_err(error)?, None)) };
+/// A model file's training envelope comes with it (a downlink.Hmm has none).
+fn model_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<(ModelFile, Option<String>)> {
+    let Some(obj) = obj else { return Ok((defaults::model_file().map_err(error)?, None)) };
     if let Ok(h) = obj.cast::<Hmm>() {
-        return Ok((h.get().inner.clone(), Some("a downlink.Hmm".into())));
+        let file = ModelFile { hmm: h.get().inner.clone(), envelope: None };
+        return Ok((file, Some("a downlink.Hmm".into())));
     }
     if !is_path(obj) {
         return Err(error("model: expected a downlink.Hmm or the path of a MODEL.toml"));
     }
     let p = path_arg(obj, "model")?;
-    Ok((read_model(&p).map_err(error)?, Some(p.display().to_string())))
+    Ok((read_model_file(&p).map_err(error)?, Some(p.display().to_string())))
 }
 
 /// The classifier's and the model's provenance, as the command line gives it: the built-in
@@ -617,6 +622,7 @@ pub fn plan_images(
         novel_evidence_above: given(novel_evidence_above)
             .map(|v| f64_arg(v, "novel_evidence_above"))
             .transpose()?,
+        fit: None,
     };
     let map = MapOptions {
         map: given(map),
@@ -629,7 +635,12 @@ pub fn plan_images(
     let out = given(out).map(|o| path_arg(o, "out")).transpose()?;
     out.as_deref().map(check_folder).transpose().map_err(error)?;
     let (classifier, clf_name) = classifier_arg(given(classifier))?;
-    let (hmm, model_name) = model_arg(given(model))?;
+    let (ModelFile { hmm, envelope }, model_name) = model_arg(given(model))?;
+    // The model-fit check `downlink run` makes by default: the envelope when the model has one.
+    let params = ImagePlanParams {
+        fit: Some(PlanFit { params: FitCheckParams::default(), envelope, flatten: false }),
+        ..params
+    };
     let inputs = models_provenance(&classifier, clf_name, model_name);
     let plan = interruptible(py, move || {
         let table = match &manifest {

@@ -136,6 +136,9 @@ fn a_gap_above_the_tolerance_is_warned_about() {
         .arg("select")
         .args(MODEL)
         .args(["--budget", "30", "--json", "--max-memory", "1MiB", "--tolerance", "0"])
+        // The generated traverse is not drawn from the model: its model-fit warning is not
+        // what this test is about.
+        .args(["--when-misfit", "ignore"])
         .arg(&tr)
         .output()
         .unwrap();

@@ -109,7 +109,7 @@ fn novelty_budgets_return_the_unseen_class() {
     let f = Fixture::new();
     let clf = f.path("classifier.json");
     let file = read_json(&clf);
-    assert!(file["novelty"]["components"].as_array().unwrap().len() >= 1);
+    assert!(!file["novelty"]["components"].as_array().unwrap().is_empty());
     assert_eq!(file["training_traverses"].as_array().unwrap().len(), 6);
 
     // run: the two novel picks are the two noise images, marked in plan.json and plan.csv.

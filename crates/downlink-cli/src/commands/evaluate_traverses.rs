@@ -8,9 +8,7 @@ use crate::args::{methods, MethodName};
 use crate::output::{emit, shown, wrote, Output};
 use anyhow::{bail, Result};
 use clap::Args;
-use downlink::eval::{
-    evaluate_field_data, Envelope, FieldData, FieldParams, FieldReport, FieldSummary, Segment,
-};
+use downlink::eval::{evaluate_field_data, windows, FieldData, FieldParams, FieldSummary, Segment};
 use downlink::hmm::{posterior_chain, Evidence, Hmm};
 use downlink::io::write_set;
 use downlink::map::{crossing_reports, track_distances, CrossingReport};
@@ -85,19 +83,28 @@ struct WindowFits {
     outside: Vec<usize>,
 }
 
-/// The model-fit check of every window of `report` (no warning line: the protocol reports
-/// the alarms in summary.json).
+/// The model-fit check of every protocol window (no warning line: the protocol reports the
+/// alarms in summary.json); with `--when-misfit flatten`, the evidence of the fit windows
+/// outside the envelope in each window that is outside is tempered.
 fn window_fits(
     a: &EvaluateTraversesArgs,
     hmm: &Hmm,
-    envelope: Option<&Envelope>,
     obs: &[usize],
-    report: &FieldReport,
+    segments: &[Segment],
+    evidence: &mut Evidence,
 ) -> Result<WindowFits> {
+    let envelope = a.inputs.envelope()?;
+    let stride = a.stride.unwrap_or(a.window);
     let mut fits = Vec::new();
-    for w in &report.windows {
-        let rows = w.first_row..w.first_row + report.summary.window;
-        fits.push(a.fit.test(hmm, envelope, &obs[rows])?);
+    for (_, rows) in windows(segments, a.window, stride) {
+        let fit = a.fit.test(hmm, envelope.as_ref(), &obs[rows.clone()])?;
+        let mut local = evidence.window(rows.clone())?;
+        for r in a.fit.flatten(Some(&fit), &mut local)? {
+            for t in r {
+                evidence.temper_row(rows.start + t, downlink::eval::FLATTEN_WEIGHT)?;
+            }
+        }
+        fits.push(fit);
     }
     Ok(WindowFits {
         method: fits.first().map_or("bootstrap", |f| f.method.name()),
@@ -230,6 +237,7 @@ pub fn run(a: EvaluateTraversesArgs) -> Result<()> {
     };
     let (segments, mut evidence) = segmented_evidence(&a, &clf, &hmm, &c)?;
     a.novelty.flatten_novel(&clf, &c.features, &mut evidence)?;
+    let model_fit = window_fits(&a, &hmm, &c.obs, &segments, &mut evidence)?;
     let starts: Vec<usize> = segments.iter().skip(1).map(|s| s.rows.start).collect();
     let placed = a.map.place(&c.table)?;
     let used = a.map.apply(placed.as_ref(), &mut evidence, hmm.states())?;
@@ -251,8 +259,6 @@ pub fn run(a: EvaluateTraversesArgs) -> Result<()> {
         }
         None => None,
     };
-    let envelope = a.inputs.envelope()?;
-    let model_fit = window_fits(&a, &hmm, envelope.as_ref(), &c.obs, &report)?;
     let mut out = Evaluated {
         model_fit,
         summary: report.summary.clone(),

@@ -3,7 +3,10 @@
 
 use anyhow::{bail, Result};
 use clap::Args;
-use downlink::eval::{bootstrap_fit, envelope_fit, Envelope, FitCheckParams, ModelFit};
+use downlink::eval::{
+    bootstrap_fit, envelope_fit, flatten_misfit, Envelope, FitCheckParams, ModelFit,
+};
+use downlink::hmm::Evidence;
 use downlink::hmm::Hmm;
 
 /// The flags of the model-fit check.
@@ -27,6 +30,22 @@ pub struct FitArgs {
     /// envelope when the model file has one)
     #[arg(long, value_enum, default_value = "auto")]
     pub fit_check: FitCheck,
+    /// When the traverse lies outside the envelope: ignore it (no warning), warn (one line on
+    /// standard error), or flatten (also plan with the evidence of the windows outside tempered
+    /// halfway toward uninformative)
+    #[arg(long, value_enum, default_value = "warn")]
+    pub when_misfit: WhenMisfit,
+}
+
+/// `--when-misfit`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum WhenMisfit {
+    /// Report the check, no warning
+    Ignore,
+    /// One warning line
+    Warn,
+    /// Warn, and temper the evidence of the windows outside
+    Flatten,
 }
 
 /// `--fit-check`.
@@ -54,8 +73,8 @@ impl FitArgs {
     }
 
     /// The check of discrete classifications `obs` against `hmm` (none for soft evidence, which
-    /// the bootstrap cannot simulate), with one warning line on standard error when the
-    /// traverse lies outside the envelope.
+    /// the bootstrap cannot simulate); [`Self::warn`] prints its warning once the command has
+    /// succeeded.
     pub fn check(
         &self,
         hmm: &Hmm,
@@ -71,15 +90,56 @@ impl FitArgs {
             (_, e) => e,
         };
         let Some(obs) = obs else { return Ok(None) };
-        let fit = self.test(hmm, envelope, obs)?;
-        if fit.misfit() {
-            eprintln!("downlink: warning: {}", summary(&fit));
-        }
-        Ok(Some(fit))
+        Ok(Some(self.test(hmm, envelope, obs)?))
     }
 }
 
 impl FitArgs {
+    /// One warning line on standard error when `fit` lies outside the envelope, unless
+    /// `--when-misfit ignore`.
+    pub fn warn(&self, fit: Option<&ModelFit>) {
+        if let Some(f) = fit.filter(|f| f.misfit()) {
+            if self.when_misfit != WhenMisfit::Ignore {
+                eprintln!("downlink: warning: {}", summary(f));
+            }
+        }
+    }
+
+    /// The check of a plan made from images (`run`), against `envelope` unless `--fit-check
+    /// bootstrap`.
+    ///
+    /// # Errors
+    /// Invalid `--fit-*` values; `--fit-check envelope` without an envelope.
+    pub fn plan_fit(&self, envelope: Option<Envelope>) -> Result<downlink::plan::PlanFit> {
+        if self.fit_check == FitCheck::Envelope && envelope.is_none() {
+            bail!(
+                "--fit-check envelope: the model has no [envelope]; write the model with \
+                 `downlink fit --from-classifier` from a classifier trained by `texture train`"
+            );
+        }
+        Ok(downlink::plan::PlanFit {
+            params: self.params()?,
+            envelope: envelope.filter(|_| self.fit_check != FitCheck::Bootstrap),
+            flatten: self.when_misfit == WhenMisfit::Flatten,
+        })
+    }
+
+    /// With `--when-misfit flatten` and a traverse outside the envelope: the evidence of the
+    /// windows outside tempered ([`flatten_misfit`]); returns the image ranges tempered (none
+    /// otherwise).
+    pub fn flatten(
+        &self,
+        fit: Option<&ModelFit>,
+        evidence: &mut Evidence,
+    ) -> Result<Vec<std::ops::Range<usize>>> {
+        match fit {
+            Some(f) if self.when_misfit == WhenMisfit::Flatten && f.misfit() => {
+                Ok(flatten_misfit(evidence, f)?)
+            }
+            _ => Ok(Vec::new()),
+        }
+    }
+
     /// The check of `obs` against `hmm`, with the envelope unless `--fit-check bootstrap` (no
     /// warning line).
     pub fn test(&self, hmm: &Hmm, envelope: Option<&Envelope>, obs: &[usize]) -> Result<ModelFit> {

@@ -90,5 +90,6 @@ pub fn run(a: PosteriorArgs) -> Result<()> {
         map: loaded.map.clone(),
         model_fit,
     };
+    a.fit.warn(out.model_fit.as_ref());
     emit(&out, a.json)
 }

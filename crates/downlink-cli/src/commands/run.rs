@@ -64,6 +64,8 @@ pub struct RunArgs {
     pub map: MapEvidenceArgs,
     #[command(flatten)]
     pub novelty: super::novelty::NoveltyArgs,
+    #[command(flatten)]
+    pub fit: super::model_fit::FitArgs,
 }
 
 /// What `run` prints.
@@ -147,6 +149,7 @@ fn plan(a: &RunArgs) -> Result<Plan> {
         thumbnail: a.thumbnail,
         novelty_budget: a.novelty.novelty_budget,
         novel_evidence_above: a.novelty.novel_evidence_above,
+        fit: Some(a.fit.plan_fit(a.inputs.envelope()?)?),
     };
     let input = ImagePlanInput {
         classifier: &clf,
@@ -161,6 +164,7 @@ fn plan(a: &RunArgs) -> Result<Plan> {
     let made = from_images(&input, &|n| bar.inc(n))?;
     bar.finish_and_clear();
     warn_skipped(&made.plan.skipped_images);
+    a.fit.warn(made.plan.model_fit.as_ref());
     Ok(made.plan)
 }
 

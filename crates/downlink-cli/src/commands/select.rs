@@ -89,6 +89,8 @@ pub struct SelectArgs {
     pub seed: u64,
     #[command(flatten)]
     pub constraints: ConstraintArgs,
+    #[command(flatten)]
+    pub fit: crate::commands::model_fit::FitArgs,
     /// Memory the exact route may use: bytes, or a size such as 512MiB or 2GiB
     #[arg(long, value_name = "SIZE", default_value = "2GiB", value_parser = parse_bytes)]
     pub max_memory: u64,
@@ -138,6 +140,11 @@ struct Selected {
     /// Text output only: why `auto` did not take the exact route.
     #[serde(skip)]
     route_reason: Option<String>,
+    /// The model-fit check of the classifications (none for soft evidence).
+    model_fit: Option<downlink::eval::ModelFit>,
+    /// With `--when-misfit flatten`: the image ranges whose evidence was tempered.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    flattened: Vec<std::ops::Range<usize>>,
     model: String,
     traverse: String,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -156,6 +163,9 @@ impl Output for Selected {
         );
         if let Some(m) = &self.map {
             let _ = writeln!(s, "{}", m.line());
+        }
+        if let Some(f) = &self.model_fit {
+            let _ = writeln!(s, "model fit     {}", crate::commands::model_fit::summary(f));
         }
         let _ = match self.total_cost {
             Some(c) if self.budget_unit != "images" => {
@@ -188,13 +198,30 @@ impl Output for Selected {
     }
 }
 
+/// The model-fit check of the traverse's classifications, and with `--when-misfit flatten` the
+/// evidence of the windows outside tempered (the posterior recomputed): the check and the
+/// tempered image ranges.
+fn checked(
+    fit: &crate::commands::model_fit::FitArgs,
+    loaded: &mut crate::args::Loaded,
+) -> Result<(Option<downlink::eval::ModelFit>, Vec<std::ops::Range<usize>>)> {
+    let model_fit =
+        fit.check(&loaded.hmm, loaded.envelope.as_ref(), loaded.traverse.obs.as_deref())?;
+    let flattened = fit.flatten(model_fit.as_ref(), &mut loaded.traverse.evidence)?;
+    if !flattened.is_empty() {
+        loaded.chain = downlink::hmm::posterior_chain(&loaded.hmm, &loaded.traverse.evidence)?;
+    }
+    Ok((model_fit, flattened))
+}
+
 pub fn run(a: SelectArgs) -> Result<()> {
     if let Some(tol) = a.tolerance {
         if !tol.is_finite() || tol < 0.0 {
             bail!("--tolerance: expected a number of bits >= 0, got {tol}");
         }
     }
-    let loaded = load(&a.model, &a.traverse, &a.map)?;
+    let mut loaded = load(&a.model, &a.traverse, &a.map)?;
+    let (model_fit, flattened) = checked(&a.fit, &mut loaded)?;
     let tr = &loaded.traverse;
     let budget = a.budget.budget(|col| Ok(tr.costs_in(col)?))?;
     let options = RouteOptions {
@@ -211,6 +238,7 @@ pub fn run(a: SelectArgs) -> Result<()> {
     if let Some(c) = outcome.certificate.as_ref().filter(|c| c.gap_above_tolerance()) {
         eprintln!("downlink: warning: {}", gap_warning(c));
     }
+    a.fit.warn(model_fit.as_ref());
     let costs = match &budget {
         Budget::Cost { costs, .. } => Some(costs),
         _ => None,
@@ -241,6 +269,8 @@ pub fn run(a: SelectArgs) -> Result<()> {
         map: loaded.map.clone(),
         returned: render::image_rows(&loaded, &sel.selected),
         selected: sel.selected.clone(),
+        model_fit,
+        flattened,
     };
     emit(&out, a.json)
 }

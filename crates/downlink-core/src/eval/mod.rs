@@ -52,9 +52,9 @@ pub use field::{
     FieldSummary, MethodSummary, Segment, WindowResult,
 };
 pub use model_fit::{
-    bootstrap_fit, envelope_fit, monte_carlo_fit, predictive_log_likelihoods, window_means,
-    Envelope, FitCheckParams, FitComponent, FitDirection, FitMethod, ModelFit, TraverseTest,
-    FIT_PASSES, MAX_FIT_WORK,
+    bootstrap_fit, envelope_fit, flatten_misfit, monte_carlo_fit, predictive_log_likelihoods,
+    window_means, Envelope, FitCheckParams, FitComponent, FitDirection, FitMethod, ModelFit,
+    TraverseTest, FIT_PASSES, FLATTEN_WEIGHT, MAX_FIT_WORK,
 };
 pub use reasons::{
     change_probabilities, reasons, Reason, ReasonKind, BOUNDARY_PROBABILITY, UNCERTAIN_FRACTION,

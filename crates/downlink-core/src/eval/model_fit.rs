@@ -101,7 +101,7 @@ use crate::Matrix;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Parameters of the model-fit check, validated by [`FitCheckParams::validate`].
 #[derive(Debug, Clone, PartialEq)]
@@ -180,7 +180,7 @@ impl FitCheckParams {
 }
 
 /// How the null distribution was obtained.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum FitMethod {
     /// Traverses sampled from the model ([module docs](self)).
@@ -201,7 +201,7 @@ impl FitMethod {
 }
 
 /// How the traverse-level p-value combines its components.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum TraverseTest {
     /// The smallest component p-value, calibrated against the same replicates
@@ -210,7 +210,7 @@ pub enum TraverseTest {
 }
 
 /// A direction of misfit that one component of the traverse-level test looks in.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum FitDirection {
     /// The classifications are less predictable than the model says (any misfit): the mean
@@ -238,7 +238,7 @@ impl FitDirection {
 }
 
 /// One component of the traverse-level test.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FitComponent {
     /// The direction of misfit it looks in.
     pub direction: FitDirection,
@@ -253,7 +253,7 @@ pub struct FitComponent {
 }
 
 /// The outcome of a model-fit check (the `model_fit` object of the command line's `--json`).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ModelFit {
     /// How the null distribution was obtained.
     pub method: FitMethod,
@@ -562,6 +562,56 @@ pub fn bootstrap_fit(
         Ok(sample(hmm, obs.len(), &mut rng)?.symbols)
     };
     monte_carlo_fit(hmm, obs, params, FitMethod::Bootstrap, &draw)
+}
+
+/// Share of uniform evidence mixed into each image of a window outside the envelope by
+/// [`flatten_misfit`].
+pub const FLATTEN_WEIGHT: f64 = 0.5;
+
+/// Tempers the evidence of the windows of `fit` that lie outside the envelope toward
+/// uninformative: every likelihood row `l` of those windows becomes
+/// `(1 - FLATTEN_WEIGHT) l / max(l) + FLATTEN_WEIGHT`, so the classifier counts for half of what
+/// it did where the model does not describe it (the seed paper observes that the optimum then
+/// approaches periodic sampling). Returns the image ranges tempered. Known labels stay known;
+/// the log-likelihood of the tempered evidence is no longer that of the classifications.
+///
+/// ```
+/// use downlink_core::eval::{flatten_misfit, FitCheckParams, bootstrap_fit};
+/// use downlink_core::hmm::{Evidence, Hmm};
+/// let hmm = Hmm::symmetric(2, 0.95, 0.9).unwrap();
+/// let obs: Vec<usize> = (0..60).map(|t| if t < 40 { t / 20 % 2 } else { t % 2 }).collect();
+/// let p = FitCheckParams { window: 20, replicates: 199, ..FitCheckParams::default() };
+/// let fit = bootstrap_fit(&hmm, &obs, &p).unwrap();
+/// assert_eq!(fit.outside, vec![2]); // the last window alternates
+/// let mut ev = Evidence::from_symbols(&hmm, &obs).unwrap();
+/// assert_eq!(flatten_misfit(&mut ev, &fit).unwrap(), vec![40..60]);
+/// assert!((ev.at(50, 0) - 1.0).abs() < 1e-12 && (ev.at(50, 1) - (0.5 / 9.0 + 0.5)).abs() < 1e-12);
+/// ```
+///
+/// # Errors
+/// [`EvalError::Shape`] when `fit`'s windows do not fit the evidence.
+pub fn flatten_misfit(
+    evidence: &mut Evidence,
+    fit: &ModelFit,
+) -> Result<Vec<std::ops::Range<usize>>, EvalError> {
+    let n = evidence.len();
+    let mut out = Vec::new();
+    for &k in &fit.outside {
+        let start = k * fit.window;
+        if start >= n {
+            return Err(EvalError::Shape {
+                what: "model fit",
+                expected: format!("windows within {n} images"),
+                got: format!("window {k} of {}", fit.window),
+            });
+        }
+        let range = start..(start + fit.window).min(n);
+        for t in range.clone() {
+            evidence.temper_row(t, FLATTEN_WEIGHT)?;
+        }
+        out.push(range);
+    }
+    Ok(out)
 }
 
 /// The envelope of the training data: the out-of-fold classifications of the training

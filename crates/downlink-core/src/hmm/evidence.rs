@@ -197,6 +197,27 @@ impl Evidence {
         Ok(())
     }
 
+    /// Tempers image `t`'s likelihoods toward uninformative: the row `l` becomes
+    /// `(1 - weight) l / max(l) + weight` (`weight` 1 makes the observation missing, 0 keeps
+    /// it). A known label stays known.
+    ///
+    /// # Errors
+    /// [`HmmError::Shape`] for `t` past the end or a weight outside `[0, 1]`.
+    pub fn temper_row(&mut self, t: usize, weight: f64) -> Result<(), HmmError> {
+        if t >= self.len() || !(0.0..=1.0).contains(&weight) {
+            return Err(HmmError::Shape {
+                what: "tempered observation",
+                expected: format!("an image index < {} and a weight in [0, 1]", self.len()),
+                got: format!("image {t}, weight {weight}"),
+            });
+        }
+        let row = self.lik.row_mut(t);
+        let max = row.iter().fold(0.0f64, |m, &v| m.max(v));
+        row.iter_mut().for_each(|v| *v = (1.0 - weight) * *v / max + weight);
+        self.rescaled.retain(|&(r, _)| r != t);
+        Ok(())
+    }
+
     /// Marks the true label of image `t` as known to be `state`.
     pub fn set_known(&mut self, t: usize, state: usize) -> Result<(), HmmError> {
         let d = self.lik.cols();

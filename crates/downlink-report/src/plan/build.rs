@@ -145,5 +145,6 @@ pub fn make_plan(input: &PlanInput<'_>) -> Result<Plan, PlanError> {
         priority_curve: send.curve,
         map,
         novelty_budget: input.novelty.as_ref().map(|n| n.budget).filter(|&r| r > 0.0),
+        model_fit: None,
     })
 }

@@ -10,6 +10,7 @@
 
 use super::{make_plan, Plan, PlanError, PlanInput, PlanMapInput, PlanNovelty, SkippedImage};
 use crate::report::thumbnail;
+use downlink_core::eval::{bootstrap_fit, envelope_fit, flatten_misfit, Envelope, FitCheckParams};
 use downlink_core::hmm::{adapt_transitions, AdaptParams, Evidence, Hmm};
 use downlink_core::io::Table;
 use downlink_core::select::{Budget, Constraints, Method};
@@ -125,6 +126,20 @@ pub struct ImagePlanParams {
     /// Images whose novelty percentile is above this get uninformative evidence (a missing
     /// observation; default `None`: off).
     pub novel_evidence_above: Option<f64>,
+    /// The model-fit check of the classifications (default `None`: none).
+    pub fit: Option<PlanFit>,
+}
+
+/// The model-fit check of a plan ([`ImagePlanParams::fit`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanFit {
+    /// Its parameters.
+    pub params: FitCheckParams,
+    /// The training envelope to test against; `None`: the parametric bootstrap.
+    pub envelope: Option<Envelope>,
+    /// Temper the evidence of the windows outside the envelope when the traverse is
+    /// ([`flatten_misfit`]).
+    pub flatten: bool,
 }
 
 /// Longest side of the large copies of the first and last returned images, in pixels.
@@ -146,6 +161,7 @@ impl Default for ImagePlanParams {
             thumbnail: 96,
             novelty_budget: 0.0,
             novel_evidence_above: None,
+            fit: None,
         }
     }
 }
@@ -434,6 +450,19 @@ pub fn from_images(
     let budget = p.budget.resolve(&c.table)?;
     let mut evidence = c.evidence(clf, hmm, p.evidence)?;
     let novelty = plan_novelty(clf, &c, p, &mut evidence)?;
+    let model_fit = match &p.fit {
+        Some(f) => {
+            let fit = match &f.envelope {
+                Some(e) => envelope_fit(hmm, &c.obs, &f.params, e)?,
+                None => bootstrap_fit(hmm, &c.obs, &f.params)?,
+            };
+            if f.flatten && fit.misfit() {
+                flatten_misfit(&mut evidence, &fit)?;
+            }
+            Some(fit)
+        }
+        None => None,
+    };
     let placed = match &input.map {
         Some(m) => Some(place(m, &c.table, &mut evidence, hmm.states())?),
         None => None,
@@ -475,6 +504,7 @@ pub fn from_images(
     };
     let mut plan = make_plan(&plan_input)
         .map_err(|e| PlanError::In { file: c.table.file.clone(), source: Box::new(e) })?;
+    plan.model_fit = model_fit;
     let source = Path::new(&c.table.file).file_name().map(|n| n.to_string_lossy());
     plan.title = format!("{} ({})", plan.title, source.as_deref().unwrap_or(&c.table.file));
     add_thumbnails(&mut plan, &c.paths, p.thumbnail);

@@ -59,7 +59,7 @@ pub use build::make_plan;
 pub use error::PlanError;
 pub use images::{
     classify_table, from_images, input_provenance, BudgetSpec, Classified, EvidenceKind, ImagePlan,
-    ImagePlanInput, ImagePlanParams, MapSource,
+    ImagePlanInput, ImagePlanParams, MapSource, PlanFit,
 };
 pub use input::{PlanInput, PlanNovelty};
 pub use map::{PlanMap, PlanMapInput};
@@ -226,6 +226,10 @@ plan_struct! {
         /// without one.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         pub novelty_budget: Option<f64>,
+        /// The model-fit check of the classifications ([`downlink_core::eval::ModelFit`]);
+        /// absent when none was asked for.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub model_fit: Option<downlink_core::eval::ModelFit>,
     }
 }
 
