@@ -7,7 +7,9 @@ use clap::builder::PossibleValue;
 use clap::{Args, ValueEnum};
 use downlink::hmm::estimate::Criterion;
 use downlink::hmm::{posterior_chain, Hmm, PosteriorChain};
-use downlink::io::{locate_hmm_error, read_model_file, read_traverse, ModelFile, Table, Traverse};
+use downlink::io::{
+    locate_hmm_error, read_model_file, read_traverse_with, ModelFile, Table, Traverse,
+};
 use downlink::limits::human_bytes;
 use downlink::select::{Budget, Constraints, Method, SelectError};
 use std::path::{Path, PathBuf};
@@ -102,6 +104,10 @@ pub struct ModelArgs {
     /// Symmetric model: probability that the classifier is right
     #[arg(long, value_name = "P", allow_negative_numbers = true)]
     pub accuracy: Option<f64>,
+    /// The traverse's `obs` value of a missing observation (uniform evidence; an empty cell
+    /// stays an error)
+    #[arg(long, value_name = "TOKEN", default_value = downlink::io::MISSING_TOKEN)]
+    pub missing_token: String,
 }
 
 impl ModelArgs {
@@ -213,7 +219,7 @@ pub struct Loaded {
 /// forward-backward, placing an impossible-evidence error at its line of the traverse file.
 pub fn load(model: &ModelArgs, traverse: &Path, map: &MapEvidenceArgs) -> Result<Loaded> {
     let ModelFile { hmm, envelope } = model.load_file()?;
-    let mut traverse = read_traverse(traverse, &hmm)?;
+    let mut traverse = read_traverse_with(traverse, &hmm, &model.missing_token)?;
     // The traverse's rows as a table for the positions, built only when there is a map.
     let placed = match &map.map {
         Some(_) => map.place(&Table {

@@ -8,6 +8,7 @@ use std::fmt::Write;
 pub fn observation(l: &Loaded, t: usize) -> String {
     let tr = &l.traverse;
     match (&tr.obs, l.hmm.symbols()) {
+        _ if tr.missing.binary_search(&t).is_ok() => "(missing)".to_owned(),
         (Some(obs), symbols) if !symbols.is_empty() => symbols[obs[t]].clone(),
         _ => {
             let row = tr.evidence.likelihoods().row(t);

@@ -678,3 +678,34 @@ fn posterior_uses_the_training_envelope_of_the_model_file() {
 fn json_or_null(bytes: &[u8]) -> serde_json::Value {
     serde_json::from_slice(bytes).unwrap_or(serde_json::Value::Null)
 }
+
+/// `obs` = `NA` (or `--missing-token`) is a missing observation: uniform evidence, shown as
+/// missing, no model-fit check; an empty cell stays an error.
+#[test]
+fn missing_observations_say_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let tr = write(dir.path(), "na.csv", "obs\n0\nNA\n1\n");
+    let model = ["--states", "2", "--stay", "0.5", "--accuracy", "0.9", "--json"];
+    let out = downlink().arg("posterior").args(model).arg(&tr).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v = json(&out.stdout);
+    // Independent images (stay 0.5): the missing one stays at the prior.
+    assert_eq!(v["marginals"][1], serde_json::json!([0.5, 0.5]));
+    assert_eq!(v["observations"][1], "(missing)");
+    assert!(v["model_fit"].is_null());
+    let q = write(dir.path(), "q.csv", "obs\n0\n?\n1\n");
+    let out = downlink()
+        .arg("posterior")
+        .args(model)
+        .args(["--missing-token", "?"])
+        .arg(&q)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(json(&out.stdout)["marginals"][1], serde_json::json!([0.5, 0.5]));
+    let empty = write(dir.path(), "e.csv", "obs,id\n0,a\n,b\n");
+    let out = downlink().arg("posterior").args(model).arg(&empty).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("e.csv:3: field 'obs'"), "{err}");
+}

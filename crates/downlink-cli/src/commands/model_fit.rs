@@ -73,8 +73,8 @@ impl FitArgs {
     }
 
     /// The check of discrete classifications `obs` against `hmm` (none for soft evidence, which
-    /// the bootstrap cannot simulate); [`Self::warn`] prints its warning once the command has
-    /// succeeded.
+    /// the bootstrap cannot simulate, and for a traverse with missing observations);
+    /// [`Self::warn`] prints its warning once the command has succeeded.
     pub fn check(
         &self,
         hmm: &Hmm,

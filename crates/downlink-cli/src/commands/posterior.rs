@@ -75,7 +75,8 @@ pub fn run(a: PosteriorArgs) -> Result<()> {
     let path = viterbi(&loaded.hmm, &tr.evidence).map_err(|e| locate_hmm_error(tr, &e))?;
     let names = loaded.hmm.states();
     let entropy_bits = loaded.chain.marginal_entropies();
-    let model_fit = a.fit.check(&loaded.hmm, loaded.envelope.as_ref(), tr.obs.as_deref())?;
+    let obs = tr.obs.as_deref().filter(|_| tr.missing.is_empty());
+    let model_fit = a.fit.check(&loaded.hmm, loaded.envelope.as_ref(), obs)?;
     let out = Posterior {
         states: names.to_vec(),
         images: tr.len(),

@@ -205,8 +205,11 @@ fn checked(
     fit: &crate::commands::model_fit::FitArgs,
     loaded: &mut crate::args::Loaded,
 ) -> Result<(Option<downlink::eval::ModelFit>, Vec<std::ops::Range<usize>>)> {
-    let model_fit =
-        fit.check(&loaded.hmm, loaded.envelope.as_ref(), loaded.traverse.obs.as_deref())?;
+    let model_fit = fit.check(
+        &loaded.hmm,
+        loaded.envelope.as_ref(),
+        loaded.traverse.obs.as_deref().filter(|_| loaded.traverse.missing.is_empty()),
+    )?;
     let flattened = fit.flatten(model_fit.as_ref(), &mut loaded.traverse.evidence)?;
     if !flattened.is_empty() {
         loaded.chain = downlink::hmm::posterior_chain(&loaded.hmm, &loaded.traverse.evidence)?;

@@ -40,4 +40,7 @@ pub use model_file::{
 pub use split::{split_table, DatasetSplit, SplitParams, SplitRule};
 pub use table::{is_image, labelled_runs, parse_table, read_table, runs, Table};
 pub use text::{read_text, read_text_file, MAX_TEXT_BYTES};
-pub use traverse::{locate_hmm_error, parse_traverse, read_traverse, Traverse};
+pub use traverse::{
+    locate_hmm_error, parse_traverse, parse_traverse_with, read_traverse, read_traverse_with,
+    Traverse, MISSING_TOKEN,
+};

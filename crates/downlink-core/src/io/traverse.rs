@@ -27,8 +27,12 @@ pub struct Traverse {
     pub ids: Vec<String>,
     /// Per-image evidence, with the `known` labels set.
     pub evidence: Evidence,
-    /// Symbol indices of the `obs` column, when the evidence is discrete.
+    /// Symbol indices of the `obs` column, when the evidence is discrete (a missing observation
+    /// holds 0 and is listed in [`Traverse::missing`]).
     pub obs: Option<Vec<usize>>,
+    /// Images whose `obs` is the missing-observation token (default [`MISSING_TOKEN`]): their
+    /// evidence is uniform, so they say nothing about the state.
+    pub missing: Vec<usize>,
     /// The `cost` column, when present.
     pub costs: Option<Vec<u64>>,
     /// Column names (trimmed), as in the file.
@@ -106,7 +110,36 @@ pub fn read_traverse(path: &Path, hmm: &Hmm) -> Result<Traverse, IoError> {
     parse_traverse(f, &file, hmm)
 }
 
-/// Parses a traverse CSV (see [`Traverse`]) against the states and symbols of `hmm`.
+/// The `obs` value of a missing observation (an image that was taken but whose classification is
+/// not evidence: a frame of rover hardware, a failed classification). An empty cell stays an
+/// error: it is more often a mistake.
+pub const MISSING_TOKEN: &str = "NA";
+
+/// [`read_traverse`] with `missing_token` as the `obs` value of a missing observation.
+///
+/// # Errors
+/// As [`read_traverse`].
+pub fn read_traverse_with(
+    path: &Path,
+    hmm: &Hmm,
+    missing_token: &str,
+) -> Result<Traverse, IoError> {
+    let file = path.display().to_string();
+    let f = std::fs::File::open(path).map_err(|e| IoError::io(file.clone(), "cannot open", e))?;
+    parse_traverse_with(f, &file, hmm, missing_token)
+}
+
+/// Parses a traverse CSV (see [`Traverse`]) against the states and symbols of `hmm`, with
+/// [`MISSING_TOKEN`] as the `obs` value of a missing observation ([`parse_traverse_with`]).
+///
+/// # Errors
+/// As [`parse_traverse_with`].
+pub fn parse_traverse<R: Read>(reader: R, file: &str, hmm: &Hmm) -> Result<Traverse, IoError> {
+    parse_traverse_with(reader, file, hmm, MISSING_TOKEN)
+}
+
+/// Parses a traverse CSV (see [`Traverse`]) against the states and symbols of `hmm`; an `obs`
+/// equal to `missing_token` (not empty) is a missing observation (uniform evidence).
 ///
 /// `file` is only used in error messages. The whole input is read into memory first (about
 /// 20 bytes per image for a typical file), so that every line number is exact.
@@ -140,8 +173,18 @@ pub fn read_traverse(path: &Path, hmm: &Hmm) -> Result<Traverse, IoError> {
 ///     err.to_string(),
 ///     "traverse.csv:3: field 'cost': expected a positive integer, got \"2.5\""
 /// );
+/// // A missing observation: uniform evidence.
+/// let tr = parse_traverse("obs\n0\nNA\n".as_bytes(), "traverse.csv", &hmm).unwrap();
+/// assert_eq!(tr.missing, [1]);
+/// approx::assert_abs_diff_eq!(tr.evidence.at(1, 0), tr.evidence.at(1, 1), epsilon = 0.0);
+/// assert!(parse_traverse("obs\n0\n\"\"\n".as_bytes(), "traverse.csv", &hmm).is_err());
 /// ```
-pub fn parse_traverse<R: Read>(reader: R, file: &str, hmm: &Hmm) -> Result<Traverse, IoError> {
+pub fn parse_traverse_with<R: Read>(
+    reader: R,
+    file: &str,
+    hmm: &Hmm,
+    missing_token: &str,
+) -> Result<Traverse, IoError> {
     let err = |line: Option<usize>, field: Option<&str>, message: String| {
         IoError::parse(file, line, field, message)
     };
@@ -235,6 +278,7 @@ pub fn parse_traverse<R: Read>(reader: R, file: &str, hmm: &Hmm) -> Result<Trave
     let t_len = records.len();
     let mut ids = Vec::with_capacity(t_len);
     let mut obs = Vec::new();
+    let mut missing = Vec::new();
     let mut lik = Vec::new();
     let mut costs = Vec::new();
     let mut known = Vec::with_capacity(t_len);
@@ -244,6 +288,10 @@ pub fn parse_traverse<R: Read>(reader: R, file: &str, hmm: &Hmm) -> Result<Trave
         let at = Some(line);
         ids.push(id_col.map_or_else(|| t.to_string(), |j| rec[j].clone()));
         match &source {
+            Source::Obs(j) if !missing_token.is_empty() && rec[*j] == missing_token => {
+                missing.push(t);
+                obs.push(0);
+            }
             Source::Obs(j) => {
                 let v = &rec[*j];
                 let y = symbol_of.get(v.as_str()).copied().ok_or_else(|| {
@@ -312,7 +360,11 @@ pub fn parse_traverse<R: Read>(reader: R, file: &str, hmm: &Hmm) -> Result<Trave
             let (e, what) = match &source {
                 Source::Obs(j) => {
                     // `Source::Obs` implies an emission matrix.
-                    let e = hmm.emission().map_or(1.0, |b| b.get(x, obs[t]));
+                    let e = if missing.last() == Some(&t) {
+                        1.0
+                    } else {
+                        hmm.emission().map_or(1.0, |b| b.get(x, obs[t]))
+                    };
                     (e, format!("for observation {:?}", rec[*j]))
                 }
                 Source::Lik(cols) => (lik[t * d + x], format!("in column '{}'", header[cols[x]])),
@@ -344,6 +396,9 @@ pub fn parse_traverse<R: Read>(reader: R, file: &str, hmm: &Hmm) -> Result<Trave
         },
     }
     .map_err(to_io)?;
+    for &t in &missing {
+        evidence.set_missing(t).map_err(to_io)?;
+    }
     for (t, k) in known.iter().enumerate() {
         if let Some(x) = k {
             evidence.set_known(t, *x).map_err(to_io)?;
@@ -351,7 +406,17 @@ pub fn parse_traverse<R: Read>(reader: R, file: &str, hmm: &Hmm) -> Result<Trave
     }
     let obs = matches!(source, Source::Obs(_)).then_some(obs);
     let costs = cost_col.map(|_| costs);
-    Ok(Traverse { file: file.to_owned(), ids, evidence, obs, costs, header, records, lines })
+    Ok(Traverse {
+        file: file.to_owned(),
+        ids,
+        evidence,
+        obs,
+        missing,
+        costs,
+        header,
+        records,
+        lines,
+    })
 }
 
 /// Places an inference error about image `t` (such as [`HmmError::ImpossibleEvidence`] from
