@@ -177,7 +177,7 @@ pub fn parse_traverse<R: Read>(reader: R, file: &str, hmm: &Hmm) -> Result<Trave
 /// let tr = parse_traverse("obs\n0\nNA\n".as_bytes(), "traverse.csv", &hmm).unwrap();
 /// assert_eq!(tr.missing, [1]);
 /// approx::assert_abs_diff_eq!(tr.evidence.at(1, 0), tr.evidence.at(1, 1), epsilon = 0.0);
-/// assert!(parse_traverse("obs\n0\n\"\"\n".as_bytes(), "traverse.csv", &hmm).is_err());
+/// assert!(parse_traverse("obs,id\n0,a\n,b\n".as_bytes(), "traverse.csv", &hmm).is_err());
 /// ```
 pub fn parse_traverse_with<R: Read>(
     reader: R,
