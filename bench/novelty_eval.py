@@ -1,7 +1,9 @@
 """Helpers of bench/novelty_eval.sh: manifests with foreign frames inserted, and scores.
 
-  insert TEST.csv OUT.csv SEED EXCLUDE FOREIGN.csv   windows of 48 consecutive known-class images
-                                                     with 2 FOREIGN rows at seeded random places
+  insert TEST.csv OUT.csv SEED EXCLUDE FOREIGN.csv [REPEATS]
+                                                     windows of 48 consecutive known-class images
+                                                     with 2 FOREIGN rows at seeded random places,
+                                                     REPEATS (default 1) draws of every window
   novelty PRED.csv UNSEEN                            share of novelty percentiles above 95
   score MANIFEST.csv EVAL_DIR TAG UNSEEN             per method: windows with UNSEEN returned,
                                                      UNSEEN images returned, realised entropy
@@ -13,7 +15,7 @@ import random
 import sys
 
 
-def insert(test, out, seed, exclude, foreign_csv):
+def insert(test, out, seed, exclude, foreign_csv, repeats=1):
     rows = list(csv.DictReader(open(test)))
     header = list(rows[0].keys())
     foreign = list(csv.DictReader(open(foreign_csv)))
@@ -21,13 +23,14 @@ def insert(test, out, seed, exclude, foreign_csv):
     # The known-class images in traverse order (a window may span two sites).
     rs = [r for r in rows if r["label"] not in (exclude, "big_rock")]
     out_rows = []
-    for w, i in enumerate(range(0, len(rs) - 47, 48)):
-        win = [dict(r) for r in rs[i:i + 48]]
-        for f in rng.sample(foreign, 2):
-            win.insert(rng.randint(0, len(win)), {k: f.get(k, "") for k in header})
-        for r in win:
-            r["site"] = f"w{w}"
-        out_rows += win
+    for rep in range(int(repeats)):
+        for w, i in enumerate(range(0, len(rs) - 47, 48)):
+            win = [dict(r) for r in rs[i:i + 48]]
+            for f in rng.sample(foreign, 2):
+                win.insert(rng.randint(0, len(win)), {k: f.get(k, "") for k in header})
+            for r in win:
+                r["site"] = f"d{rep}w{w}"
+            out_rows += win
     with open(out, "w", newline="") as fh:
         wr = csv.DictWriter(fh, fieldnames=header)
         wr.writeheader()

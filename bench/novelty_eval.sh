@@ -11,7 +11,8 @@
 #     the unseen class in which one of its images is returned, the share of its images returned,
 #     the realised entropy, and the model-fit alarm rate on windows with and without it;
 #   * windows of 48 known-class images with 2 images of the unseen class inserted at seeded
-#     random places (`bench/novelty_eval.py insert`), 10 returned per window of 50, by optimal
+#     random places (`bench/novelty_eval.py insert`; every window drawn 5 times, the
+#     figures pooled), 10 returned per window of 50, by optimal
 #     with novelty budgets R = 0, 1, 2, DEMUD, periodic and random: the windows in which an
 #     inserted image is returned, the share of inserted images returned, the realised entropy.
 # Last, the shipped classifier with 2 KTH-TIPS textures (foreign frames) inserted per window.
@@ -66,7 +67,7 @@ for unseen in bedrock sand soil; do
   done
   echo " windows of 48 known-class images with 2 $unseen images inserted:"
   grep -e "^file," -e ",$unseen," "$WORK/test.rel.csv" > "$U/foreign.csv"
-  $PY insert "$WORK/test.rel.csv" "$U/inserted.csv" "$SEED" "$unseen" "$U/foreign.csv"
+  $PY insert "$WORK/test.rel.csv" "$U/inserted.csv" "$SEED" "$unseen" "$U/foreign.csv" 5
   evaluate "$U/classifier.json" "$U/model.toml" "$U/inserted.csv" "$U/r0" optimal,demud,periodic,random 0
   $PY score "$U/inserted.csv" "$U/r0" "R = 0" "$unseen"
   for R in 1 2; do
@@ -78,7 +79,7 @@ echo "shipped classifier, 2 KTH-TIPS textures inserted per window:"
 { echo "file,label"; find "$DATA/kth-tips" -name '*.png' | sort | sed "s#^$DATA/kth-tips/#kth/#; s#\$#,foreign#"; } > "$WORK/kth.csv"
 K="$WORK/kth"
 mkdir -p "$K"
-$PY insert "$WORK/test.rel.csv" "$K/inserted.csv" "$SEED" none "$WORK/kth.csv"
+$PY insert "$WORK/test.rel.csv" "$K/inserted.csv" "$SEED" none "$WORK/kth.csv" 5
 C=crates/downlink-texture/models/ai4mars-navcam
 for R in 0 2; do
   evaluate "$C/classifier.json" "$C/model.toml" "$K/inserted.csv" "$K/r$R" optimal,demud,random "$R"

@@ -638,7 +638,12 @@ pub fn plan_images(
     let (ModelFile { hmm, envelope }, model_name) = model_arg(given(model))?;
     // The model-fit check `downlink run` makes by default: the envelope when the model has one.
     let params = ImagePlanParams {
-        fit: Some(PlanFit { params: FitCheckParams::default(), envelope, flatten: false }),
+        fit: Some(PlanFit {
+            params: FitCheckParams::default(),
+            envelope,
+            flatten: false,
+            novelty: true,
+        }),
         ..params
     };
     let inputs = models_provenance(&classifier, clf_name, model_name);

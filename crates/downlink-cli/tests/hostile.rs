@@ -73,6 +73,8 @@ fn skip_bad_images_goes_on_and_lists_them() {
         .args(args)
         .arg("--skip-bad-images")
         .arg("--json")
+        // Three synthetic images are novel: no model-fit warning here.
+        .args(["--when-misfit", "ignore"])
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));

@@ -111,6 +111,11 @@ fn novelty_budgets_return_the_unseen_class() {
     let file = read_json(&clf);
     assert!(!file["novelty"]["components"].as_array().unwrap().is_empty());
     assert_eq!(file["training_traverses"].as_array().unwrap().len(), 6);
+    for t in file["training_traverses"].as_array().unwrap() {
+        let n = t["novelty"].as_array().unwrap();
+        assert_eq!(n.len(), t["predicted"].as_array().unwrap().len());
+        assert!(n.iter().all(|u| (0.0..=100.0).contains(&u.as_f64().unwrap())));
+    }
 
     // run: the two novel picks are the two noise images, marked in plan.json and plan.csv.
     let out = f.path("plan");
@@ -133,6 +138,27 @@ fn novelty_budgets_return_the_unseen_class() {
     assert!(reason.starts_with("novel: percentile "), "{reason}");
     let csv = std::fs::read_to_string(out.join("plan.csv")).unwrap();
     assert!(csv.lines().next().unwrap().ends_with("novelty,novel,novelty_features"));
+    // The model-fit check has its novelty half; the report its novelty track.
+    let fit = &plan["model_fit"];
+    assert_eq!(fit["traverse_test"], "min_p_and_novelty", "{fit}");
+    let directions: Vec<&str> = fit["components"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["direction"].as_str().unwrap())
+        .collect();
+    assert_eq!(directions, ["predictive", "more_switching", "worse_classifier", "novelty"]);
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(html.contains(">novelty<") && html.contains("novelty: percentile "));
+    // --fit-check bootstrap asks for the model alone.
+    let boot = f.path("plan-bootstrap");
+    let mut args = args.to_vec();
+    args.pop();
+    args.extend([boot.to_str().unwrap(), "--fit-check", "bootstrap"]);
+    let o = f.cmd("run", &clf, &args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let plan = read_json(&boot.join("plan.json"));
+    assert_eq!(plan["model_fit"]["traverse_test"], "min_p");
 
     // evaluate-traverses: a true label the model does not have is allowed; DEMUD returns both
     // noise images, and so does optimal with a novelty budget of 2.

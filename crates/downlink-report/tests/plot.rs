@@ -523,6 +523,7 @@ fn report_chart_and_figure_share_the_traverse_geometry() {
                 entropy_after_bits: after[t],
                 priority: None,
                 reason: None,
+                novelty: None,
             })
             .collect(),
         method: "optimal".into(),

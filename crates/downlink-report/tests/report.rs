@@ -120,6 +120,7 @@ fn build(
             entropy_after_bits: after[t],
             priority: ranks[t],
             reason: why[t].clone(),
+            novelty: None,
         })
         .collect();
     let frac =
@@ -259,6 +260,7 @@ fn edge_cases_render() {
             entropy_after_bits: 0.0,
             priority: None,
             reason: None,
+            novelty: None,
         }],
         method: "optimal".into(),
         budget: "0 images".into(),
@@ -473,6 +475,31 @@ fn send_order_is_drawn_and_checked() {
         assert!(matches!(e, ReportError::SendOrder { .. }), "case {i}: {e}");
         assert!(e.to_string().contains(what), "case {i}: {e}");
     }
+}
+
+#[test]
+fn novelty_track_is_drawn_when_every_image_has_a_percentile() {
+    let mut data = simulated(40, 5, 3);
+    assert!(!render_html(&data).unwrap().contains(">novelty<"));
+    // Image 7 is novel (above the 95th percentile), the rest are not.
+    for img in &mut data.images {
+        img.novelty = Some(if img.index == 7 { 99.5 } else { 10.0 + img.index as f64 });
+    }
+    let html = render_html(&data).unwrap();
+    assert!(html.contains(">novelty<"));
+    assert!(html.contains("novelty: percentile 99.5"));
+    assert!(html.contains("novelty: percentile 12.0"));
+    // One novel column in the accent colour.
+    assert_eq!(html.matches(r##"fill="#3b3b3b""##).count(), 1);
+    // One image without a percentile: no track.
+    let mut partial = data.clone();
+    partial.images[3].novelty = None;
+    assert!(!render_html(&partial).unwrap().contains(">novelty<"));
+    // A percentile out of range names the image.
+    let mut bad = data.clone();
+    bad.images[4].novelty = Some(f64::NAN);
+    let e = render_html(&bad).unwrap_err().to_string();
+    assert!(e.contains("images[4].novelty") && e.contains("[0, 100]"), "{e}");
 }
 
 #[test]

@@ -88,8 +88,8 @@ struct WindowFits {
 /// outside the envelope in each window that is outside is tempered.
 fn window_fits(
     a: &EvaluateTraversesArgs,
-    hmm: &Hmm,
-    obs: &[usize],
+    (clf, hmm): (&TextureClassifier, &Hmm),
+    c: &Classified,
     segments: &[Segment],
     evidence: &mut Evidence,
 ) -> Result<WindowFits> {
@@ -97,7 +97,9 @@ fn window_fits(
     let stride = a.stride.unwrap_or(a.window);
     let mut fits = Vec::new();
     for (_, rows) in windows(segments, a.window, stride) {
-        let fit = a.fit.test(hmm, envelope.as_ref(), &obs[rows.clone()])?;
+        let features = c.features.get(rows.clone()).unwrap_or(&[]);
+        let obs = &c.obs[rows.clone()];
+        let fit = a.fit.test_images(hmm, envelope.as_ref(), obs, clf, features)?;
         let mut local = evidence.window(rows.clone())?;
         for r in a.fit.flatten(Some(&fit), &mut local)? {
             for t in r {
@@ -237,7 +239,7 @@ pub fn run(a: EvaluateTraversesArgs) -> Result<()> {
     };
     let (segments, mut evidence) = segmented_evidence(&a, &clf, &hmm, &c)?;
     a.novelty.flatten_novel(&clf, &c.features, &mut evidence)?;
-    let model_fit = window_fits(&a, &hmm, &c.obs, &segments, &mut evidence)?;
+    let model_fit = window_fits(&a, (&clf, &hmm), &c, &segments, &mut evidence)?;
     let starts: Vec<usize> = segments.iter().skip(1).map(|s| s.rows.start).collect();
     let placed = a.map.place(&c.table)?;
     let used = a.map.apply(placed.as_ref(), &mut evidence, hmm.states())?;

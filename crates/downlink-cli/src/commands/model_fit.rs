@@ -4,10 +4,11 @@
 use anyhow::{bail, Result};
 use clap::Args;
 use downlink::eval::{
-    bootstrap_fit, envelope_fit, flatten_misfit, Envelope, FitCheckParams, ModelFit,
+    bootstrap_fit, envelope_fit, flatten_misfit, Envelope, FitCheckParams, ModelFit, TraverseTest,
 };
 use downlink::hmm::Evidence;
 use downlink::hmm::Hmm;
+use downlink::texture::pipeline::TextureClassifier;
 
 /// The flags of the model-fit check.
 #[derive(Args, Debug, Clone)]
@@ -121,6 +122,7 @@ impl FitArgs {
             params: self.params()?,
             envelope: envelope.filter(|_| self.fit_check != FitCheck::Bootstrap),
             flatten: self.when_misfit == WhenMisfit::Flatten,
+            novelty: self.fit_check != FitCheck::Bootstrap,
         })
     }
 
@@ -149,6 +151,28 @@ impl FitArgs {
             None => bootstrap_fit(hmm, obs, &params)?,
         })
     }
+
+    /// [`FitArgs::test`] joined with the novelty test of the images' `features` against the
+    /// classifier's training traverses ([`ModelFit::with_novelty`]) when the classifier has
+    /// what it needs and the features are there (one per image), unless `--fit-check bootstrap`
+    /// (which asks for the model alone).
+    pub fn test_images(
+        &self,
+        hmm: &Hmm,
+        envelope: Option<&Envelope>,
+        obs: &[usize],
+        clf: &TextureClassifier,
+        features: &[Vec<f64>],
+    ) -> Result<ModelFit> {
+        let fit = self.test(hmm, envelope, obs)?;
+        if self.fit_check == FitCheck::Bootstrap || features.len() != obs.len() {
+            return Ok(fit);
+        }
+        Ok(match clf.novelty_fit(features, &self.params()?)? {
+            Some(n) => fit.with_novelty(&n)?,
+            None => fit,
+        })
+    }
 }
 
 /// One line: the traverse's p-value against the level, the direction it departs in most
@@ -165,9 +189,13 @@ pub fn summary(fit: &ModelFit) -> String {
         let list: Vec<String> = fit.outside.iter().map(|k| k.to_string()).collect();
         format!("windows of {} outside: {}", fit.window, list.join(", "))
     };
+    let (what, envelope) = if fit.traverse_test == TraverseTest::MinPAndNovelty {
+        ("the classifications and the images' novelty lie", "the envelope of the training data")
+    } else {
+        ("the classifications lie", "the model's likelihood envelope")
+    };
     format!(
-        "the classifications lie {verdict} the model's likelihood envelope ({} p = {:.4}, \
-         alpha {}{direction}; {windows})",
+        "{what} {verdict} {envelope} ({} p = {:.4}, alpha {}{direction}; {windows})",
         fit.method.name(),
         fit.p_value,
         fit.alpha

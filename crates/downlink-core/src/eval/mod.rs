@@ -16,6 +16,9 @@
 //!   two directed likelihood ratios against a parametric bootstrap from the model, combined by
 //!   a calibrated min-p), per traverse and per window; [`monte_carlo_fit`] with replicates from
 //!   any source; the tests are defined in [`model_fit`](mod@model_fit).
+//! * [`novelty_fit`]: whether the images look as familiar to the classifier as its training
+//!   images did out of fold, joined to the likelihood test by [`ModelFit::with_novelty`]
+//!   ([`novelty_fit`](mod@novelty_fit)).
 //! * [`reasons`](mod@reasons): why each returned image was chosen, one line each, from the
 //!   posterior around it.
 //!
@@ -42,6 +45,7 @@ mod error;
 mod field;
 pub mod metrics;
 pub mod model_fit;
+pub mod novelty_fit;
 pub mod reasons;
 mod score;
 
@@ -56,6 +60,7 @@ pub use model_fit::{
     window_means, Envelope, FitCheckParams, FitComponent, FitDirection, FitMethod, ModelFit,
     TraverseTest, FIT_PASSES, FLATTEN_WEIGHT, MAX_FIT_WORK,
 };
+pub use novelty_fit::{novelty_fit, novelty_statistic, NoveltyFit};
 pub use reasons::{
     change_probabilities, reasons, Reason, ReasonKind, BOUNDARY_PROBABILITY, UNCERTAIN_FRACTION,
 };

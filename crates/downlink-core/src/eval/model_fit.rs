@@ -81,6 +81,12 @@
 //! classifier is 10 points less accurate. Shorter traverses say less: at `T = 50` the same
 //! rates are 0.77, 0.82, 0.27 and 0.40.
 //!
+//! # The novelty half
+//! Where the images' novelty percentiles and the training traverses' out-of-fold ones are
+//! known, [`ModelFit::with_novelty`] joins a second test of whether the images look as
+//! familiar as the training images did ([`novelty_fit`](super::novelty_fit)): a class the
+//! classifier never saw can keep the classifications predictable and still show there.
+//!
 //! # Complexity
 //! `O(T d^2)` for the statistics of one traverse ([`FIT_PASSES`] forward passes),
 //! `O(B T (d^2 + m) + B log B)` for the test (`m` symbols), parallel over replicates, with
@@ -207,6 +213,9 @@ pub enum TraverseTest {
     /// The smallest component p-value, calibrated against the same replicates
     /// ([module docs](self)).
     MinP,
+    /// The smaller of the likelihood test's min-p and the novelty test's p-value, times 2
+    /// (Bonferroni; [`ModelFit::with_novelty`]).
+    MinPAndNovelty,
 }
 
 /// A direction of misfit that one component of the traverse-level test looks in.
@@ -220,6 +229,10 @@ pub enum FitDirection {
     MoreSwitching,
     /// The classifier is less accurate than the emissions say.
     WorseClassifier,
+    /// The images look less like the classifier's training images than those did out of fold
+    /// (their novelty percentiles are high): terrain the classifier was not trained on. Not one
+    /// of [`FitDirection::ALL`]: added by [`ModelFit::with_novelty`].
+    Novelty,
 }
 
 impl FitDirection {
@@ -233,6 +246,7 @@ impl FitDirection {
             FitDirection::Predictive => "classifications less predictable than modelled",
             FitDirection::MoreSwitching => "labels changing more often than modelled",
             FitDirection::WorseClassifier => "classifier less accurate than modelled",
+            FitDirection::Novelty => "images less like the training images than those were",
         }
     }
 }
@@ -662,29 +676,39 @@ impl Envelope {
 
     /// Replicate `b` of length `len` (see the type's docs), from ChaCha8 stream `b` of `seed`.
     pub fn replicate(&self, len: usize, seed: u64, b: usize) -> Vec<usize> {
-        use rand::Rng;
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        rng.set_stream(b as u64);
-        let total: usize = self.traverses.iter().map(Vec::len).sum();
-        let mut out = Vec::with_capacity(len);
-        while out.len() < len {
-            let mut at = rng.gen_range(0..total);
-            let t = self
-                .traverses
-                .iter()
-                .find(|t| {
-                    let inside = at < t.len();
-                    if !inside {
-                        at -= t.len();
-                    }
-                    inside
-                })
-                .unwrap_or(&self.traverses[0]);
-            let take = (t.len() - at).min(len - out.len());
-            out.extend_from_slice(&t[at..at + take]);
-        }
-        out
+        block_bootstrap(&self.traverses, len, seed, b)
     }
+}
+
+/// A replicate of length `len` cut from `traverses` (none empty, at least one) as
+/// [`Envelope`] describes, from ChaCha8 stream `b` of `seed`. `O(len + n)` for `n` traverses.
+pub(crate) fn block_bootstrap<T: Copy>(
+    traverses: &[Vec<T>],
+    len: usize,
+    seed: u64,
+    b: usize,
+) -> Vec<T> {
+    use rand::Rng;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(b as u64);
+    let total: usize = traverses.iter().map(Vec::len).sum();
+    let mut out = Vec::with_capacity(len);
+    while out.len() < len {
+        let mut at = rng.gen_range(0..total);
+        let t = traverses
+            .iter()
+            .find(|t| {
+                let inside = at < t.len();
+                if !inside {
+                    at -= t.len();
+                }
+                inside
+            })
+            .unwrap_or(&traverses[0]);
+        let take = (t.len() - at).min(len - out.len());
+        out.extend_from_slice(&t[at..at + take]);
+    }
+    out
 }
 
 /// The model-fit check of `obs` against `hmm` with the training envelope as the null

@@ -157,6 +157,20 @@ impl NoveltyBasis {
         folds: Option<&[usize]>,
         params: &NoveltyParams,
     ) -> Result<Self, NoveltyError> {
+        Ok(Self::fit_scored(rows, folds, params)?.0)
+    }
+
+    /// [`NoveltyBasis::fit`], and the calibration scores in the order of `rows`: each row's
+    /// out-of-fold score (in-sample without folds), from which the training images' own
+    /// percentiles follow ([`NoveltyBasis::percentile`]).
+    ///
+    /// # Errors
+    /// As [`NoveltyBasis::fit`].
+    pub fn fit_scored(
+        rows: &[Vec<f64>],
+        folds: Option<&[usize]>,
+        params: &NoveltyParams,
+    ) -> Result<(Self, Vec<f64>), NoveltyError> {
         params.validate()?;
         check_rows(rows)?;
         let (mean, eig) = principal_components(rows.iter())?;
@@ -171,13 +185,15 @@ impl NoveltyBasis {
                 return Err(NoveltyError::shape("folds", format!("{} folds", rows.len()), f.len()));
             }
         }
+        let scores = calibration.clone();
         calibration.sort_by(f64::total_cmp);
-        Ok(NoveltyBasis {
+        let basis = NoveltyBasis {
             explained_variance: params.explained_variance,
             mean,
             components,
             calibration,
-        })
+        };
+        Ok((basis, scores))
     }
 
     /// Number of features `D`.

@@ -7,8 +7,9 @@
 //! novel images revealed nothing about the terrain: their observations are treated as missing
 //! (uniform likelihoods) and they are not candidates, so the optimum spends the rest where the
 //! known terrain is uncertain rather than on the classifier's reading of images that are
-//! probably of no class it knows. The reported `ER` is that plan's: the images of `N` count
-//! their own residual entropy. `R = 0` is the plain optimum, unchanged.
+//! probably of no class it knows. The reported `ER` is the returned subset's under the
+//! traverse's own evidence, as for every other method (and as `evaluate` gives it), so that
+//! the methods compare. `R = 0` is the plain optimum, unchanged.
 //!
 //! # Complexity
 //! `O(R T D (k + R))` for the picks (`D` features, `k` the basis's rank) on top of the method's
@@ -156,11 +157,7 @@ pub fn run_with_novelty(
             let mut selected = plan.selected;
             selected.extend(novel.iter().map(|p| p.index));
             selected.sort_unstable();
-            let selection = Selection {
-                selected,
-                expected_residual_entropy_bits: plan.expected_residual_entropy_bits,
-            };
-            Ok(NovelSelection { selection, novel })
+            Ok(NovelSelection { selection: scored(chain, selected)?, novel })
         }
         _ => Ok(NovelSelection {
             selection: prepared.run(method, budget, constraints, seed)?,
@@ -204,4 +201,70 @@ fn picks(
         }
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::novelty::NoveltyParams;
+    use crate::select::expected_residual_entropy;
+
+    /// A 30-image traverse of two states; the features of images 8 and 21 leave the training
+    /// span (the only novel ones).
+    fn setup() -> (Hmm, Evidence, NoveltyBasis, Vec<Vec<f64>>) {
+        let hmm = Hmm::symmetric(2, 0.9, 0.8).unwrap();
+        let obs: Vec<usize> =
+            (0..30).map(|t| usize::from((t / 6) % 2 == 1) ^ (t == 13) as usize).collect();
+        let ev = Evidence::from_symbols(&hmm, &obs).unwrap();
+        let train: Vec<Vec<f64>> =
+            (0..40).map(|i| vec![(i % 5) as f64, 0.1 * (i % 3) as f64, 0.0]).collect();
+        let basis = NoveltyBasis::fit(&train, None, &NoveltyParams::default()).unwrap();
+        let features = (0..30)
+            .map(|t| {
+                vec![
+                    (t % 5) as f64,
+                    0.1 * (t % 3) as f64,
+                    if t == 8 || t == 21 { 5.0 } else { 0.0 },
+                ]
+            })
+            .collect();
+        (hmm, ev, basis, features)
+    }
+
+    #[test]
+    fn novelty_budget_returns_the_novel_images_and_reports_the_subsets_own_er() {
+        let (hmm, ev, basis, features) = setup();
+        let chain = posterior_chain(&hmm, &ev).unwrap();
+        let prepared = Prepared::new(&chain);
+        let budget = Budget::Count(6);
+        let none = Constraints::default();
+        let run = |r: f64| {
+            let n = NoveltyInput { basis: &basis, features: &features, budget: r, top: 2 };
+            run_with_novelty((&hmm, &ev), &prepared, Method::Optimal, &budget, &none, 1, Some(&n))
+                .unwrap()
+        };
+        // R = 0 is the plain optimum.
+        let plain = prepared.run(Method::Optimal, &budget, &none, 1).unwrap();
+        assert_eq!(run(0.0).selection, plain);
+        // R = 2: both novel images, six in all, and the ER that `evaluate` gives the subset.
+        let two = run(2.0);
+        let s = &two.selection.selected;
+        assert!(s.contains(&8) && s.contains(&21) && s.len() == 6, "{s:?}");
+        let novel: Vec<usize> = two.novel.iter().map(|p| p.index).collect();
+        assert_eq!(novel, vec![8, 21]);
+        let er = expected_residual_entropy(&chain, s).unwrap();
+        assert!((two.selection.expected_residual_entropy_bits - er).abs() < 1e-12);
+        assert!(er >= plain.expected_residual_entropy_bits - 1e-12);
+        // Pure novelty: the two novel images first.
+        let n = NoveltyInput { basis: &basis, features: &features, budget: 0.0, top: 2 };
+        let d =
+            run_with_novelty((&hmm, &ev), &prepared, Method::Demud, &budget, &none, 1, Some(&n))
+                .unwrap();
+        assert_eq!(d.novel[..2].iter().map(|p| p.index).collect::<Vec<_>>(), vec![8, 21]);
+        // A novelty budget above the budget is refused.
+        let n = NoveltyInput { budget: 7.0, ..n };
+        let e =
+            run_with_novelty((&hmm, &ev), &prepared, Method::Optimal, &budget, &none, 1, Some(&n));
+        assert!(e.unwrap_err().to_string().contains("--novelty-budget"));
+    }
 }

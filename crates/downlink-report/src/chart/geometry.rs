@@ -8,6 +8,7 @@
 //! 46 │ state 0     ┃▇▇▇▇▇▇▇▇▇▇▇▇▇▇▇▇▇▇▇▇▇▇▇▇▇▇▇▇▇▇▇┃  one track per state, 46 px
 //!    │ state 1     ┃                                ┃  (10 px apart)
 //!    │ entropy     ┃                                ┃  entropy track (optional)
+//!    │ novelty     ┃                                ┃  novelty track (optional)
 //!    │ rows        ┃ classification, Viterbi, truth ┃  12 px rows, 6 px apart
 //!    │             ┗━━┯━━━━━━━━━━┯━━━━━━━━━━┯━━━━━━━┛  image axis
 //!    └──────────────────────────────────────────────┘
@@ -65,6 +66,8 @@ pub struct Parts {
     pub states: usize,
     /// Whether there is an entropy track (before and after the return).
     pub entropy: bool,
+    /// Whether there is a novelty track (each image's novelty percentile).
+    pub novelty: bool,
     /// Whether there is a row of Viterbi labels.
     pub viterbi: bool,
     /// Whether there are rows of true labels and of Viterbi errors (the latter with `viterbi`).
@@ -124,6 +127,8 @@ pub struct TraverseLayout {
     pub tracks: Vec<Band>,
     /// The entropy track, if any.
     pub entropy: Option<Band>,
+    /// The novelty track, if any (under the entropy track).
+    pub novelty: Option<Band>,
     /// The rows under the tracks, top to bottom.
     pub rows: Vec<(Row, Band)>,
     /// Lower edge of the last row.
@@ -145,6 +150,11 @@ impl TraverseLayout {
             .collect();
         let mut y = tracks.last().map_or(TRACKS_TOP, Band::bottom) + GROUP_GAP;
         let entropy = parts.entropy.then(|| {
+            let band = Band { top: y, height: TRACK_H };
+            y = band.bottom() + GROUP_GAP;
+            band
+        });
+        let novelty = parts.novelty.then(|| {
             let band = Band { top: y, height: TRACK_H };
             y = band.bottom() + GROUP_GAP;
             band
@@ -181,6 +191,7 @@ impl TraverseLayout {
             markers: Band { top: 24.0, height: 14.0 },
             tracks,
             entropy,
+            novelty,
             rows,
             rows_bottom,
             axis_y,

@@ -69,6 +69,8 @@ pub const UNKNOWN: Rgb = Rgb(0xd9, 0xd9, 0xd9);
 pub const TRACK: Rgb = Rgb(0xf6, 0xf8, 0xfa);
 /// The entropy before the return.
 pub const BEFORE: Rgb = Rgb(0xc5, 0xcc, 0xd3);
+/// Novel images on the novelty track (above its dashed line), outside the state palette.
+pub const NOVEL: Rgb = Rgb(0x3b, 0x3b, 0x3b);
 /// Dashed grid lines.
 pub const GRID: Rgb = Rgb(0xd8, 0xde, 0xe4);
 /// Heat-map cells without data.

@@ -3,7 +3,7 @@
 
 use super::bin::{majority, mean, runs};
 use super::geometry::{Band, Parts, Row, TraverseLayout};
-use super::palette::{self, Rgb, BEFORE, GRID, INK, MUTED, RETURNED, TRACK, UNKNOWN};
+use super::palette::{self, Rgb, BEFORE, GRID, INK, MUTED, NOVEL, RETURNED, TRACK, UNKNOWN};
 use super::scene::{Anchor, Baseline, Font, Item, Scene};
 use super::ticks::index_ticks;
 use super::ChartError;
@@ -17,6 +17,9 @@ pub(crate) const SLACK: f64 = 1e-6;
 const MAX_HOVER_COLUMNS: usize = 1000;
 /// Returned images get an index label above their marker when there are at most this many.
 const MAX_MARKER_LABELS: usize = 60;
+/// The novelty track's dashed line: images above this percentile of the out-of-fold training
+/// images' novelty are drawn as novel.
+pub const NOVEL_PERCENTILE: f64 = 95.0;
 
 /// How error messages name the fields of a [`TraverseChart`]: in the terms of the caller.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -95,6 +98,10 @@ pub struct TraverseChart {
     pub truth: Option<Vec<Option<usize>>>,
     /// `(before, after)` expected entropy of each image in bits, in `[0, log2 d]`, if shown.
     pub entropy: Option<Vec<(f64, f64)>>,
+    /// Novelty percentile of each image in `[0, 100]` (its residual against the classifier's
+    /// training features, calibrated on out-of-fold training images), if shown: a track with a
+    /// dashed line at [`NOVEL_PERCENTILE`].
+    pub novelty: Option<Vec<f64>>,
     /// Traverse indices of the returned images (any order, repeats ignored).
     pub selected: Vec<usize>,
     /// Name of the method that returns them (empty: "returned").
@@ -158,6 +165,16 @@ impl TraverseChart {
         if let Some(v) = &self.hover {
             same_length("hover", v.len())?;
         }
+        if let Some(v) = &self.novelty {
+            same_length("novelty", v.len())?;
+            if let Some(i) = v.iter().position(|p| !(0.0..=100.0).contains(p)) {
+                return Err(ChartError::InvalidValue {
+                    field: n.at("novelty", i),
+                    value: v[i],
+                    expected: "a percentile in [0, 100]".into(),
+                });
+            }
+        }
         let max_entropy = (d as f64).log2();
         for i in 0..t {
             if i > 0 && self.index[i] <= self.index[i - 1] {
@@ -205,6 +222,7 @@ impl TraverseChart {
         Parts {
             states: self.states.len(),
             entropy: self.entropy.is_some(),
+            novelty: self.novelty.is_some(),
             viterbi: self.viterbi.is_some(),
             truth: self.truth.as_ref().is_some_and(|v| v.iter().any(Option::is_some)),
             comparisons: self.comparisons.len(),
@@ -285,6 +303,8 @@ struct Column {
     truth: Option<usize>,
     mismatch: bool,
     entropy: (f64, f64),
+    /// The largest novelty percentile of its images (a single novel image stays visible).
+    novelty: f64,
 }
 
 /// Groups the images into columns (at most one per pixel).
@@ -316,6 +336,10 @@ fn columns(chart: &TraverseChart, layout: &TraverseLayout) -> Vec<Column> {
                 entropy: entropy.map_or((0.0, 0.0), |e| {
                     (mean(e.iter().map(|e| e.0)), mean(e.iter().map(|e| e.1)))
                 }),
+                novelty: chart
+                    .novelty
+                    .as_ref()
+                    .map_or(0.0, |v| v[r.clone()].iter().copied().fold(0.0, f64::max)),
                 lo: r.start,
                 hi: r.end,
             }
@@ -444,6 +468,9 @@ fn column_title(
     if chart.entropy.is_some() {
         let _ = write!(t, "\nmean entropy: {:.3} → {:.3} bits", col.entropy.0, col.entropy.1);
     }
+    if chart.novelty.is_some() {
+        let _ = write!(t, "\nlargest novelty percentile: {:.1}", col.novelty);
+    }
     let from = selected.partition_point(|&i| i < first);
     let to = selected.partition_point(|&i| i <= last);
     let returned: Vec<String> = selected[from..to].iter().map(|i| i.to_string()).collect();
@@ -451,6 +478,34 @@ fn column_title(
         let _ = write!(t, "\nRETURNED: {}", returned.join(", "));
     }
     t
+}
+
+/// The novelty track: each column's percentile, the columns above [`NOVEL_PERCENTILE`] in the
+/// accent colour, and a dashed line at that level.
+fn novelty_track(cols: &[Column], layout: &TraverseLayout, b: Band) -> Vec<Item> {
+    let (left, right) = (layout.left, layout.right());
+    let mut items = vec![rect(left, b.top, layout.plot_width, b.height, TRACK, 1.0)];
+    items.extend(step_areas(cols, b, 100.0, BEFORE, 1.0, |c| c.novelty));
+    let novel: Vec<&Column> = cols.iter().filter(|c| c.novelty > NOVEL_PERCENTILE).collect();
+    for c in novel {
+        let h = c.novelty / 100.0 * b.height;
+        items.push(rect(c.x0, b.bottom() - h, c.x1 - c.x0, h, NOVEL, 1.0));
+    }
+    let y = b.bottom() - NOVEL_PERCENTILE / 100.0 * b.height;
+    items.push(Item::Line {
+        from: (left, y),
+        to: (right, y),
+        stroke: NOVEL,
+        width: 0.8,
+        opacity: 1.0,
+        dashed: true,
+    });
+    items.push(line((left, b.bottom()), (right, b.bottom()), MUTED, 0.6, 1.0));
+    items.push(Item::text(NAME, (left - 30.0, b.top + 17.0), "novelty", END));
+    let note = format!("percentile (> {NOVEL_PERCENTILE:.0}: novel)");
+    items.push(Item::text(LABEL, (left - 30.0, b.top + 34.0), &note, END));
+    items.extend(track_ticks(layout, b, "100"));
+    items
 }
 
 /// The whole chart.
@@ -510,6 +565,9 @@ fn compose(chart: &TraverseChart, layout: &TraverseLayout) -> Scene {
         items.push(rect(left - 78.0, b.top + 26.0, 9.0, 9.0, MUTED, 1.0));
         items.push(Item::text(LABEL, (lx, ly), "after", END));
         items.extend(track_ticks(layout, b, &format!("{h_max:.2}")));
+    }
+    if let Some(b) = layout.novelty {
+        items.extend(novelty_track(&cols, layout, b));
     }
 
     // Rows.

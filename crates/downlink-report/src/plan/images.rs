@@ -140,6 +140,10 @@ pub struct PlanFit {
     /// Temper the evidence of the windows outside the envelope when the traverse is
     /// ([`flatten_misfit`]).
     pub flatten: bool,
+    /// Join the novelty test of the images against the classifier's training traverses
+    /// ([`TextureClassifier::novelty_fit`], [`ModelFit::with_novelty`](downlink_core::eval::ModelFit::with_novelty)) when the classifier
+    /// has what it needs.
+    pub novelty: bool,
 }
 
 /// Longest side of the large copies of the first and last returned images, in pixels.
@@ -452,10 +456,15 @@ pub fn from_images(
     let novelty = plan_novelty(clf, &c, p, &mut evidence)?;
     let model_fit = match &p.fit {
         Some(f) => {
-            let fit = match &f.envelope {
+            let mut fit = match &f.envelope {
                 Some(e) => envelope_fit(hmm, &c.obs, &f.params, e)?,
                 None => bootstrap_fit(hmm, &c.obs, &f.params)?,
             };
+            if f.novelty && c.features.len() == c.obs.len() {
+                if let Some(n) = clf.novelty_fit(&c.features, &f.params)? {
+                    fit = fit.with_novelty(&n)?;
+                }
+            }
             if f.flatten && fit.misfit() {
                 flatten_misfit(&mut evidence, &fit)?;
             }

@@ -24,6 +24,7 @@ impl Plan {
                 entropy_after_bits: im.entropy_after_bits,
                 priority: im.priority,
                 reason: im.reason.clone(),
+                novelty: im.novelty.as_ref().map(|v| v.percentile),
             })
             .collect();
         let scores = self

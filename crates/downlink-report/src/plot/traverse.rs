@@ -58,6 +58,7 @@ impl TraverseFigure {
             viterbi: None,
             truth: self.truth.as_ref().map(|t| t.iter().copied().map(Some).collect()),
             entropy: None,
+            novelty: None,
             selected: self.selected.clone(),
             selected_label: self.selected_label.clone(),
             comparisons: self.comparison.iter().cloned().collect(),

@@ -37,6 +37,9 @@ pub struct ReportImage {
     pub priority: Option<usize>,
     /// Why a returned image was chosen, one line, if known.
     pub reason: Option<String>,
+    /// The image's novelty percentile in `[0, 100]` when the classifier has a novelty model:
+    /// drawn as the novelty track when every image has one.
+    pub novelty: Option<f64>,
 }
 
 /// The score of one selection method at the report's budget.

@@ -39,6 +39,7 @@ pub(crate) fn check(data: &ReportData) -> Result<View, ReportError> {
         entropy: Some(
             data.images.iter().map(|i| (i.entropy_before_bits, i.entropy_after_bits)).collect(),
         ),
+        novelty: data.images.iter().map(|i| i.novelty).collect(),
         selected: selected.clone(),
         selected_label: data.method.clone(),
         // Set once every score is checked, so that errors name the score.
@@ -175,6 +176,9 @@ fn title(data: &ReportData, class_prob: &[Option<f64>], pos: usize) -> String {
         if let Some(p) = img.priority {
             let _ = write!(t, ", sent {}", ordinal(p));
         }
+    }
+    if let Some(v) = img.novelty {
+        let _ = write!(t, "\nnovelty: percentile {v:.1}");
     }
     if let Some(r) = &img.reason {
         let _ = write!(t, "\nwhy: {r}");

@@ -77,6 +77,7 @@
 //!     entropy_after_bits: if selected { 0.0 } else { 0.25 },
 //!     priority: selected.then_some(1),
 //!     reason: selected.then(|| "likely bedrock -> sand boundary between images 1 and 2".into()),
+//!     novelty: None, // no novelty track
 //! };
 //! let data = ReportData {
 //!     title: "Sol 12 drive".into(),

@@ -486,13 +486,18 @@ pub struct TextureClassifier {
 /// The out-of-fold classifications of one training traverse (a run of consecutive training
 /// images of one group, in the training manifest's order): what the cross-validated classifier
 /// said of images it had not seen, the material of the model-fit envelope.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrainingTraverse {
     /// The group (e.g. the site), or empty without groups.
     pub group: String,
     /// The out-of-fold predicted class of each image, in order (indices into the classes).
     pub predicted: Vec<usize>,
+    /// The out-of-fold novelty percentile of each image, in order (empty for a classifier
+    /// written without them): the null of the novelty half of the model-fit check
+    /// ([`downlink_core::eval::novelty_fit`]).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub novelty: Vec<f64>,
 }
 
 /// The serialised form of a [`TextureClassifier`]; its parts are in their serialised forms too,
@@ -673,6 +678,18 @@ impl TextureClassifier {
                 )
                 .within_index(i)
                 .within("training_traverses"));
+            }
+            let n = &t.novelty;
+            let at = |f: FieldError| f.within_index(i).within("training_traverses");
+            if !n.is_empty() && n.len() != t.predicted.len() {
+                return Err(at(FieldError::expected(
+                    "novelty",
+                    format!("{} percentiles (one per image) or none", t.predicted.len()),
+                    n.len(),
+                )));
+            }
+            if let Some(v) = n.iter().find(|v| !(0.0..=100.0).contains(*v)) {
+                return Err(at(FieldError::expected("novelty", "percentiles in [0, 100]", v)));
             }
         }
         for (i, e) in self.excluded_classes.iter().enumerate() {
@@ -1007,6 +1024,28 @@ impl TextureClassifier {
     /// scores; none for a classifier file written without it.
     pub fn novelty(&self) -> Option<&NoveltyBasis> {
         self.novelty.as_ref()
+    }
+
+    /// The novelty half of the model-fit check of images with these feature vectors (one per
+    /// image, in traverse order) against the training traverses' out-of-fold novelty
+    /// ([`downlink_core::eval::novelty_fit`]); none without a novelty model or without the
+    /// training traverses' percentiles (a classifier trained before they were recorded).
+    ///
+    /// # Errors
+    /// As [`downlink_core::eval::novelty_fit`].
+    pub fn novelty_fit(
+        &self,
+        features: &[Vec<f64>],
+        params: &downlink_core::eval::FitCheckParams,
+    ) -> Result<Option<downlink_core::eval::NoveltyFit>, downlink_core::eval::EvalError> {
+        let Some(basis) = self.novelty.as_ref() else { return Ok(None) };
+        let t = &self.training_traverses;
+        if t.is_empty() || t.iter().any(|t| t.novelty.is_empty()) {
+            return Ok(None);
+        }
+        let training: Vec<Vec<f64>> = t.iter().map(|t| t.novelty.clone()).collect();
+        let u: Vec<f64> = features.iter().map(|x| basis.percentile(basis.score(x))).collect();
+        downlink_core::eval::novelty_fit(&u, &training, params).map(Some)
     }
 
     /// The novelty of one image's feature vector (as [`Self::analyse_images`] gives it): its

@@ -591,23 +591,39 @@ pub fn train_search(
         groups.map(|g| g.0),
         best.results.clone(),
     )?;
-    let basis = NoveltyBasis::fit(&best.features, Some(&best.report.folds), &space.novelty)
-        .map_err(|e| PipelineError::InvalidParameter { name: "novelty", reason: e.to_string() })?;
+    let (basis, scores) =
+        NoveltyBasis::fit_scored(&best.features, Some(&best.report.folds), &space.novelty)
+            .map_err(|e| PipelineError::InvalidParameter {
+                name: "novelty",
+                reason: e.to_string(),
+            })?;
+    let percentiles: Vec<f64> = scores.iter().map(|&s| basis.percentile(s)).collect();
     classifier.novelty = Some(basis);
     classifier.training_traverses =
-        training_traverses(&best.report.predictions, groups.map(|g| g.1));
+        training_traverses(&best.report.predictions, &percentiles, groups.map(|g| g.1));
     Ok(Searched { classifier, report: best.report, features: best.features, results: best.results })
 }
 
-/// The out-of-fold predictions cut into runs of consecutive images of one group (one run of
-/// every image without groups).
-fn training_traverses(predicted: &[usize], groups: Option<&[String]>) -> Vec<TrainingTraverse> {
+/// The out-of-fold predictions and novelty percentiles cut into runs of consecutive images of
+/// one group (one run of every image without groups).
+fn training_traverses(
+    predicted: &[usize],
+    novelty: &[f64],
+    groups: Option<&[String]>,
+) -> Vec<TrainingTraverse> {
     let mut out: Vec<TrainingTraverse> = Vec::new();
-    for (i, &p) in predicted.iter().enumerate() {
+    for (i, (&p, &u)) in predicted.iter().zip(novelty).enumerate() {
         let group = groups.map_or("", |g| g[i].as_str());
         match out.last_mut() {
-            Some(t) if t.group == group => t.predicted.push(p),
-            _ => out.push(TrainingTraverse { group: group.to_owned(), predicted: vec![p] }),
+            Some(t) if t.group == group => {
+                t.predicted.push(p);
+                t.novelty.push(u);
+            }
+            _ => out.push(TrainingTraverse {
+                group: group.to_owned(),
+                predicted: vec![p],
+                novelty: vec![u],
+            }),
         }
     }
     out
