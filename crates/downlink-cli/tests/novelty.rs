@@ -208,4 +208,16 @@ fn bad_novelty_and_fit_flags_are_one_line_and_write_nothing() {
     let mut args: Vec<&str> = args.to_vec();
     args.push(plan.to_str().unwrap());
     refused(&f.cmd("run", &bare, &args), &plan, "texture train");
+    // select reads a traverse file, which has no feature vectors for DEMUD.
+    let traverse = f.path("t.csv");
+    std::fs::write(&traverse, "obs\nstripes\nchecks\nstripes\n").unwrap();
+    let o = downlink()
+        .arg("select")
+        .arg("--model")
+        .arg(f.path("model.toml"))
+        .arg(&traverse)
+        .args(["--budget", "1", "--method", "demud"])
+        .output()
+        .unwrap();
+    refused(&o, &f.path("nothing"), "downlink run");
 }

@@ -218,6 +218,13 @@ fn checked(
 }
 
 pub fn run(a: SelectArgs) -> Result<()> {
+    if a.method.0 == Method::Demud {
+        bail!(
+            "--method demud: a traverse file has no feature vectors to rank by novelty; run it \
+             on the images with `downlink run` or `downlink evaluate-traverses` and a classifier \
+             from `downlink texture train`"
+        );
+    }
     if let Some(tol) = a.tolerance {
         if !tol.is_finite() || tol < 0.0 {
             bail!("--tolerance: expected a number of bits >= 0, got {tol}");
