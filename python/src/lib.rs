@@ -48,6 +48,7 @@ fn _downlink(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<plan::Plan>()?;
     m.add_function(wrap_pyfunction!(selection::select, m)?)?;
     m.add_function(wrap_pyfunction!(selection::evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(selection::_residual_entropies, m)?)?;
     m.add_function(wrap_pyfunction!(fit::fit_supervised, m)?)?;
     m.add_function(wrap_pyfunction!(fit::baum_welch, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;

@@ -10,8 +10,8 @@ use downlink::hmm::{posterior_chain, Evidence, Hmm};
 use downlink::limits::human_bytes;
 use downlink::map::MapEvidence;
 use downlink::select::{
-    expected_residual_entropy, BandedReason, Budget, Constraints, Method, Outcome, Prepared,
-    RouteOptions,
+    expected_residual_entropy, residual_entropies, BandedReason, Budget, Constraints, Method,
+    Outcome, Prepared, RouteOptions,
 };
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
@@ -366,4 +366,32 @@ pub fn evaluate(
         expected_residual_entropy(&chain, &subset).map_err(|e| e.to_string())
     })?
     .map_err(error)
+}
+
+/// Per image, the expected entropy in bits left after the return of `subset`:
+/// E[H(X_t | X_subset, evidence)], 0 for the returned images (the values sum to ER(subset)), as
+/// a plan's `entropy_after_bits`. Evidence as in evaluate, without a map. `O(T d^3)`.
+#[pyfunction]
+#[pyo3(
+    signature = (hmm, subset, obs=None, lik=None, known=None),
+    text_signature = "(hmm, subset, obs=None, lik=None, known=None)"
+)]
+pub fn _residual_entropies(
+    py: Python<'_>,
+    hmm: &Bound<'_, PyAny>,
+    subset: &Bound<'_, PyAny>,
+    obs: Option<&Bound<'_, PyAny>>,
+    lik: Option<&Bound<'_, PyAny>>,
+    known: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Py<PyArray1<f64>>> {
+    let given = args::given;
+    let model = hmm_arg(hmm)?.get().inner.clone();
+    let ev = evidence(&model, given(obs), given(lik), given(known))?;
+    let subset = indices(subset, "subset")?;
+    let per = interruptible(py, move || {
+        let chain = posterior_chain(&model, &ev).map_err(|e| e.to_string())?;
+        residual_entropies(&chain, &subset).map_err(|e| e.to_string())
+    })?
+    .map_err(error)?;
+    Ok(PyArray1::from_vec(py, per).unbind())
 }
