@@ -1,0 +1,59 @@
+"""Type stubs of downlink.dask (archive-scale classification and planning on Dask)."""
+
+import os
+from typing import Any, Literal, Optional, Sequence, TypeVar, Union
+
+import dask.dataframe as dd
+import pandas as pd
+
+from . import Hmm, TextureClassifier
+
+_Path = Union[str, "os.PathLike[str]"]
+_Frame = TypeVar("_Frame", pd.DataFrame, dd.DataFrame)
+
+def classify_archive(
+    paths: Sequence[_Path],
+    classifier: Optional[Union[TextureClassifier, _Path]] = None,
+    *,
+    blocksize: int = 64,
+    on_error: Literal["raise", "record"] = "raise",
+) -> dd.DataFrame:
+    """Classifies images as a lazy Dask DataFrame, one row per image in input order (index
+    0..n-1, known divisions, `blocksize` images per partition): columns `path`, `predicted`,
+    `p_<class>` per class in the classifier's order (those of `downlink texture classify`), and
+    with on_error="record" an `error` column (the library's message; None when the image was
+    classified; that row's predicted None and probabilities NaN). on_error="raise" fails the
+    computation with DownlinkError naming the file. `classifier` None is
+    TextureClassifier.default(); a path is loaded. The classifier is shipped to each worker
+    once (scattered with broadcast=True when a distributed Client is active, else one graph key
+    every partition depends on). The answers do not depend on `blocksize` or the number of
+    workers; time is linear in the number of images."""
+
+def plan_traverses(
+    frame: _Frame,
+    by: Union[str, Sequence[str]] = "traverse",
+    order: str = "sclk",
+    budget: Optional[int] = None,
+    cost_budget: Optional[int] = None,
+    cost_column: Optional[str] = None,
+    model: Optional[Union[Hmm, _Path]] = None,
+    evidence: Literal["soft", "hard"] = "soft",
+    *,
+    classifier: Optional[Union[TextureClassifier, _Path]] = None,
+    **select_options: Any,
+) -> _Frame:
+    """Plans every traverse of a pandas or Dask frame of classified images (rows grouped by
+    `by`, each traverse in ascending `order`, ties by index) with downlink.select: `budget`
+    images, or `cost_budget` of the integer `cost_column` (None: "cost"), exactly one of the
+    two. `model` None is default_model(). Evidence "soft": the `p_<state>` columns through
+    soft_evidence with `classifier`'s class_frequencies (None: the built-in classifier);
+    "hard": the `predicted` labels as observations. Rows without probabilities or label are
+    uniform evidence. `select_options` go to select for every traverse (method="optimal",
+    seed=0, route="auto", max_memory=2147483648, tolerance=None). Returns the same kind of
+    frame with the input's columns and index plus `selected` (bool), `posterior_<state>`,
+    `entropy_before_bits`, `entropy_after_bits` (0 for a selected image) and
+    `expected_residual_entropy_bits` (the traverse's ER, on each of its rows); a pandas frame
+    keeps its row order, a Dask one is shuffled by `by` (sort by index after computing). A
+    traverse with fewer images than `budget` is returned whole, every image selected, with a
+    UserWarning naming it. A missing column raises DownlinkError naming it; a library error
+    on a traverse, naming the traverse. Answers do not depend on the partitioning."""

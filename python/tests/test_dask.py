@@ -1,0 +1,365 @@
+"""downlink.dask: classify_archive and plan_traverses on Dask.
+
+The tests named test_data_* need the shared data folder (DOWNLINK_DATA, holding ai4mars/) and,
+for the comparison with the command line, the `downlink` binary; they run on a LocalCluster of
+two worker processes and are skipped, saying so, when a resource is absent. The others use
+synthetic frames."""
+
+import csv
+import inspect
+import os
+import pathlib
+import subprocess
+import types
+import warnings
+
+import numpy as np
+import pytest
+
+pd = pytest.importorskip("pandas")
+dask = pytest.importorskip("dask")
+dd = pytest.importorskip("dask.dataframe")
+distributed = pytest.importorskip("distributed")
+
+import downlink  # noqa: E402
+import downlink.dask as ddl  # noqa: E402
+from conftest import ROOT, cli_path  # noqa: E402
+
+N_IMAGES = 200
+STATES = ["bedrock", "sand", "soil"]
+PROBS = [f"p_{s}" for s in STATES]
+NEW = (["selected"] + [f"posterior_{s}" for s in STATES]
+       + ["entropy_before_bits", "entropy_after_bits", "expected_residual_entropy_bits"])
+
+
+# ---------------------------------------------------------------- fixtures
+
+def data_folder():
+    """$DOWNLINK_DATA/ai4mars, or a skip saying what is missing."""
+    root = os.environ.get("DOWNLINK_DATA")
+    if not root:
+        pytest.skip("needs DOWNLINK_DATA (the shared data folder holding ai4mars/): not set")
+    folder = pathlib.Path(root) / "ai4mars"
+    if not (folder / "manifest.csv").is_file():
+        pytest.skip(f"needs {folder}/manifest.csv (DOWNLINK_DATA is not the shared data folder)")
+    return folder
+
+
+@pytest.fixture(scope="module")
+def manifest():
+    """The first N_IMAGES rows of the AI4Mars manifest (five sites), with their paths."""
+    folder = data_folder()
+    rows = pd.read_csv(folder / "manifest.csv", nrows=N_IMAGES)
+    rows["path"] = [str(folder / "images" / f) for f in rows["file"]]
+    return rows
+
+
+@pytest.fixture(scope="module")
+def client():
+    """A Client of a LocalCluster of two single-threaded worker processes."""
+    from distributed import Client, LocalCluster
+
+    with LocalCluster(n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None,
+                      silence_logs="error") as cluster, Client(cluster) as c:
+        yield c
+
+
+@pytest.fixture(scope="module")
+def classified(manifest, client):
+    """classify_archive of the manifest's images, 4 partitions, on the cluster."""
+    return ddl.classify_archive(list(manifest["path"]), blocksize=50).compute()
+
+
+def synthetic(seed=3, sizes=(7, 5, 9), states=STATES):
+    """A classified archive of three traverses in shuffled row order, with costs."""
+    rng = np.random.default_rng(seed)
+    rows = []
+    for name, size in zip("abc", sizes):
+        for t in range(size):
+            p = rng.dirichlet(np.full(len(states), 0.6))
+            rows.append({"traverse": name, "sclk": 1000 * t + int(rng.integers(0, 999)),
+                         "path": f"{name}/{t}.png", "predicted": states[int(np.argmax(p))],
+                         **{f"p_{s}": v for s, v in zip(states, p)},
+                         "cost": int(rng.integers(1, 4))})
+    frame = pd.DataFrame(rows)
+    return frame.iloc[rng.permutation(len(frame))].reset_index(drop=True)
+
+
+def in_order(frame, traverse, by="traverse", order="sclk"):
+    return frame[frame[by] == traverse].sort_values(order, kind="mergesort")
+
+
+# ---------------------------------------------------------------- classify_archive
+
+def test_data_classify_archive_equals_the_cli(manifest, classified, tmp_path):
+    """The labels of `downlink texture classify` on the same 200 images, and its probabilities
+    as it writes them (six decimals)."""
+    cli = cli_path()
+    if cli is None:
+        pytest.skip("the downlink binary is absent (build it with cargo build --release, or set "
+                    "DOWNLINK_BIN)")
+    folder = data_folder()
+    listing = tmp_path / "manifest.csv"
+    manifest[["file"]].to_csv(listing, index=False)
+    out = tmp_path / "predictions.csv"
+    subprocess.run([cli, "texture", "classify", "--images", str(folder / "images"),
+                    "--manifest", str(listing), "--out", str(out)],
+                   check=True, capture_output=True)
+    with out.open(newline="") as f:
+        theirs = list(csv.DictReader(f))
+    assert list(classified.columns) == ["path", "predicted"] + PROBS
+    assert list(classified.index) == list(range(N_IMAGES))
+    assert [pathlib.Path(p).name for p in classified["path"]] == [r["file"] for r in theirs]
+    assert list(classified["predicted"]) == [r["predicted"] for r in theirs]
+    for column in PROBS:
+        ours = [f"{p:.6f}" for p in classified[column]]
+        assert ours == [r[column] for r in theirs], column
+    assert len(set(classified["predicted"])) > 1
+
+
+def test_data_results_do_not_depend_on_partitions(manifest, classified, client):
+    """1, 2 and 4 partitions (and the local threaded scheduler) give identical frames."""
+    paths = list(manifest["path"])
+    for blocksize in [N_IMAGES, N_IMAGES // 2]:
+        ddf = ddl.classify_archive(paths, blocksize=blocksize)
+        assert ddf.npartitions == N_IMAGES // blocksize
+        pd.testing.assert_frame_equal(ddf.compute(), classified, check_exact=True)
+    four = ddl.classify_archive(paths[:40], blocksize=10)
+    assert four.npartitions == 4 and four.divisions == (0, 10, 20, 30, 39)
+    local = four.compute(scheduler="threads")
+    pd.testing.assert_frame_equal(local, classified.iloc[:40], check_exact=True)
+
+
+def test_data_the_classifier_is_shipped_once(manifest, client):
+    """With a Client the classifier is scattered to every worker before the computation, and
+    every partition's task refers to that one copy."""
+    ddf = ddl.classify_archive(list(manifest["path"][:8]), blocksize=2)
+    graph = dict(ddf.__dask_graph__())
+    futures = [k for k, v in client.who_has().items() if len(v) == 2]
+    assert futures, "the classifier is not on both workers"
+    shipped = [k for k in futures if "TextureClassifier" in str(k) or "downlink" in str(k)]
+    assert len(shipped) >= 1
+    classify_tasks = [k for k in graph if "downlink-classify-" in str(k)]
+    assert len(classify_tasks) == 4
+    assert len(ddf.compute()) == 8
+
+
+def test_the_classifier_is_one_graph_key_without_a_client(monkeypatch, tmp_path):
+    """Without a distributed Client the classifier is one key that every partition's task
+    depends on (so a scheduler ships it once per worker)."""
+    monkeypatch.setattr(ddl, "_active_client", lambda: None)
+    paths = []
+    rng = np.random.default_rng(11)
+    for i in range(5):
+        p = tmp_path / f"{i}.png"
+        from conftest import png
+        png(p, rng.integers(0, 256, (48, 64)))
+        paths.append(p)
+    ddf = ddl.classify_archive(paths, blocksize=2)
+    graph = dict(ddf.__dask_graph__())
+    keys = [k for k in graph if str(k).startswith("downlink-classifier-")]
+    assert len(keys) == 1
+    tasks = [k for k in graph if "downlink-classify-" in str(k)]
+    assert len(tasks) == 3
+    got = ddf.compute(scheduler="sync")
+    labels, probs = downlink.TextureClassifier.default().classify([str(p) for p in paths])
+    assert list(got["predicted"]) == labels
+    np.testing.assert_array_equal(got[PROBS].to_numpy(), probs)
+    assert list(got["path"]) == [str(p) for p in paths]
+
+
+def test_data_on_error_record_and_raise(manifest, classified, client, tmp_path):
+    """One corrupt file among good ones: "record" gives its row an error naming it (and NaN,
+    None), the others the answers they have alone; "raise" fails naming it."""
+    good = list(manifest["path"][:6])
+    bad = tmp_path / "broken.jpg"
+    bad.write_bytes(b"\xff\xd8\xff\xe0 not a jpeg at all" * 10)
+    paths = good[:4] + [str(bad)] + good[4:]
+    got = ddl.classify_archive(paths, blocksize=3, on_error="record").compute()
+    assert list(got.columns) == ["path", "predicted"] + PROBS + ["error"]
+    assert list(got["path"]) == paths
+    assert "broken.jpg" in got.loc[4, "error"]
+    assert pd.isna(got.loc[4, "predicted"])
+    assert got.loc[4, PROBS].isna().all()
+    fine = got.drop(index=4)
+    assert fine["error"].isna().all()
+    want = classified.iloc[:6]
+    assert list(fine["predicted"]) == list(want["predicted"])
+    np.testing.assert_array_equal(fine[PROBS].to_numpy(), want[PROBS].to_numpy())
+    with pytest.raises(downlink.DownlinkError, match="broken.jpg"):
+        ddl.classify_archive(paths, blocksize=3).compute()
+
+
+def test_classify_archive_arguments():
+    with pytest.raises(downlink.DownlinkError, match="on_error"):
+        ddl.classify_archive(["a.png"], on_error="skip")
+    with pytest.raises(downlink.DownlinkError, match="blocksize"):
+        ddl.classify_archive(["a.png"], blocksize=0)
+    with pytest.raises(downlink.DownlinkError, match="one path"):
+        ddl.classify_archive("a.png")
+    empty = ddl.classify_archive([]).compute(scheduler="sync")
+    assert list(empty.columns) == ["path", "predicted"] + PROBS and len(empty) == 0
+
+
+# ---------------------------------------------------------------- plan_traverses
+
+def reference(group, budget=None, cost_budget=None, evidence="soft", **options):
+    """select, posterior and per-image residual entropies of one traverse, directly."""
+    hmm = downlink.default_model()
+    clf = downlink.TextureClassifier.default()
+    if evidence == "soft":
+        ev = {"lik": downlink.soft_evidence(group[PROBS].to_numpy(), clf.class_frequencies)}
+    else:
+        ev = {"obs": list(group["predicted"])}
+    if budget is not None:
+        sel = downlink.select(hmm, budget=budget, **ev, **options)
+    else:
+        sel = downlink.select(hmm, cost_budget=cost_budget, costs=group["cost"].to_numpy(),
+                              **ev, **options)
+    return sel, hmm.posterior(**ev), ev
+
+
+def check_against_select(plan, frame, by="traverse", order="sclk", **kwargs):
+    for name in sorted(frame[by].unique()):
+        rows = in_order(plan, name, by, order)
+        sel, post, ev = reference(in_order(frame, name, by, order), **kwargs)
+        assert np.flatnonzero(rows["selected"].to_numpy()).tolist() == sel.selected.tolist()
+        assert (rows["expected_residual_entropy_bits"] == sel.expected_residual_entropy_bits).all()
+        np.testing.assert_array_equal(rows[[f"posterior_{s}" for s in STATES]].to_numpy(),
+                                      post.marginals)
+        np.testing.assert_array_equal(rows["entropy_before_bits"].to_numpy(), post.entropy_bits)
+        after = rows["entropy_after_bits"].to_numpy()
+        assert (after[rows["selected"].to_numpy()] == 0).all()
+        assert after.sum() == pytest.approx(sel.expected_residual_entropy_bits, abs=1e-9)
+        hmm = downlink.default_model()
+        assert downlink.evaluate(hmm, sel.selected, **ev) == pytest.approx(
+            sel.expected_residual_entropy_bits, abs=1e-12)
+
+
+def test_plan_traverses_pandas_equals_select():
+    frame = synthetic()
+    plan = ddl.plan_traverses(frame, budget=3)
+    assert list(plan.columns) == list(frame.columns) + NEW
+    pd.testing.assert_frame_equal(plan[frame.columns], frame)
+    assert plan["selected"].dtype == bool and plan["selected"].sum() == 9
+    check_against_select(plan, frame, budget=3)
+
+
+def test_plan_traverses_hard_evidence_and_options():
+    frame = synthetic(seed=8)
+    plan = ddl.plan_traverses(frame, budget=2, evidence="hard", method="greedy")
+    check_against_select(plan, frame, budget=2, evidence="hard", method="greedy")
+
+
+def test_plan_traverses_cost_budget():
+    frame = synthetic(seed=5)
+    plan = ddl.plan_traverses(frame, cost_budget=5)
+    check_against_select(plan, frame, cost_budget=5)
+    for name in "abc":
+        rows = plan[plan["traverse"] == name]
+        assert rows.loc[rows["selected"], "cost"].sum() <= 5
+    renamed = frame.rename(columns={"cost": "bytes"})
+    again = ddl.plan_traverses(renamed, cost_budget=5, cost_column="bytes")
+    np.testing.assert_array_equal(again["selected"], plan["selected"])
+
+
+def test_plan_traverses_dask_equals_pandas_for_any_partitioning():
+    frame = synthetic(seed=13, sizes=(12, 3, 8))
+    frame.index = frame.index * 10 + 5  # an index that is not 0..n-1 is kept as it is
+    with pytest.warns(UserWarning, match="traverse 'b'"):
+        want = ddl.plan_traverses(frame, budget=4)
+    for n in [1, 2, 3, 7]:
+        ddf = dd.from_pandas(frame, npartitions=n, sort=False)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)
+            lazy = ddl.plan_traverses(ddf, budget=4)
+            assert isinstance(lazy, dd.DataFrame)
+            got = lazy.compute(scheduler="sync").loc[frame.index]
+        pd.testing.assert_frame_equal(got, want, check_exact=True, check_dtype=False)
+        for column in NEW:
+            assert got[column].dtype == want[column].dtype, column
+
+
+def test_a_short_traverse_is_returned_whole_with_a_warning():
+    frame = synthetic(sizes=(6, 2, 4))
+    with pytest.warns(UserWarning, match=r"traverse 'b': 2 images, fewer than the budget of 3"):
+        plan = ddl.plan_traverses(frame, budget=3)
+    short = plan[plan["traverse"] == "b"]
+    assert short["selected"].all()
+    assert (short["entropy_after_bits"] == 0).all()
+    assert (short["expected_residual_entropy_bits"] == 0).all()
+
+
+def test_plan_traverses_ties_of_order_follow_the_index():
+    frame = synthetic(sizes=(6,))
+    frame["sclk"] = 7
+    plan = ddl.plan_traverses(frame, budget=2)
+    sel, _, _ = reference(frame.sort_index(), budget=2)
+    assert np.flatnonzero(plan.sort_index()["selected"]).tolist() == sel.selected.tolist()
+
+
+@pytest.mark.parametrize("kwargs, column", [
+    ({"by": "site"}, "site"),
+    ({"order": "time"}, "time"),
+    ({"cost_budget": 4, "cost_column": "bytes"}, "bytes"),
+])
+def test_a_missing_column_is_named(kwargs, column):
+    frame = synthetic()
+    kwargs = {"budget": 2, **kwargs}
+    if "cost_budget" in kwargs:
+        del kwargs["budget"]
+    for f in [frame, dd.from_pandas(frame, npartitions=2)]:
+        with pytest.raises(downlink.DownlinkError, match=f"no column '{column}'"):
+            ddl.plan_traverses(f, **kwargs)
+
+
+def test_plan_traverses_errors():
+    frame = synthetic()
+    with pytest.raises(downlink.DownlinkError, match="no column 'p_sand'"):
+        ddl.plan_traverses(frame.drop(columns="p_sand"), budget=2)
+    with pytest.raises(downlink.DownlinkError, match="no column 'predicted'"):
+        ddl.plan_traverses(frame.drop(columns="predicted"), budget=2, evidence="hard")
+    with pytest.raises(downlink.DownlinkError, match="exactly one of budget and cost_budget"):
+        ddl.plan_traverses(frame)
+    with pytest.raises(downlink.DownlinkError, match="exactly one of budget and cost_budget"):
+        ddl.plan_traverses(frame, budget=2, cost_budget=3)
+    with pytest.raises(downlink.DownlinkError, match="evidence"):
+        ddl.plan_traverses(frame, budget=2, evidence="fuzzy")
+    with pytest.raises(downlink.DownlinkError, match="must"):
+        ddl.plan_traverses(frame, budget=2, must=[0])
+    fractional = frame.assign(cost=np.where(frame["traverse"] == "c", 1.5, 1.0))
+    with pytest.raises(downlink.DownlinkError, match="traverse 'c': column 'cost' has a cost that"):
+        ddl.plan_traverses(fractional, cost_budget=3)
+    with pytest.raises(downlink.DownlinkError, match="traverse 'a': .*method"):
+        ddl.plan_traverses(frame, budget=2, method="psychic")
+    with pytest.raises(downlink.DownlinkError, match="already has a column 'selected'"):
+        ddl.plan_traverses(frame.assign(selected=True), budget=2)
+
+
+def test_data_plan_traverses_on_the_cluster(manifest, classified, client):
+    """The archive joined with its manifest, planned per site: pandas and Dask input (1, 2, 5
+    partitions, on the cluster) agree exactly, and each site's selection is select's."""
+    frame = classified.merge(manifest[["path", "site", "sclk"]], on="path", how="left")
+    with pytest.warns(UserWarning, match="traverse 2"):
+        want = ddl.plan_traverses(frame, by="site", budget=4)
+    for n in [1, 2, 5]:
+        ddf = dd.from_pandas(frame, npartitions=n, sort=False)
+        got = ddl.plan_traverses(ddf, by="site", budget=4).compute().loc[frame.index]
+        pd.testing.assert_frame_equal(got, want, check_exact=True, check_dtype=False)
+    long = frame[frame["site"] != 2]
+    check_against_select(want[want["site"] != 2], long, by="site", budget=4)
+    assert want["selected"].sum() == 4 * 4 + 3
+
+
+# ---------------------------------------------------------------- the stub
+
+def test_the_stub_matches_the_module():
+    stub_path = ROOT / "python" / "downlink" / "dask.pyi"
+    stub = types.ModuleType("downlink_dask_stub")
+    exec(compile(stub_path.read_text(), str(stub_path), "exec"), stub.__dict__)
+    for name in ddl.__all__:
+        ours, theirs = inspect.signature(getattr(ddl, name)), inspect.signature(getattr(stub, name))
+        assert [(p.name, p.kind, p.default) for p in ours.parameters.values()] == [
+            (p.name, p.kind, p.default) for p in theirs.parameters.values()], name
+        assert getattr(stub, name).__doc__ and getattr(ddl, name).__doc__
+
