@@ -17,7 +17,7 @@ a cluster.
 """
 
 import hashlib
-import math
+import inspect
 import os
 import warnings
 
@@ -31,6 +31,10 @@ from . import DownlinkError, Hmm, TextureClassifier, default_model, select, soft
 from ._downlink import _residual_entropies
 
 __all__ = ["classify_archive", "plan_traverses"]
+
+# The keyword of DataFrame.shuffle that chooses the method ("shuffle" before dask 2024).
+_SHUFFLE_METHOD = ("shuffle_method" if "shuffle_method" in inspect.signature(dd.DataFrame.shuffle)
+                   .parameters else "shuffle")
 
 _ON_ERROR = ("raise", "record")
 _EVIDENCE = ("soft", "hard")
@@ -173,8 +177,8 @@ def classify_archive(paths, classifier=None, *, blocksize=64, on_error="raise"):
     for s in starts:
         block = paths[s:s + blocksize]
         key = dask.base.tokenize(token, block, s, on_error, batch)
-        task = dask.delayed(_classify_block, pure=True, name=f"downlink-classify-{key}")
-        parts.append(task(block, shipped, on_error, s, batch))
+        parts.append(dask.delayed(_classify_block, pure=True)(
+            block, shipped, on_error, s, batch, dask_key_name=f"downlink-classify-{key}"))
     divisions = starts + [len(paths) - 1]
     return dd.from_delayed(parts, meta=meta, divisions=divisions, verify_meta=False)
 
@@ -447,5 +451,6 @@ def plan_traverses(frame, by="traverse", order="sclk", budget=None, cost_budget=
         raise DownlinkError(
             f"frame: expected a pandas or Dask DataFrame, got {type(frame).__name__}")
     meta = _plan_meta(frame._meta, states)
-    shuffled = frame.shuffle(on=_columns(by))
+    # The task-based shuffle runs on every scheduler (a frame of one row per image is small).
+    shuffled = frame.shuffle(on=_columns(by), **{_SHUFFLE_METHOD: "tasks"})
     return shuffled.map_partitions(_plan_frame, spec, meta=meta)

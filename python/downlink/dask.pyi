@@ -6,7 +6,7 @@ from typing import Any, Literal, Optional, Sequence, TypeVar, Union
 import dask.dataframe as dd
 import pandas as pd
 
-from . import Hmm, TextureClassifier
+from downlink import Hmm, TextureClassifier
 
 _Path = Union[str, "os.PathLike[str]"]
 _Frame = TypeVar("_Frame", pd.DataFrame, dd.DataFrame)

@@ -7,6 +7,7 @@ synthetic frames."""
 
 import csv
 import inspect
+import logging
 import os
 import pathlib
 import subprocess
@@ -60,7 +61,7 @@ def client():
     from distributed import Client, LocalCluster
 
     with LocalCluster(n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None,
-                      silence_logs="error") as cluster, Client(cluster) as c:
+                      silence_logs=logging.ERROR) as cluster, Client(cluster) as c:
         yield c
 
 
@@ -117,13 +118,15 @@ def test_data_classify_archive_equals_the_cli(manifest, classified, tmp_path):
     assert len(set(classified["predicted"])) > 1
 
 
-def test_data_results_do_not_depend_on_partitions(manifest, classified, client):
+def test_data_results_do_not_depend_on_partitions(manifest, classified, client, monkeypatch):
     """1, 2 and 4 partitions (and the local threaded scheduler) give identical frames."""
     paths = list(manifest["path"])
     for blocksize in [N_IMAGES, N_IMAGES // 2]:
         ddf = ddl.classify_archive(paths, blocksize=blocksize)
         assert ddf.npartitions == N_IMAGES // blocksize
         pd.testing.assert_frame_equal(ddf.compute(), classified, check_exact=True)
+    # Built without the Client (a collection built under one holds its scattered classifier).
+    monkeypatch.setattr(ddl, "_active_client", lambda: None)
     four = ddl.classify_archive(paths[:40], blocksize=10)
     assert four.npartitions == 4 and four.divisions == (0, 10, 20, 30, 39)
     local = four.compute(scheduler="threads")
