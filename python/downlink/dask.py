@@ -168,7 +168,8 @@ def classify_archive(paths, classifier=None, *, blocksize=64, on_error="raise"):
     token = _classifier_token(clf)
     client = _active_client()
     if client is not None:
-        shipped = client.scatter(clf, broadcast=True, hash=False)
+        # Keyed by the classifier's content: a second archive with the same one reuses it.
+        shipped = client.scatter(clf, broadcast=True, hash=True)
     else:
         shipped = dask.delayed(clf, name=f"downlink-classifier-{token}")
     batch = min(blocksize, 64)

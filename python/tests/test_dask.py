@@ -135,15 +135,17 @@ def test_data_results_do_not_depend_on_partitions(manifest, classified, client, 
 
 def test_data_the_classifier_is_shipped_once(manifest, client):
     """With a Client the classifier is scattered to every worker before the computation, and
-    every partition's task refers to that one copy."""
+    every partition's task depends on that one copy."""
     ddf = ddl.classify_archive(list(manifest["path"][:8]), blocksize=2)
     graph = dict(ddf.__dask_graph__())
-    futures = [k for k, v in client.who_has().items() if len(v) == 2]
-    assert futures, "the classifier is not on both workers"
-    shipped = [k for k in futures if "TextureClassifier" in str(k) or "downlink" in str(k)]
-    assert len(shipped) >= 1
-    classify_tasks = [k for k in graph if "downlink-classify-" in str(k)]
-    assert len(classify_tasks) == 4
+    tasks = [v for k, v in graph.items() if str(k).startswith("downlink-classify-")]
+    assert len(tasks) == 4
+    deps = set().union(*(t.dependencies for t in tasks))
+    assert len(deps) == 1
+    (shipped,) = deps
+    assert str(shipped).startswith("TextureClassifier-")
+    assert shipped not in graph
+    assert len(client.who_has().get(shipped, ())) == 2, "not on both workers"
     assert len(ddf.compute()) == 8
 
 
