@@ -147,7 +147,8 @@ def classify_archive(paths, classifier=None, *, blocksize=64, on_error="raise"):
     -----
     The classifier is shipped to each worker once, not once per task: with a distributed
     Client active it is scattered to every worker (``broadcast=True``); otherwise it is one
-    key of the graph that every partition depends on. It travels as its classifier.json.
+    key of the graph that every partition depends on. It travels as its classifier.json. A
+    frame built under a Client holds the scattered copy, so compute it on that Client.
     Each image is classified by the same library call as ``TextureClassifier.classify``, so
     the answers do not depend on ``blocksize`` or the number of workers. Time is linear in the
     number of images, ``ceil(n / blocksize)`` tasks; a worker holds one partition's images.

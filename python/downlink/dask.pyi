@@ -26,7 +26,7 @@ def classify_archive(
     computation with DownlinkError naming the file. `classifier` None is
     TextureClassifier.default(); a path is loaded. The classifier is shipped to each worker
     once (scattered with broadcast=True when a distributed Client is active, else one graph key
-    every partition depends on). The answers do not depend on `blocksize` or the number of
+    every partition depends on; a frame built under a Client is computed on it). The answers do not depend on `blocksize` or the number of
     workers; time is linear in the number of images."""
 
 def plan_traverses(
