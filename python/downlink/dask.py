@@ -18,6 +18,7 @@ a cluster.
 
 import hashlib
 import inspect
+import json
 import os
 import warnings
 
@@ -55,19 +56,31 @@ def _classifier_arg(classifier):
     )
 
 
-def _classify_columns(classes, on_error):
-    columns = ["path", "predicted"] + [f"p_{c}" for c in classes]
-    return columns + ["error"] if on_error == "record" else columns
+# The novelty columns `texture classify` writes after the probabilities when the classifier
+# has a novelty model: the percentile among the training images' out-of-fold scores, the score
+# and the features that explain most of it.
+_NOVELTY = ("novelty", "novelty_score", "novelty_features")
 
 
-def _block_frame(paths, labels, probs, errors, classes, start, on_error):
-    """One partition: the rows of `paths`, index start..start+len-1."""
+def _has_novelty(classifier):
+    return json.loads(classifier.to_json()).get("novelty") is not None
+
+
+def _block_frame(paths, labels, probs, errors, novelty, classes, start, on_error):
+    """One partition: the rows of `paths`, index start..start+len-1; `novelty` None (no
+    novelty model) or a (percentile, score, explanation) or None per image."""
     data = {
         "path": pd.Series(paths, dtype=object),
         "predicted": pd.Series(labels, dtype=object),
     }
     for j, c in enumerate(classes):
         data[f"p_{c}"] = probs[:, j]
+    if novelty is not None:
+        data["novelty"] = np.array([np.nan if v is None else v[0] for v in novelty], dtype=float)
+        data["novelty_score"] = np.array([np.nan if v is None else v[1] for v in novelty],
+                                         dtype=float)
+        data["novelty_features"] = pd.Series([None if v is None else v[2] for v in novelty],
+                                             dtype=object)
     if on_error == "record":
         data["error"] = pd.Series(errors, dtype=object)
     frame = pd.DataFrame(data)
@@ -75,30 +88,33 @@ def _block_frame(paths, labels, probs, errors, classes, start, on_error):
     return frame
 
 
-def _classify_block(paths, classifier, on_error, start, batch_size):
-    """Classifies one partition's images (a task; `classifier` arrives once per worker)."""
+def _classify_block(paths, classifier, on_error, start, novelty):
+    """Classifies one partition's images (a task; `classifier` arrives once per worker) by
+    the library call of `texture classify`."""
     classes = classifier.classes
     n, c = len(paths), len(classes)
     labels = [None] * n
     probs = np.full((n, c), np.nan)
     errors = [None] * n
+    found = [None] * n
     try:
-        got, p = classifier.classify(paths, batch_size=batch_size)
-        labels, probs = list(got), np.asarray(p, dtype=np.float64).reshape(n, c)
+        index, p, found = classifier._analyse(paths)
+        labels, probs = [classes[i] for i in index], np.asarray(p, dtype=np.float64).reshape(n, c)
     except DownlinkError:
         if on_error == "raise":
             raise
         # One image at a time, to find the bad ones: the same call per image, so the good ones
-        # get the answers the batch would have given.
+        # get the answers the block would have given.
+        found = [None] * n
         for i, path in enumerate(paths):
             try:
-                got, p = classifier.classify([path], batch_size=1)
+                index, p, one = classifier._analyse([path])
             except DownlinkError as e:
                 errors[i] = str(e)
                 continue
-            labels[i] = got[0]
-            probs[i] = p[0]
-    return _block_frame(paths, labels, probs, errors, classes, start, on_error)
+            labels[i], probs[i], found[i] = classes[index[0]], p[0], one[0]
+    return _block_frame(paths, labels, probs, errors, found if novelty else None, classes,
+                        start, on_error)
 
 
 def _active_client():
@@ -138,9 +154,11 @@ def classify_archive(paths, classifier=None, *, blocksize=64, on_error="raise"):
     Returns
     -------
     dask.dataframe.DataFrame
-        Columns ``path``, ``predicted``, ``p_<class>`` per class in the classifier's order
-        (the columns of ``downlink texture classify``, with ``path`` for its ``file``), and
-        ``error`` with ``on_error="record"``; index 0..n-1 with known divisions. Lazy: nothing
+        Columns ``path``, ``predicted``, ``p_<class>`` per class in the classifier's order,
+        then, when the classifier has a novelty model (the built-in one has), ``novelty`` (the
+        percentile among the training images' scores), ``novelty_score`` and
+        ``novelty_features`` (the columns of ``downlink texture classify``, with ``path`` for
+        its ``file``), and ``error`` with ``on_error="record"``; index 0..n-1 with known divisions. Lazy: nothing
         is read until it is computed.
 
     Notes
@@ -149,7 +167,7 @@ def classify_archive(paths, classifier=None, *, blocksize=64, on_error="raise"):
     Client active it is scattered to every worker (``broadcast=True``); otherwise it is one
     key of the graph that every partition depends on. It travels as its classifier.json. A
     frame built under a Client holds the scattered copy, so compute it on that Client.
-    Each image is classified by the same library call as ``TextureClassifier.classify``, so
+    Each image is classified by the same library call as ``downlink texture classify``, so
     the answers do not depend on ``blocksize`` or the number of workers. Time is linear in the
     number of images, ``ceil(n / blocksize)`` tasks; a worker holds one partition's images.
     """
@@ -163,7 +181,9 @@ def classify_archive(paths, classifier=None, *, blocksize=64, on_error="raise"):
     paths = [os.fspath(p) for p in paths]
     clf = _classifier_arg(classifier)
     classes = clf.classes
-    meta = _block_frame([], [], np.empty((0, len(classes))), [], classes, 0, on_error)
+    novelty = _has_novelty(clf)
+    meta = _block_frame([], [], np.empty((0, len(classes))), [], [] if novelty else None,
+                        classes, 0, on_error)
     if not paths:
         return dd.from_pandas(meta, npartitions=1)
     token = _classifier_token(clf)
@@ -173,14 +193,13 @@ def classify_archive(paths, classifier=None, *, blocksize=64, on_error="raise"):
         shipped = client.scatter(clf, broadcast=True, hash=True)
     else:
         shipped = dask.delayed(clf, name=f"downlink-classifier-{token}")
-    batch = min(blocksize, 64)
     starts = list(range(0, len(paths), blocksize))
     parts = []
     for s in starts:
         block = paths[s:s + blocksize]
-        key = dask.base.tokenize(token, block, s, on_error, batch)
+        key = dask.base.tokenize(token, block, s, on_error)
         parts.append(dask.delayed(_classify_block, pure=True)(
-            block, shipped, on_error, s, batch, dask_key_name=f"downlink-classify-{key}"))
+            block, shipped, on_error, s, novelty, dask_key_name=f"downlink-classify-{key}"))
     divisions = starts + [len(paths) - 1]
     return dd.from_delayed(parts, meta=meta, divisions=divisions, verify_meta=False)
 

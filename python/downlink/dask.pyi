@@ -20,9 +20,11 @@ def classify_archive(
 ) -> dd.DataFrame:
     """Classifies images as a lazy Dask DataFrame, one row per image in input order (index
     0..n-1, known divisions, `blocksize` images per partition): columns `path`, `predicted`,
-    `p_<class>` per class in the classifier's order (those of `downlink texture classify`), and
-    with on_error="record" an `error` column (the library's message; None when the image was
-    classified; that row's predicted None and probabilities NaN). on_error="raise" fails the
+    `p_<class>` per class in the classifier's order, and with a novelty model (the built-in
+    classifier has one) `novelty` (percentile), `novelty_score`, `novelty_features`: those of
+    `downlink texture classify`, by the same library call. With on_error="record" an `error`
+    column (the library's message; None when the image was
+    classified; that row's predicted None, probabilities and novelty NaN). on_error="raise" fails the
     computation with DownlinkError naming the file. `classifier` None is
     TextureClassifier.default(); a path is loaded. The classifier is shipped to each worker
     once (scattered with broadcast=True when a distributed Client is active, else one graph key

@@ -318,6 +318,40 @@ impl TextureClassifier {
         Ok((labels, PyArray2::from_owned_array(py, a)))
     }
 
+    /// The command line's `texture classify` of image files: (class indices, probabilities
+    /// (n, c), novelty per image as (percentile, score, explanation), None without a novelty
+    /// model), by the same library call (`analyse_images`).
+    #[pyo3(signature = (paths), text_signature = "($self, paths)")]
+    #[allow(clippy::type_complexity)]
+    fn _analyse<'py>(
+        &self,
+        py: Python<'py>,
+        paths: Vec<Bound<'py, PyAny>>,
+    ) -> PyResult<(Vec<usize>, Bound<'py, PyArray2<f64>>, Vec<Option<(f64, f64, String)>>)> {
+        let files = paths
+            .iter()
+            .enumerate()
+            .map(|(i, p)| path_arg(p, &format!("paths[{i}]")))
+            .collect::<PyResult<Vec<PathBuf>>>()?;
+        let clf = Arc::clone(&self.inner);
+        let c = clf.classes().len();
+        let (predicted, flat, novelty) = interruptible(py, move || {
+            let analysed =
+                clf.analyse_images(&Mr8::rfs(), &files, &|_| {}).map_err(|e| e.to_string())?;
+            let predicted: Vec<usize> = analysed.iter().map(|a| a.predicted).collect();
+            let flat: Vec<f64> = analysed.iter().flat_map(|a| a.proba.iter().copied()).collect();
+            let novelty = analysed
+                .iter()
+                .map(|a| clf.novelty_of(&a.features, 3).map(|n| (n.percentile, n.score, n.why())))
+                .collect::<Vec<_>>();
+            Ok::<_, String>((predicted, flat, novelty))
+        })?
+        .map_err(error)?;
+        let a = Array2::from_shape_vec((predicted.len(), c), flat)
+            .map_err(|e| error(format!("internal: {e}")))?;
+        Ok((predicted, PyArray2::from_owned_array(py, a), novelty))
+    }
+
     /// Classifies images lazily: the same images as classify, read `batch_size` at a time as
     /// the iterator is consumed; yields (label, probabilities) per image, in input order
     /// (probabilities a (c,) float64 array). For streams too long to hold.

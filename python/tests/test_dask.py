@@ -29,6 +29,8 @@ from conftest import ROOT, cli_path  # noqa: E402
 N_IMAGES = 200
 STATES = ["bedrock", "sand", "soil"]
 PROBS = [f"p_{s}" for s in STATES]
+NOVELTY = ["novelty", "novelty_score", "novelty_features"]
+COLUMNS = ["path", "predicted"] + PROBS + NOVELTY
 NEW = (["selected"] + [f"posterior_{s}" for s in STATES]
        + ["entropy_before_bits", "entropy_after_bits", "expected_residual_entropy_bits"])
 
@@ -92,6 +94,13 @@ def in_order(frame, traverse, by="traverse", order="sclk"):
 
 # ---------------------------------------------------------------- classify_archive
 
+def rust_exp(x):
+    """`x` as Rust's `{:.6e}` writes it (1.234567e-3, no sign or padding of a positive
+    exponent)."""
+    mantissa, exponent = f"{x:.6e}".split("e")
+    return f"{mantissa}e{int(exponent)}"
+
+
 def test_data_classify_archive_equals_the_cli(manifest, classified, tmp_path):
     """The labels of `downlink texture classify` on the same 200 images, and its probabilities
     as it writes them (six decimals)."""
@@ -108,13 +117,18 @@ def test_data_classify_archive_equals_the_cli(manifest, classified, tmp_path):
                    check=True, capture_output=True)
     with out.open(newline="") as f:
         theirs = list(csv.DictReader(f))
-    assert list(classified.columns) == ["path", "predicted"] + PROBS
+    assert list(classified.columns) == COLUMNS
+    assert list(theirs[0]) == ["file"] + COLUMNS[1:]
     assert list(classified.index) == list(range(N_IMAGES))
     assert [pathlib.Path(p).name for p in classified["path"]] == [r["file"] for r in theirs]
     assert list(classified["predicted"]) == [r["predicted"] for r in theirs]
     for column in PROBS:
         ours = [f"{p:.6f}" for p in classified[column]]
         assert ours == [r[column] for r in theirs], column
+    assert [f"{p:.2f}" for p in classified["novelty"]] == [r["novelty"] for r in theirs]
+    assert [rust_exp(p) for p in classified["novelty_score"]] == [
+        r["novelty_score"] for r in theirs]
+    assert list(classified["novelty_features"]) == [r["novelty_features"] for r in theirs]
     assert len(set(classified["predicted"])) > 1
 
 
@@ -181,16 +195,17 @@ def test_data_on_error_record_and_raise(manifest, classified, client, tmp_path):
     bad.write_bytes(b"\xff\xd8\xff\xe0 not a jpeg at all" * 10)
     paths = good[:4] + [str(bad)] + good[4:]
     got = ddl.classify_archive(paths, blocksize=3, on_error="record").compute()
-    assert list(got.columns) == ["path", "predicted"] + PROBS + ["error"]
+    assert list(got.columns) == COLUMNS + ["error"]
     assert list(got["path"]) == paths
     assert "broken.jpg" in got.loc[4, "error"]
     assert pd.isna(got.loc[4, "predicted"])
-    assert got.loc[4, PROBS].isna().all()
+    assert got.loc[4, PROBS + NOVELTY].isna().all()
     fine = got.drop(index=4)
     assert fine["error"].isna().all()
     want = classified.iloc[:6]
     assert list(fine["predicted"]) == list(want["predicted"])
-    np.testing.assert_array_equal(fine[PROBS].to_numpy(), want[PROBS].to_numpy())
+    pd.testing.assert_frame_equal(fine[COLUMNS].reset_index(drop=True),
+                                  want[COLUMNS].reset_index(drop=True), check_exact=True)
     with pytest.raises(downlink.DownlinkError, match="broken.jpg"):
         ddl.classify_archive(paths, blocksize=3).compute()
 
@@ -203,7 +218,7 @@ def test_classify_archive_arguments():
     with pytest.raises(downlink.DownlinkError, match="one path"):
         ddl.classify_archive("a.png")
     empty = ddl.classify_archive([]).compute(scheduler="sync")
-    assert list(empty.columns) == ["path", "predicted"] + PROBS and len(empty) == 0
+    assert list(empty.columns) == COLUMNS and len(empty) == 0
 
 
 # ---------------------------------------------------------------- plan_traverses
