@@ -149,7 +149,7 @@ def classify_archive(paths, classifier=None, *, blocksize=64, on_error="raise"):
         "raise": an image that cannot be read fails the computation with a
         :class:`downlink.DownlinkError` naming the file. "record": adds an ``error`` column
         (the library's message, None for an image classified) and gives that image
-        ``predicted`` None and NaN probabilities.
+        ``predicted`` None and NaN probabilities and novelty.
 
     Returns
     -------
@@ -158,8 +158,8 @@ def classify_archive(paths, classifier=None, *, blocksize=64, on_error="raise"):
         then, when the classifier has a novelty model (the built-in one has), ``novelty`` (the
         percentile among the training images' scores), ``novelty_score`` and
         ``novelty_features`` (the columns of ``downlink texture classify``, with ``path`` for
-        its ``file``), and ``error`` with ``on_error="record"``; index 0..n-1 with known divisions. Lazy: nothing
-        is read until it is computed.
+        its ``file``), and ``error`` with ``on_error="record"``; index 0..n-1 with known
+        divisions. Lazy: nothing is read until it is computed.
 
     Notes
     -----
@@ -405,9 +405,10 @@ def plan_traverses(frame, by="traverse", order="sclk", budget=None, cost_budget=
         ``posterior_<state>`` per state, ``entropy_before_bits`` (H(X_t | evidence)),
         ``entropy_after_bits`` (E[H(X_t | returned images, evidence)], 0 for a selected image)
         and ``expected_residual_entropy_bits`` (the traverse's ER as ``select`` gives it, the
-        sum of its ``entropy_after_bits`` up to rounding, on each of its rows). A pandas frame keeps its row order; a
-        Dask one is shuffled by `by` (every traverse in one partition), so sort it by index
-        after computing for the input order.
+        sum of its ``entropy_after_bits`` up to rounding, on each of its rows). A pandas frame
+        keeps its row order; a Dask one is shuffled by `by` (every traverse in one partition),
+        so sort it by index after computing for the input order. On Dask the warning about a
+        short traverse is raised where its task runs (a worker's log on a cluster).
 
     Raises
     ------
@@ -419,9 +420,10 @@ def plan_traverses(frame, by="traverse", order="sclk", budget=None, cost_budget=
     -----
     Each traverse is planned whole, in one task, by the same calls as
     :func:`downlink.select`, :meth:`downlink.Hmm.posterior` and :func:`downlink.evaluate`, so
-    the answers do not depend on the partitioning or the number of workers. The work of a
-    traverse of T images is that of ``select`` (the exact route: ``O(T k d^2)``-ish, see
-    its docstring) plus ``O(T d^3)`` for the entropies.
+    the answers do not depend on the partitioning or the number of workers. A traverse of T
+    images on d states costs what ``select`` costs on it (the exact route: the segment costs in
+    ``O(T^2 d^3)``, then the optimum; see docs/library.md, Complexity) plus ``O(T d^3)`` for
+    the entropies; a Dask frame adds one shuffle of its rows.
     """
     if (budget is None) == (cost_budget is None):
         raise DownlinkError("give exactly one of budget and cost_budget")
@@ -432,8 +434,8 @@ def plan_traverses(frame, by="traverse", order="sclk", budget=None, cost_budget=
             raise DownlinkError(
                 f"{name}: not an option of plan_traverses (the evidence and costs come from the "
                 f"frame)")
-    if budget is not None and (isinstance(budget, bool) or not isinstance(budget, (int, np.integer))
-                               or budget < 0):
+    if budget is not None and (isinstance(budget, bool)
+                               or not isinstance(budget, (int, np.integer)) or budget < 0):
         raise DownlinkError(f"budget: expected a non-negative integer, got {budget!r}")
     if cost_budget is not None and cost_column is None:
         cost_column = "cost"

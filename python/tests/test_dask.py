@@ -24,7 +24,7 @@ distributed = pytest.importorskip("distributed")
 
 import downlink  # noqa: E402
 import downlink.dask as ddl  # noqa: E402
-from conftest import ROOT, cli_path  # noqa: E402
+from conftest import ROOT, cli_path, png  # noqa: E402
 
 N_IMAGES = 200
 STATES = ["bedrock", "sand", "soil"]
@@ -171,7 +171,6 @@ def test_the_classifier_is_one_graph_key_without_a_client(monkeypatch, tmp_path)
     rng = np.random.default_rng(11)
     for i in range(5):
         p = tmp_path / f"{i}.png"
-        from conftest import png
         png(p, rng.integers(0, 256, (48, 64)))
         paths.append(p)
     ddf = ddl.classify_archive(paths, blocksize=2)
@@ -382,4 +381,3 @@ def test_the_stub_matches_the_module():
         assert [(p.name, p.kind, p.default) for p in ours.parameters.values()] == [
             (p.name, p.kind, p.default) for p in theirs.parameters.values()], name
         assert getattr(stub, name).__doc__ and getattr(ddl, name).__doc__
-
