@@ -288,8 +288,8 @@ def _plan_one(group, key, spec):
             budget = spec["budget"]
             if t_len < budget:
                 warnings.warn(
-                    f"traverse {name}: {t_len} images, fewer than the budget of {budget}: every "
-                    f"image is selected", stacklevel=2)
+                    f"traverse {name}: {t_len} image{'' if t_len == 1 else 's'}, fewer than the "
+                    f"budget of {budget}: every image is selected", stacklevel=2)
                 selected, er = np.arange(t_len), 0.0
             else:
                 chosen = select(hmm, budget=budget, **ev, **options)

@@ -301,12 +301,41 @@ def test_plan_traverses_dask_equals_pandas_for_any_partitioning():
 
 def test_a_short_traverse_is_returned_whole_with_a_warning():
     frame = synthetic(sizes=(6, 2, 4))
-    with pytest.warns(UserWarning, match=r"traverse 'b': 2 images, fewer than the budget of 3"):
+    with pytest.warns(UserWarning, match=r"traverse 'b': 2 images, fewer than the budget of 3: "
+                      r"every image is selected"):
         plan = ddl.plan_traverses(frame, budget=3)
     short = plan[plan["traverse"] == "b"]
     assert short["selected"].all()
     assert (short["entropy_after_bits"] == 0).all()
     assert (short["expected_residual_entropy_bits"] == 0).all()
+
+
+def test_an_image_without_classification_is_uniform_evidence():
+    """Rows recorded as errors (NaN probabilities, no label) enter as uniform likelihoods."""
+    frame = synthetic(sizes=(8,))
+    rows = frame.sort_values("sclk", kind="mergesort")
+    bad = rows.index[3]
+    frame.loc[bad, PROBS] = np.nan
+    frame.loc[bad, "predicted"] = None
+    hmm = downlink.default_model()
+    clf = downlink.TextureClassifier.default()
+    rows = frame.sort_values("sclk", kind="mergesort")
+    probs = rows[PROBS].to_numpy()
+    lik = downlink.soft_evidence(np.nan_to_num(probs, nan=1.0), clf.class_frequencies)
+    lik[3] = 1.0
+    want = downlink.select(hmm, lik=lik, budget=3)
+    plan = ddl.plan_traverses(frame, budget=3).loc[rows.index]
+    assert np.flatnonzero(plan["selected"]).tolist() == want.selected.tolist()
+    assert plan["expected_residual_entropy_bits"].iloc[0] == want.expected_residual_entropy_bits
+    symbols = list(hmm.symbol_names)
+    lik = np.ones((8, 3))
+    for t, name in enumerate(rows["predicted"]):
+        if isinstance(name, str):
+            lik[t] = hmm.emission[:, symbols.index(name)]
+    want = downlink.select(hmm, lik=lik, budget=3)
+    plan = ddl.plan_traverses(frame, budget=3, evidence="hard").loc[rows.index]
+    assert np.flatnonzero(plan["selected"]).tolist() == want.selected.tolist()
+    assert plan["expected_residual_entropy_bits"].iloc[0] == want.expected_residual_entropy_bits
 
 
 def test_plan_traverses_ties_of_order_follow_the_index():
