@@ -24,7 +24,7 @@ distributed = pytest.importorskip("distributed")
 
 import downlink  # noqa: E402
 import downlink.dask as ddl  # noqa: E402
-from conftest import ROOT, cli_path, png  # noqa: E402
+from conftest import ROOT, cli_path, likelihoods, png  # noqa: E402
 
 N_IMAGES = 200
 STATES = ["bedrock", "sand", "soil"]
@@ -253,6 +253,30 @@ def check_against_select(plan, frame, by="traverse", order="sclk", **kwargs):
         hmm = downlink.default_model()
         assert downlink.evaluate(hmm, sel.selected, **ev) == pytest.approx(
             sel.expected_residual_entropy_bits, abs=1e-12)
+
+
+def test_entropy_after_is_the_expected_conditional_entropy_by_enumeration():
+    """entropy_after_bits of each image is E[H(X_t | X_S, evidence)] by brute force (every
+    label sequence of a 7-image traverse enumerated)."""
+    frame = synthetic(seed=21, sizes=(7,))
+    plan = ddl.plan_traverses(frame, budget=2).sort_values("sclk", kind="mergesort")
+    rows = frame.sort_values("sclk", kind="mergesort")
+    hmm = downlink.default_model()
+    lik = downlink.soft_evidence(rows[PROBS].to_numpy(),
+                                 downlink.TextureClassifier.default().class_frequencies)
+    xs, p = likelihoods(hmm.initial, hmm.transition, lik)
+    p = p / p.sum()
+    chosen = np.flatnonzero(plan["selected"])
+    key = xs[:, chosen[0]] * 3 + xs[:, chosen[1]]
+    for t in range(7):
+        want = 0.0
+        for k in np.unique(key):
+            pk = p[key == k]
+            cond = np.bincount(xs[key == k, t], weights=pk, minlength=3) / pk.sum()
+            cond = cond[cond > 0]
+            want -= pk.sum() * np.sum(cond * np.log2(cond))
+        assert plan["entropy_after_bits"].iloc[t] == pytest.approx(want, abs=1e-10), t
+    assert plan["entropy_after_bits"].max() > 0.05  # not a traverse without uncertainty
 
 
 def test_plan_traverses_pandas_equals_select():
