@@ -13,6 +13,17 @@ import pytest
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 
+def data_folder():
+    """$DOWNLINK_DATA/ai4mars, or a skip saying what is missing."""
+    root = os.environ.get("DOWNLINK_DATA")
+    if not root:
+        pytest.skip("needs DOWNLINK_DATA (the shared data folder holding ai4mars/): not set")
+    folder = pathlib.Path(root) / "ai4mars"
+    if not (folder / "manifest.csv").is_file():
+        pytest.skip(f"needs {folder}/manifest.csv (DOWNLINK_DATA is not the shared data folder)")
+    return folder
+
+
 def random_stochastic(rng, rows, cols, floor=0.05):
     """A random row-stochastic matrix with every entry at least `floor / cols`-ish."""
     m = rng.random((rows, cols)) + floor

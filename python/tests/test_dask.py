@@ -8,7 +8,6 @@ synthetic frames."""
 import csv
 import inspect
 import logging
-import os
 import pathlib
 import subprocess
 import types
@@ -24,7 +23,7 @@ distributed = pytest.importorskip("distributed")
 
 import downlink  # noqa: E402
 import downlink.dask as ddl  # noqa: E402
-from conftest import ROOT, cli_path, likelihoods, png  # noqa: E402
+from conftest import ROOT, cli_path, data_folder, likelihoods, png  # noqa: E402
 
 N_IMAGES = 200
 STATES = ["bedrock", "sand", "soil"]
@@ -37,15 +36,6 @@ NEW = (["selected"] + [f"posterior_{s}" for s in STATES]
 
 # ---------------------------------------------------------------- fixtures
 
-def data_folder():
-    """$DOWNLINK_DATA/ai4mars, or a skip saying what is missing."""
-    root = os.environ.get("DOWNLINK_DATA")
-    if not root:
-        pytest.skip("needs DOWNLINK_DATA (the shared data folder holding ai4mars/): not set")
-    folder = pathlib.Path(root) / "ai4mars"
-    if not (folder / "manifest.csv").is_file():
-        pytest.skip(f"needs {folder}/manifest.csv (DOWNLINK_DATA is not the shared data folder)")
-    return folder
 
 
 @pytest.fixture(scope="module")

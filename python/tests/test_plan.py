@@ -3,14 +3,12 @@
 The tests named test_data_* need the shared data folder (DOWNLINK_DATA, holding ai4mars/) and
 the `downlink` binary; they are skipped, saying so, when either is absent."""
 
-import os
-import pathlib
 import pickle
 import subprocess
 
 import numpy as np
 import pytest
-from conftest import png
+from conftest import data_folder, png
 
 import downlink
 
@@ -146,15 +144,6 @@ def test_plan_images_refuses_what_run_refuses(folder, tmp_path):
         downlink.plan_images(folder, 2, 3, None)  # manifest is keyword-only
 
 
-def data_folder():
-    """$DOWNLINK_DATA/ai4mars, or a skip saying what is missing."""
-    root = os.environ.get("DOWNLINK_DATA")
-    if not root:
-        pytest.skip("needs DOWNLINK_DATA (the shared data folder holding ai4mars/): not set")
-    folder = pathlib.Path(root) / "ai4mars"
-    if not (folder / "manifest.csv").is_file():
-        pytest.skip(f"needs {folder}/manifest.csv (DOWNLINK_DATA is not the shared data folder)")
-    return folder
 
 
 def test_data_plan_images_equals_run(cli, tmp_path):

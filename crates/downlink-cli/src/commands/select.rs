@@ -217,7 +217,8 @@ fn checked(
     Ok((model_fit, flattened))
 }
 
-pub fn run(a: SelectArgs) -> Result<()> {
+/// The flags `clap` cannot check alone.
+fn check_flags(a: &SelectArgs) -> Result<()> {
     if a.method.0 == Method::Demud {
         bail!(
             "--method demud: a traverse file has no feature vectors to rank by novelty; run it \
@@ -230,6 +231,11 @@ pub fn run(a: SelectArgs) -> Result<()> {
             bail!("--tolerance: expected a number of bits >= 0, got {tol}");
         }
     }
+    Ok(())
+}
+
+pub fn run(a: SelectArgs) -> Result<()> {
+    check_flags(&a)?;
     let mut loaded = load(&a.model, &a.traverse, &a.map)?;
     let (model_fit, flattened) = checked(&a.fit, &mut loaded)?;
     let tr = &loaded.traverse;
