@@ -20,7 +20,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT="$PWD"
-ALL=(tests demo bench criterion sweep simulate texture traverse descriptors run defaults train python large)
+ALL=(tests demo bench criterion sweep simulate texture traverse descriptors run defaults train python classify large)
 OUT="$ROOT/bench/readme_numbers.txt"
 DOCS="$ROOT/docs/benchmarks.md"
 
@@ -256,6 +256,14 @@ for title, fn, need in [
     ("Against SciPy: MR8 filter responses", sec_scipy, "python"),
     ("The Python package beside the library", sec_python_select, "python"),
     ("Criterion benchmarks", sec_criterion, "criterion"),
+    ("Classification throughput: where the time goes, and against SciPy + scikit-learn",
+     lambda: meta("classify") + "\n\n`texture classify` with the built-in classifier "
+     "(textons + LBP + co-occurrence) on the first 200 AI4Mars images (256x256 JPEGs, 256x128 "
+     "foregrounds): the stages of one image on one thread "
+     "(`crates/downlink-texture/examples/classify_stages.rs`), then the whole command against "
+     "`bench/classify_python.py` (Pillow, `scipy.signal.fftconvolve` MR8, NumPy nearest "
+     "texton, scikit-image LBP and co-occurrence, scikit-learn `SVC`) on 1 and 2 threads or "
+     "processes, in alternating rounds.\n\n" + raw("classify"), "classify"),
 ]:
     if need not in blocks:
         continue
@@ -534,6 +542,22 @@ sec_python() {
   "${PY[@]}" bench/python_select.py --runs 2 --rounds 20
 }
 
+# Throughput of `texture classify`: where one image's time goes (one thread), then the command
+# against a SciPy + scikit-image + scikit-learn pipeline of the same computation, side by side.
+sec_classify() {
+  bench_venv || return 0
+  if ! "$V/bin/pip" install -q pillow scikit-image scikit-learn >/dev/null 2>&1; then
+    echo "skipped: pip install pillow scikit-image scikit-learn failed"
+    return 0
+  fi
+  "$V/bin/pip" list 2>/dev/null | grep -iE '^(numpy|scipy|scikit-image|scikit-learn|pillow) '
+  cargo build --release -q -p downlink-texture --example classify_stages
+  echo "\$ cargo run --release -p downlink-texture --example classify_stages -- DATA/ai4mars/images 200"
+  "$ROOT/target/release/examples/classify_stages" "$DATA/ai4mars/images" 200
+  echo "\$ python bench/classify_python.py --images 200 --rounds 3"
+  "$V/bin/python" bench/classify_python.py --downlink "$D" --data "$DATA" --images 200 --rounds 3
+}
+
 # Large traverses through the CLI (10^5 and 10^6 images): drawn models, time, peak memory,
 # gap against the tolerance, reported ER against `evaluate`.
 sec_large() {
@@ -545,7 +569,7 @@ sec_large() {
 }
 
 for s in "${SECTIONS[@]}"; do
-  case "$s" in texture | traverse | run | train | python) need_data "$s" ;; esac
+  case "$s" in texture | traverse | run | train | python | classify) need_data "$s" ;; esac
 done
 
 # --- run the chosen sections, then merge their blocks into $OUT ------------------------------
