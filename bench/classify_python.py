@@ -45,6 +45,8 @@ from sklearn.svm import SVC  # noqa: E402
 # The advice against float input: the reference check (bench/descriptors_skimage.py) runs
 # local_binary_pattern on the same float images.
 warnings.filterwarnings("ignore", message="Applying `local_binary_pattern`")
+# SVC(probability=True) is the pipeline's classifier; its deprecation notice is not a result.
+warnings.filterwarnings("ignore", category=FutureWarning, module="sklearn")
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from mr8_scipy import load_bank, mr8_scipy  # noqa: E402

@@ -1,10 +1,10 @@
 //! Where one image's time goes in `texture classify` with the built-in classifier, on one
 //! thread: `cargo run --release -p downlink-texture --example classify_stages -- DIR [N]`
 //! classifies the first `N` (default 200) `.jpg`/`.png` files of `DIR` (in name order) stage by
-//! stage (decode, crop, MR8 responses, texton histogram, LBP, co-occurrence, standardised
-//! vector and SVM) and prints each stage's median and share of the total, with the images per
+//! stage (decode, crop, MR8 responses, texton histogram, LBP, co-occurrence, and the SVM with
+//! its probabilities) and prints each stage's median and share of the total, with the images per
 //! second of one thread. The stages are the library calls the classifier makes, in its order;
-//! their outputs are checked against [`TextureClassifier::feature_vector`] on every image.
+//! their lengths are checked against the classifier's own feature vector on every image.
 use downlink_texture::texture::descriptors::{glcm, lbp};
 use downlink_texture::texture::histogram::histogram;
 use downlink_texture::texture::{GreyImage, Mr8};
@@ -28,7 +28,7 @@ fn main() {
     let (mr8, crop) = (Mr8::rfs(), clf.crop().expect("a crop"));
     let textons = clf.textons().expect("textons");
     let params = &clf.descriptors().expect("descriptors").params;
-    let names = ["decode", "crop", "MR8", "textons", "LBP", "GLCM", "vector+SVM"];
+    let names = ["decode", "crop", "MR8", "textons", "LBP", "GLCM", "SVM"];
     let mut times: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
     pool.install(|| {
@@ -46,9 +46,11 @@ fn main() {
             t.push(Instant::now());
             let g = glcm::properties(&fg, &params.glcm);
             t.push(Instant::now());
+            // The standardised vector the SVM sees (its stages are timed above), then the SVM.
             let v = clf.feature_vector(&mr8, &fg).expect("a feature vector");
+            let s = Instant::now();
             let p = clf.svm().predict_with_proba(&v).expect("a prediction");
-            t.push(Instant::now());
+            t.push(t[6] + s.elapsed());
             assert_eq!(h.len() + l.len() + g.len(), v.len());
             assert!(p.1.iter().all(|x| x.is_finite()));
             for (k, w) in t.windows(2).enumerate() {
@@ -56,17 +58,12 @@ fn main() {
             }
         }
     });
-    // The last stage recomputes the whole vector (to check it); what the SVM and the
-    // standardiser add is that stage minus the stages before it.
     let median = |v: &mut Vec<f64>| {
         v.sort_by(f64::total_cmp);
         v[v.len() / 2]
     };
     let med: Vec<f64> = times.iter_mut().map(median).collect();
-    let features: f64 = med[2..6].iter().sum();
-    let svm = (med[6] - features).max(0.0);
-    let stages: Vec<(&str, f64)> =
-        names[..6].iter().copied().zip(med[..6].iter().copied()).chain([("SVM", svm)]).collect();
+    let stages: Vec<(&str, f64)> = names.iter().copied().zip(med.iter().copied()).collect();
     let total: f64 = stages.iter().map(|s| s.1).sum();
     println!("{} images of {dir}, one thread, median per image:", files.len());
     for (name, ms) in &stages {
