@@ -137,6 +137,57 @@ def test_data_results_do_not_depend_on_partitions(manifest, classified, client, 
     pd.testing.assert_frame_equal(local, classified.iloc[:40], check_exact=True)
 
 
+def _cluster(workers):
+    from distributed import Client, LocalCluster
+
+    cluster = LocalCluster(n_workers=workers, processes=True, threads_per_worker=1,
+                           dashboard_address=None, silence_logs=logging.CRITICAL)
+    return cluster, Client(cluster, set_as_default=False)
+
+
+def test_data_parquet_is_byte_identical_on_one_and_two_workers(manifest, classified, client,
+                                                               tmp_path):
+    """The same images classified on a cluster of one worker and on one of two give Parquet
+    files equal byte for byte."""
+    pytest.importorskip("pyarrow")
+    paths = list(manifest["path"][:60])
+    files = []
+    for workers in (1, 2):
+        cluster, other = _cluster(workers)
+        with cluster, other, other.as_current():
+            frame = ddl.classify_archive(paths, blocksize=20).compute()
+        files.append(tmp_path / f"workers{workers}.parquet")
+        frame.to_parquet(files[-1], engine="pyarrow")
+    pd.testing.assert_frame_equal(frame, classified.iloc[:60], check_exact=True)
+    assert files[0].read_bytes() == files[1].read_bytes()
+
+
+def test_data_a_worker_killed_mid_job_changes_nothing(manifest, classified, tmp_path):
+    """One of two workers is killed while the images are being classified: Dask recomputes
+    its tasks elsewhere and the frame is the complete, identical one."""
+    import os
+    import time
+
+    cluster, other = _cluster(2)
+    with cluster, other, other.as_current():
+        ddf = ddl.classify_archive(list(manifest["path"]), blocksize=10)
+        future = other.compute(ddf)
+        victim = sorted(other.scheduler_info()["workers"])[0]
+        deadline = time.monotonic() + 60
+        # Wait until the victim holds or runs classification tasks, then kill its process.
+        while time.monotonic() < deadline:
+            busy = other.processing(workers=[victim]).get(victim, ())
+            if any("downlink-classify" in str(k) for k in busy):
+                break
+            time.sleep(0.05)
+        assert not future.done(), "the job ended before a worker could be killed"
+        other.run(os._exit, 1, workers=[victim], on_error="ignore")
+        frame = future.result(timeout=300)
+        assert victim not in other.scheduler_info()["workers"], "the worker was not killed"
+    pd.testing.assert_frame_equal(frame, classified, check_exact=True)
+    assert len(frame) == N_IMAGES
+
+
 def test_data_the_classifier_is_shipped_once(manifest, client):
     """With a Client the classifier is scattered to every worker before the computation, and
     every partition's task depends on that one copy."""
