@@ -455,7 +455,7 @@ fn lower_p(x: f64, null: impl Iterator<Item = f64>) -> f64 {
 }
 
 /// `(x - mean) / sd` of the finite values of `null` (0 when they do not vary).
-fn z_score(x: f64, null: impl Iterator<Item = f64>) -> f64 {
+pub(super) fn z_score(x: f64, null: impl Iterator<Item = f64>) -> f64 {
     let v: Vec<f64> = null.filter(|v| v.is_finite()).collect();
     let n = v.len() as f64;
     let mean = v.iter().sum::<f64>() / n;
@@ -682,8 +682,8 @@ impl Envelope {
 
 /// A replicate of length `len` cut from `traverses` (none empty, at least one) as
 /// [`Envelope`] describes, from ChaCha8 stream `b` of `seed`. `O(len + n)` for `n` traverses.
-pub(crate) fn block_bootstrap<T: Copy>(
-    traverses: &[Vec<T>],
+pub(crate) fn block_bootstrap<T: Copy, S: AsRef<[T]>>(
+    traverses: &[S],
     len: usize,
     seed: u64,
     b: usize,
@@ -691,12 +691,13 @@ pub(crate) fn block_bootstrap<T: Copy>(
     use rand::Rng;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     rng.set_stream(b as u64);
-    let total: usize = traverses.iter().map(Vec::len).sum();
+    let total: usize = traverses.iter().map(|t| t.as_ref().len()).sum();
     let mut out = Vec::with_capacity(len);
     while out.len() < len {
         let mut at = rng.gen_range(0..total);
         let t = traverses
             .iter()
+            .map(AsRef::as_ref)
             .find(|t| {
                 let inside = at < t.len();
                 if !inside {
@@ -704,7 +705,7 @@ pub(crate) fn block_bootstrap<T: Copy>(
                 }
                 inside
             })
-            .unwrap_or(&traverses[0]);
+            .unwrap_or(traverses[0].as_ref());
         let take = (t.len() - at).min(len - out.len());
         out.extend_from_slice(&t[at..at + take]);
     }

@@ -29,7 +29,9 @@
 //! `O(B T)` for `B` replicates of `T` images, `O(T + B T / w)` memory.
 
 use super::model_fit::TraverseTest;
-use super::model_fit::{block_bootstrap, FitCheckParams, FitComponent, FitDirection, ModelFit};
+use super::model_fit::{
+    block_bootstrap, z_score, FitCheckParams, FitComponent, FitDirection, ModelFit,
+};
 use super::EvalError;
 use serde::{Deserialize, Serialize};
 
@@ -76,9 +78,9 @@ fn score(u: f64) -> f64 {
 /// # Errors
 /// [`EvalError::InvalidParameter`] for invalid `params`; [`EvalError::Shape`] for no images, no
 /// training traverse, an empty one, or a percentile outside `[0, 100]` (or NaN).
-pub fn novelty_fit(
+pub fn novelty_fit<S: AsRef<[f64]>>(
     percentiles: &[f64],
-    training: &[Vec<f64>],
+    training: &[S],
     params: &FitCheckParams,
 ) -> Result<NoveltyFit, EvalError> {
     params.validate()?;
@@ -90,7 +92,7 @@ pub fn novelty_fit(
     if percentiles.is_empty() {
         return Err(shape("novelty percentiles", "at least one image", "none".into()));
     }
-    if training.is_empty() || training.iter().any(Vec::is_empty) {
+    if training.is_empty() || training.iter().any(|t| t.as_ref().is_empty()) {
         return Err(shape(
             "novelty envelope",
             "non-empty training traverses",
@@ -98,7 +100,8 @@ pub fn novelty_fit(
         ));
     }
     let bad = |v: &f64| !(0.0..=100.0).contains(v);
-    if let Some(v) = percentiles.iter().chain(training.iter().flatten()).find(|v| bad(v)) {
+    let all = training.iter().flat_map(|t| t.as_ref());
+    if let Some(v) = percentiles.iter().chain(all).find(|v| bad(v)) {
         return Err(shape("novelty percentile", "a percentile in [0, 100]", v.to_string()));
     }
     let w = params.window;
@@ -122,16 +125,8 @@ pub fn novelty_fit(
     let p_values = (0..windows.len())
         .map(|k| upper(windows[k], &mut replicates.iter().map(|r| r.1[k])))
         .collect();
-    let n = replicates.len() as f64;
-    let mean = replicates.iter().map(|r| r.0).sum::<f64>() / n;
-    let var = replicates.iter().map(|r| (r.0 - mean) * (r.0 - mean)).sum::<f64>() / (n - 1.0);
-    let z = (observed - mean) / var.sqrt();
-    Ok(NoveltyFit {
-        statistic: observed,
-        p_value,
-        p_values,
-        z_score: if z.is_finite() { z } else { 0.0 },
-    })
+    let z_score = z_score(observed, replicates.iter().map(|r| r.0));
+    Ok(NoveltyFit { statistic: observed, p_value, p_values, z_score })
 }
 
 impl ModelFit {

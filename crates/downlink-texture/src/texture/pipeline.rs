@@ -1043,7 +1043,7 @@ impl TextureClassifier {
         if t.is_empty() || t.iter().any(|t| t.novelty.is_empty()) {
             return Ok(None);
         }
-        let training: Vec<Vec<f64>> = t.iter().map(|t| t.novelty.clone()).collect();
+        let training: Vec<&[f64]> = t.iter().map(|t| t.novelty.as_slice()).collect();
         let u: Vec<f64> = features.iter().map(|x| basis.percentile(basis.score(x))).collect();
         downlink_core::eval::novelty_fit(&u, &training, params).map(Some)
     }
