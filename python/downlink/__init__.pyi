@@ -364,6 +364,10 @@ class TextureClassifier:
         """Every configuration the model search tried, in order: dicts with `descriptors`,
         `textons` (0 without), `normalisation`, `kernel`, `c`, `gamma`, `cv_accuracy`."""
     @property
+    def feature_names(self) -> list[str]:
+        """The names of the feature vector's entries, in order (what the novelty explanations
+        name, and the ``feature_<j>`` columns of ``downlink.dask.classify_archive``)."""
+    @property
     def descriptors(self) -> str:
         """The descriptor families, e.g. "textons+lbp+grey+glcm (64 textons, hellinger)"."""
     def classify(

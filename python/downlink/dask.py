@@ -29,9 +29,9 @@ import dask
 import dask.dataframe as dd
 
 from . import DownlinkError, Hmm, TextureClassifier, default_model, select, soft_evidence
-from ._downlink import _residual_entropies
+from ._downlink import _commit_folder, _plan_classified, _residual_entropies, _stage_folder
 
-__all__ = ["classify_archive", "plan_traverses"]
+__all__ = ["classify_archive", "plan_traverses", "write_plans"]
 
 # The keyword of DataFrame.shuffle that chooses the method ("shuffle" before dask 2024).
 _SHUFFLE_METHOD = ("shuffle_method" if "shuffle_method" in inspect.signature(dd.DataFrame.shuffle)
@@ -66,9 +66,10 @@ def _has_novelty(classifier):
     return json.loads(classifier.to_json()).get("novelty") is not None
 
 
-def _block_frame(paths, labels, probs, errors, novelty, classes, start, on_error):
+def _block_frame(paths, labels, probs, errors, novelty, classes, start, on_error, features=None):
     """One partition: the rows of `paths`, index start..start+len-1; `novelty` None (no
-    novelty model) or a (percentile, score, explanation) or None per image."""
+    novelty model) or a (percentile, score, explanation) or None per image; `features` None
+    (not asked for) or an (n, f) array (NaN rows for images not classified)."""
     data = {
         "path": pd.Series(paths, dtype=object),
         "predicted": pd.Series(labels, dtype=object),
@@ -81,6 +82,9 @@ def _block_frame(paths, labels, probs, errors, novelty, classes, start, on_error
                                          dtype=float)
         data["novelty_features"] = pd.Series([None if v is None else v[2] for v in novelty],
                                              dtype=object)
+    if features is not None:
+        for j in range(features.shape[1]):
+            data[f"feature_{j}"] = features[:, j]
     if on_error == "record":
         data["error"] = pd.Series(errors, dtype=object)
     frame = pd.DataFrame(data)
@@ -88,7 +92,7 @@ def _block_frame(paths, labels, probs, errors, novelty, classes, start, on_error
     return frame
 
 
-def _classify_block(paths, classifier, on_error, start, novelty):
+def _classify_block(paths, classifier, on_error, start, novelty, features=False):
     """Classifies one partition's images (a task; `classifier` arrives once per worker) by
     the library call of `texture classify`."""
     classes = classifier.classes
@@ -97,9 +101,12 @@ def _classify_block(paths, classifier, on_error, start, novelty):
     probs = np.full((n, c), np.nan)
     errors = [None] * n
     found = [None] * n
+    vectors = np.full((n, len(classifier.feature_names) if features else 0), np.nan)
     try:
-        index, p, found = classifier._analyse(paths)
+        index, p, found, f = classifier._analyse(paths, features)
         labels, probs = [classes[i] for i in index], np.asarray(p, dtype=np.float64).reshape(n, c)
+        if features:
+            vectors[:] = f
     except DownlinkError:
         if on_error == "raise":
             raise
@@ -108,13 +115,15 @@ def _classify_block(paths, classifier, on_error, start, novelty):
         found = [None] * n
         for i, path in enumerate(paths):
             try:
-                index, p, one = classifier._analyse([path])
+                index, p, one, f = classifier._analyse([path], features)
             except DownlinkError as e:
                 errors[i] = str(e)
                 continue
             labels[i], probs[i], found[i] = classes[index[0]], p[0], one[0]
+            if features:
+                vectors[i] = f[0]
     return _block_frame(paths, labels, probs, errors, found if novelty else None, classes,
-                        start, on_error)
+                        start, on_error, vectors if features else None)
 
 
 def _active_client():
@@ -133,7 +142,7 @@ def _classifier_token(classifier):
     return hashlib.sha256(classifier.to_json().encode()).hexdigest()[:32]
 
 
-def classify_archive(paths, classifier=None, *, blocksize=64, on_error="raise"):
+def classify_archive(paths, classifier=None, *, blocksize=64, on_error="raise", features=False):
     """Classifies images as a Dask DataFrame, one row per image in input order.
 
     Parameters
@@ -150,6 +159,11 @@ def classify_archive(paths, classifier=None, *, blocksize=64, on_error="raise"):
         :class:`downlink.DownlinkError` naming the file. "record": adds an ``error`` column
         (the library's message, None for an image classified) and gives that image
         ``predicted`` None and NaN probabilities and novelty.
+    features : bool, default False
+        Adds the columns ``feature_0`` ... ``feature_<f-1>``: each image's feature vector (NaN
+        for an image not classified), what the novelty and the model-fit check are computed
+        from. :func:`write_plans` uses them to write the reports without classifying the
+        images again.
 
     Returns
     -------
@@ -158,7 +172,8 @@ def classify_archive(paths, classifier=None, *, blocksize=64, on_error="raise"):
         then, when the classifier has a novelty model (the built-in one has), ``novelty`` (the
         percentile among the training images' scores), ``novelty_score`` and
         ``novelty_features`` (the columns of ``downlink texture classify``, with ``path`` for
-        its ``file``), and ``error`` with ``on_error="record"``; index 0..n-1 with known
+        its ``file``), ``feature_<j>`` when asked for, and ``error`` with ``on_error="record"``;
+        index 0..n-1 with known
         divisions. Lazy: nothing is read until it is computed.
 
     Notes
@@ -173,6 +188,9 @@ def classify_archive(paths, classifier=None, *, blocksize=64, on_error="raise"):
     """
     if on_error not in _ON_ERROR:
         raise DownlinkError(f"on_error: expected 'raise' or 'record', got {on_error!r}")
+    if not isinstance(features, (bool, np.bool_)):
+        raise DownlinkError(f"features: expected True or False, got {features!r}")
+    features = bool(features)
     if isinstance(blocksize, bool) or not isinstance(blocksize, (int, np.integer)) or blocksize < 1:
         raise DownlinkError(f"blocksize: expected a positive integer, got {blocksize!r}")
     blocksize = int(blocksize)
@@ -183,7 +201,8 @@ def classify_archive(paths, classifier=None, *, blocksize=64, on_error="raise"):
     classes = clf.classes
     novelty = _has_novelty(clf)
     meta = _block_frame([], [], np.empty((0, len(classes))), [], [] if novelty else None,
-                        classes, 0, on_error)
+                        classes, 0, on_error,
+                        np.empty((0, len(clf.feature_names))) if features else None)
     if not paths:
         return dd.from_pandas(meta, npartitions=1)
     token = _classifier_token(clf)
@@ -197,9 +216,10 @@ def classify_archive(paths, classifier=None, *, blocksize=64, on_error="raise"):
     parts = []
     for s in starts:
         block = paths[s:s + blocksize]
-        key = dask.base.tokenize(token, block, s, on_error)
+        key = dask.base.tokenize(token, block, s, on_error, features)
         parts.append(dask.delayed(_classify_block, pure=True)(
-            block, shipped, on_error, s, novelty, dask_key_name=f"downlink-classify-{key}"))
+            block, shipped, on_error, s, novelty, features,
+            dask_key_name=f"downlink-classify-{key}"))
     divisions = starts + [len(paths) - 1]
     return dd.from_delayed(parts, meta=meta, divisions=divisions, verify_meta=False)
 
@@ -323,6 +343,31 @@ def _plan_one(group, key, spec):
     return out
 
 
+# Where a planned frame keeps the options it was planned with (pandas `DataFrame.attrs`).
+_ATTRS = "downlink"
+
+
+def _options_record(spec, model, classifier, select_options):
+    """The options of plan_traverses as plain values (kept in the frame's attrs, which pandas
+    compares and copies): a model or classifier object as its text, a path as a str."""
+    def arg(value, kind):
+        if value is None:
+            return None
+        if isinstance(value, (str, os.PathLike)):
+            return os.fspath(value)
+        return {kind: value.to_toml() if kind == "toml" else value.to_json()}
+    return {
+        "by": spec["by"], "order": spec["order"], "evidence": spec["evidence"],
+        "budget": spec["budget"],
+        "cost_budget": None if spec["cost_budget"] is None else int(spec["cost_budget"]),
+        "cost_column": spec["cost_column"], "model": arg(model, "toml"),
+        "classifier": arg(classifier, "json"),
+        "method": str(select_options.get("method", "optimal")),
+        "seed": int(select_options.get("seed", 0)),
+        "options": sorted(k for k in select_options if k not in ("method", "seed")),
+    }
+
+
 def _traverse_order(rows):
     """Positions of one traverse's rows in traverse order: `order` ascending, ties by index
     (then position, for an index whose values do not compare), so the order does not depend on
@@ -333,29 +378,35 @@ def _traverse_order(rows):
         return rows.sort_values(["order", "pos"], kind="mergesort")["pos"].to_numpy()
 
 
+def _traverses(frame, by, order):
+    """(key, positions in traverse order) of every traverse of a pandas frame, by key."""
+    if not len(frame):
+        return
+    pos = np.arange(len(frame))
+    keys = frame[_columns(by)].reset_index(drop=True)
+    if keys.isna().any().any():
+        raise DownlinkError(f"column {by!r} has a missing traverse name")
+    ordering = pd.DataFrame({"order": frame[order].to_numpy(),
+                             "index": frame.index.to_numpy(), "pos": pos})
+    if ordering["order"].isna().any():
+        raise DownlinkError(f"column {order!r} has a missing value")
+    for key, rows in keys.groupby(_columns(by), sort=True).indices.items():
+        yield key, _traverse_order(ordering.iloc[rows])
+
+
 def _plan_frame(frame, spec):
     """Plans every traverse of a pandas frame; rows in the frame's order, the new columns
     appended."""
-    by, order = spec["by"], spec["order"]
     new = {c: np.empty(len(frame), dtype=bool if c == "selected" else np.float64)
            for c in spec["columns"]}
-    if len(frame):
-        pos = np.arange(len(frame))
-        keys = frame[_columns(by)].reset_index(drop=True)
-        if keys.isna().any().any():
-            raise DownlinkError(f"column {by!r} has a missing traverse name")
-        ordering = pd.DataFrame({"order": frame[order].to_numpy(),
-                                 "index": frame.index.to_numpy(), "pos": pos})
-        if ordering["order"].isna().any():
-            raise DownlinkError(f"column {order!r} has a missing value")
-        for key, rows in keys.groupby(_columns(by), sort=True).indices.items():
-            at = _traverse_order(ordering.iloc[rows])
-            got = _plan_one(frame.iloc[at], key, spec)
-            for c, v in got.items():
-                new[c][at] = v
+    for key, at in _traverses(frame, spec["by"], spec["order"]):
+        got = _plan_one(frame.iloc[at], key, spec)
+        for c, v in got.items():
+            new[c][at] = v
     out = frame.copy()
     for c in spec["columns"]:
         out[c] = new[c]
+    out.attrs[_ATTRS] = spec["attrs"]
     return out
 
 
@@ -405,7 +456,9 @@ def plan_traverses(frame, by="traverse", order="sclk", budget=None, cost_budget=
         ``posterior_<state>`` per state, ``entropy_before_bits`` (H(X_t | evidence)),
         ``entropy_after_bits`` (E[H(X_t | returned images, evidence)], 0 for a selected image)
         and ``expected_residual_entropy_bits`` (the traverse's ER as ``select`` gives it, the
-        sum of its ``entropy_after_bits`` up to rounding, on each of its rows). A pandas frame
+        sum of its ``entropy_after_bits`` up to rounding, on each of its rows). The options
+        of the call are kept in ``attrs["downlink"]`` of the frame (of each partition on
+        Dask), where :func:`write_plans` finds them. A pandas frame
         keeps its row order; a Dask one is shuffled by `by` (every traverse in one partition),
         so sort it by index after computing for the input order. On Dask the warning about a
         short traverse is raised where its task runs (a worker's log on a cluster).
@@ -447,6 +500,7 @@ def plan_traverses(frame, by="traverse", order="sclk", budget=None, cost_budget=
         "cost_column": cost_column, "options": select_options,
         "columns": _plan_columns(states), "frequencies": None,
     }
+    spec["attrs"] = _options_record(spec, model, classifier, select_options)
     needed = _columns(by) + [order]
     if evidence == "soft":
         clf = _classifier_arg(classifier)
@@ -474,6 +528,209 @@ def plan_traverses(frame, by="traverse", order="sclk", budget=None, cost_budget=
         raise DownlinkError(
             f"frame: expected a pandas or Dask DataFrame, got {type(frame).__name__}")
     meta = _plan_meta(frame._meta, states)
+    meta.attrs[_ATTRS] = spec["attrs"]
     # The task-based shuffle runs on every scheduler (a frame of one row per image is small).
     shuffled = frame.shuffle(on=_columns(by), **{_SHUFFLE_METHOD: "tasks"})
     return shuffled.map_partitions(_plan_frame, spec, meta=meta)
+
+
+# The folder of plans: one sub-folder per traverse and this index, whose presence marks the
+# folder as write_plans' own (so it may be replaced as a whole).
+_INDEX = "index.csv"
+# Columns classify_archive and plan_traverses add: not carried into the traverse's manifest.
+_OURS = {"path", "predicted", "error", "selected", "known", "file",
+         "entropy_before_bits", "entropy_after_bits", "expected_residual_entropy_bits",
+         *_NOVELTY}
+_OURS_PREFIXES = ("p_", "posterior_", "feature_")
+_INDEX_COLUMNS = ["traverse", "folder", "images_folder", "images", "selected",
+                  "expected_residual_entropy_bits", "prior_residual_entropy_bits"]
+
+
+def _key_text(key):
+    """A traverse key as text (the parts of a tuple key joined by '_')."""
+    parts = key if isinstance(key, tuple) else (key,)
+    return "_".join(str(p.item() if isinstance(p, np.generic) else p) for p in parts)
+
+
+def _folder_name(key):
+    """A traverse's folder name: its key's text, characters other than letters, digits, '.',
+    '-' and '_' replaced by '_'."""
+    text = _key_text(key)
+    name = "".join(ch if ch.isascii() and (ch.isalnum() or ch in "._-") else "_" for ch in text)
+    return name if name.strip(".") else f"_{name}"
+
+
+def _object_arg(record, kind, load):
+    """The classifier or model of an options record: None, a path, or the object from its
+    text."""
+    if record is None or isinstance(record, str):
+        return record
+    return load(record[kind])
+
+
+def _manifest_of(rows, files):
+    """The traverse's manifest: `file` (relative to the images folder), then the frame's own
+    columns (the metadata joined in), without those of downlink."""
+    keep = [c for c in rows.columns
+            if c not in _OURS and not str(c).startswith(_OURS_PREFIXES)]
+    out = pd.DataFrame({"file": files})
+    for c in keep:
+        out[str(c)] = rows[c].to_numpy()
+    return out
+
+
+def _images_folder(paths, images, name):
+    """The folder the traverse's manifest is relative to, and each image's path in it."""
+    try:
+        base = images if images is not None else os.path.commonpath(
+            [os.path.dirname(p) or "." for p in paths])
+    except ValueError:
+        raise DownlinkError(
+            f"traverse {name}: its images are not under one folder (absolute and relative "
+            f"paths, or other drives); give images=") from None
+    base = os.fspath(base) or "."
+    files = [os.path.relpath(p, base).replace(os.sep, "/") for p in paths]
+    return base, files
+
+
+def _write_traverse(rows, key, record, staging, folder, spec):
+    """Stages one traverse's manifest.csv, plan.csv, plan.json and report.html; its index
+    row."""
+    name = _traverse_name(key)
+    if "error" in rows.columns and rows["error"].notna().any():
+        bad = rows[rows["error"].notna()].iloc[0]
+        raise DownlinkError(f"traverse {name}: {bad['path']} was not classified "
+                            f"({bad['error']}); a plan needs every image")
+    clf = spec["classifier"]
+    classes = list(clf.classes)
+    paths = [os.fspath(p) for p in rows["path"].tolist()]
+    base, files = _images_folder(paths, spec["images"], name)
+    sub = _folder_name(key)
+    out = os.path.join(staging, sub)
+    try:
+        os.mkdir(out)
+    except FileExistsError:
+        raise DownlinkError(f"traverse {name}: its folder name {sub!r} is that of another "
+                            f"traverse too; rename one") from None
+    manifest = os.path.join(out, "manifest.csv")
+    _manifest_of(rows, files).to_csv(manifest, index=False)
+    predicted = [classes.index(str(v)) for v in rows["predicted"].tolist()]
+    probs = rows[[f"p_{c}" for c in classes]].to_numpy(dtype=np.float64)
+    width = len(clf.feature_names)
+    features = None
+    if all(f"feature_{j}" in rows.columns for j in range(width)) and width:
+        features = rows[[f"feature_{j}" for j in range(width)]].to_numpy(dtype=np.float64)
+    budget = record["budget"]
+    if budget is not None:
+        budget = min(budget, len(rows))  # a short traverse is returned whole
+    try:
+        plan = _plan_classified(
+            base, manifest, os.path.join(folder, sub, "manifest.csv"), predicted, probs,
+            features, spec["classifier_arg"], spec["model_arg"],
+            budget, record["cost_budget"], record["cost_column"] or "cost", record["evidence"],
+            record["method"], spec["baselines"], record["seed"], spec["label_column"],
+            spec["thumbnail"])
+    except DownlinkError as e:
+        raise DownlinkError(f"traverse {name}: {e}") from None
+    want = np.flatnonzero(rows["selected"].to_numpy(dtype=bool))
+    if not np.array_equal(np.asarray(plan.selected), want):
+        raise DownlinkError(
+            f"traverse {name}: the plan returns images {list(plan.selected)} where the frame "
+            f"has {list(want)}; write the frame plan_traverses returned, unchanged")
+    plan.write(out)
+    return {"traverse": _key_text(key), "folder": sub, "images_folder": base, "images": len(rows),
+            "selected": len(plan.selected),
+            "expected_residual_entropy_bits": plan.expected_residual_entropy_bits,
+            "prior_residual_entropy_bits": plan.prior_residual_entropy_bits}
+
+
+def _write_partition(part, staging, folder, settings):
+    """Stages the plans of every traverse of one partition; their index rows."""
+    record = part.attrs.get(_ATTRS)
+    if record is None:
+        if len(part) == 0:
+            return pd.DataFrame({c: [] for c in _INDEX_COLUMNS})
+        raise DownlinkError(
+            "write_plans: the frame does not carry the options of plan_traverses "
+            "(attrs['downlink']); give the frame plan_traverses returned, not a merge or a "
+            "concatenation of it")
+    spec = dict(settings)
+    spec["classifier_arg"] = _object_arg(record["classifier"], "json", TextureClassifier.from_json)
+    spec["model_arg"] = _object_arg(record["model"], "toml", Hmm.from_toml)
+    spec["classifier"] = _classifier_arg(spec["classifier_arg"])
+    rows = []
+    for key, at in _traverses(part, record["by"], record["order"]):
+        rows.append(_write_traverse(part.iloc[at], key, record, staging, folder, spec))
+    return pd.DataFrame(rows, columns=_INDEX_COLUMNS)
+
+
+def write_plans(result, folder, *, images=None, baselines=("periodic", "random"), thumbnail=96,
+                label_column="label"):
+    """Writes one plan and report per traverse of a frame :func:`plan_traverses` returned.
+
+    Parameters
+    ----------
+    result : pandas.DataFrame or dask.dataframe.DataFrame
+        The frame plan_traverses returned (its options are in ``attrs["downlink"]``), with the
+        ``path``, ``predicted`` and ``p_<class>`` columns of :func:`classify_archive` (and
+        ``feature_<j>``, from ``classify_archive(..., features=True)``, to write the reports
+        without classifying the images again).
+    folder : str or os.PathLike
+        The folder to write: absent, empty, or written by write_plans before (it holds
+        ``index.csv``); it is replaced as a whole.
+    images : str or os.PathLike, optional
+        The folder every traverse's manifest is relative to; None: each traverse's deepest
+        folder holding all of its images.
+    baselines : sequence of str, default ("periodic", "random")
+        Methods scored beside the plan's, as ``downlink run --baselines``.
+    thumbnail : int, default 96
+        Longest side of the report's thumbnails in pixels (0: none).
+    label_column : str, default "label"
+        The column of true labels, used (for the accuracies) when the frame has it.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The index written as ``index.csv``: per traverse its name, its folder, its images
+        folder, the number of images and of returned images, and the ER and the prior ER.
+
+    Notes
+    -----
+    For each traverse ``folder/<name>/`` holds ``manifest.csv`` (``file`` relative to the
+    images folder, then the frame's own columns), and plan.csv, plan.json and report.html:
+    those of ``downlink run --images IMAGES --manifest folder/<name>/manifest.csv --budget K
+    --out folder/<name>`` with the same options, byte for byte, made by the same library call
+    from the frame's classifications (the plan's selection is checked against the frame's).
+    ``<name>`` is the traverse's key with characters other than letters, digits, ``.-_``
+    replaced by ``_``. The whole folder is staged next to `folder` and put in its place in one
+    rename, so readers see every old plan or every new one, never a mix; on a cluster the
+    workers write the staged plans, so `folder` must be on a file system they share. A
+    traverse with an image that was not classified (``on_error="record"``) is an error
+    naming it. Time: that of ``downlink run`` on each traverse without its classification
+    (with the ``feature_<j>`` columns), or with it (without them, when the classifier has a
+    novelty model).
+    """
+    folder = os.fspath(folder)
+    settings = {"images": None if images is None else os.fspath(images),
+                "baselines": ",".join(baselines) if not isinstance(baselines, str) else baselines,
+                "thumbnail": int(thumbnail), "label_column": str(label_column)}
+    if not isinstance(result, (pd.DataFrame, dd.DataFrame)):
+        raise DownlinkError(
+            f"result: expected a pandas or Dask DataFrame, got {type(result).__name__}")
+    staging = _stage_folder(folder)
+    try:
+        if isinstance(result, pd.DataFrame):
+            index = _write_partition(result, staging, folder, settings)
+        else:
+            meta = pd.DataFrame({c: pd.Series([], dtype=object if i < 3 else np.float64)
+                                 for i, c in enumerate(_INDEX_COLUMNS)})
+            index = result.map_partitions(_write_partition, staging, folder, settings,
+                                          meta=meta).compute()
+        index = index.sort_values("folder", kind="mergesort").reset_index(drop=True)
+        index.to_csv(os.path.join(staging, _INDEX), index=False)
+    except BaseException:
+        import shutil
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
+    _commit_folder(staging, folder, _INDEX)
+    return index

@@ -11,6 +11,7 @@ use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
+mod archive;
 mod args;
 mod convert;
 mod estimator;
@@ -53,6 +54,9 @@ fn _downlink(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(fit::baum_welch, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
     m.add_function(wrap_pyfunction!(plan::plan_images, m)?)?;
+    m.add_function(wrap_pyfunction!(archive::_plan_classified, m)?)?;
+    m.add_function(wrap_pyfunction!(archive::_stage_folder, m)?)?;
+    m.add_function(wrap_pyfunction!(archive::_commit_folder, m)?)?;
     m.add_function(wrap_pyfunction!(train::train_texture, m)?)?;
     m.add_function(wrap_pyfunction!(map::label_from_map, m)?)?;
     m.add_function(wrap_pyfunction!(map::map_probabilities, m)?)?;

@@ -68,13 +68,20 @@ fn check_folder(dir: &Path) -> Result<(), String> {
 
 /// plan.csv, plan.json and report.html of `plan` written into `dir` all together
 /// (`downlink::io::write_set`, as `run` writes them).
-fn write_plan(plan: &lib::Plan, dir: &Path) -> Result<(), String> {
+pub(crate) fn write_plan(plan: &lib::Plan, dir: &Path) -> Result<(), String> {
     check_folder(dir)?;
     let html = plan.render_report().map_err(|e| e.to_string())?;
     let (csv, json) = (plan.to_csv(), plan.to_json());
     let files: [(&str, &[u8]); 3] =
         [("plan.csv", &csv), (PLAN_JSON, json.as_bytes()), ("report.html", html.as_bytes())];
     write_set(dir, &files).map_err(|e| e.to_string())
+}
+
+impl Plan {
+    /// The Python object of a library plan.
+    pub(crate) fn wrap(inner: lib::Plan) -> Self {
+        Self { inner }
+    }
 }
 
 #[pymethods]
@@ -337,7 +344,7 @@ impl Plan {
 
 /// The classifier: None (the built-in one), a TextureClassifier, or a classifier.json path;
 /// with how outputs name it (None for the built-in one).
-fn classifier_arg(
+pub(crate) fn classifier_arg(
     obj: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<(pipeline::TextureClassifier, Option<String>)> {
     let Some(obj) = obj else { return Ok((defaults::classifier().map_err(error)?, None)) };
@@ -357,7 +364,7 @@ fn classifier_arg(
 /// The model: None (the built-in one), a downlink.Hmm, or a MODEL.toml path; with how outputs
 /// name it.
 /// A model file's training envelope comes with it (a downlink.Hmm has none).
-fn model_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<(ModelFile, Option<String>)> {
+pub(crate) fn model_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<(ModelFile, Option<String>)> {
     let Some(obj) = obj else { return Ok((defaults::model_file().map_err(error)?, None)) };
     if let Ok(h) = obj.cast::<Hmm>() {
         let file = ModelFile { hmm: h.get().inner.clone(), envelope: None };
@@ -373,7 +380,7 @@ fn model_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<(ModelFile, Option<Stri
 /// The classifier's and the model's provenance, as the command line gives it: the built-in
 /// pair's name, version and training data, else the two; then the classifier's descriptors and
 /// cross-validated accuracy.
-fn models_provenance(
+pub(crate) fn models_provenance(
     clf: &pipeline::TextureClassifier,
     clf_name: Option<String>,
     model_name: Option<String>,
@@ -383,7 +390,7 @@ fn models_provenance(
 
 /// Method names: one str (names separated by commas, as on the command line) or an iterable of
 /// str.
-fn methods_arg(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<Method>> {
+pub(crate) fn methods_arg(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<Method>> {
     if let Ok(s) = obj.cast::<PyString>() {
         let s = s.to_cow()?;
         return s
@@ -397,7 +404,7 @@ fn methods_arg(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<Method>> {
 }
 
 /// "soft" or "hard".
-fn evidence_arg(obj: &Bound<'_, PyAny>) -> PyResult<EvidenceKind> {
+pub(crate) fn evidence_arg(obj: &Bound<'_, PyAny>) -> PyResult<EvidenceKind> {
     match str_arg(obj, "evidence")?.as_str() {
         "soft" => Ok(EvidenceKind::Soft),
         "hard" => Ok(EvidenceKind::Hard),
@@ -406,7 +413,7 @@ fn evidence_arg(obj: &Bound<'_, PyAny>) -> PyResult<EvidenceKind> {
 }
 
 /// The budget before the manifest is read.
-fn budget_spec(
+pub(crate) fn budget_spec(
     budget: Option<&Bound<'_, PyAny>>,
     cost_budget: Option<&Bound<'_, PyAny>>,
     cost_column: &Bound<'_, PyAny>,

@@ -274,6 +274,13 @@ impl TextureClassifier {
             .collect()
     }
 
+    /// The names of the feature vector's entries, in order (what the novelty explanations
+    /// name, and the `feature_<j>` columns of downlink.dask.classify_archive).
+    #[getter]
+    fn feature_names(&self) -> Vec<String> {
+        self.inner.feature_names()
+    }
+
     /// The descriptor families of the feature vector, e.g. "textons+lbp+grey+glcm (64 textons,
     /// hellinger)" or "textons (16, l1)".
     #[getter]
@@ -320,14 +327,21 @@ impl TextureClassifier {
 
     /// The command line's `texture classify` of image files: (class indices, probabilities
     /// (n, c), novelty per image as (percentile, score, explanation), None without a novelty
-    /// model), by the same library call (`analyse_images`).
-    #[pyo3(signature = (paths), text_signature = "($self, paths)")]
+    /// model, and with `features` the feature vectors (n, f), else None), by the same library
+    /// call (`analyse_images`).
+    #[pyo3(signature = (paths, features=false), text_signature = "($self, paths, features=False)")]
     #[allow(clippy::type_complexity)]
     fn _analyse<'py>(
         &self,
         py: Python<'py>,
         paths: Vec<Bound<'py, PyAny>>,
-    ) -> PyResult<(Vec<usize>, Bound<'py, PyArray2<f64>>, Vec<Option<(f64, f64, String)>>)> {
+        features: bool,
+    ) -> PyResult<(
+        Vec<usize>,
+        Bound<'py, PyArray2<f64>>,
+        Vec<Option<(f64, f64, String)>>,
+        Option<Bound<'py, PyArray2<f64>>>,
+    )> {
         let files = paths
             .iter()
             .enumerate()
@@ -335,7 +349,7 @@ impl TextureClassifier {
             .collect::<PyResult<Vec<PathBuf>>>()?;
         let clf = Arc::clone(&self.inner);
         let c = clf.classes().len();
-        let (predicted, flat, novelty) = interruptible(py, move || {
+        let (predicted, flat, novelty, feats) = interruptible(py, move || {
             let analysed =
                 clf.analyse_images(&Mr8::rfs(), &files, &|_| {}).map_err(|e| e.to_string())?;
             let predicted: Vec<usize> = analysed.iter().map(|a| a.predicted).collect();
@@ -344,12 +358,26 @@ impl TextureClassifier {
                 .iter()
                 .map(|a| clf.novelty_of(&a.features, 3).map(|n| (n.percentile, n.score, n.why())))
                 .collect::<Vec<_>>();
-            Ok::<_, String>((predicted, flat, novelty))
+            let feats = features.then(|| {
+                let f = analysed.first().map_or(0, |a| a.features.len());
+                let flat: Vec<f64> = analysed.iter().flat_map(|a| a.features.clone()).collect();
+                (f, flat)
+            });
+            Ok::<_, String>((predicted, flat, novelty, feats))
         })?
         .map_err(error)?;
-        let a = Array2::from_shape_vec((predicted.len(), c), flat)
-            .map_err(|e| error(format!("internal: {e}")))?;
-        Ok((predicted, PyArray2::from_owned_array(py, a), novelty))
+        let n = predicted.len();
+        let a =
+            Array2::from_shape_vec((n, c), flat).map_err(|e| error(format!("internal: {e}")))?;
+        let feats = match feats {
+            Some((f, flat)) => Some(PyArray2::from_owned_array(
+                py,
+                Array2::from_shape_vec((n, f), flat)
+                    .map_err(|e| error(format!("internal: {e}")))?,
+            )),
+            None => None,
+        };
+        Ok((predicted, PyArray2::from_owned_array(py, a), novelty, feats))
     }
 
     /// Classifies images lazily: the same images as classify, read `batch_size` at a time as

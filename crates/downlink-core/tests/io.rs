@@ -748,6 +748,44 @@ fn write_set_replaces_the_whole_set() {
     std::fs::remove_dir_all(&root).unwrap();
 }
 
+/// A staged tree replaces a folder as a whole; a folder that is neither empty nor an earlier
+/// output (no marker) is refused and left as it was, and so is a file.
+#[test]
+fn commit_folder_replaces_the_whole_tree() {
+    use downlink_core::io::{commit_folder, stage_folder};
+    let root = tempfile_dir("commit-folder");
+    let out = root.join("plans");
+    let write = |rel: &str, body: &str| {
+        let st = stage_folder(&out).unwrap();
+        std::fs::create_dir_all(st.join(rel).parent().unwrap()).unwrap();
+        std::fs::write(st.join(rel), body).unwrap();
+        std::fs::write(st.join("index.csv"), body).unwrap();
+        (st.clone(), commit_folder(&st, &out, "index.csv"))
+    };
+    assert!(write("a/plan.json", "1").1.is_ok());
+    assert_eq!(std::fs::read_to_string(out.join("a/plan.json")).unwrap(), "1");
+    // The second tree has no `a`: nothing of the first is left.
+    assert!(write("b/plan.json", "2").1.is_ok());
+    assert!(!out.join("a").exists());
+    assert_eq!(std::fs::read_to_string(out.join("b/plan.json")).unwrap(), "2");
+    let left: Vec<_> = std::fs::read_dir(&root).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(left, [std::ffi::OsString::from("plans")], "staging folders left: {left:?}");
+    // A folder of the user's (no index.csv): refused, untouched, and the staging removed.
+    std::fs::remove_file(out.join("index.csv")).unwrap();
+    let (st, got) = write("c/plan.json", "3");
+    let e = got.unwrap_err().to_string();
+    assert!(e.contains("plans") && e.contains("index.csv"), "{e}");
+    assert!(out.join("b/plan.json").is_file() && !out.join("c").exists() && !st.exists());
+    // A file in the place of the folder: refused.
+    let file = root.join("file");
+    std::fs::write(&file, "mine").unwrap();
+    let st = stage_folder(&file).unwrap();
+    let e = commit_folder(&st, &file, "index.csv").unwrap_err().to_string();
+    assert!(e.contains("not a folder"), "{e}");
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "mine");
+    std::fs::remove_dir_all(&root).unwrap();
+}
+
 fn tempfile_dir(tag: &str) -> std::path::PathBuf {
     let d = std::env::temp_dir().join(format!("downlink-test-{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);

@@ -193,6 +193,101 @@ pub fn write_set(dir: &Path, files: &[(&str, &[u8])]) -> Result<(), IoError> {
     }
 }
 
+/// A fresh, empty staging folder `.{name}.staging-{pid}-{n}` next to the folder `dir`, for a
+/// tree of outputs that [`commit_folder`] then puts in the place of `dir` as a whole. Staging
+/// folders of `dir` left by killed processes are removed first (as [`write_set`] does).
+///
+/// # Errors
+/// [`IoError::Io`] naming `dir` when its parent cannot be created or written.
+pub fn stage_folder(dir: &Path) -> Result<PathBuf, IoError> {
+    let shown = dir.display().to_string();
+    let err = |action, source| IoError::io(shown.clone(), action, source);
+    let (parent, name) = parent_and_name(dir).map_err(|e| err("cannot write into", e))?;
+    fs::create_dir_all(&parent).map_err(|e| err("cannot create the folder above", e))?;
+    remove_stale(&parent, &format!(".{name}.staging-"), true);
+    staging_dir(&parent, &name).map_err(|e| err("cannot create a staging folder next to", e))
+}
+
+/// Puts the folder `staging` (from [`stage_folder`]) in the place of `dir`, so that readers see
+/// the whole old tree or the whole new one: one `renameat2(RENAME_EXCHANGE)` on Linux (a plain
+/// rename when `dir` does not exist), else `dir` is renamed aside and `staging` into its place
+/// (a moment without `dir`, never a mix). The old tree is then removed. Nothing of the old
+/// tree is carried over, so `dir` must be absent, empty, or hold the regular file `marker`
+/// (the index an earlier commit wrote): any other folder is refused untouched, so that a
+/// wrongly given folder is never replaced.
+///
+/// # Errors
+/// [`IoError::Io`] naming `dir` when it is not a folder, holds other things and no `marker`,
+/// is read-only, or a rename fails; `staging` is then removed and `dir` is untouched.
+pub fn commit_folder(staging: &Path, dir: &Path, marker: &str) -> Result<(), IoError> {
+    let shown = dir.display().to_string();
+    let err = |action, source| IoError::io(shown.clone(), action, source);
+    let done =
+        check_replaceable(dir, marker).map_err(|e| err("will not replace", e)).and_then(|()| {
+            let (parent, name) = parent_and_name(dir).map_err(|e| err("cannot write into", e))?;
+            let _lock = lock_output(&parent).map_err(|e| err("cannot lock the folder above", e))?;
+            sync_dir(staging);
+            let swapped = exchange(staging, dir).map_err(|e| err("cannot replace", e))?;
+            if !swapped {
+                let aside = staging_dir(&parent, &name)
+                    .and_then(|a| fs::remove_dir(&a).map(|()| a))
+                    .map_err(|e| err("cannot move aside", e))?;
+                fs::rename(dir, &aside).map_err(|e| err("cannot move aside", e))?;
+                if let Err(e) = fs::rename(staging, dir) {
+                    let _ = fs::rename(&aside, dir);
+                    return Err(err("cannot replace", e));
+                }
+                fs::rename(&aside, staging).map_err(|e| err("cannot move aside", e))?;
+            }
+            sync_dir(&parent);
+            Ok(())
+        });
+    // After the exchange `staging` holds the old tree; after a failure, the new one.
+    let _ = fs::remove_dir_all(staging);
+    done
+}
+
+/// Refuses a `dir` that exists and is not a folder, is read-only, or holds something and no
+/// regular file `marker`.
+fn check_replaceable(dir: &Path, marker: &str) -> io::Result<()> {
+    let Ok(m) = fs::symlink_metadata(dir) else { return Ok(()) };
+    if !m.is_dir() {
+        return Err(io::Error::new(io::ErrorKind::InvalidInput, "it exists and is not a folder"));
+    }
+    if m.permissions().readonly() {
+        return Err(io::Error::new(io::ErrorKind::PermissionDenied, "the folder is read-only"));
+    }
+    if holds_current_dir(dir) {
+        return Err(io::Error::new(
+            io::ErrorKind::InvalidInput,
+            "it holds the current directory; write elsewhere",
+        ));
+    }
+    if fs::symlink_metadata(dir.join(marker)).is_ok_and(|m| m.is_file()) {
+        return Ok(());
+    }
+    if fs::read_dir(dir)?.next().is_some() {
+        return Err(io::Error::new(
+            io::ErrorKind::InvalidInput,
+            format!("it is not empty and has no {marker} of an earlier write; give a new or empty folder"),
+        ));
+    }
+    Ok(())
+}
+
+/// The folder above `dir` (`.` for a bare name) and `dir`'s own name.
+fn parent_and_name(dir: &Path) -> io::Result<(PathBuf, String)> {
+    let name = dir
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "no folder name"))?;
+    let parent = match dir.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    Ok((parent, name))
+}
+
 /// The advisory lock on the folder that holds an output set, held until dropped.
 #[derive(Debug)]
 pub struct OutputLock {

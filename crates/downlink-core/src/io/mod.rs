@@ -30,7 +30,7 @@ mod table;
 mod text;
 mod traverse;
 
-pub use atomic::{lock_output, write_atomic, write_set, OutputLock};
+pub use atomic::{commit_folder, lock_output, stage_folder, write_atomic, write_set, OutputLock};
 pub use error::{clip, clip_quoted, IoError, VALUE_MAX};
 pub use error::{one_line, quoted_list};
 pub use model_file::{

@@ -2,7 +2,9 @@
 //! manifest (or of a folder, in file-name order) with a texture classifier, turns the
 //! classifications into evidence for a model whose states are the classifier's classes, places
 //! the images on a unit map when one is given, and makes the [`Plan`] with the thumbnails of the
-//! report. The command line's `run` and Python's `plan_images` are this call.
+//! report. The command line's `run` and Python's `plan_images` are this call; it is
+//! [`classify_table`] followed by [`plan_classified`], which Python's `downlink.dask.write_plans`
+//! calls on classifications made on a cluster.
 //!
 //! # Complexity
 //! Classification is `O(T P)` for `T` images of `P` pixels (parallel over images); the plan is
@@ -252,6 +254,33 @@ pub fn classify_table(
     Ok(Classified { table, paths, obs, probs, truth, features, skipped })
 }
 
+/// Checks that `c` has one path, classification and probability vector per row (and one
+/// feature vector per row, or none), with classes of `clf`.
+fn check_classified(c: &Classified, clf: &TextureClassifier) -> Result<(), PlanError> {
+    let n = c.table.len();
+    let k = clf.classes().len();
+    let mismatch = |what: String| Err(PlanError::Mismatch(format!("{}: {what}", c.table.file)));
+    if c.paths.len() != n || c.obs.len() != n || c.probs.len() != n {
+        return mismatch(format!(
+            "{n} rows, {} paths, {} classifications and {} probability vectors; expected one \
+             of each per row",
+            c.paths.len(),
+            c.obs.len(),
+            c.probs.len()
+        ));
+    }
+    if !(c.features.is_empty() || c.features.len() == n) {
+        return mismatch(format!("{n} rows and {} feature vectors", c.features.len()));
+    }
+    if let Some(t) = c.obs.iter().position(|&o| o >= k) {
+        return mismatch(format!("row {t}: class {} of a classifier of {k} classes", c.obs[t]));
+    }
+    if let Some(t) = c.probs.iter().position(|p| p.len() != k) {
+        return mismatch(format!("row {t}: {} probabilities for {k} classes", c.probs[t].len()));
+    }
+    Ok(())
+}
+
 /// Predicted class, class probabilities and feature vector of one image.
 type Prediction = Analysed;
 
@@ -449,6 +478,22 @@ pub fn from_images(
         p.skip_bad_images,
         progress,
     )?;
+    plan_classified(input, c)
+}
+
+/// The second half of [`from_images`]: the plan of a traverse already classified (by
+/// [`classify_table`], or by the same classifier elsewhere, e.g. on the workers of a cluster).
+/// `input.table` and `input.params.skip_bad_images` are not used: the rows, the paths and the
+/// skipped images are those of `c`. Given what [`classify_table`] returns for `input`, the plan
+/// is [`from_images`]'s, field for field.
+///
+/// # Errors
+/// [`PlanError`] for anything the evidence, the novelty, the model-fit check, the map or
+/// [`make_plan`] refuses; [`PlanError::Mismatch`] when `c` has not one classification per row.
+pub fn plan_classified(input: &ImagePlanInput<'_>, c: Classified) -> Result<ImagePlan, PlanError> {
+    let (clf, hmm, p) = (input.classifier, input.hmm, &input.params);
+    check_classes(clf, hmm)?;
+    check_classified(&c, clf)?;
     let mut inputs = input.inputs.clone();
     inputs.extend(provenance(input, &c));
     let budget = p.budget.resolve(&c.table)?;

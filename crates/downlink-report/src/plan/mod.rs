@@ -58,8 +58,8 @@ mod thumbnail_json;
 pub use build::make_plan;
 pub use error::PlanError;
 pub use images::{
-    classify_table, from_images, input_provenance, BudgetSpec, Classified, EvidenceKind, ImagePlan,
-    ImagePlanInput, ImagePlanParams, MapSource, PlanFit,
+    classify_table, from_images, input_provenance, plan_classified, BudgetSpec, Classified,
+    EvidenceKind, ImagePlan, ImagePlanInput, ImagePlanParams, MapSource, PlanFit,
 };
 pub use input::{PlanInput, PlanNovelty};
 pub use map::{PlanMap, PlanMapInput};
