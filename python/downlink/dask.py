@@ -597,10 +597,6 @@ def _write_traverse(rows, key, record, staging, folder, spec):
     """Stages one traverse's manifest.csv, plan.csv, plan.json and report.html; its index
     row."""
     name = _traverse_name(key)
-    if "error" in rows.columns and rows["error"].notna().any():
-        bad = rows[rows["error"].notna()].iloc[0]
-        raise DownlinkError(f"traverse {name}: {bad['path']} was not classified "
-                            f"({bad['error']}); a plan needs every image")
     clf = spec["classifier"]
     classes = list(clf.classes)
     paths = [os.fspath(p) for p in rows["path"].tolist()]
@@ -658,9 +654,23 @@ def _write_partition(part, staging, folder, settings):
     spec["classifier_arg"] = _object_arg(record["classifier"], "json", TextureClassifier.from_json)
     spec["model_arg"] = _object_arg(record["model"], "toml", Hmm.from_toml)
     spec["classifier"] = _classifier_arg(spec["classifier_arg"])
-    rows = []
-    for key, at in _traverses(part, record["by"], record["order"]):
-        rows.append(_write_traverse(part.iloc[at], key, record, staging, folder, spec))
+    traverses = list(_traverses(part, record["by"], record["order"]))
+    seen = {}
+    for key, _ in traverses:
+        name = _folder_name(key)
+        if name in seen:
+            raise DownlinkError(
+                f"traverses {_traverse_name(seen[name])} and {_traverse_name(key)} would both "
+                f"be written to the folder {name!r}; rename one")
+        seen[name] = key
+    for key, at in traverses:
+        rows = part.iloc[at]
+        if "error" in rows.columns and rows["error"].notna().any():
+            bad = rows[rows["error"].notna()].iloc[0]
+            raise DownlinkError(f"traverse {_traverse_name(key)}: {bad['path']} was not "
+                                f"classified ({bad['error']}); a plan needs every image")
+    rows = [_write_traverse(part.iloc[at], key, record, staging, folder, spec)
+            for key, at in traverses]
     return pd.DataFrame(rows, columns=_INDEX_COLUMNS)
 
 

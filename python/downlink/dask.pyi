@@ -17,6 +17,7 @@ def classify_archive(
     *,
     blocksize: int = 64,
     on_error: Literal["raise", "record"] = "raise",
+    features: bool = False,
 ) -> dd.DataFrame:
     """Classifies images as a lazy Dask DataFrame, one row per image in input order (index
     0..n-1, known divisions, `blocksize` images per partition): columns `path`, `predicted`,
@@ -24,7 +25,9 @@ def classify_archive(
     classifier has one) `novelty` (percentile), `novelty_score`, `novelty_features`: those of
     `downlink texture classify`, by the same library call. With on_error="record" an `error`
     column (the library's message; None when the image was
-    classified; that row's predicted None, probabilities and novelty NaN). on_error="raise" fails the
+    classified; that row's predicted None, probabilities and novelty NaN). With features=True
+    the columns `feature_0`... `feature_<f-1>` (TextureClassifier.feature_names), which
+    write_plans uses. on_error="raise" fails the
     computation with DownlinkError naming the file. `classifier` None is
     TextureClassifier.default(); a path is loaded. The classifier is shipped to each worker
     once (scattered with broadcast=True when a distributed Client is active, else one graph key
@@ -58,4 +61,27 @@ def plan_traverses(
     keeps its row order, a Dask one is shuffled by `by` (sort by index after computing). A
     traverse with fewer images than `budget` is returned whole, every image selected, with a
     UserWarning naming it. A missing column raises DownlinkError naming it; a library error
-    on a traverse, naming the traverse. Answers do not depend on the partitioning."""
+    on a traverse, naming the traverse. Answers do not depend on the partitioning. The options
+    are kept in the frame's attrs["downlink"] for write_plans."""
+
+def write_plans(
+    result: Union[pd.DataFrame, dd.DataFrame],
+    folder: _Path,
+    *,
+    images: Optional[_Path] = None,
+    baselines: Sequence[str] = ("periodic", "random"),
+    thumbnail: int = 96,
+    label_column: str = "label",
+) -> pd.DataFrame:
+    """Writes, for every traverse of a frame plan_traverses returned, folder/<name>/ with
+    manifest.csv (`file` relative to `images`, None: the traverse's deepest common folder;
+    then the frame's own columns) and plan.csv, plan.json, report.html: those `downlink run
+    --images IMAGES --manifest folder/<name>/manifest.csv` writes with the same options, byte
+    for byte, from the frame's classifications (the `feature_<j>` columns; without them the
+    images are classified again). The selection is checked against the frame's. The folder
+    (absent, empty, or an earlier write_plans output holding index.csv) is staged beside and
+    replaced as a whole; on Dask the workers stage the plans (a shared file system). Returns
+    the index written as index.csv: traverse, folder, images_folder, images, selected,
+    expected_residual_entropy_bits, prior_residual_entropy_bits. A frame without the options
+    of plan_traverses, an image not classified, or two traverses sharing a folder name raise
+    DownlinkError naming them, and nothing is written."""

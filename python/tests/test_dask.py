@@ -464,6 +464,135 @@ def test_data_plan_traverses_on_the_cluster(manifest, classified, client):
     assert want["selected"].sum() == 4 * 4 + 3
 
 
+# ---------------------------------------------------------------- write_plans
+
+PLAN_FILES = ["plan.csv", "plan.json", "report.html"]
+
+
+def tree(folder):
+    """Every file under `folder` by relative path, with its bytes."""
+    folder = pathlib.Path(folder)
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*"))
+            if p.is_file()}
+
+
+def sites_frame(manifest, classified):
+    """The classified images joined with their site, sclk and label."""
+    return classified.merge(manifest[["path", "site", "sclk", "label"]], on="path", how="left")
+
+
+def run_cli(manifest_csv, out, budget=4):
+    cli = cli_path()
+    if cli is None:
+        pytest.skip("needs the downlink binary (DOWNLINK_BIN, target/release or PATH)")
+    images = str(data_folder() / "images")
+    subprocess.run([cli, "run", "--images", images, "--manifest", str(manifest_csv),
+                    "--budget", str(budget), "--out", str(out)], check=True,
+                   capture_output=True, text=True)
+
+
+@pytest.fixture(scope="module")
+def with_features(manifest, client):
+    """classify_archive of the manifest's images with their feature vectors, on the cluster."""
+    return ddl.classify_archive(list(manifest["path"]), blocksize=50, features=True).compute()
+
+
+def test_data_features_are_the_classifiers(with_features, classified):
+    """The feature columns do not change the classification; one per feature name."""
+    names = downlink.TextureClassifier.default().feature_names
+    cols = [f"feature_{j}" for j in range(len(names))]
+    assert list(with_features.columns) == list(classified.columns) + cols
+    pd.testing.assert_frame_equal(with_features[list(classified.columns)], classified,
+                                  check_exact=True)
+    assert np.isfinite(with_features[cols].to_numpy()).all()
+
+
+def test_data_write_plans_on_the_cluster_equal_run(manifest, with_features, client, tmp_path):
+    """Planned and written on the cluster (3 partitions, the workers staging the plans): every
+    site's plan.csv, plan.json and report.html are those of `downlink run` on the manifest
+    write_plans wrote, byte for byte; a site shorter than the budget is returned whole."""
+    frame = dd.from_pandas(sites_frame(manifest, with_features), npartitions=3, sort=False)
+    result = ddl.plan_traverses(frame, by="site", budget=4)
+    out = tmp_path / "plans"
+    index = ddl.write_plans(result, out)
+    sites = sorted(manifest["site"].unique())
+    assert list(index["folder"]) == [str(s) for s in sites]
+    assert (out / "index.csv").is_file() and sorted(p.name for p in out.iterdir()) == sorted(
+        [str(s) for s in sites] + ["index.csv"])
+    sizes = manifest.groupby("site").size()
+    assert list(index["selected"]) == [min(4, sizes[s]) for s in sites]
+    for s in sites:
+        if sizes[s] < 4:
+            continue
+        run_cli(out / str(s) / "manifest.csv", tmp_path / f"run{s}")
+        for f in PLAN_FILES:
+            assert (out / str(s) / f).read_bytes() == (tmp_path / f"run{s}" / f).read_bytes(), (s, f)
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
+
+
+def test_data_write_plans_without_features_classify_again(manifest, classified, tmp_path):
+    """A pandas frame without the feature columns: the images are classified again, and the
+    plans are still run's."""
+    frame = sites_frame(manifest, classified)
+    frame = frame[frame["site"] == frame["site"].iloc[-1]]
+    out = tmp_path / "plans"
+    ddl.write_plans(ddl.plan_traverses(frame, by="site", budget=3), out)
+    s = str(frame["site"].iloc[0])
+    run_cli(out / s / "manifest.csv", tmp_path / "run", budget=3)
+    for f in PLAN_FILES:
+        assert (out / s / f).read_bytes() == (tmp_path / "run" / f).read_bytes(), f
+
+
+def test_data_write_plans_is_all_or_nothing(manifest, with_features, tmp_path):
+    """A failure in one traverse leaves the folder as it was (no plan of the new set, no
+    staging folder); a folder of the user's is never replaced; a second write replaces the
+    first whole."""
+    frame = sites_frame(manifest, with_features)
+    frame = frame[frame["site"].isin(sorted(frame["site"].unique())[-2:])]
+    result = ddl.plan_traverses(frame, by="site", budget=3)
+    out = tmp_path / "plans"
+    ddl.write_plans(result, out)
+    before = tree(out)
+    last = result["site"].max()
+    tampered = result.copy()
+    rows = tampered.index[tampered["site"] == last]
+    tampered.loc[rows, "selected"] = np.roll(tampered.loc[rows, "selected"].to_numpy(), 1)
+    with pytest.raises(downlink.DownlinkError, match=f"traverse {last}: the plan returns"):
+        ddl.write_plans(tampered, out)
+    assert tree(out) == before
+    assert [p.name for p in tmp_path.iterdir()] == ["plans"]
+    # Fewer traverses the second time: the folder holds the new set only.
+    one = ddl.plan_traverses(frame[frame["site"] == last], by="site", budget=2)
+    ddl.write_plans(one, out)
+    assert sorted(p.name for p in out.iterdir()) == [str(last), "index.csv"]
+    assert b'"budget": 2' in (out / str(last) / "plan.json").read_bytes()
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("keep")
+    with pytest.raises(downlink.DownlinkError, match="not empty and has no index.csv"):
+        ddl.write_plans(one, mine)
+    assert tree(mine) == {"notes.txt": b"keep"}
+
+
+def test_write_plans_errors(tmp_path):
+    """A frame that did not come from plan_traverses, a traverse with an image not classified
+    and traverse names that share a folder are named, and nothing is written."""
+    frame = synthetic()
+    with pytest.raises(downlink.DownlinkError, match="does not carry the options"):
+        ddl.write_plans(frame, tmp_path / "a")
+    with pytest.raises(downlink.DownlinkError, match="expected a pandas or Dask DataFrame"):
+        ddl.write_plans([1, 2], tmp_path / "a")
+    result = ddl.plan_traverses(frame, budget=2)
+    bad = result.assign(error=np.where(result["traverse"] == "b", "cannot decode", None))
+    with pytest.raises(downlink.DownlinkError, match="traverse 'b': b/.* was not classified"):
+        ddl.write_plans(bad, tmp_path / "a")
+    clash = ddl.plan_traverses(frame.assign(traverse=frame["traverse"].map(
+        {"a": "x/y", "b": "x_y", "c": "z"})), budget=2)
+    with pytest.raises(downlink.DownlinkError, match="would both be written to the folder 'x_y'"):
+        ddl.write_plans(clash, tmp_path / "a")
+    assert list(tmp_path.iterdir()) == []
+
+
 # ---------------------------------------------------------------- the stub
 
 def test_the_stub_matches_the_module():
