@@ -263,7 +263,9 @@ for title, fn, need in [
      "(`crates/downlink-texture/examples/classify_stages.rs`), then the whole command against "
      "`bench/classify_python.py` (Pillow, `scipy.signal.fftconvolve` MR8, NumPy nearest "
      "texton, scikit-image LBP and co-occurrence, scikit-learn `SVC`) on 1 and 2 threads or "
-     "processes, in alternating rounds.\n\n" + raw("classify"), "classify"),
+     "processes, in alternating rounds; last, `downlink.dask.classify_archive` on a "
+     "`LocalCluster` of 1 and 2 single-threaded worker processes beside the command on 1 and 2 "
+     "threads (`bench/classify_dask.py`).\n\n" + raw("classify"), "classify"),
 ]:
     if need not in blocks:
         continue
@@ -556,6 +558,14 @@ sec_classify() {
   "$ROOT/target/release/examples/classify_stages" "$DATA/ai4mars/images" 200
   echo "\$ python bench/classify_python.py --images 200 --rounds 3"
   "$V/bin/python" bench/classify_python.py --downlink "$D" --data "$DATA" --images 200 --rounds 3
+  # The Python package from this checkout, with Dask, for bench/classify_dask.py.
+  if ! "$V/bin/pip" install -q --disable-pip-version-check "$ROOT/python[dask]" >/dev/null 2>&1; then
+    echo "skipped: pip install ./python[dask] failed"
+    return 0
+  fi
+  "$V/bin/pip" list 2>/dev/null | grep -iE '^(dask|distributed|downlink) '
+  echo "\$ python bench/classify_dask.py --images 200 --rounds 3"
+  "$V/bin/python" bench/classify_dask.py --downlink "$D" --data "$DATA" --images 200 --rounds 3
 }
 
 # Large traverses through the CLI (10^5 and 10^6 images): drawn models, time, peak memory,

@@ -138,6 +138,25 @@ def _active_client():
         return None
 
 
+def _check_workers(client):
+    """Refuses a cluster with a worker that cannot import this package, or has another
+    version of it: one DownlinkError naming the first such worker (instead of a failed
+    unpickling inside Dask). Workers that join later are not checked."""
+    from . import __version__
+    # `eval` of a fixed expression: a builtin, so the check itself unpickles on any worker.
+    got = client.run(eval, "__import__('downlink').__version__", on_error="return")
+    for worker, version in sorted(got.items()):
+        if isinstance(version, BaseException):
+            raise DownlinkError(
+                f"worker {worker}: cannot import downlink ({type(version).__name__}: "
+                f"{version}); install the package on every worker: pip install "
+                f"\"downlink[dask]\"")
+        if version != __version__:
+            raise DownlinkError(
+                f"worker {worker}: downlink {version}, here {__version__}; install the same "
+                f"version on every worker")
+
+
 def _classifier_token(classifier):
     return hashlib.sha256(classifier.to_json().encode()).hexdigest()[:32]
 
@@ -208,6 +227,7 @@ def classify_archive(paths, classifier=None, *, blocksize=64, on_error="raise", 
     token = _classifier_token(clf)
     client = _active_client()
     if client is not None:
+        _check_workers(client)
         # Keyed by the classifier's content: a second archive with the same one reuses it.
         shipped = client.scatter(clf, broadcast=True, hash=True)
     else:
@@ -527,6 +547,9 @@ def plan_traverses(frame, by="traverse", order="sclk", budget=None, cost_budget=
     if not isinstance(frame, dd.DataFrame):
         raise DownlinkError(
             f"frame: expected a pandas or Dask DataFrame, got {type(frame).__name__}")
+    client = _active_client()
+    if client is not None:
+        _check_workers(client)
     meta = _plan_meta(frame._meta, states)
     meta.attrs[_ATTRS] = spec["attrs"]
     # The task-based shuffle runs on every scheduler (a frame of one row per image is small).
@@ -732,6 +755,9 @@ def write_plans(result, folder, *, images=None, baselines=("periodic", "random")
         if isinstance(result, pd.DataFrame):
             index = _write_partition(result, staging, folder, settings)
         else:
+            client = _active_client()
+            if client is not None:
+                _check_workers(client)
             meta = pd.DataFrame({c: pd.Series([], dtype=object if i < 3 else np.float64)
                                  for i, c in enumerate(_INDEX_COLUMNS)})
             index = result.map_partitions(_write_partition, staging, folder, settings,

@@ -593,6 +593,45 @@ def test_write_plans_errors(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+BLOCK_DOWNLINK = """
+import sys
+
+
+class _NoDownlink:
+    \"\"\"Makes `import downlink` fail in this worker, as if the package were not installed.\"\"\"
+
+    def find_spec(self, name, path=None, target=None):
+        if name == "downlink" or name.startswith("downlink."):
+            raise ModuleNotFoundError(f"No module named {name!r}")
+        return None
+
+
+sys.meta_path.insert(0, _NoDownlink())
+"""
+
+
+def test_a_worker_without_the_package_is_named(tmp_path):
+    """On a cluster whose worker cannot import downlink, classify_archive, plan_traverses and
+    write_plans refuse at once with a DownlinkError naming the worker and the fix."""
+    from distributed import Client, LocalCluster
+
+    script = tmp_path / "no_downlink.py"
+    script.write_text(BLOCK_DOWNLINK)
+    frame = ddl.plan_traverses(synthetic(), budget=2)
+    with LocalCluster(n_workers=1, processes=True, threads_per_worker=1, dashboard_address=None,
+                      silence_logs=logging.ERROR, preload=[str(script)]) as cluster, \
+            Client(cluster) as c:
+        worker = next(iter(c.scheduler_info()["workers"]))
+        message = f"worker {worker}: cannot import downlink .*pip install"
+        with pytest.raises(downlink.DownlinkError, match=message):
+            ddl.classify_archive(["a.png"])
+        with pytest.raises(downlink.DownlinkError, match=message):
+            ddl.plan_traverses(dd.from_pandas(synthetic(), npartitions=2), budget=2)
+        with pytest.raises(downlink.DownlinkError, match=message):
+            ddl.write_plans(dd.from_pandas(frame, npartitions=1), tmp_path / "plans")
+    assert not (tmp_path / "plans").exists()
+
+
 # ---------------------------------------------------------------- the stub
 
 def test_the_stub_matches_the_module():
