@@ -9,8 +9,8 @@ classifier. Each worker is one process with one thread, and the library inside i
 cluster is started and warmed up (the classifier scattered, a first block classified) before the
 clock: what is timed is ``classify_archive(paths, blocksize=B).compute()`` (``B`` = N / (4 x
 workers), so every worker has several tasks). The command is timed whole (start-up included).
-Rounds alternate between the sides; the medians are reported, and the frame's labels are
-checked against the command's.
+Rounds alternate between the sides; the medians are reported, with the peak resident memory of
+the worker processes, and the frame's labels are checked against the command's.
 
 Usage: python3 bench/classify_dask.py --downlink target/release/downlink [--data DIR]
        [--images 200] [--rounds 3]
@@ -19,6 +19,7 @@ import argparse
 import csv
 import logging
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -79,15 +80,19 @@ def main():
                 with open(out, newline="") as f:
                     theirs = [r["predicted"] for r in csv.DictReader(f)]
                 same = list(frame["predicted"]) == theirs
-                results[workers] = (statistics.median(dsk), statistics.median(cli), same)
+                # Peak resident memory of each worker process (Linux: kB).
+                usage = client.run(resource.getrusage, resource.RUSAGE_SELF)
+                peak = max(u.ru_maxrss for u in usage.values()) / 1024
+                results[workers] = (statistics.median(dsk), statistics.median(cli), same, peak)
         print(f"median of {args.rounds} alternating rounds (the cluster started and warmed up "
               "before the clock)")
-        for workers, (d, c, same) in results.items():
+        for workers, (d, c, same, peak) in results.items():
             n = len(paths)
             print(f"  {workers} worker(s) / thread(s): downlink.dask {n / d:.1f} images/s "
                   f"({d:.2f} s), texture classify {n / c:.1f} images/s ({c:.2f} s, whole "
-                  f"command); labels {'equal' if same else 'DIFFERENT'}")
-        if not all(same for _, _, same in results.values()):
+                  f"command); labels {'equal' if same else 'DIFFERENT'}; peak resident memory "
+                  f"per worker {peak:.0f} MB")
+        if not all(r[2] for r in results.values()):
             sys.exit(1)
 
 
