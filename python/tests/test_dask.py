@@ -481,14 +481,14 @@ def sites_frame(manifest, classified):
     return classified.merge(manifest[["path", "site", "sclk", "label"]], on="path", how="left")
 
 
-def run_cli(manifest_csv, out, budget=4):
+def run_cli(manifest_csv, out, budget=4, *more):
     cli = cli_path()
     if cli is None:
         pytest.skip("needs the downlink binary (DOWNLINK_BIN, target/release or PATH)")
     images = str(data_folder() / "images")
-    subprocess.run([cli, "run", "--images", images, "--manifest", str(manifest_csv),
-                    "--budget", str(budget), "--out", str(out)], check=True,
-                   capture_output=True, text=True)
+    given = ["--budget", str(budget)] if budget is not None else []
+    subprocess.run([cli, "run", "--images", images, "--manifest", str(manifest_csv), *given,
+                    *more, "--out", str(out)], check=True, capture_output=True, text=True)
 
 
 @pytest.fixture(scope="module")
@@ -541,6 +541,21 @@ def test_data_write_plans_without_features_classify_again(manifest, classified, 
     run_cli(out / s / "manifest.csv", tmp_path / "run", budget=3)
     for f in PLAN_FILES:
         assert (out / s / f).read_bytes() == (tmp_path / "run" / f).read_bytes(), f
+
+
+def test_data_write_plans_with_a_byte_budget_equal_run(manifest, with_features, tmp_path):
+    """A budget in bytes (the JPEGs' file sizes): the plans are run's with --cost-budget."""
+    frame = sites_frame(manifest, with_features).copy()  # one block per dtype
+    frame["bytes"] = [pathlib.Path(p).stat().st_size for p in frame["path"]]
+    frame = frame[frame["site"].isin(sorted(frame["site"].unique())[-2:])]
+    out = tmp_path / "plans"
+    result = ddl.plan_traverses(frame, by="site", cost_budget=60_000, cost_column="bytes")
+    ddl.write_plans(result, out)
+    for s in sorted(frame["site"].unique()):
+        run_cli(out / str(s) / "manifest.csv", tmp_path / f"run{s}", None, "--cost-budget",
+                "60000", "--cost-column", "bytes")
+        for f in PLAN_FILES:
+            assert (out / str(s) / f).read_bytes() == (tmp_path / f"run{s}" / f).read_bytes(), (s, f)
 
 
 def test_data_write_plans_is_all_or_nothing(manifest, with_features, tmp_path):
