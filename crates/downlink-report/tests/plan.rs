@@ -197,3 +197,54 @@ fn corrupt_send_orders_are_errors() {
         assert!(err.to_string().contains(field), "case {i}: {err}");
     }
 }
+
+/// `from_images` is `classify_table` then `plan_classified`: the plan of classifications made
+/// apart is the same plan, field for field; classifications that do not fit the manifest are
+/// one error naming it.
+#[test]
+fn a_plan_of_classifications_made_apart_is_from_images() {
+    use downlink_core::io::Table;
+    use downlink_report::plan::{
+        classify_table, from_images, plan_classified, ImagePlanInput, ImagePlanParams,
+    };
+    let dir = tempfile::tempdir().unwrap();
+    for t in 0..8u32 {
+        // Smooth images, then striped ones: two textures along the traverse.
+        let img = image::GrayImage::from_fn(96, 96, |x, y| {
+            let v = if t < 4 { 90 + (x + y) / 8 } else { 40 + 160 * ((x / 3 + t) % 2) };
+            image::Luma([(v + y % 5) as u8])
+        });
+        img.save(dir.path().join(format!("img{t}.png"))).unwrap();
+    }
+    let clf = downlink_texture::defaults::classifier().unwrap();
+    let hmm = downlink_texture::defaults::model().unwrap();
+    let params = ImagePlanParams {
+        budget: downlink_report::plan::BudgetSpec::Count(3),
+        thumbnail: 16,
+        ..ImagePlanParams::default()
+    };
+    let input = ImagePlanInput {
+        classifier: &clf,
+        hmm: &hmm,
+        images: dir.path().to_path_buf(),
+        table: Table::image_folder(dir.path()).unwrap(),
+        map: None,
+        inputs: vec![],
+        params,
+    };
+    let whole = from_images(&input, &|_| {}).unwrap().plan;
+    let c = classify_table(&clf, &hmm, dir.path(), input.table.clone(), "label", false, &|_| {})
+        .unwrap();
+    assert_eq!(c.features.len(), 8, "the built-in classifier has a novelty model");
+    let apart = plan_classified(&input, c.clone()).unwrap().plan;
+    assert_eq!(apart, whole);
+    assert_eq!(apart.to_json(), whole.to_json());
+    let mut short = c.clone();
+    short.obs.pop();
+    let e = plan_classified(&input, short).unwrap_err().to_string();
+    assert!(e.contains("8 rows, 8 paths, 7 classifications"), "{e}");
+    let mut wrong = c;
+    wrong.probs[2].push(0.0);
+    let e = plan_classified(&input, wrong).unwrap_err().to_string();
+    assert!(e.contains("row 2: 4 probabilities for 3 classes"), "{e}");
+}
