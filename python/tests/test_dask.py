@@ -7,6 +7,7 @@ synthetic frames."""
 
 import csv
 import inspect
+import json
 import logging
 import pathlib
 import subprocess
@@ -521,6 +522,18 @@ def test_data_write_plans_on_the_cluster_equal_run(manifest, with_features, clie
         [str(s) for s in sites] + ["index.csv"])
     sizes = manifest.groupby("site").size()
     assert list(index["selected"]) == [min(4, sizes[s]) for s in sites]
+    # The frame's columns are the plans' numbers, exactly.
+    planned = result.compute()
+    for s in sites:
+        plan = json.loads((out / str(s) / "plan.json").read_text())
+        rows = planned[planned["site"] == s].sort_values("sclk", kind="mergesort")
+        assert list(rows["selected"]) == [im["selected"] for im in plan["images"]]
+        for j, state in enumerate(STATES):
+            assert list(rows[f"posterior_{state}"]) == [im["posterior"][j] for im in plan["images"]]
+        for col in ["entropy_before_bits", "entropy_after_bits"]:
+            assert list(rows[col]) == [im[col] for im in plan["images"]]
+        assert rows["expected_residual_entropy_bits"].iloc[0] == plan[
+            "expected_residual_entropy_bits"]
     for s in sites:
         if sizes[s] < 4:
             continue
