@@ -5,6 +5,7 @@ use super::super::evaluate::expected_residual_entropy;
 use super::super::problem::Problem;
 use super::super::{Budget, Constraints, SelectError, Selection};
 use super::bounds::BandedBounds;
+use super::knapsack::knapsack_moves;
 use super::local_search::{exchange_moves, shift_moves, Exchange};
 use super::nodes::Nodes;
 use super::priced::search_price;
@@ -121,6 +122,23 @@ pub fn optimal_banded(
                 }
             }
             cands.extend(improved);
+            // Then the knapsack step on the priced minimiser and on the candidate of least
+            // bound: the unspent budget spent to the byte (or freed) at the least bound.
+            let feasible: Vec<&Vec<usize>> =
+                cands.iter().filter(|c| prob.fits(budget, c)).collect();
+            let bound_of = |c: &[usize]| bounds.subset_bound(c);
+            let least = feasible.iter().min_by(|a, b| bound_of(a).total_cmp(&bound_of(b)));
+            let mut picks: Vec<Vec<usize>> =
+                feasible.first().map(|c| (*c).clone()).into_iter().collect();
+            if let Some(c) = least {
+                picks.push((*c).clone());
+            }
+            let limit = least.map_or(tol, |c| (bound_of(c) - out.lower_bound).max(tol));
+            for mut c in picks {
+                knapsack_moves(&bounds, &nodes, out.lb_lam, limit, &mut c);
+                shift_moves(&bounds, &nodes, &mut c);
+                cands.push(fill(c)?);
+            }
         }
         for cand in cands {
             // Every candidate holds the required images by construction; one that did not (or

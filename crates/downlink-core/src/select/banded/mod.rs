@@ -10,6 +10,7 @@
 
 mod bounds;
 mod certify;
+mod knapsack;
 mod local_search;
 mod nodes;
 mod priced;

@@ -122,6 +122,8 @@ impl Dp {
 pub(super) struct BandOutcome {
     pub(super) candidates: Vec<Vec<usize>>,
     pub(super) lower_bound: f64,
+    /// The price at which `lower_bound` was found.
+    pub(super) lb_lam: f64,
     pub(super) lam: f64,
 }
 
@@ -162,10 +164,14 @@ pub(super) fn search_price(
     let target = nodes.budget;
     let is_count = prob.is_count;
     let mut dp = Dp::new(bounds.t_len);
-    let mut lb = f64::NEG_INFINITY;
-    let mut eval = |lam: f64, lb: &mut f64| {
+    // The best lower bound so far and its price.
+    let mut lb = (f64::NEG_INFINITY, 0.0);
+    let mut eval = |lam: f64, lb: &mut (f64, f64)| {
         let r = dp.solve(bounds, nodes, lam);
-        *lb = lb.max(r.value - lam * target as f64);
+        let v = r.value - lam * target as f64;
+        if v > lb.0 {
+            *lb = (v, lam);
+        }
         r
     };
     // At `used == target` the minimiser meets the budget exactly and `LB = L(S)`.
@@ -176,7 +182,12 @@ pub(super) fn search_price(
     let start = if is_count { start } else { start.max(0.0) };
     let r0 = eval(start, &mut lb);
     if hits(&r0) || (!is_count && start == 0.0 && r0.used <= target) {
-        return BandOutcome { candidates: vec![r0.images], lower_bound: lb, lam: start };
+        return BandOutcome {
+            candidates: vec![r0.images],
+            lower_bound: lb.0,
+            lb_lam: lb.1,
+            lam: start,
+        };
     }
     let (mut lo, mut hi);
     let mut step = step0;
@@ -211,7 +222,12 @@ pub(super) fn search_price(
             hi = r;
             if !is_count && lam == 0.0 {
                 // Everything the priced problem wants fits at price 0.
-                return BandOutcome { candidates: vec![hi.images], lower_bound: lb, lam: 0.0 };
+                return BandOutcome {
+                    candidates: vec![hi.images],
+                    lower_bound: lb.0,
+                    lb_lam: lb.1,
+                    lam: 0.0,
+                };
             }
             if step > MAX_STEP {
                 lo = hi.clone();
@@ -221,10 +237,20 @@ pub(super) fn search_price(
     }
     for _ in 0..BISECTIONS {
         if hits(&lo) {
-            return BandOutcome { candidates: vec![lo.images], lower_bound: lb, lam: lo.lam };
+            return BandOutcome {
+                candidates: vec![lo.images],
+                lower_bound: lb.0,
+                lb_lam: lb.1,
+                lam: lo.lam,
+            };
         }
         if hits(&hi) {
-            return BandOutcome { candidates: vec![hi.images], lower_bound: lb, lam: hi.lam };
+            return BandOutcome {
+                candidates: vec![hi.images],
+                lower_bound: lb.0,
+                lb_lam: lb.1,
+                lam: hi.lam,
+            };
         }
         let width = hi.lam - lo.lam;
         // Within the bracket the concave LB(lam) can rise by at most width * (used spread).
@@ -245,7 +271,7 @@ pub(super) fn search_price(
     if let Some(sp) = splice(nodes, &hi.images, &lo.images, target) {
         candidates.push(sp);
     }
-    BandOutcome { candidates, lower_bound: lb, lam: hi.lam }
+    BandOutcome { candidates, lower_bound: lb.0, lb_lam: lb.1, lam: hi.lam }
 }
 
 #[cfg(test)]
