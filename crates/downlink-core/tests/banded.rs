@@ -258,3 +258,45 @@ fn band_stop_explains_the_certificate() {
         assert_eq!(exact.band_stop, None);
     }
 }
+
+/// Byte budgets at `T = 3,000` where the exact route can still answer (sizes 10-60 kB in
+/// multiples of 10 kB, so `g = 10^4`): over seeded models with discrete and soft evidence the
+/// banded route certifies its subset with a gap below `1e-9` (the label setting closes the price
+/// gap), and that subset is the exact route's optimum.
+#[test]
+fn byte_budgets_match_the_exact_route() {
+    use downlink_core::Matrix;
+    let mut certified = 0;
+    for seed in 0..4u64 {
+        let mut r = rng(100 + seed);
+        let t_len = 3_000;
+        let hmm = Hmm::symmetric(3, [0.97, 0.95][seed as usize % 2], 0.8).unwrap();
+        let s = sample(&hmm, t_len, &mut r).unwrap();
+        let ev = if seed < 2 {
+            Evidence::from_symbols(&hmm, &s.symbols).unwrap()
+        } else {
+            // Soft evidence: the emission column of the observed symbol, each entry times noise.
+            let e = hmm.emission().unwrap();
+            let mut lik = Matrix::zeros(t_len, 3);
+            for (t, &o) in s.symbols.iter().enumerate() {
+                for (x, v) in lik.row_mut(t).iter_mut().enumerate() {
+                    *v = e.get(x, o) * r.gen_range(0.5..1.5);
+                }
+            }
+            Evidence::from_likelihoods(&hmm, lik).unwrap()
+        };
+        let chain = posterior_chain(&hmm, &ev).unwrap();
+        let sizes: Vec<u64> = (0..t_len).map(|_| 10_000 * r.gen_range(1..=6)).collect();
+        let budget = Budget::Cost { costs: sizes.clone(), budget: 3_000_000 + 10_000 * seed };
+        let none = Constraints::default();
+        let opt = optimal(&SegmentCosts::compute(&chain), &budget, &none).unwrap();
+        let got = optimal_banded(&chain, &budget, &none, &opts(16, Some(0.0))).unwrap();
+        check_certificate(&chain, &got, opt.expected_residual_entropy_bits, &budget);
+        assert!(
+            got.selection.selected.iter().map(|&t| sizes[t]).sum::<u64>()
+                <= 3_000_000 + 10_000 * seed
+        );
+        certified += usize::from(got.gap_bits < 1e-9);
+    }
+    assert_eq!(certified, 4, "the label setting left a price gap open");
+}

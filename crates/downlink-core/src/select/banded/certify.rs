@@ -6,6 +6,7 @@ use super::super::problem::Problem;
 use super::super::{Budget, Constraints, SelectError, Selection};
 use super::bounds::BandedBounds;
 use super::knapsack::knapsack_moves;
+use super::labels::least_bound;
 use super::local_search::{exchange_moves, shift_moves, Exchange};
 use super::nodes::Nodes;
 use super::priced::search_price;
@@ -85,6 +86,19 @@ pub fn optimal_banded(
     let mut lb = 0.0f64; // ER >= 0
     let mut hint = None;
     let mut prev_gap = f64::INFINITY;
+    // Keeps `cand` when it is feasible and its exact ER is the best so far. Every candidate
+    // holds the required images and fits by construction; one that did not would never be
+    // returned.
+    let consider = |best: &mut Option<(Vec<usize>, f64)>, cand: Vec<usize>| {
+        if !prob.fits(budget, &cand) || must.iter().any(|m| cand.binary_search(m).is_err()) {
+            return Ok::<bool, SelectError>(false);
+        }
+        let er = expected_residual_entropy(chain, &cand)?;
+        if best.as_ref().is_none_or(|(_, b)| er < *b) {
+            *best = Some((cand, er));
+        }
+        Ok(true)
+    };
     let stop = loop {
         let bounds = BandedBounds::compute(chain, w);
         let out = search_price(&bounds, &nodes, tol, hint);
@@ -140,15 +154,22 @@ pub fn optimal_banded(
                 cands.push(fill(c)?);
             }
         }
+        let mut least = f64::INFINITY; // least bound of a feasible candidate
         for cand in cands {
-            // Every candidate holds the required images by construction; one that did not (or
-            // that does not fit) is never returned.
-            if !prob.fits(budget, &cand) || must.iter().any(|m| cand.binary_search(m).is_err()) {
-                continue;
+            let bound = bounds.subset_bound(&cand);
+            if consider(&mut best, cand)? {
+                least = least.min(bound);
             }
-            let er = expected_residual_entropy(chain, &cand)?;
-            if best.as_ref().is_none_or(|(_, b)| er < *b) {
-                best = Some((cand, er));
+        }
+        let er = best.as_ref().expect("the feasible side of the bracket fits").1;
+        if !prob.is_count && er - lb > tol && least < f64::INFINITY {
+            // The price gap is still open: the least bound within the budget by label setting,
+            // when the traverse is short enough (a lower bound at least the Lagrangian one).
+            if let Some((exact_lb, path)) = least_bound(&bounds, &nodes, out.lb_lam, least) {
+                lb = lb.max(exact_lb);
+                if let Some(path) = path {
+                    consider(&mut best, path)?;
+                }
             }
         }
         let (sel, er) = best.as_ref().expect("the feasible side of the bracket fits");

@@ -18,6 +18,10 @@ pub(super) const WINDOW_OPTIONS: usize = 8;
 /// offsets fits; beyond it they are counted in coarser units, rounded up (never infeasible).
 pub(super) const KNAPSACK_CELLS: usize = 1 << 18;
 
+/// Most cells per group of the knapsack: a few groups (a short traverse) get a coarser axis
+/// rather than [`KNAPSACK_CELLS`] each.
+pub(super) const GROUP_CELLS: usize = 4096;
+
 /// Most size decrease the knapsack's offsets cover below zero, in units of the largest size
 /// change of one option; lower offsets are held at the bottom (rounded up, never infeasible).
 pub(super) const FREED_SPANS: u128 = 2;
@@ -172,20 +176,21 @@ fn window_options(
 /// choice lowers the bound by more than rounding.
 ///
 /// Offsets run over `[-D, unspent + D]`, `D` = the options' total size decrease, at most
-/// [`FREED_SPANS`] times the largest size change of one option, in units of `q` bytes (1 while the
-/// range fits [`KNAPSACK_CELLS`]), each option's change rounded up to a whole unit; the answer
-/// is the best offset up to `unspent`. An offset below `-D` is kept at `-D` (its true offset is
-/// lower), one above `unspent + D` is dropped (later options cannot bring it back within the
-/// budget when `D` is the whole decrease): every choice the DP takes as fitting fits in bytes,
-/// and the DP is exact when the decrease is at most `D` and `q = 1`. `O(G C W)` time,
-/// `O(G C)` memory.
+/// [`FREED_SPANS`] times the largest size change of one option, in units of `q` bytes (1 while
+/// the range fits [`KNAPSACK_CELLS`], or [`GROUP_CELLS`] per group when fewer), each option's
+/// change rounded up to a whole unit; the answer is the best offset up to `unspent`. An offset
+/// below `-D` is kept at `-D` (its true offset is lower), one above `unspent + D` is dropped
+/// (later options cannot bring it back within the budget when `D` is the whole decrease): every
+/// choice the DP takes as fitting fits in bytes, and the DP is exact when the decrease is at
+/// most `D` and `q = 1`. `O(G C W)` time, `O(G C)` memory.
 fn solve(groups: &[&[Opt]], unspent: u128) -> Option<Vec<Option<usize>>> {
     let span = groups.iter().flat_map(|g| g.iter()).map(|o| o.dc.unsigned_abs()).max()?;
     let freed: u128 =
         groups.iter().map(|g| g.iter().map(|o| (-o.dc).max(0) as u128).max().unwrap_or(0)).sum();
     let down = freed.min(span.saturating_mul(FREED_SPANS));
     let range = down.saturating_mul(2).saturating_add(unspent);
-    let q = range.div_ceil(KNAPSACK_CELLS as u128 - 1).max(1);
+    let most = KNAPSACK_CELLS.min(GROUP_CELLS * groups.len()) as u128;
+    let q = range.div_ceil(most - 1).max(1);
     let low = down.div_ceil(q) as usize; // cell of offset 0
     let top = low + (unspent / q) as usize; // cell of offset `unspent`
     let cells = top + down.div_ceil(q) as usize + 1;

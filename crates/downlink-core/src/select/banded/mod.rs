@@ -11,6 +11,7 @@
 mod bounds;
 mod certify;
 mod knapsack;
+mod labels;
 mod local_search;
 mod nodes;
 mod priced;
