@@ -3,16 +3,18 @@
 large-traverses.md, "Byte budgets").
 
 For each evidence kind (discrete `obs`, soft `lik_<state>`) and each length T a model is drawn as in
-large_cli.py (d = 3 states, stay 0.97 on the transition diagonal, accuracy 0.8 on the emission
-diagonal, the rest from a seeded Dirichlet), a traverse is sampled from it, and every image gets a
-size in bytes like a JPEG's: log-uniform over 10-60 kB (a seeded RNG). The budget is a tenth of the
-total size. `downlink select --method optimal --cost-budget B --cost-column cost --json` plans it
+large_cli.py (by default d = 3 states, stay 0.97 on the transition diagonal, accuracy 0.8 on the
+emission diagonal, the rest from a seeded Dirichlet; `--symmetric` spreads it evenly), a traverse
+is sampled from it, and every image gets a size in bytes like a JPEG's: log-uniform over 10-60 kB
+(`--dist uniform`: uniform), from a seeded RNG. The budget is a tenth of the total size
+(`--fraction`). `downlink select --method optimal --cost-budget B --cost-column cost --json` plans it
 under `/usr/bin/time -v` (auto route: the exact cost DP would need (B/g + 1)(T + 1) cells), and
 `downlink evaluate --subset-file` scores the returned subset. Prints T, evidence, seconds, peak MiB,
 route, band, band_stop, gap_bits, tolerance_bits (1e-6 x prior ER), the images and bytes left
 unspent, and whether the reported ER equals evaluate's.
 
 Usage: python3 bench/byte_budget.py [--bin target/release/downlink] [--sizes 1e5,1e6] [--seed 7]
+       [--model 3,0.97,0.8] [--symmetric] [--dist uniform] [--fraction 0.1] [--evidence soft]
 Needs NumPy. Exits 1 when a check fails (gap above tolerance, ER mismatch, budget exceeded).
 """
 
@@ -36,6 +38,22 @@ def jpeg_sizes(rng, length, dist):
     return np.exp(rng.uniform(np.log(10_000), np.log(60_000), length)).astype(np.int64)
 
 
+def write_case(tmp, rng, soft, length, symmetric, spec):
+    """The model (drawn as in large_cli.py, or symmetric) and a traverse sampled from it."""
+    d, stay, acc = spec.split(",")
+    d, stay, acc = int(d), float(stay), float(acc)
+    if not symmetric:
+        return large_cli.write_case(tmp, rng, d, stay, acc, soft, length)
+    init = np.full(d, 1 / d)
+    trans = np.full((d, d), (1 - stay) / (d - 1)) + np.eye(d) * (stay - (1 - stay) / (d - 1))
+    emis = np.full((d, d), (1 - acc) / (d - 1)) + np.eye(d) * (acc - (1 - acc) / (d - 1))
+    _, obs = large_cli.sample(rng, init, trans, emis, length)
+    model, trav = os.path.join(tmp, "model.toml"), os.path.join(tmp, "traverse.csv")
+    large_cli.write_model(model, init, trans, emis)
+    large_cli.write_traverse(trav, rng, obs, emis, soft)
+    return model, trav
+
+
 def add_costs(trav, sizes):
     """Appends a `cost` column to the traverse CSV."""
     lines = open(trav).read().splitlines()
@@ -51,6 +69,10 @@ def main():
     ap.add_argument("--seed", type=int, default=7)
     ap.add_argument("--evidence", default="discrete,soft")
     ap.add_argument("--dist", default="loguniform", help="loguniform or uniform sizes")
+    ap.add_argument("--model", default="3,0.97,0.8", help="states,stay,accuracy")
+    ap.add_argument("--fraction", type=float, default=0.1, help="budget / total size")
+    ap.add_argument("--symmetric", action="store_true",
+                    help="the symmetric model (equal off-diagonals) instead of a drawn one")
     ap.add_argument("--keep", default=None, help="write the files into this directory and keep them")
     ap.add_argument("--extra", default="", help="extra arguments for select, space-separated")
     args = ap.parse_args()
@@ -62,14 +84,14 @@ def main():
         tmp = args.keep or scratch
         for length in (int(float(s)) for s in args.sizes.split(",")):
             for soft in (e == "soft" for e in args.evidence.split(",")):
-                model, trav = large_cli.write_case(tmp, rng, 3, 0.97, 0.8, soft, length)
+                model, trav = write_case(tmp, rng, soft, length, args.symmetric, args.model)
                 sizes = jpeg_sizes(rng, length, args.dist)
                 add_costs(trav, sizes)
                 if args.keep:
                     tag = f"{length}_{'soft' if soft else 'discrete'}"
                     os.replace(trav, trav := os.path.join(tmp, f"traverse_{tag}.csv"))
                     os.replace(model, model := os.path.join(tmp, f"model_{tag}.toml"))
-                budget = int(sizes.sum()) // 10
+                budget = int(sizes.sum() * args.fraction)
                 cmd = [args.bin, "select", trav, "--model", model, "--method", "optimal",
                        "--cost-budget", str(budget), "--cost-column", "cost", "--json"]
                 cmd += args.extra.split()

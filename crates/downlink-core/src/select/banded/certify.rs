@@ -32,9 +32,15 @@ const STALL_SLACK: f64 = 0.1;
 ///    (every `lam >= 0` against `cost(S) <= B`). Bisection on `lam` finds the price at which
 ///    the minimiser's count crosses `k`; the two minimisers on either side are spliced into one
 ///    of exactly `k` images.
-/// 3. The returned subset is scored exactly, `ER(S)` in `O(T d^3)`; `OPT` lies in
+/// 3. Under a cost budget the candidates are improved on the bounds: shifts, exchanges, and
+///    rounds of a multiple-choice knapsack over independent window rewrites that spend the
+///    unspent budget at the least rise of the bound. While the gap stays open, and the traverse
+///    is short enough (a few thousand images), label setting over (node, size) pruned by the
+///    Lagrangian completion bound gives `min { bound(S) : cost(S) <= B }` itself, a lower bound
+///    at least `LB`, and a subset attaining it.
+/// 4. The returned subset is scored exactly, `ER(S)` in `O(T d^3)`; `OPT` lies in
 ///    `[LB, ER(S)]`.
-/// 4. While the gap exceeds the tolerance, `w` doubles (up to what `max_memory` allows, or the
+/// 5. While the gap exceeds the tolerance, `w` doubles (up to what `max_memory` allows, or the
 ///    whole traverse), unless doubling stopped shrinking the gap; [`Certified::band_stop`] says
 ///    which of these ended the search.
 ///
@@ -42,7 +48,10 @@ const STALL_SLACK: f64 = 0.1;
 ///
 /// # Complexity
 /// `O(T w d^3)` for the bounds and `O(T w)` per price tried (tens of prices), for each band
-/// tried; `O(T w)` memory.
+/// tried; `O(T w)` memory. Under a cost budget, `O(k P + G C W)` per knapsack round (`k`
+/// images, `P <= 96^2 / 2` rewrites per window, `G = 64` windows of `W <= 8` options over
+/// `C <= 2^18` cells; at most 8 rounds on two candidates) and, where it runs, `O(sum (f(n) - n)
+/// + N log N)` for the label setting (`f(n)` the next required node, `N <= 3e6` labels).
 ///
 /// ```
 /// use downlink_core::hmm::{posterior_chain, Evidence, Hmm};

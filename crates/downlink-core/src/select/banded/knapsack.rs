@@ -28,7 +28,7 @@ pub(super) const FREED_SPANS: u128 = 2;
 
 /// Widest window, in nodes, whose pairs of images are tried (`O(width^2)` options); wider
 /// windows (sparse budgets) get the removal and the single positions only.
-pub(super) const PAIR_WIDTH: usize = 48;
+pub(super) const PAIR_WIDTH: usize = 96;
 
 /// Rounds of [`knapsack_moves`]: each round alternates which selected images are free to
 /// change, and the rounds stop early when one gains nothing.
