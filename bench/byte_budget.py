@@ -74,6 +74,7 @@ def main():
     ap.add_argument("--symmetric", action="store_true",
                     help="the symmetric model (equal off-diagonals) instead of a drawn one")
     ap.add_argument("--keep", default=None, help="write the files into this directory and keep them")
+    ap.add_argument("--verbose", action="store_true", help="print select's stderr")
     ap.add_argument("--extra", default="", help="extra arguments for select, space-separated")
     args = ap.parse_args()
     rng = np.random.default_rng(args.seed)
@@ -101,7 +102,8 @@ def main():
                     failed = True
                     continue
                 out = json.loads(proc.stdout)
-                sys.stderr.write(proc.stderr.split("\tCommand being timed")[0])
+                if args.verbose:  # select's own messages (warnings), without time's report
+                    sys.stderr.write(proc.stderr.split("\tCommand being timed")[0])
                 subset = os.path.join(tmp, "subset.txt")
                 with open(subset, "w") as f:
                     f.write("\n".join(str(i) for i in out["selected"]) + "\n")

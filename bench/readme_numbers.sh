@@ -278,7 +278,9 @@ if "large" in blocks:
     parts.append(meta("large") + "\n\n`bench/large_cli.py` draws a model per case, samples a "
                  "traverse, plans it with `downlink select --method optimal --budget T/10 --json` "
                  "and scores the subset with `downlink evaluate --subset-file`; "
-                 "`bench/cost_budget_gap.py` does the same with sizes in bytes and a cost budget. "
+                 "`bench/cost_budget_gap.py` does the same with sizes in bytes and a cost budget, "
+                 "`bench/byte_budget.py` with JPEG-like sizes (10-60 kB) and a budget of a tenth "
+                 "of the total. "
                  "The route is described in [design/large-traverses.md](design/large-traverses.md).\n")
     parts.append(tsv_tables("large"))
 parts.append("## Whole commands\n")
@@ -566,6 +568,8 @@ sec_large() {
   "$V/bin/python" bench/large_cli.py --bin "$D" --sizes 1e5,1e6
   echo "\$ python bench/cost_budget_gap.py --sizes 1e4,1e5"
   "$V/bin/python" bench/cost_budget_gap.py --bin "$D" --sizes 1e4,1e5
+  echo "\$ python bench/byte_budget.py --sizes 1e5,1e6"
+  "$V/bin/python" bench/byte_budget.py --bin "$D" --sizes 1e5,1e6
 }
 
 for s in "${SECTIONS[@]}"; do

@@ -6,7 +6,7 @@ use super::super::problem::Problem;
 use super::super::{Budget, Constraints, SelectError, Selection};
 use super::bounds::BandedBounds;
 use super::knapsack::knapsack_moves;
-use super::labels::least_bound;
+use super::labels::{least_bound, LABEL_BYTES};
 use super::local_search::{exchange_moves, shift_moves, Exchange};
 use super::nodes::Nodes;
 use super::priced::search_price;
@@ -174,7 +174,11 @@ pub fn optimal_banded(
         if !prob.is_count && er - lb > tol && least < f64::INFINITY {
             // The price gap is still open: the least bound within the budget by label setting,
             // when the traverse is short enough (a lower bound at least the Lagrangian one).
-            if let Some((exact_lb, path)) = least_bound(&bounds, &nodes, out.lb_lam, least) {
+            // Half the memory the bounds leave is the labels' allowance.
+            let room = options.max_memory.saturating_sub(BandedBounds::memory_bytes(t, w)) / 2;
+            let max_labels = usize::try_from(room / LABEL_BYTES).unwrap_or(usize::MAX);
+            let ls = least_bound(&bounds, &nodes, out.lb_lam, least, max_labels);
+            if let Some((exact_lb, path)) = ls {
                 lb = lb.max(exact_lb);
                 if let Some(path) = path {
                     consider(&mut best, path)?;

@@ -10,8 +10,9 @@ use super::nodes::Nodes;
 /// images (`T^2 / 2` evaluations with no required image).
 pub(super) const LABEL_WORK: u128 = 60_000_000;
 
-/// Most labels created; past it the search gives up (the Lagrangian bound stands).
-pub(super) const LABEL_CAP: usize = 3_000_000;
+/// Bytes per label created, as [`least_bound`] counts them against its memory: a pending
+/// label (24 bytes) and its kept copy with its node (32).
+pub(super) const LABEL_BYTES: u64 = 56;
 
 /// One label: a partial subset ending at a node.
 #[derive(Clone, Copy)]
@@ -26,7 +27,8 @@ struct Label {
 
 /// The least bound of a subset within the budget, `OPT_L = min { bound(S) : cost(S) <= B }`, as
 /// a proven lower bound `OPT_L - delta` (`delta` covers rounding), and the subset attaining it
-/// when its bound is below `ub`; `None` when the search exceeds [`LABEL_WORK`] or [`LABEL_CAP`].
+/// when its bound is below `ub`; `None` when the search exceeds [`LABEL_WORK`] or would create
+/// more than `max_labels` labels (`memory / LABEL_BYTES` for a memory allowance).
 ///
 /// `ub` must be the bound of a subset within the budget (so `OPT_L <= ub`), and `lam >= 0`.
 ///
@@ -45,12 +47,13 @@ struct Label {
 ///
 /// # Complexity
 /// `O(sum (f(n) - n))` for `g` and the successor lists (at most [`LABEL_WORK`]), plus
-/// `O(N log N)` for `N` labels (at most [`LABEL_CAP`]); `O(T + N)` memory.
+/// `O(N log N)` for `N` labels (at most `max_labels`); `O(T + N)` memory.
 pub(super) fn least_bound(
     costs: &impl SegmentCost,
     nodes: &Nodes,
     lam: f64,
     ub: f64,
+    max_labels: usize,
 ) -> Option<(f64, Option<Vec<usize>>)> {
     let end = nodes.prob.t_len + 1;
     let budget = nodes.budget;
@@ -138,7 +141,7 @@ pub(super) fn least_bound(
                 pending[m].push(Label { cost, value, parent: (first + i) as u32 });
                 created += 1;
             }
-            if created > LABEL_CAP {
+            if created > max_labels {
                 return None;
             }
         }
@@ -194,7 +197,7 @@ mod tests {
             let nodes = Nodes::new(&prob);
             let lam = rng.gen_range(0.0..0.3);
             let ub = opt + 1.0;
-            let (lb, path) = least_bound(&exact, &nodes, lam, ub).unwrap();
+            let (lb, path) = least_bound(&exact, &nodes, lam, ub, 1 << 20).unwrap();
             assert!((lb - opt).abs() < 1e-9, "case {case}: {lb} vs {opt}");
             let path = path.unwrap();
             assert!(prob.fits(&budget, &path), "case {case}");
@@ -202,10 +205,10 @@ mod tests {
             assert!(cons.must_not.iter().all(|m| !path.contains(m)), "case {case}");
             let er = expected_residual_entropy(&chain, &path).unwrap();
             assert!((er - opt).abs() < 1e-9, "case {case}: {er} vs {opt}");
-            let (at_opt, none) = least_bound(&exact, &nodes, lam, opt).unwrap();
+            let (at_opt, none) = least_bound(&exact, &nodes, lam, opt, 1 << 20).unwrap();
             assert!(none.is_none() && at_opt <= opt && at_opt > opt - 1e-9, "case {case}");
             let band = BandedBounds::compute(&chain, 1 + case % 3);
-            let (narrow, _) = least_bound(&band, &nodes, lam, ub).unwrap();
+            let (narrow, _) = least_bound(&band, &nodes, lam, ub, 1 << 20).unwrap();
             assert!(narrow <= opt + 1e-12, "case {case}: {narrow} above {opt}");
         }
     }
