@@ -174,8 +174,9 @@ pub fn optimal_banded(
         if !prob.is_count && er - lb > tol && least < f64::INFINITY {
             // The price gap is still open: the least bound within the budget by label setting,
             // when the traverse is short enough (a lower bound at least the Lagrangian one).
-            // Half the memory the bounds leave is the labels' allowance.
-            let room = options.max_memory.saturating_sub(BandedBounds::memory_bytes(t, w)) / 2;
+            // A third of the memory the bounds leave is the labels' allowance (the vectors that
+            // hold them may grow to twice their length).
+            let room = options.max_memory.saturating_sub(BandedBounds::memory_bytes(t, w)) / 3;
             let max_labels = usize::try_from(room / LABEL_BYTES).unwrap_or(usize::MAX);
             let ls = least_bound(&bounds, &nodes, out.lb_lam, least, max_labels);
             if let Some((exact_lb, path)) = ls {
