@@ -271,7 +271,7 @@ fn solve(groups: &[&[Opt]], unspent: u128) -> Option<Vec<Option<usize>>> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::hmm::{posterior_chain, Evidence, Hmm};
+    use crate::hmm::Hmm;
     use crate::select::banded::bounds::BandedBounds;
     use crate::select::problem::Problem;
     use crate::select::{Budget, Constraints};
@@ -360,9 +360,7 @@ mod tests {
         for case in 0..40 {
             let hmm = Hmm::symmetric(2 + case % 2, 0.95, 0.8).unwrap();
             let t_len = rng.gen_range(20..400);
-            let symbols: Vec<usize> = (0..t_len).map(|_| rng.gen_range(0..2 + case % 2)).collect();
-            let chain =
-                posterior_chain(&hmm, &Evidence::from_symbols(&hmm, &symbols).unwrap()).unwrap();
+            let chain = super::super::random_chain(&hmm, &mut rng, t_len);
             let costs: Vec<u64> = (0..t_len).map(|_| rng.gen_range(10_000..60_000)).collect();
             let b: u64 = costs.iter().sum::<u64>() / 8;
             let budget = Budget::Cost { costs: costs.clone(), budget: b };

@@ -57,6 +57,8 @@ pub(super) fn least_bound(
 ) -> Option<(f64, Option<Vec<usize>>)> {
     let end = nodes.prob.t_len + 1;
     let budget = nodes.budget;
+    // Parents are `u32` indices into the kept labels.
+    let max_labels = max_labels.min(u32::MAX as usize - 1);
     let usable = |m: usize| m == end || nodes.cand[m];
     // The next required node after each node (or the end): no segment jumps over it.
     let mut next_forced = vec![end; end + 1];
@@ -163,7 +165,7 @@ pub(super) fn least_bound(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::hmm::{posterior_chain, Evidence, Hmm};
+    use crate::hmm::Hmm;
     use crate::select::banded::bounds::BandedBounds;
     use crate::select::problem::Problem;
     use crate::select::{expected_residual_entropy, optimal, Budget, Constraints, SegmentCosts};
@@ -180,9 +182,7 @@ mod tests {
             let d = 2 + case % 2;
             let hmm = Hmm::symmetric(d, 0.9, 0.8).unwrap();
             let t_len = rng.gen_range(4..60);
-            let symbols: Vec<usize> = (0..t_len).map(|_| rng.gen_range(0..d)).collect();
-            let chain =
-                posterior_chain(&hmm, &Evidence::from_symbols(&hmm, &symbols).unwrap()).unwrap();
+            let chain = super::super::random_chain(&hmm, &mut rng, t_len);
             let costs: Vec<u64> = (0..t_len).map(|_| rng.gen_range(1..9)).collect();
             let b = costs.iter().sum::<u64>() * rng.gen_range(1..5) / 10 + 8;
             let budget = Budget::Cost { costs: costs.clone(), budget: b };

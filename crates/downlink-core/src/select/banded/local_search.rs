@@ -249,7 +249,7 @@ pub(super) enum Exchange {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::hmm::{posterior_chain, Evidence, Hmm};
+    use crate::hmm::Hmm;
     use crate::select::banded::bounds::BandedBounds;
     use crate::select::problem::Problem;
     use crate::select::{expected_residual_entropy, Budget, Constraints, SegmentCosts};
@@ -265,9 +265,7 @@ mod tests {
         for case in 0..30 {
             let hmm = Hmm::symmetric(2 + case % 2, 0.9, 0.8).unwrap();
             let t_len = rng.gen_range(6..120);
-            let symbols: Vec<usize> = (0..t_len).map(|_| rng.gen_range(0..2 + case % 2)).collect();
-            let chain =
-                posterior_chain(&hmm, &Evidence::from_symbols(&hmm, &symbols).unwrap()).unwrap();
+            let chain = super::super::random_chain(&hmm, &mut rng, t_len);
             let costs: Vec<u64> = (0..t_len).map(|_| rng.gen_range(1..6)).collect();
             let budget = Budget::Cost { costs: costs.clone(), budget: t_len as u64 };
             let cons = Constraints { must: vec![t_len / 2], must_not: vec![] };
@@ -306,9 +304,7 @@ mod tests {
         for case in 0..60 {
             let hmm = Hmm::symmetric(2 + case % 3, 0.9, 0.75).unwrap();
             let t_len = rng.gen_range(5..300);
-            let symbols: Vec<usize> = (0..t_len).map(|_| rng.gen_range(0..2 + case % 3)).collect();
-            let chain =
-                posterior_chain(&hmm, &Evidence::from_symbols(&hmm, &symbols).unwrap()).unwrap();
+            let chain = super::super::random_chain(&hmm, &mut rng, t_len);
             let costs: Vec<u64> = (0..t_len).map(|_| rng.gen_range(1..9)).collect();
             let budget = Budget::Cost { costs: costs.clone(), budget: 4 * t_len as u64 / 3 };
             let must = vec![t_len / 2];

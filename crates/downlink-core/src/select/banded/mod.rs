@@ -20,3 +20,16 @@ mod route;
 pub use bounds::BandedBounds;
 pub use certify::optimal_banded;
 pub use route::{BandStop, Certified, Route, RouteOptions};
+
+/// A chain of `hmm` with `t_len` symbols drawn uniformly from `rng`: the random traverses of
+/// this module's tests.
+#[cfg(test)]
+fn random_chain(
+    hmm: &crate::hmm::Hmm,
+    rng: &mut impl rand::Rng,
+    t_len: usize,
+) -> crate::hmm::PosteriorChain {
+    use crate::hmm::{posterior_chain, Evidence};
+    let symbols: Vec<usize> = (0..t_len).map(|_| rng.gen_range(0..hmm.n_states())).collect();
+    posterior_chain(hmm, &Evidence::from_symbols(hmm, &symbols).unwrap()).unwrap()
+}
