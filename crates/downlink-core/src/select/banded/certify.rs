@@ -35,7 +35,7 @@ const STALL_SLACK: f64 = 0.1;
 /// 3. Under a cost budget the candidates are improved on the bounds: shifts, exchanges, and
 ///    rounds of a multiple-choice knapsack over independent window rewrites that spend the
 ///    unspent budget at the least rise of the bound. While the gap stays open, and the traverse
-///    is short enough (a few thousand images), label setting over (node, size) pruned by the
+///    is short enough (up to about 28,000 images), label setting over (node, size) pruned by the
 ///    Lagrangian completion bound gives `min { bound(S) : cost(S) <= B }` itself, a lower bound
 ///    at least `LB`, and a subset attaining it.
 /// 4. The returned subset is scored exactly, `ER(S)` in `O(T d^3)`; `OPT` lies in

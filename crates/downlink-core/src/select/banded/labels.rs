@@ -6,9 +6,9 @@ use super::super::segment_costs::SegmentCost;
 use super::nodes::Nodes;
 
 /// Most successor evaluations, summed over the nodes (`sum (f(n) - n)`, `f(n)` the next required
-/// node or the end): the label setting is tried only below it, on traverses of a few thousand
-/// images (`T^2 / 2` evaluations with no required image).
-pub(super) const LABEL_WORK: u128 = 60_000_000;
+/// node or the end): the label setting is tried only below it, on traverses of up to about
+/// 28,000 images (`T^2 / 2` evaluations with no required image, a few seconds).
+pub(super) const LABEL_WORK: u128 = 400_000_000;
 
 /// Bytes per label created, as [`least_bound`] counts them against its memory: a pending
 /// label (24 bytes) and its kept copy with its node (32).

@@ -139,7 +139,7 @@ pub enum BandStop {
     MemoryLimit,
     /// The band covers the whole traverse, or doubling it no longer shrank the gap: a wider band
     /// does not close what is left, which lies between the lower bound (the price, Lagrangian,
-    /// bound; under a cost budget on a traverse of a few thousand images, the least bound within
+    /// bound; under a cost budget on a traverse of up to about 28,000 images, the least bound within
     /// the budget by label setting) and the best subset found. Under a cost budget the first is
     /// the price's own gap: the sizes of the images chosen at a price rarely add up to the
     /// budget.
