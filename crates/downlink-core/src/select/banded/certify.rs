@@ -5,6 +5,8 @@ use super::super::evaluate::expected_residual_entropy;
 use super::super::problem::Problem;
 use super::super::{Budget, Constraints, SelectError, Selection};
 use super::bounds::BandedBounds;
+use super::knapsack::knapsack_moves;
+use super::labels::{least_bound, LABEL_BYTES};
 use super::local_search::{exchange_moves, shift_moves, Exchange};
 use super::nodes::Nodes;
 use super::priced::search_price;
@@ -30,9 +32,15 @@ const STALL_SLACK: f64 = 0.1;
 ///    (every `lam >= 0` against `cost(S) <= B`). Bisection on `lam` finds the price at which
 ///    the minimiser's count crosses `k`; the two minimisers on either side are spliced into one
 ///    of exactly `k` images.
-/// 3. The returned subset is scored exactly, `ER(S)` in `O(T d^3)`; `OPT` lies in
+/// 3. Under a cost budget the candidates are improved on the bounds: shifts, exchanges, and
+///    rounds of a multiple-choice knapsack over independent window rewrites that spend the
+///    unspent budget at the least rise of the bound. While the gap stays open, and the traverse
+///    is short enough (up to about 28,000 images), label setting over (node, size) pruned by the
+///    Lagrangian completion bound gives `min { bound(S) : cost(S) <= B }` itself, a lower bound
+///    at least `LB`, and a subset attaining it.
+/// 4. The returned subset is scored exactly, `ER(S)` in `O(T d^3)`; `OPT` lies in
 ///    `[LB, ER(S)]`.
-/// 4. While the gap exceeds the tolerance, `w` doubles (up to what `max_memory` allows, or the
+/// 5. While the gap exceeds the tolerance, `w` doubles (up to what `max_memory` allows, or the
 ///    whole traverse), unless doubling stopped shrinking the gap; [`Certified::band_stop`] says
 ///    which of these ended the search.
 ///
@@ -40,7 +48,10 @@ const STALL_SLACK: f64 = 0.1;
 ///
 /// # Complexity
 /// `O(T w d^3)` for the bounds and `O(T w)` per price tried (tens of prices), for each band
-/// tried; `O(T w)` memory.
+/// tried; `O(T w)` memory. Under a cost budget, `O(k P + G C W)` per knapsack round (`k`
+/// images, `P <= 96^2 / 2` rewrites per window, `G = 64` windows of `W <= 8` options over
+/// `C <= 2^18` cells; at most 8 rounds on two candidates) and, where it runs, `O(sum (f(n) - n)
+/// + N log N)` for the label setting (`f(n)` the next required node, `N <= 3e6` labels).
 ///
 /// ```
 /// use downlink_core::hmm::{posterior_chain, Evidence, Hmm};
@@ -84,6 +95,19 @@ pub fn optimal_banded(
     let mut lb = 0.0f64; // ER >= 0
     let mut hint = None;
     let mut prev_gap = f64::INFINITY;
+    // Keeps `cand` when it is feasible and its exact ER is the best so far. Every candidate
+    // holds the required images and fits by construction; one that did not would never be
+    // returned.
+    let consider = |best: &mut Option<(Vec<usize>, f64)>, cand: Vec<usize>| {
+        if !prob.fits(budget, &cand) || must.iter().any(|m| cand.binary_search(m).is_err()) {
+            return Ok::<bool, SelectError>(false);
+        }
+        let er = expected_residual_entropy(chain, &cand)?;
+        if best.as_ref().is_none_or(|(_, b)| er < *b) {
+            *best = Some((cand, er));
+        }
+        Ok(true)
+    };
     let stop = loop {
         let bounds = BandedBounds::compute(chain, w);
         let out = search_price(&bounds, &nodes, tol, hint);
@@ -121,16 +145,45 @@ pub fn optimal_banded(
                 }
             }
             cands.extend(improved);
-        }
-        for cand in cands {
-            // Every candidate holds the required images by construction; one that did not (or
-            // that does not fit) is never returned.
-            if !prob.fits(budget, &cand) || must.iter().any(|m| cand.binary_search(m).is_err()) {
-                continue;
+            // Then the knapsack step on the priced minimiser and on the candidate of least
+            // bound: the unspent budget spent to the byte (or freed) at the least bound.
+            let feasible: Vec<&Vec<usize>> =
+                cands.iter().filter(|c| prob.fits(budget, c)).collect();
+            let bound_of = |c: &[usize]| bounds.subset_bound(c);
+            let least = feasible.iter().min_by(|a, b| bound_of(a).total_cmp(&bound_of(b)));
+            let mut picks: Vec<Vec<usize>> =
+                feasible.first().map(|c| (*c).clone()).into_iter().collect();
+            if let Some(c) = least {
+                picks.push((*c).clone());
             }
-            let er = expected_residual_entropy(chain, &cand)?;
-            if best.as_ref().is_none_or(|(_, b)| er < *b) {
-                best = Some((cand, er));
+            let limit = least.map_or(tol, |c| (bound_of(c) - out.lower_bound).max(tol));
+            for mut c in picks {
+                knapsack_moves(&bounds, &nodes, out.lb_lam, limit, &mut c);
+                shift_moves(&bounds, &nodes, &mut c);
+                cands.push(fill(c)?);
+            }
+        }
+        let mut least = f64::INFINITY; // least bound of a feasible candidate
+        for cand in cands {
+            let bound = bounds.subset_bound(&cand);
+            if consider(&mut best, cand)? {
+                least = least.min(bound);
+            }
+        }
+        let er = best.as_ref().expect("the feasible side of the bracket fits").1;
+        if !prob.is_count && er - lb > tol && least < f64::INFINITY {
+            // The price gap is still open: the least bound within the budget by label setting,
+            // when the traverse is short enough (a lower bound at least the Lagrangian one).
+            // A third of the memory the bounds leave is the labels' allowance (the vectors that
+            // hold them may grow to twice their length).
+            let room = options.max_memory.saturating_sub(BandedBounds::memory_bytes(t, w)) / 3;
+            let max_labels = usize::try_from(room / LABEL_BYTES).unwrap_or(usize::MAX);
+            let ls = least_bound(&bounds, &nodes, out.lb_lam, least, max_labels);
+            if let Some((exact_lb, path)) = ls {
+                lb = lb.max(exact_lb);
+                if let Some(path) = path {
+                    consider(&mut best, path)?;
+                }
             }
         }
         let (sel, er) = best.as_ref().expect("the feasible side of the bracket fits");
