@@ -185,9 +185,14 @@ impl GreyImage {
     /// std::fs::remove_dir_all(&dir).unwrap();
     /// ```
     pub fn load(path: &Path) -> Result<GreyImage, TextureError> {
+        let bytes = std::fs::read(path)
+            .map_err(|source| TextureError::Io { path: path.to_path_buf(), source })?;
+        if bytes.starts_with(&[0xFF, 0xD8]) {
+            return GreyImage::decode_jpeg(path, &bytes);
+        }
         let open = || {
-            ::image::io::Reader::open(path)
-                .and_then(::image::io::Reader::with_guessed_format)
+            ::image::io::Reader::new(std::io::Cursor::new(&bytes[..]))
+                .with_guessed_format()
                 .map_err(|source| TextureError::Io { path: path.to_path_buf(), source })
         };
         let image_err = |e: ::image::ImageError| match e {
@@ -209,6 +214,55 @@ impl GreyImage {
         reader.limits(limits);
         let decoded = reader.decode().map_err(image_err)?;
         GreyImage::from_dynamic(&decoded)
+    }
+
+    /// A JPEG file's content (`bytes`, read from `path`) decoded with `zune-jpeg` and converted
+    /// as [`GreyImage::from_dynamic`] converts 8-bit images: a one-component (grey) JPEG is
+    /// decoded as luma, any other as RGB and then BT.601 luma. The header is read first and the
+    /// size checked against [`image_size_allowed`] before any pixel is decoded.
+    ///
+    /// `zune-jpeg` rather than the `image` crate's `jpeg-decoder`: about five times faster on
+    /// a 256x256 Navcam frame (0.35 ms against 1.7 ms, the latter mostly in the worker threads
+    /// it starts for every image above 128x128), and nearer to libjpeg-turbo's output (on the
+    /// AI4Mars frames about 0.5 % of the pixels differ from Pillow's by one level, against
+    /// 2.5 % for `jpeg-decoder`).
+    ///
+    /// # Complexity
+    /// `O(width * height)`.
+    fn decode_jpeg(path: &Path, bytes: &[u8]) -> Result<GreyImage, TextureError> {
+        use zune_core::colorspace::ColorSpace;
+        use zune_core::options::DecoderOptions;
+        let decode_err = |e: zune_jpeg::errors::DecodeErrors| TextureError::Decode {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        };
+        let side = MAX_IMAGE_SIDE as usize;
+        let options = DecoderOptions::default().set_max_width(side).set_max_height(side);
+        let mut decoder = zune_jpeg::JpegDecoder::new_with_options(bytes, options);
+        decoder.decode_headers().map_err(decode_err)?;
+        let (w, h) = decoder.dimensions().unwrap_or((0, 0));
+        let (width, height) =
+            (u32::try_from(w).unwrap_or(u32::MAX), u32::try_from(h).unwrap_or(u32::MAX));
+        if !image_size_allowed(width, height) {
+            return Err(TextureError::ImageDimensions { path: path.to_path_buf(), width, height });
+        }
+        let grey = decoder.get_input_colorspace() == Some(ColorSpace::Luma);
+        let out = if grey { ColorSpace::Luma } else { ColorSpace::RGB };
+        decoder.set_options(options.jpeg_set_out_colorspace(out));
+        let raw = decoder.decode().map_err(decode_err)?;
+        let channels = if grey { 1 } else { 3 };
+        if raw.len() != w * h * channels {
+            return Err(TextureError::Decode {
+                path: path.to_path_buf(),
+                message: format!("decoded {} bytes for a {w}x{h} image", raw.len()),
+            });
+        }
+        let data = if grey {
+            raw.iter().map(|&v| f64::from(v) / 255.0).collect()
+        } else {
+            rgb_luma(&raw, 3, 255.0)
+        };
+        GreyImage::new(w, h, data)
     }
 
     /// Width in pixels.
