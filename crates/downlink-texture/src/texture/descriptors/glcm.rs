@@ -260,15 +260,40 @@ pub fn cooccurrence(
     // The angles are in [0, pi), so dr >= 0; dc may be negative.
     let dr = dr as usize;
     let cols = if dc >= 0 { 0..width - dc as usize } else { dc.unsigned_abs()..width };
+    // The one-way counts of `(i, j)` first, in two tables for alternate columns so that a run
+    // of equal pairs does not wait on its own increment; the symmetric matrix is then
+    // `c + c^T`: the same sums modulo 2^32 as incrementing `(i, j)` and `(j, i)` pair by pair.
+    let n = levels * levels;
+    let mut one_way = vec![0u32; 2 * n];
+    let (even, odd) = one_way.split_at_mut(n);
+    let index = |a: u8, b: u8| {
+        let (i, j) = (usize::from(a), usize::from(b));
+        (i < levels && j < levels).then_some(i * levels + j)
+    };
     for r in 0..height - dr {
-        let here = &q[r * width..(r + 1) * width];
-        let there = &q[(r + dr) * width..(r + dr + 1) * width];
-        for c in cols.clone() {
-            let (i, j) = (here[c] as usize, there[c.wrapping_add_signed(dc)] as usize);
-            if i < levels && j < levels {
-                m[i * levels + j] = m[i * levels + j].wrapping_add(1);
-                m[j * levels + i] = m[j * levels + i].wrapping_add(1);
+        let here = &q[r * width..(r + 1) * width][cols.clone()];
+        let start = cols.start.wrapping_add_signed(dc);
+        let there = &q[(r + dr) * width..(r + dr + 1) * width][start..start + here.len()];
+        let (h2, t2) = (here.chunks_exact(2), there.chunks_exact(2));
+        let tail = h2.remainder().iter().zip(t2.remainder());
+        for (h, t) in h2.zip(t2) {
+            if let Some(k) = index(h[0], t[0]) {
+                even[k] = even[k].wrapping_add(1);
             }
+            if let Some(k) = index(h[1], t[1]) {
+                odd[k] = odd[k].wrapping_add(1);
+            }
+        }
+        for (&h, &t) in tail {
+            if let Some(k) = index(h, t) {
+                even[k] = even[k].wrapping_add(1);
+            }
+        }
+    }
+    for i in 0..levels {
+        for j in 0..levels {
+            let (ij, ji) = (i * levels + j, j * levels + i);
+            m[ij] = even[ij].wrapping_add(odd[ij]).wrapping_add(even[ji]).wrapping_add(odd[ji]);
         }
     }
     m
