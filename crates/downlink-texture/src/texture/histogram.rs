@@ -4,8 +4,9 @@
 //! normalised count of each texton is the histogram `h_j = #{pixels with texton j} / #pixels`.
 //!
 //! # Complexity
-//! `O(N k D)` for `N` pixels, `k` textons of dimension `D` (four pixels at a time, one per SIMD
-//! lane).
+//! `O(N k D)` for `N` pixels, `k` textons of dimension `D`: an `f32` screening of all textons,
+//! eight pixels at a time (one per SIMD lane), then an exact `f64` comparison of the few
+//! textons the screening cannot tell apart (see `counts_body`).
 
 use super::textons::Textons;
 
@@ -32,66 +33,145 @@ pub fn histogram(data: &[f64], textons: &Textons) -> Vec<f64> {
     h
 }
 
-/// Pixels searched together, one per SIMD lane.
-const LANES: usize = 4;
+/// Pixels searched together, one per `f32` SIMD lane.
+const LANES: usize = 8;
 
-/// The number of pixels whose nearest texton is each texton, with AVX2 where the processor has
-/// it.
+/// The number of pixels whose nearest texton is each texton, with AVX2 and FMA where the
+/// processor has them.
 fn counts(data: &[f64], textons: &Textons) -> Vec<usize> {
     #[cfg(target_arch = "x86_64")]
     if let Some(cpu) = super::strip::Avx2Fma::detect() {
-        // SAFETY: `cpu` proves the processor has AVX2, the only requirement of `counts_avx2`.
+        // SAFETY: `cpu` proves the processor has AVX2 and FMA, the only requirement of
+        // `counts_avx2`.
         return unsafe { counts_avx2(cpu, data, textons) };
     }
     counts_body(data, textons)
 }
 
-/// [`counts_body`] compiled for AVX2 (four pixels in one 256-bit register).
+/// [`counts_body`] compiled for AVX2 and FMA (eight pixels in one 256-bit register).
 ///
 /// # Safety
-/// `_cpu` proves that the processor has AVX2, which `#[target_feature]` requires of the caller;
-/// nothing else (the body is safe code).
+/// `_cpu` proves that the processor has AVX2 and FMA, which `#[target_feature]` requires of the
+/// caller; nothing else (the body is safe code).
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = "avx2,fma")]
 unsafe fn counts_avx2(_cpu: super::strip::Avx2Fma, data: &[f64], textons: &Textons) -> Vec<usize> {
     counts_body(data, textons)
 }
 
-/// The nearest texton of [`LANES`] pixels at a time: each squared distance is summed in the
-/// order [`Textons::nearest`] sums it, `(((0 + e_0^2) + e_1^2) + ...)` with `e = c - x`, and a
-/// texton replaces the best so far only when strictly nearer, so every pixel gets exactly the
-/// texton (ties to the lower index) that [`Textons::nearest`] gives it; the lanes only run four
-/// such searches side by side.
+/// The squared distance of `x` to centre `c` as [`Textons::nearest`] sums it:
+/// `(((0 + e_0^2) + e_1^2) + ...)` with `e = c - x`.
+#[inline(always)]
+fn exact_d2(c: &[f64], x: &[f64]) -> f64 {
+    let mut acc = 0.0;
+    for (c, x) in c.iter().zip(x) {
+        let e = c - x;
+        acc += e * e;
+    }
+    acc
+}
+
+/// The nearest texton of [`LANES`] pixels at a time, exactly the texton (ties to the lower
+/// index) that [`Textons::nearest`] gives each pixel, found in two steps:
+///
+/// 1. **Screening in `f32`.** For every texton `j`, `d_j = ||t_j||^2 - 2 x . t_j` (the squared
+///    distance less `||x||^2`, the same for every texton) as `D` fused multiply-adds per pixel
+///    on the pixel and the centres rounded to `f32`, eight pixels per register.
+/// 2. **Exact choice.** With `u = 2^-24` and `T` the largest centre norm, each `d_j` is within
+///    `B = 64 u (||x|| + T)^2` of its exact value (a rigorous bound on the rounding of `x`,
+///    of `-2 t_j`, of `||t_j||^2` and of the `D`-term fused sum is `u (9.1 T^2 + 20.2 ||x|| T)`
+///    for `D = 8`; the factor covers `D <= 8` with room, and the `f64` rounding of the exact sums), so a
+///    texton with `d_j > min d + 2 B` is strictly farther than the nearest in `f64` too. A
+///    pixel with a single candidate gets it; otherwise the candidates alone are compared by
+///    their `f64` distances, summed as [`Textons::nearest`] sums them, strictly nearer
+///    replacing, in index order. Either way the result is [`Textons::nearest`]'s bit for bit,
+///    and the dearer second step runs only near ties (a few pixels in a hundred on Navcam
+///    images).
+///
+/// The screening costs `D` multiply-adds per pixel and texton on eight lanes, against `2 D`
+/// operations on four lanes for the direct `f64` search: about a quarter of the work.
 #[inline(always)]
 fn counts_body(data: &[f64], textons: &Textons) -> Vec<usize> {
     let (k, dim) = (textons.k(), textons.dim().max(1));
+    let centres = textons.centres();
     let mut counts = vec![0usize; k];
-    let mut x = vec![[0.0; LANES]; dim];
+    if dim > SCREENED_DIM {
+        // Outside the screening's error analysis: the direct search.
+        for px in data.chunks_exact(dim) {
+            counts[textons.nearest(px).0] += 1;
+        }
+        return counts;
+    }
+    // The centres padded with zeros to `SCREENED_DIM` coordinates (zero terms add exactly 0).
+    let mut neg2t = vec![[0.0f32; SCREENED_DIM]; k];
+    for (t, c) in neg2t.iter_mut().zip(centres.chunks_exact(dim)) {
+        for (t, &c) in t.iter_mut().zip(c) {
+            *t = (-2.0 * c) as f32;
+        }
+    }
+    let norms2: Vec<f64> =
+        centres.chunks_exact(dim).map(|c| c.iter().map(|v| v * v).sum()).collect();
+    let tt: Vec<f32> = norms2.iter().map(|&v| v as f32).collect();
+    let t_max = norms2.iter().fold(0.0f64, |m, &v| m.max(v)).sqrt() as f32;
+    let bound = 64.0 * f32::EPSILON / 2.0;
+    let mut d = vec![[0.0f32; LANES]; k];
     let mut blocks = data.chunks_exact(dim * LANES);
     for block in &mut blocks {
+        let mut x = [[0.0f32; LANES]; SCREENED_DIM];
+        let mut xx = [0.0f32; LANES];
         for (l, px) in block.chunks_exact(dim).enumerate() {
             for (xd, &v) in x.iter_mut().zip(px) {
-                xd[l] = v;
+                xd[l] = v as f32;
+                xx[l] = xd[l].mul_add(xd[l], xx[l]);
             }
         }
-        let mut best = [f64::INFINITY; LANES];
-        let mut arg = [0usize; LANES];
-        for (j, c) in textons.centres().chunks_exact(dim).enumerate() {
-            let mut acc = [0.0; LANES];
-            for (xd, &cd) in x.iter().zip(c) {
+        let mut best = [f32::INFINITY; LANES];
+        for ((dj, t), &tt) in d.iter_mut().zip(&neg2t).zip(&tt) {
+            let mut acc = [tt; LANES];
+            for (xd, &t) in x.iter().zip(t) {
                 for l in 0..LANES {
-                    let e = cd - xd[l];
-                    acc[l] += e * e;
+                    acc[l] = xd[l].mul_add(t, acc[l]);
                 }
             }
             for l in 0..LANES {
-                if acc[l] < best[l] {
-                    best[l] = acc[l];
-                    arg[l] = j;
-                }
+                // Not `f32::min` (NaN rules): a NaN only leaves the pixel without candidates.
+                best[l] = if acc[l] < best[l] { acc[l] } else { best[l] };
+            }
+            *dj = acc;
+        }
+        let mut threshold = [0.0f32; LANES];
+        for l in 0..LANES {
+            let r = xx[l].sqrt() + t_max;
+            threshold[l] = best[l] + 2.0 * bound * r * r;
+        }
+        // The candidates of each lane: how many, and the last one.
+        let mut n = [0u32; LANES];
+        let mut last = [0u32; LANES];
+        for (j, dj) in d.iter().enumerate() {
+            for l in 0..LANES {
+                let c = dj[l] <= threshold[l];
+                n[l] += u32::from(c);
+                last[l] = if c { j as u32 } else { last[l] };
             }
         }
-        for &j in &arg {
+        for (l, px) in block.chunks_exact(dim).enumerate() {
+            let j = if n[l] == 1 {
+                last[l] as usize
+            } else if n[l] == 0 {
+                // Only for values the screening cannot order (NaN, overflow): search them all.
+                textons.nearest(px).0
+            } else {
+                let mut arg = (0, f64::INFINITY);
+                for (j, dj) in d.iter().enumerate() {
+                    if dj[l] <= threshold[l] {
+                        let e = exact_d2(&centres[j * dim..(j + 1) * dim], px);
+                        if e < arg.1 {
+                            arg = (j, e);
+                        }
+                    }
+                }
+                arg.0
+            };
             counts[j] += 1;
         }
     }
@@ -100,6 +180,10 @@ fn counts_body(data: &[f64], textons: &Textons) -> Vec<usize> {
     }
     counts
 }
+
+/// The most coordinates the `f32` screening handles (the MR8 textons have 8); centres of fewer
+/// are padded with zeros, of more searched directly.
+const SCREENED_DIM: usize = 8;
 
 #[cfg(test)]
 mod tests {
@@ -127,5 +211,30 @@ mod tests {
         let textons = Textons::new(2, vec![1.0, 1.0, 0.0, 0.0, 1.0, 1.0], 0, 0.0).unwrap();
         let data = [1.0, 1.0, 0.5, 0.5, 1.0, 1.0, 0.5, 0.5, 1.0, 1.0];
         assert_eq!(counts(&data, &textons), [5, 0, 0]);
+    }
+
+    /// Pixels a hair from the midpoint of two textons (and exactly on it), where the `f32`
+    /// screening cannot tell the two apart and the exact comparison decides.
+    #[test]
+    fn near_ties_are_decided_exactly() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let (k, dim) = (64, 8);
+        let centres: Vec<f64> = (0..k * dim).map(|_| rng.gen_range(-2.0..2.0)).collect();
+        let textons = Textons::new(dim, centres.clone(), 0, 0.0).unwrap();
+        let mut data = Vec::new();
+        for i in 0..4000 {
+            let (a, b) = (rng.gen_range(0..k), rng.gen_range(0..k));
+            let eps = [0.0, 1e-12, -1e-9, 3e-7, -1e-5][i % 5];
+            for d in 0..dim {
+                let mid = 0.5 * (centres[a * dim + d] + centres[b * dim + d]);
+                data.push(mid + eps * (centres[a * dim + d] - centres[b * dim + d]));
+            }
+        }
+        let mut expected = vec![0usize; k];
+        for x in data.chunks_exact(dim) {
+            expected[textons.nearest(x).0] += 1;
+        }
+        assert_eq!(counts(&data, &textons), expected);
+        assert_eq!(counts_body(&data, &textons), expected);
     }
 }
