@@ -82,6 +82,35 @@ fn data_mr8_with_reference_bank_equals_mr8_with_ours() {
     }
 }
 
+/// The FFT route (`f32` inverse transforms) against direct `f64` summation with the MATLAB bank,
+/// on the foreground of a real Navcam frame (the first AI4Mars image, as the classifier crops
+/// and normalises it): every one of the 38 responses within [`tolerance`].
+#[test]
+#[ignore = "needs DOWNLINK_DATA (the shared data folder)"]
+fn data_fft_matches_direct_on_a_navcam_foreground() {
+    let dir = shared_file("ai4mars/manifest.csv").with_file_name("images");
+    let mut files: Vec<PathBuf> =
+        std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();
+    files.sort();
+    let fg = GreyImage::load(&files[0]).unwrap().crop(Crop::default()).unwrap();
+    let img = fg.normalise_zero_mean_unit_variance();
+    let mr8 = Mr8::new(reference_bank());
+    let fft = mr8.filter_responses(&img).unwrap();
+    let mut worst = (0.0f64, 0);
+    for (i, got) in fft.iter().enumerate() {
+        let want = convolve_direct(&img, mr8.bank().filter(i), 49).unwrap();
+        let err = got.iter().zip(&want).map(|(a, b)| (a - b).abs()).fold(0.0f64, f64::max);
+        assert!(err <= tolerance(&want, &img), "filter {i}: max error {err:e}");
+        if err / max_abs(&want) > worst.0 {
+            worst = (err / max_abs(&want), i);
+        }
+    }
+    eprintln!(
+        "Navcam foreground, FFT vs direct: worst error {:.3e} of the largest response (filter {})",
+        worst.0, worst.1
+    );
+}
+
 // ---------------------------------------------------------------------------------------------
 // Invariants of the bank (no file needed).
 
@@ -239,11 +268,14 @@ fn from_f64le_rejects_bad_lengths_and_values() {
 // FFT convolution against direct summation.
 
 /// The tolerance of FFT against direct convolution: `1e-6` relative to the largest response of
-/// the filter, with a floor of `1e-12 max |I|` for responses that are zero up to rounding (e.g. a
+/// the filter, with a floor of `1e-7 max |I|` for responses that are zero up to rounding (e.g. a
 /// 1x1 image, whose extension is constant: every zero-mean filter gives 0). Every response is
-/// bounded by `||f||_1 max |I| = max |I|`, so the floor is relative too.
+/// bounded by `||f||_1 max |I| = max |I|`, so the floor is relative too. The inverse transforms
+/// are `f32` (unit roundoff `6e-8`): the floor is about two roundings of the input's scale, and
+/// the relative part leaves room over the few `1e-7` measured (see the next test and
+/// `data_fft_matches_direct_on_a_navcam_foreground`).
 fn tolerance(want: &[f64], img: &GreyImage) -> f64 {
-    1e-6 * max_abs(want) + 1e-12 * max_abs(img.data())
+    1e-6 * max_abs(want) + 1e-7 * max_abs(img.data())
 }
 
 fn assert_fft_matches_direct(img: &GreyImage, mr8: &Mr8) {
@@ -300,9 +332,10 @@ fn fft_matches_direct_convolution_with_filters_of_no_parity() {
 }
 
 #[test]
-fn fft_error_is_far_below_the_tolerance() {
-    // Not just 1e-6: f64 FFT convolution should be accurate to ~1e-13 of the largest response.
-    let img = random_image(40, 56, 5);
+fn fft_error_is_below_the_tolerance_on_normalised_images() {
+    // On a zero-mean image (as `Mr8::responses` filters it) the f32 inverse transforms are
+    // accurate to a few 1e-7 of the largest response, within the relative part alone.
+    let img = random_image(40, 56, 5).normalise_zero_mean_unit_variance();
     let mr8 = Mr8::rfs();
     let fft = mr8.filter_responses(&img).unwrap();
     let mut worst = 0.0f64;
@@ -312,7 +345,7 @@ fn fft_error_is_far_below_the_tolerance() {
         worst = worst.max(err / max_abs(&want));
     }
     eprintln!("FFT vs direct, worst relative error over 38 filters: {worst:.3e}");
-    assert!(worst < 1e-11, "{worst}");
+    assert!(worst < 1e-6, "{worst}");
 }
 
 #[test]
@@ -420,7 +453,8 @@ fn mr8_is_invariant_to_quarter_turns() {
     for r in 0..w {
         for c in 0..h {
             for (x, y) in b.pixel(r, c).iter().zip(a.pixel(c, w - 1 - r)) {
-                assert_abs_diff_eq!(x, y, epsilon = 1e-10);
+                // f32 transforms of the two layouts round differently: about 1e-7 of values up to 6.
+                assert_abs_diff_eq!(x, y, epsilon = 1e-5);
             }
         }
     }

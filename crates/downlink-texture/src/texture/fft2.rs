@@ -14,19 +14,20 @@
 //! stored as a half plane too. Only the output rows that are kept are transposed and
 //! transformed along `x`.
 //!
-//! The inverse transforms work on strips ([`super::strip`]): four stored columns of `X G` at a
-//! time along `y` (the products computed as the transform's first pass reads them, so the
-//! product plane is never stored), then their mirror images, each strip's kept rows
-//! transposed 4x4 into *row blocks* (four output rows side by side, the lanes of the second
+//! The inverse transforms work on strips ([`super::strip`]) of `f32`: eight stored columns of
+//! `X G` at a time along `y` (the products computed as the transform's first pass reads them, so
+//! the product plane is never stored), then their mirror images, each strip's kept rows
+//! transposed 8x8 into *row blocks* (eight output rows side by side, the lanes of the second
 //! pass), then each row block along `x`, handed to the caller while in cache. The forward
-//! transform of the image (once per image) stays with `rustfft`/`realfft`.
+//! transforms (the image's, once per image, and the filters', once per size) stay in `f64` with
+//! `rustfft`/`realfft`; their spectra are rounded to `f32` once, as they are laid out in strips.
 //!
 //! Circular convolution of size `P >= n + s - 1` along an axis equals the linear convolution of an
 //! `n`-long signal with an `s`-long filter at the `'valid'` indices, which are all that is kept.
 
 use super::filters::FilterBank;
 use super::product::{scatter_rows, Products};
-use super::strip::{Lanes, StripFft, LANES, Z4};
+use super::strip::{Lanes, StripFft, LANES, Z8};
 use realfft::{RealFftPlanner, RealToComplex};
 use rustfft::num_complex::Complex;
 use rustfft::{Fft, FftPlanner};
@@ -78,13 +79,13 @@ pub(crate) struct Plan {
 /// the half plane `kx <= pw / 2` is stored: `G(-k) = sign G(k)`. This halves the memory that
 /// every image streams through.
 struct PairSpectrum {
-    /// The stored columns `kx <= pw / 2` as strips of four ([`Plan::to_strips`]).
-    g: Vec<Z4>,
+    /// The stored columns `kx <= pw / 2` as strips of eight ([`Plan::to_strips`]).
+    g: Vec<Z8>,
     /// `Some(+1.0)` or `Some(-1.0)` when the other half follows by symmetry; `None` when it is
     /// stored in `mirror`.
-    sign: Option<f64>,
+    sign: Option<f32>,
     /// With `sign == None`: the columns `pw - m` of the strips' columns `m`, as strips.
-    mirror: Vec<Z4>,
+    mirror: Vec<Z8>,
 }
 
 /// `Some(1.0)` if the `s x s` filter is even under the half turn `f(-p) = f(p)`, `Some(-1.0)`
@@ -104,14 +105,14 @@ pub(crate) struct Work {
     pub(crate) planes: Vec<Lanes>,
     spectrum: Vec<C>,
     /// The image spectrum's stored columns as strips ([`Plan::to_strips`]).
-    strips: Vec<Z4>,
+    strips: Vec<Z8>,
     /// A column strip and its scratch.
-    za: Vec<Z4>,
-    zb: Vec<Z4>,
+    za: Vec<Z8>,
+    zb: Vec<Z8>,
     /// The row blocks of the kept rows, and the scratch of their transforms.
-    t: Vec<Z4>,
-    rb: Vec<Z4>,
-    rc: Vec<Z4>,
+    t: Vec<Z8>,
+    rb: Vec<Z8>,
+    rc: Vec<Z8>,
     scratch: Vec<C>,
     line: Vec<f64>,
     half: Vec<C>,
@@ -159,7 +160,7 @@ impl Plan {
                 }
                 plan.forward_into(&centred, ph, pw, spectrum, &mut work);
             }
-            let sign = if signs[0] == signs[1] { signs[0] } else { None };
+            let sign = if signs[0] == signs[1] { signs[0].map(|s| s as f32) } else { None };
             let [fa, fb] = &spectra;
             let g: Vec<C> =
                 fa.iter().zip(fb).map(|(a, b)| C::new(a.re - b.im, a.im + b.re)).collect();
@@ -259,8 +260,8 @@ impl Plan {
 
     /// Convolves the plane whose spectrum is in `work.strips` (see [`Plan::forward`]) with filter
     /// pair `pair` and hands rows `y0..y0 + ny`, columns `x0..x0 + nx` of the result to
-    /// `sink(&mut work.planes, b, values)`, one *row block* `b = 0..ceil(ny / 4)` at a time:
-    /// `values[c]` holds column `x0 + c` of rows `y0 + 4 b + l` in lane `l` (lanes of rows
+    /// `sink(&mut work.planes, b, values)`, one *row block* `b = 0..ceil(ny / 8)` at a time:
+    /// `values[c]` holds column `x0 + c` of rows `y0 + 8 b + l` in lane `l` (lanes of rows
     /// `>= ny` are to be ignored). The real parts are the convolution with filter `2 pair`, the
     /// imaginary parts with filter `2 pair + 1`, both still to be multiplied by `1 / (ph pw)`
     /// (the inverse transforms are unnormalised).
@@ -271,17 +272,17 @@ impl Plan {
         (y0, ny): (usize, usize),
         (x0, nx): (usize, usize),
         work: &mut Work,
-        mut sink: impl FnMut(&mut Vec<Lanes>, usize, &[Z4]),
+        mut sink: impl FnMut(&mut Vec<Lanes>, usize, &[Z8]),
     ) {
         let (ph, pw) = (self.ph, self.pw);
         debug_assert!(y0 + ny <= ph && x0 + nx <= pw);
         let PairSpectrum { g, sign, mirror } = &self.pairs[pair];
         let half = pw / 2 + 1;
         let n_blocks = ny.div_ceil(LANES);
-        work.za.resize(ph, Z4::default());
-        work.zb.resize(ph, Z4::default());
-        work.t.resize(n_blocks * pw, Z4::default());
-        // Along y, four stored columns m = 4 s + l at a time (strip s), then their mirror
+        work.za.resize(ph, Z8::default());
+        work.zb.resize(ph, Z8::default());
+        work.t.resize(n_blocks * pw, Z8::default());
+        // Along y, eight stored columns m = 8 s + l at a time (strip s), then their mirror
         // images pw - m: multiply by the pair spectrum, transform, and transpose the kept rows
         // into the row blocks of `t`. Only the half plane kx <= pw / 2 of the image spectrum is
         // stored; the other half is X(kx, ky) = conj X(pw - kx, -ky), and likewise G(kx, ky) =
@@ -317,8 +318,8 @@ impl Plan {
             }
         }
         // Along x, a row block at a time, each handed on while in cache.
-        work.rb.resize(pw, Z4::default());
-        work.rc.resize(pw, Z4::default());
+        work.rb.resize(pw, Z8::default());
+        work.rc.resize(pw, Z8::default());
         for (b, block) in work.t.chunks_exact(pw).enumerate() {
             let out = self.row_strip.process_with(
                 // SAFETY: `process_with` reads only i < pw = block.len().
@@ -337,26 +338,26 @@ impl Plan {
         (m >= 1 && m < half && pw - m >= half).then(|| pw - m)
     }
 
-    /// Number of strips of four stored columns (`ceil((pw / 2 + 1) / 4)`).
+    /// Number of strips of eight stored columns (`ceil((pw / 2 + 1) / 8)`).
     fn n_strips(&self) -> usize {
         (self.pw / 2 + 1).div_ceil(LANES)
     }
 
-    /// The stored columns `m = 4 s + l` (`l < 4`, zero beyond `pw / 2`) of the column-major
-    /// plane `cols` (columns of length `ph`), as strips; with `mirror`, the columns `pw - m`
-    /// instead (zero where `pw - m` is not in the other half `pw / 2 + 1..pw`).
-    fn to_strips(&self, cols: &[C], mirror: bool, out: &mut Vec<Z4>) {
+    /// The stored columns `m = 8 s + l` (`l < 8`, zero beyond `pw / 2`) of the column-major
+    /// plane `cols` (columns of length `ph`), as strips rounded to `f32`; with `mirror`, the
+    /// columns `pw - m` instead (zero where `pw - m` is not in the other half `pw / 2 + 1..pw`).
+    fn to_strips(&self, cols: &[C], mirror: bool, out: &mut Vec<Z8>) {
         let (ph, half) = (self.ph, self.pw / 2 + 1);
         out.clear();
-        out.resize(self.n_strips() * ph, Z4::default());
+        out.resize(self.n_strips() * ph, Z8::default());
         for (s, strip) in out.chunks_exact_mut(ph).enumerate() {
             for l in 0..LANES {
                 let m = LANES * s + l;
                 let kx = if mirror { self.mirror_column(m) } else { (m < half).then_some(m) };
                 if let Some(kx) = kx {
                     for (z, v) in strip.iter_mut().zip(&cols[kx * ph..(kx + 1) * ph]) {
-                        z.re[l] = v.re;
-                        z.im[l] = v.im;
+                        z.re[l] = v.re as f32;
+                        z.im[l] = v.im as f32;
                     }
                 }
             }

@@ -34,16 +34,20 @@
 //! part of the circular convolution to equal the linear one); its spectrum is computed once;
 //! filters are paired so that two real outputs come from one complex inverse transform (real
 //! part = filter `2p`, imaginary part = filter `2p + 1`); only the kept rows are transformed
-//! along `x`. The inverse transforms run on strips of four columns (then four rows) side by
-//! side, with the spectrum products computed as the first pass reads them, in the same
+//! along `x`. The inverse transforms run in `f32` on strips of eight columns (then eight rows)
+//! side by side, with the spectrum products computed as the first pass reads them, in the same
 //! floating-point operations on every processor (fused multiply-adds included; the forward
 //! transforms are `rustfft`'s, whose kernels differ by processor in the last bits). The image
 //! spectrum is kept as a half plane (it is Hermitian), and so are the pair spectra, since the
 //! filters, centred at the origin, are exactly even (bars, Gaussian, LoG) or odd (edges). FFT
 //! plans and the 19 pair spectra are cached per padded size in the [`Mr8`], so
 //! they are computed once for a run of same-size images and shared by all threads, and each
-//! thread's work buffers are pooled and reused. All arithmetic is `f64`: the FFT path agrees
-//! with direct summation to about `2e-14` of the largest response.
+//! thread's work buffers are pooled and reused. The forward transforms, the maxima's scaling
+//! and the Weber normalisation are `f64`; the spectra are rounded to `f32` for the products and
+//! the inverse transforms, and the FFT path agrees with direct `f64` summation to a few `1e-7`
+//! of the largest response (`2.3e-7` on a Navcam foreground; the tests allow `1e-6`). On the
+//! 2,602 AI4Mars frames the built-in classifier's labels are those of the all-`f64` route on
+//! all but a handful of images (`docs/design/mr8.md`).
 //!
 //! # References
 //! * M. Varma and A. Zisserman, "A statistical approach to texture classification from single
@@ -54,7 +58,7 @@
 use super::fft2::{good_size, Plan};
 use super::filters::FilterBank;
 use super::image::GreyImage;
-use super::strip::{Lanes, LANES, Z4};
+use super::strip::{Lanes, LANES, Z8};
 use super::TextureError;
 use rayon::prelude::*;
 use std::sync::{Arc, Mutex, OnceLock};
@@ -72,9 +76,8 @@ pub const DEFAULT_CACHE_CAPACITY: usize = 4;
 /// the order of the [module docs](self): edge scales 1-3, bar scales 1-3, Gaussian, LoG, after
 /// Weber normalisation.
 ///
-/// Stored as `f64`: FFT convolution in `f64` is accurate to about `1e-14` of the largest
-/// response, while `f32` storage would only halve the 2 MB of a 256x128 image and not speed up
-/// the filtering, which is done in `f64` (the filtering, not the storage, is the cost).
+/// Stored as `f64`, as the Weber normalisation computes them (from `f32` filter responses,
+/// accurate to a few `1e-7` of the largest response: see the [module docs](self)).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Responses {
     /// Width of the image in pixels.
@@ -138,7 +141,8 @@ impl Responses {
 ///         }
 ///     }
 /// }
-/// assert!(worst < 1e-9, "{worst}");
+/// // (Up to the f32 rounding of the inverse transforms, which the two layouts do differently.)
+/// assert!(worst < 1e-5, "{worst}");
 /// // A flat image has no texture: every filter has zero mean, so all responses are 0.
 /// let flat = GreyImage::new(8, 8, vec![0.5; 64]).unwrap();
 /// assert!(mr8.responses(&flat).unwrap().data.iter().all(|&v| v == 0.0));
@@ -228,10 +232,9 @@ impl Mr8 {
     /// Plans and filter spectra for a new size cost about 38 more forward transforms, once.
     /// The inverse transforms and the element-wise loops run vectorised with AVX2 and FMA when
     /// the processor has them, with the same results bit for bit (see `texture/strip.rs`).
-    /// Measured (`cargo bench -p downlink-texture --bench mr8`, one core of the 2-core AMD EPYC (Zen 1)
-    /// development machine): about 11.5 ms for a 256x128 image (padded to 180x320), of which
-    /// the 19 inverse transforms with their products are about 8 ms; about 40 ms for the first
-    /// image of a new size.
+    /// Measured (`examples/classify_stages`, one core of the 2-core AMD EPYC (Zen 3)
+    /// development machine): about 4.3 ms for a 256x128 image (padded to 180x320); about 40 ms
+    /// for the first image of a new size.
     pub fn responses(&self, img: &GreyImage) -> Result<Responses, TextureError> {
         let (w, h) = (img.width(), img.height());
         let n = w * h;
@@ -240,7 +243,7 @@ impl Mr8 {
         let n_pairs_per_channel = super::filters::RFS_ORIENTATIONS / 2;
         let n_oriented_pairs = 2 * super::filters::RFS_SCALES.len() * n_pairs_per_channel;
         let scale = self.scale(img)?;
-        // `planes`: the six running maxima, channel-major, in row blocks of four rows (lane =
+        // `planes`: the six running maxima, channel-major, in row blocks of eight rows (lane =
         // row), `[k][b][c]`. Filled block by block when the last pair (the Gaussian and the
         // LoG) arrives: by then the six maxima of the block are final, so each output row is
         // written once, while in cache. Rows are appended in order as they are finished (no
@@ -248,7 +251,7 @@ impl Mr8 {
         let n_blocks = h.div_ceil(LANES);
         let plane_len = n_blocks * w;
         let mut data = Vec::with_capacity(n * MR8_CHANNELS);
-        let on_block = |lanes: &mut Vec<Lanes>, pair: usize, b: usize, block: &[Z4]| {
+        let on_block = |lanes: &mut Vec<Lanes>, pair: usize, b: usize, block: &[Z8]| {
             if lanes.len() != 6 * plane_len {
                 lanes.clear();
                 lanes.resize(6 * plane_len, [0.0; LANES]);
@@ -312,7 +315,7 @@ impl Mr8 {
     /// let fft = mr8.filter_responses(&img).unwrap();
     /// let direct = convolve_direct(&img, mr8.bank().filter(20), 49).unwrap();
     /// for (a, b) in fft[20].iter().zip(&direct) {
-    ///     approx::assert_abs_diff_eq!(a, b, epsilon = 1e-12);
+    ///     approx::assert_abs_diff_eq!(a, b, epsilon = 1e-6);
     /// }
     /// ```
     pub fn filter_responses(&self, img: &GreyImage) -> Result<Vec<Vec<f64>>, TextureError> {
@@ -327,8 +330,8 @@ impl Mr8 {
                 let r = b * LANES + l;
                 let (a, bb) = (&mut a[r * w..(r + 1) * w], &mut bb[r * w..(r + 1) * w]);
                 for ((a, bb), v) in a.iter_mut().zip(bb.iter_mut()).zip(block) {
-                    *a = v.re[l] * scale;
-                    *bb = v.im[l] * scale;
+                    *a = f64::from(v.re[l]) * scale;
+                    *bb = f64::from(v.im[l]) * scale;
                 }
             }
         })?;
@@ -351,7 +354,7 @@ impl Mr8 {
     fn filter_pairs(
         &self,
         img: &GreyImage,
-        mut on_block: impl FnMut(&mut Vec<Lanes>, usize, usize, &[Z4]),
+        mut on_block: impl FnMut(&mut Vec<Lanes>, usize, usize, &[Z8]),
     ) -> Result<(), TextureError> {
         let (w, h) = (img.width(), img.height());
         let too_large = || TextureError::ImageTooLarge { width: w, height: h };

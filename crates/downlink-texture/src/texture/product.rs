@@ -1,6 +1,6 @@
-//! The element-wise loops of the FFT convolution on strips ([`Z4`]: four lanes in split
-//! format): spectrum products, the 4x4 transposes between the two transform passes, the MR8
-//! maxima and the Weber normalisation.
+//! The element-wise loops of the FFT convolution on strips ([`Z8`]: eight `f32` lanes in split
+//! format): spectrum products, the 8x8 transposes between the two transform passes, the MR8
+//! maxima and the Weber normalisation (in `f64`, from the `f32` responses).
 //!
 //! Each loop is written once, lane by lane, and compiled twice: for x86-64 processors with AVX2
 //! and FMA (detected at run time: [`Avx2Fma`]), where the compiler turns the lanes
@@ -15,21 +15,21 @@
 //!                           m[i] = max(m[i], |Re v[i]|, |Im v[i]|)      (the others)
 //! ```
 //!
-//! with the complex product [`Z4::mul`] (the strip FFTs' twiddle product),
+//! with the complex product [`Z8::mul`] (the strip FFTs' twiddle product),
 //! `(a + ib)(c + id) = fma(a, c, -(b d)) + i fma(a, d, b c)`, one rounding less than
 //! `num_complex`'s `Mul`, and its conjugate form `conj(a + ib)(c + id) = fma(a, c, b d) +
 //! i fma(a, d, -(b c))`. The mirrored product reads the half-plane spectra of real signals at
 //! `-k` (`X(-k) = conj X(k)`). Each is `O(n)`; they are memory bound.
 
-use super::strip::{Lanes, LANES, Z4};
+use super::strip::{Lanes, LANES, Z8};
 use std::mem::MaybeUninit;
 
 use super::strip::Avx2Fma;
 
 /// `conj(a + ib)(c + id) = fma(a, c, b d) + i fma(a, d, -(b c))`.
 #[inline(always)]
-fn cmul_conj(x: &Z4, g: &Z4) -> Z4 {
-    let mut z = Z4::default();
+fn cmul_conj(x: &Z8, g: &Z8) -> Z8 {
+    let mut z = Z8::default();
     for l in 0..LANES {
         z.re[l] = x.re[l].mul_add(g.re[l], x.im[l] * g.im[l]);
         z.im[l] = x.re[l].mul_add(g.im[l], -(x.im[l] * g.re[l]));
@@ -42,13 +42,13 @@ fn cmul_conj(x: &Z4, g: &Z4) -> Z4 {
 /// all of one length `n` (checked once here, so that the element reads need no checks).
 #[derive(Clone, Copy)]
 pub(crate) struct Products<'a> {
-    x: &'a [Z4],
-    g: &'a [Z4],
+    x: &'a [Z8],
+    g: &'a [Z8],
 }
 
 impl<'a> Products<'a> {
     /// The strips `x` and `g` (panics unless of the same length).
-    pub(crate) fn new(x: &'a [Z4], g: &'a [Z4]) -> Products<'a> {
+    pub(crate) fn new(x: &'a [Z8], g: &'a [Z8]) -> Products<'a> {
         assert_eq!(x.len(), g.len(), "product strips of different lengths");
         Products { x, g }
     }
@@ -56,7 +56,7 @@ impl<'a> Products<'a> {
     /// # Safety
     /// `i < n`.
     #[inline(always)]
-    unsafe fn at(&self, i: usize) -> (&Z4, &Z4) {
+    unsafe fn at(&self, i: usize) -> (&Z8, &Z8) {
         debug_assert!(i < self.x.len());
         // SAFETY: i < n = x.len() = g.len() (the caller's contract, and `new`).
         unsafe { (self.x.get_unchecked(i), self.g.get_unchecked(i)) }
@@ -67,7 +67,7 @@ impl<'a> Products<'a> {
     /// # Safety
     /// `i < n`.
     #[inline(always)]
-    pub(crate) unsafe fn direct(&self, i: usize) -> Z4 {
+    pub(crate) unsafe fn direct(&self, i: usize) -> Z8 {
         // SAFETY: the caller's contract.
         let (x, g) = unsafe { self.at(i) };
         // The portable lane code, vectorised by the compiler in the AVX2 build of the transform.
@@ -80,7 +80,7 @@ impl<'a> Products<'a> {
     /// # Safety
     /// `i < n`.
     #[inline(always)]
-    pub(crate) unsafe fn mirrored(&self, s: f64, i: usize) -> Z4 {
+    pub(crate) unsafe fn mirrored(&self, s: f32, i: usize) -> Z8 {
         // SAFETY: n - i < n for 0 < i < n (the caller's contract).
         let (x, g) = unsafe { self.at(if i == 0 { 0 } else { self.x.len() - i }) };
         cmul_conj(x, &signed(g, s))
@@ -92,7 +92,7 @@ impl<'a> Products<'a> {
     /// # Safety
     /// `i < n`.
     #[inline(always)]
-    pub(crate) unsafe fn mirrored_full(&self, i: usize) -> Z4 {
+    pub(crate) unsafe fn mirrored_full(&self, i: usize) -> Z8 {
         // SAFETY: i < n and n - i < n for 0 < i < n (the caller's contract).
         let (x, _) = unsafe { self.at(if i == 0 { 0 } else { self.x.len() - i }) };
         let (_, g) = unsafe { self.at(i) };
@@ -102,7 +102,7 @@ impl<'a> Products<'a> {
 
 /// `s g` (exact for `s = +-1`).
 #[inline(always)]
-fn signed(g: &Z4, s: f64) -> Z4 {
+fn signed(g: &Z8, s: f32) -> Z8 {
     let mut z = *g;
     for l in 0..LANES {
         z.re[l] *= s;
@@ -112,14 +112,14 @@ fn signed(g: &Z4, s: f64) -> Z4 {
 }
 
 /// Copies elements `y0..y0 + ny` of the strip `col` (lanes: columns `kx[l]` of the plane;
-/// `None` for a lane that is not kept) into the row-block strips `t` (`ceil(ny / 4)` blocks of
-/// `pw` elements, lanes: rows): `t[(r / 4) pw + kx[l]].{re,im}[r % 4] = col[y0 + r].{re,im}[l]`.
+/// `None` for a lane that is not kept) into the row-block strips `t` (`ceil(ny / 8)` blocks of
+/// `pw` elements, lanes: rows): `t[(r / 8) pw + kx[l]].{re,im}[r % 8] = col[y0 + r].{re,im}[l]`.
 /// The lanes of rows `r >= ny` in the last block are set to zero. `O(ny)`.
 pub(crate) fn scatter_rows(
-    t: &mut [Z4],
+    t: &mut [Z8],
     pw: usize,
     kx: [Option<usize>; LANES],
-    col: &[Z4],
+    col: &[Z8],
     rows: (usize, usize),
 ) {
     let (y0, ny) = rows;
@@ -130,15 +130,17 @@ pub(crate) fn scatter_rows(
         let r0 = b * LANES;
         #[cfg(target_arch = "x86_64")]
         if r0 + LANES <= ny {
-            // SAFETY: SSE2 is part of x86-64; rows y0 + r0 + 0..4 <= y0 + ny are in `col`.
-            unsafe { sse2::transpose_into(block, kx, &col[y0 + r0..][..LANES]) };
-            continue;
+            if let Some(cpu) = Avx2Fma::detect() {
+                // SAFETY: `cpu` proves AVX; rows y0 + r0 + 0..8 <= y0 + ny are in `col`.
+                unsafe { avx::transpose_into(cpu, block, kx, &col[y0 + r0..][..LANES]) };
+                continue;
+            }
         }
-        let rows: [Z4; LANES] =
-            std::array::from_fn(|i| if r0 + i < ny { col[y0 + r0 + i] } else { Z4::default() });
+        let rows: [Z8; LANES] =
+            std::array::from_fn(|i| if r0 + i < ny { col[y0 + r0 + i] } else { Z8::default() });
         for (l, k) in kx.iter().enumerate() {
             if let Some(k) = *k {
-                block[k] = Z4 {
+                block[k] = Z8 {
                     re: std::array::from_fn(|i| rows[i].re[l]),
                     im: std::array::from_fn(|i| rows[i].im[l]),
                 };
@@ -149,7 +151,7 @@ pub(crate) fn scatter_rows(
 
 /// The running MR8 maximum over orientations, lane by lane: `m[i] = max(|Re v[i]|, |Im v[i]|)`
 /// when `first`, else `m[i] = max(m[i], |Re v[i]|, |Im v[i]|)` (`m` and `v` of the same length).
-pub(crate) fn abs_max_block(m: &mut [Lanes], v: &[Z4], first: bool) {
+pub(crate) fn abs_max_block(m: &mut [Lanes], v: &[Z8], first: bool) {
     assert_eq!(m.len(), v.len(), "abs_max_block: lengths differ");
     #[cfg(target_arch = "x86_64")]
     if let Some(cpu) = Avx2Fma::detect() {
@@ -174,7 +176,7 @@ pub(crate) fn abs_max_block(m: &mut [Lanes], v: &[Z4], first: bool) {
 /// uninitialised. `O(w)`.
 pub(crate) fn weber_block(
     maxima: [&[Lanes]; 6],
-    gl: &[Z4],
+    gl: &[Z8],
     scale: f64,
     rows: usize,
     out: &mut [MaybeUninit<f64>],
@@ -192,7 +194,7 @@ pub(crate) fn weber_block(
 #[inline(always)]
 fn weber_body(
     maxima: [&[Lanes]; 6],
-    gl: &[Z4],
+    gl: &[Z8],
     scale: f64,
     rows: usize,
     out: &mut [MaybeUninit<f64>],
@@ -206,11 +208,11 @@ fn weber_body(
         let mut ss = [-0.0; LANES];
         for (k, fk) in f.iter_mut().enumerate() {
             for l in 0..LANES {
-                fk[l] = match k {
+                fk[l] = f64::from(match k {
                     6 => gl[c].re[l],
                     7 => gl[c].im[l],
                     _ => maxima[k][c][l],
-                } * scale;
+                }) * scale;
                 ss[l] += fk[l] * fk[l];
             }
         }
@@ -241,23 +243,23 @@ fn weber_body(
 
 #[cfg(target_arch = "x86_64")]
 mod avx {
-    //! AVX2 + FMA versions: one 256-bit register holds the four lanes of a real or imaginary
-    //! part. The same operations as the plain code (`_mm256_fmadd_pd` is `mul_add`, exactly).
-    use super::{Avx2Fma, Lanes, Z4};
+    //! AVX2 + FMA versions: one 256-bit register holds the eight lanes of a real or imaginary
+    //! part. The same operations as the plain code (`_mm256_fmadd_ps` is `mul_add`, exactly).
+    use super::{Avx2Fma, Lanes, Z8};
     use std::arch::x86_64::*;
 
     #[inline]
     #[target_feature(enable = "avx2,fma")]
-    fn load(v: &Lanes) -> __m256d {
-        // SAFETY: four f64 in bounds.
-        unsafe { _mm256_loadu_pd(v.as_ptr()) }
+    fn load(v: &Lanes) -> __m256 {
+        // SAFETY: eight f32 in bounds.
+        unsafe { _mm256_loadu_ps(v.as_ptr()) }
     }
 
     #[inline]
     #[target_feature(enable = "avx2,fma")]
-    fn store(v: &mut Lanes, x: __m256d) {
-        // SAFETY: four f64 in bounds.
-        unsafe { _mm256_storeu_pd(v.as_mut_ptr(), x) }
+    fn store(v: &mut Lanes, x: __m256) {
+        // SAFETY: eight f32 in bounds.
+        unsafe { _mm256_storeu_ps(v.as_mut_ptr(), x) }
     }
 
     /// [`super::weber_body`] compiled for AVX2 and FMA (the compiler vectorises the lanes; the
@@ -270,7 +272,7 @@ mod avx {
     pub(super) unsafe fn weber_block(
         _cpu: Avx2Fma,
         maxima: [&[Lanes]; 6],
-        gl: &[Z4],
+        gl: &[Z8],
         scale: f64,
         rows: usize,
         out: &mut [std::mem::MaybeUninit<f64>],
@@ -284,58 +286,65 @@ mod avx {
     /// `_cpu` proves AVX2 and FMA, which `#[target_feature]` requires of the caller; nothing
     /// else is required (the loop zips `m` with `v`, so it never reads past either).
     #[target_feature(enable = "avx2,fma")]
-    pub(super) unsafe fn abs_max_block(_cpu: Avx2Fma, m: &mut [Lanes], v: &[Z4], first: bool) {
-        let abs = _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX));
+    pub(super) unsafe fn abs_max_block(_cpu: Avx2Fma, m: &mut [Lanes], v: &[Z8], first: bool) {
+        let abs = _mm256_castsi256_ps(_mm256_set1_epi32(i32::MAX));
         for (m, v) in m.iter_mut().zip(v) {
-            let re = _mm256_and_pd(load(&v.re), abs);
-            let im = _mm256_and_pd(load(&v.im), abs);
-            // maxpd(a, b) is `a > b ? a : b`: f64::max for these (non-NaN, non-negative)
+            let re = _mm256_and_ps(load(&v.re), abs);
+            let im = _mm256_and_ps(load(&v.im), abs);
+            // maxps(a, b) is `a > b ? a : b`: f32::max for these (non-NaN, non-negative)
             // values, and the plain code's rule for the running maximum.
-            let a = _mm256_max_pd(re, im);
-            store(m, if first { a } else { _mm256_max_pd(a, load(m)) });
+            let a = _mm256_max_ps(re, im);
+            store(m, if first { a } else { _mm256_max_ps(a, load(m)) });
         }
     }
-}
 
-#[cfg(target_arch = "x86_64")]
-mod sse2 {
-    //! The 4x4 transposes of [`super::scatter_rows`] with 128-bit moves (exact copies).
-    use super::{LANES, Z4};
-    use std::arch::x86_64::*;
-
-    /// `block[kx[l]].{re,im}[i] = rows[i].{re,im}[l]` for the lanes with a column.
+    /// `block[kx[l]].{re,im}[i] = rows[i].{re,im}[l]` for the lanes with a column: two 8x8
+    /// transposes (exact copies) with 256-bit unpacks, shuffles and lane permutes.
     ///
     /// # Safety
-    /// `rows` has four elements and every `kx[l]` is inside `block` (checked by the caller).
-    #[inline]
-    pub(super) unsafe fn transpose_into(block: &mut [Z4], kx: [Option<usize>; LANES], rows: &[Z4]) {
-        debug_assert!(rows.len() == LANES);
-        // SAFETY: every pointer is into `rows[i]` or `block[k]`, four f64 each part.
-        unsafe {
-            let part = |i: usize, im: bool, half: usize| {
-                let z = &rows[i];
-                _mm_loadu_pd(if im { z.im.as_ptr() } else { z.re.as_ptr() }.add(2 * half))
-            };
-            for im in [false, true] {
-                for half in 0..2 {
-                    let (r0, r1, r2, r3) = (
-                        part(0, im, half),
-                        part(1, im, half),
-                        part(2, im, half),
-                        part(3, im, half),
-                    );
-                    for (odd, l) in [(false, 2 * half), (true, 2 * half + 1)] {
-                        let Some(k) = kx[l] else { continue };
-                        let (lo, hi) = if odd {
-                            (_mm_unpackhi_pd(r0, r1), _mm_unpackhi_pd(r2, r3))
-                        } else {
-                            (_mm_unpacklo_pd(r0, r1), _mm_unpacklo_pd(r2, r3))
-                        };
-                        let dst = &mut block[k];
-                        let p = if im { dst.im.as_mut_ptr() } else { dst.re.as_mut_ptr() };
-                        _mm_storeu_pd(p, lo);
-                        _mm_storeu_pd(p.add(2), hi);
-                    }
+    /// `_cpu` proves AVX, which `#[target_feature]` requires of the caller; `rows` has eight
+    /// elements and every `kx[l]` is inside `block` (checked by the caller; indexing checks
+    /// them again).
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn transpose_into(
+        _cpu: Avx2Fma,
+        block: &mut [Z8],
+        kx: [Option<usize>; super::LANES],
+        rows: &[Z8],
+    ) {
+        for im in [false, true] {
+            let r: [__m256; 8] =
+                std::array::from_fn(|i| load(if im { &rows[i].im } else { &rows[i].re }));
+            let t0 = _mm256_unpacklo_ps(r[0], r[1]);
+            let t1 = _mm256_unpackhi_ps(r[0], r[1]);
+            let t2 = _mm256_unpacklo_ps(r[2], r[3]);
+            let t3 = _mm256_unpackhi_ps(r[2], r[3]);
+            let t4 = _mm256_unpacklo_ps(r[4], r[5]);
+            let t5 = _mm256_unpackhi_ps(r[4], r[5]);
+            let t6 = _mm256_unpacklo_ps(r[6], r[7]);
+            let t7 = _mm256_unpackhi_ps(r[6], r[7]);
+            let u0 = _mm256_shuffle_ps::<0x44>(t0, t2);
+            let u1 = _mm256_shuffle_ps::<0xEE>(t0, t2);
+            let u2 = _mm256_shuffle_ps::<0x44>(t1, t3);
+            let u3 = _mm256_shuffle_ps::<0xEE>(t1, t3);
+            let u4 = _mm256_shuffle_ps::<0x44>(t4, t6);
+            let u5 = _mm256_shuffle_ps::<0xEE>(t4, t6);
+            let u6 = _mm256_shuffle_ps::<0x44>(t5, t7);
+            let u7 = _mm256_shuffle_ps::<0xEE>(t5, t7);
+            let c = [
+                _mm256_permute2f128_ps::<0x20>(u0, u4),
+                _mm256_permute2f128_ps::<0x20>(u1, u5),
+                _mm256_permute2f128_ps::<0x20>(u2, u6),
+                _mm256_permute2f128_ps::<0x20>(u3, u7),
+                _mm256_permute2f128_ps::<0x31>(u0, u4),
+                _mm256_permute2f128_ps::<0x31>(u1, u5),
+                _mm256_permute2f128_ps::<0x31>(u2, u6),
+                _mm256_permute2f128_ps::<0x31>(u3, u7),
+            ];
+            for (l, k) in kx.iter().enumerate() {
+                if let Some(k) = *k {
+                    let dst = &mut block[k];
+                    store(if im { &mut dst.im } else { &mut dst.re }, c[l]);
                 }
             }
         }
@@ -347,15 +356,15 @@ mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
 
-    fn random(n: usize, seed: u64) -> Vec<Z4> {
+    fn random(n: usize, seed: u64) -> Vec<Z8> {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
         let mut lane = || std::array::from_fn(|_| rng.gen_range(-2.0..2.0));
-        (0..n).map(|_| Z4 { re: lane(), im: lane() }).collect()
+        (0..n).map(|_| Z8 { re: lane(), im: lane() }).collect()
     }
 
     type C = rustfft::num_complex::Complex<f64>;
-    fn lane(z: &Z4, l: usize) -> C {
-        C::new(z.re[l], z.im[l])
+    fn lane(z: &Z8, l: usize) -> C {
+        C::new(f64::from(z.re[l]), f64::from(z.im[l]))
     }
 
     #[test]
@@ -371,7 +380,7 @@ mod tests {
                 (p.direct(i), p.mirrored(1.0, i), p.mirrored(-1.0, i), p.mirrored_full(i))
             };
             for l in 0..LANES {
-                let close = |a: C, b: C| (a - b).norm() <= 1e-15 * 8.0;
+                let close = |a: C, b: C| (a - b).norm() <= 1e-6 * 8.0;
                 assert!(close(lane(&d, l), lane(&x[i], l) * lane(&g[i], l)));
                 let m = lane(&x[j], l).conj() * lane(&g[j], l);
                 assert!(close(lane(&mp, l), m) && close(lane(&mm, l), -m));
@@ -382,9 +391,9 @@ mod tests {
 
     #[test]
     fn scatter_is_the_transpose_it_claims() {
-        let (pw, ph, y0, ny) = (11, 13, 2, 7);
+        let (pw, ph, y0, ny) = (11, 27, 2, 13);
         let col = random(ph, 3);
-        let kx = [Some(4), None, Some(0), Some(10)];
+        let kx = [Some(4), None, Some(0), Some(10), Some(7), None, Some(1), Some(9)];
         let mut t = random(2 * pw, 4);
         let before = t.clone();
         scatter_rows(&mut t, pw, kx, &col, (y0, ny));
@@ -447,18 +456,20 @@ mod tests {
         gl[5].re[2] = 1e-6;
         gl[5].im[2] = -1e-6;
         let scale = 0.37;
-        for rows in [4, 3] {
+        for rows in [8, 3] {
             let mut out = vec![MaybeUninit::new(f64::NAN); rows * w * 8];
             let m: [&[Lanes]; 6] = std::array::from_fn(|k| &maxima[k][..]);
             weber_block(m, &gl, scale, rows, &mut out);
             for l in 0..rows {
                 for c in 0..w {
                     let mut want: Vec<f64> = (0..8)
-                        .map(|k| match k {
-                            6 => gl[c].re[l],
-                            7 => gl[c].im[l],
-                            _ => maxima[k][c][l],
-                        } * scale)
+                        .map(|k| {
+                            f64::from(match k {
+                                6 => gl[c].re[l],
+                                7 => gl[c].im[l],
+                                _ => maxima[k][c][l],
+                            }) * scale
+                        })
                         .collect();
                     super::super::weber::contrast_normalise(&mut want);
                     for k in 0..8 {

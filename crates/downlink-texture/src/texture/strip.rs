@@ -1,18 +1,18 @@
-//! Strip FFTs: four complex transforms of the same length computed side by side.
+//! Strip FFTs: eight complex `f32` transforms of the same length computed side by side.
 //!
-//! A *strip* holds `n` elements [`Z4`], each four complex numbers in split format (four real
-//! parts, then four imaginary parts), one per *lane*. Lane `l` of the strip is one signal
+//! A *strip* holds `n` elements [`Z8`], each eight complex numbers in split format (eight real
+//! parts, then eight imaginary parts), one per *lane*. Lane `l` of the strip is one signal
 //! `x_l[0..n]`, and the transform computes
 //!
 //! ```text
 //! X_l[k] = sum_j x_l[j] exp(s 2 pi i j k / n),    s = -1 (forward) or +1 (inverse, unnormalised)
 //! ```
 //!
-//! for the four lanes at once. Every butterfly is then plain lane-wise arithmetic with a
+//! for the eight lanes at once. Every butterfly is then plain lane-wise arithmetic with a
 //! broadcast twiddle factor (no shuffles): 256-bit AVX2/FMA instructions where the processor has
 //! them, portable code elsewhere. The MR8 convolution uses it for its inverse transforms: along
-//! `y` the lanes are four columns of the spectrum, along `x` four rows of the output, and the
-//! layout change between the two passes is a 4x4 transpose that replaces the copy into a
+//! `y` the lanes are eight columns of the spectrum, along `x` eight rows of the output, and the
+//! layout change between the two passes is an 8x8 transpose that replaces the copy into a
 //! row-major plane.
 //!
 //! # Algorithm
@@ -25,11 +25,12 @@
 //!
 //! # Rounding
 //! The twiddle products and the constant multiplications of the radix-3 and radix-5 butterflies
-//! use fused multiply-add ([`f64::mul_add`], one rounding). The same operations run in the same
+//! use fused multiply-add ([`f32::mul_add`], one rounding). The same operations run in the same
 //! order on every processor: on x86-64 with AVX2 and FMA (detected at run time) as vector
 //! instructions, elsewhere as scalar code (where the processor lacks FMA, `mul_add` is computed
 //! exactly in software: slower, the same bits). The error is that of any mixed-radix FFT, about
-//! `1e-16 log n` relative to the largest value (tested against a naive DFT below).
+//! `6e-8 log n` relative to the largest value in `f32` (tested against a naive `f64` DFT below);
+//! the twiddles are computed in `f64` and rounded once.
 //!
 //! # References
 //! * T. G. Stockham, "High-speed convolution and correlation", AFIPS 1966 (the autosort
@@ -39,15 +40,15 @@
 //! Measured against rustfft's planner on the development machines: `docs/design/mr8.md`.
 
 /// Number of transforms in a strip.
-pub(crate) const LANES: usize = 4;
+pub(crate) const LANES: usize = 8;
 
-/// Four real numbers, one per lane.
-pub(crate) type Lanes = [f64; LANES];
+/// Eight real numbers, one per lane.
+pub(crate) type Lanes = [f32; LANES];
 
 /// One element of a strip: lane `l` holds the complex number `re[l] + i im[l]`.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 #[repr(C, align(64))]
-pub(crate) struct Z4 {
+pub(crate) struct Z8 {
     /// Real parts.
     pub(crate) re: Lanes,
     /// Imaginary parts.
@@ -63,25 +64,25 @@ mod ops {
     use super::{Lanes, LANES};
     #[cfg(target_arch = "x86_64")]
     use std::arch::x86_64::{
-        __m256d, _mm256_add_pd, _mm256_fmadd_pd, _mm256_fmsub_pd, _mm256_mul_pd, _mm256_sub_pd,
+        __m256, _mm256_add_ps, _mm256_fmadd_ps, _mm256_fmsub_ps, _mm256_mul_ps, _mm256_sub_ps,
     };
 
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    fn v(a: Lanes) -> __m256d {
-        // SAFETY: both are 32 bytes of four f64, every bit pattern valid.
-        unsafe { std::mem::transmute::<Lanes, __m256d>(a) }
+    fn v(a: Lanes) -> __m256 {
+        // SAFETY: both are 32 bytes of eight f32, every bit pattern valid.
+        unsafe { std::mem::transmute::<Lanes, __m256>(a) }
     }
 
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    fn l(a: __m256d) -> Lanes {
+    fn l(a: __m256) -> Lanes {
         // SAFETY: as in `v`.
-        unsafe { std::mem::transmute::<__m256d, Lanes>(a) }
+        unsafe { std::mem::transmute::<__m256, Lanes>(a) }
     }
 
     #[inline(always)]
-    fn lanes(f: impl Fn(usize) -> f64) -> Lanes {
+    fn lanes(f: impl Fn(usize) -> f32) -> Lanes {
         let mut v = [0.0; LANES];
         for (l, v) in v.iter_mut().enumerate() {
             *v = f(l);
@@ -104,55 +105,55 @@ mod ops {
         };
     }
 
-    lane_op!(add, (a, b), _mm256_add_pd, |i| a[i] + b[i]);
-    lane_op!(sub, (a, b), _mm256_sub_pd, |i| a[i] - b[i]);
-    lane_op!(mul, (a, b), _mm256_mul_pd, |i| a[i] * b[i]);
-    lane_op!(fma, (a, b, c), _mm256_fmadd_pd, |i| a[i].mul_add(b[i], c[i]));
-    lane_op!(fms, (a, b, c), _mm256_fmsub_pd, |i| a[i].mul_add(b[i], -c[i]));
+    lane_op!(add, (a, b), _mm256_add_ps, |i| a[i] + b[i]);
+    lane_op!(sub, (a, b), _mm256_sub_ps, |i| a[i] - b[i]);
+    lane_op!(mul, (a, b), _mm256_mul_ps, |i| a[i] * b[i]);
+    lane_op!(fma, (a, b, c), _mm256_fmadd_ps, |i| a[i].mul_add(b[i], c[i]));
+    lane_op!(fms, (a, b, c), _mm256_fmsub_ps, |i| a[i].mul_add(b[i], -c[i]));
 }
 
-impl Z4 {
+impl Z8 {
     #[inline(always)]
-    fn add<const V: bool>(self, b: Z4) -> Z4 {
-        Z4 { re: ops::add::<V>(self.re, b.re), im: ops::add::<V>(self.im, b.im) }
+    fn add<const V: bool>(self, b: Z8) -> Z8 {
+        Z8 { re: ops::add::<V>(self.re, b.re), im: ops::add::<V>(self.im, b.im) }
     }
 
     #[inline(always)]
-    fn sub<const V: bool>(self, b: Z4) -> Z4 {
-        Z4 { re: ops::sub::<V>(self.re, b.re), im: ops::sub::<V>(self.im, b.im) }
+    fn sub<const V: bool>(self, b: Z8) -> Z8 {
+        Z8 { re: ops::sub::<V>(self.re, b.re), im: ops::sub::<V>(self.im, b.im) }
     }
 
     #[inline(always)]
-    fn scale<const V: bool>(self, c: f64) -> Z4 {
+    fn scale<const V: bool>(self, c: f32) -> Z8 {
         let c = [c; LANES];
-        Z4 { re: ops::mul::<V>(self.re, c), im: ops::mul::<V>(self.im, c) }
+        Z8 { re: ops::mul::<V>(self.re, c), im: ops::mul::<V>(self.im, c) }
     }
 
     /// `self c + b`, one rounding per lane and part.
     #[inline(always)]
-    fn mul_add<const V: bool>(self, c: f64, b: Z4) -> Z4 {
+    fn mul_add<const V: bool>(self, c: f32, b: Z8) -> Z8 {
         let c = [c; LANES];
-        Z4 { re: ops::fma::<V>(self.re, c, b.re), im: ops::fma::<V>(self.im, c, b.im) }
+        Z8 { re: ops::fma::<V>(self.re, c, b.re), im: ops::fma::<V>(self.im, c, b.im) }
     }
 
     /// `self + i b`.
     #[inline(always)]
-    fn add_i<const V: bool>(self, b: Z4) -> Z4 {
-        Z4 { re: ops::sub::<V>(self.re, b.im), im: ops::add::<V>(self.im, b.re) }
+    fn add_i<const V: bool>(self, b: Z8) -> Z8 {
+        Z8 { re: ops::sub::<V>(self.re, b.im), im: ops::add::<V>(self.im, b.re) }
     }
 
     /// `self - i b`.
     #[inline(always)]
-    fn sub_i<const V: bool>(self, b: Z4) -> Z4 {
-        Z4 { re: ops::add::<V>(self.re, b.im), im: ops::sub::<V>(self.im, b.re) }
+    fn sub_i<const V: bool>(self, b: Z8) -> Z8 {
+        Z8 { re: ops::add::<V>(self.re, b.im), im: ops::sub::<V>(self.im, b.re) }
     }
 
     /// The complex product `self w` lane by lane (a twiddle has the same `w` in every lane):
     /// `(a + ib)(c + id) = fma(a, c, -(b d)) + i fma(a, d, b c)`, one rounding less than
     /// `num_complex`'s `Mul`.
     #[inline(always)]
-    pub(crate) fn mul<const V: bool>(self, w: &Z4) -> Z4 {
-        Z4 {
+    pub(crate) fn mul<const V: bool>(self, w: &Z8) -> Z8 {
+        Z8 {
             re: ops::fms::<V>(self.re, w.re, ops::mul::<V>(self.im, w.im)),
             im: ops::fma::<V>(self.re, w.im, ops::mul::<V>(self.im, w.re)),
         }
@@ -160,14 +161,14 @@ impl Z4 {
 }
 
 /// One Stockham pass: radix `r`, sub-length `ncur = m r`, stride `s`, and the twiddles
-/// `w^(p k)` for `p < m`, `k = 1..r` (`(r - 1) m` of them, `p`-major), each stored in all four
+/// `w^(p k)` for `p < m`, `k = 1..r` (`(r - 1) m` of them, `p`-major), each stored in all eight
 /// lanes so that the products read it as a vector operand.
 #[derive(Debug, Clone)]
 struct Pass {
     radix: usize,
     m: usize,
     stride: usize,
-    twiddles: Vec<Z4>,
+    twiddles: Vec<Z8>,
 }
 
 /// A plan for strip transforms of one length and direction.
@@ -209,7 +210,7 @@ impl StripFft {
                 for k in 1..radix {
                     // The exact angle index p k mod ncur keeps the argument small.
                     let a = sign * std::f64::consts::TAU * ((p * k) % ncur) as f64 / ncur as f64;
-                    twiddles.push(Z4 { re: [a.cos(); LANES], im: [a.sin(); LANES] });
+                    twiddles.push(Z8 { re: [a.cos() as f32; LANES], im: [a.sin() as f32; LANES] });
                 }
             }
             passes.push(Pass { radix, m, stride, twiddles });
@@ -227,10 +228,10 @@ impl StripFft {
     /// storing it first.
     pub(crate) fn process_with<'a>(
         &self,
-        at: impl Fn(usize) -> Z4 + Copy,
-        a: &'a mut [Z4],
-        b: &'a mut [Z4],
-    ) -> &'a mut [Z4] {
+        at: impl Fn(usize) -> Z8 + Copy,
+        a: &'a mut [Z8],
+        b: &'a mut [Z8],
+    ) -> &'a mut [Z8] {
         assert!(a.len() == self.n && b.len() == self.n, "strip length differs from plan");
         #[cfg(target_arch = "x86_64")]
         if let Some(cpu) = Avx2Fma::detect() {
@@ -243,7 +244,7 @@ impl StripFft {
     /// Transforms the strip in `data` (length `n`), using `scratch` (length `n`); returns the
     /// one of the two that holds the result.
     #[cfg(test)]
-    pub(crate) fn process<'a>(&self, data: &'a mut [Z4], scratch: &'a mut [Z4]) -> &'a mut [Z4] {
+    pub(crate) fn process<'a>(&self, data: &'a mut [Z8], scratch: &'a mut [Z8]) -> &'a mut [Z8] {
         let input = data.to_vec();
         self.process_with(|i| input[i], data, scratch)
     }
@@ -285,20 +286,20 @@ impl Avx2Fma {
 unsafe fn run_avx2_fma<'a>(
     _cpu: Avx2Fma,
     plan: &StripFft,
-    at: impl Fn(usize) -> Z4 + Copy,
-    a: &'a mut [Z4],
-    b: &'a mut [Z4],
-) -> &'a mut [Z4] {
+    at: impl Fn(usize) -> Z8 + Copy,
+    a: &'a mut [Z8],
+    b: &'a mut [Z8],
+) -> &'a mut [Z8] {
     run::<true>(plan, at, a, b)
 }
 
 #[inline(always)]
 fn run<'a, const V: bool>(
     plan: &StripFft,
-    at: impl Fn(usize) -> Z4 + Copy,
-    a: &'a mut [Z4],
-    b: &'a mut [Z4],
-) -> &'a mut [Z4] {
+    at: impl Fn(usize) -> Z8 + Copy,
+    a: &'a mut [Z8],
+    b: &'a mut [Z8],
+) -> &'a mut [Z8] {
     let Some((first, rest)) = plan.passes.split_first() else {
         // n = 1: the transform is the identity.
         a[0] = at(0);
@@ -307,7 +308,7 @@ fn run<'a, const V: bool>(
     one_pass::<V>(first, plan.sign, at, a);
     let (mut x, mut y) = (a, b);
     for p in rest {
-        let src: &[Z4] = x;
+        let src: &[Z8] = x;
         // SAFETY: `x` has length n (checked by the caller).
         one_pass::<V>(p, plan.sign, |i| unsafe { *src.get_unchecked(i) }, y);
         std::mem::swap(&mut x, &mut y);
@@ -316,7 +317,7 @@ fn run<'a, const V: bool>(
 }
 
 #[inline(always)]
-fn one_pass<const V: bool>(p: &Pass, sign: f64, at: impl Fn(usize) -> Z4 + Copy, y: &mut [Z4]) {
+fn one_pass<const V: bool>(p: &Pass, sign: f64, at: impl Fn(usize) -> Z8 + Copy, y: &mut [Z8]) {
     match p.radix {
         2 => pass::<2, V>(p, sign, at, y),
         3 => pass::<3, V>(p, sign, at, y),
@@ -328,20 +329,20 @@ fn one_pass<const V: bool>(p: &Pass, sign: f64, at: impl Fn(usize) -> Z4 + Copy,
 
 /// One radix-`R` pass from the strip read through `x` into `y` (both of length `m R s`).
 #[inline(always)]
-fn pass<const R: usize, const V: bool>(p: &Pass, sign: f64, x: impl Fn(usize) -> Z4, y: &mut [Z4]) {
+fn pass<const R: usize, const V: bool>(p: &Pass, sign: f64, x: impl Fn(usize) -> Z8, y: &mut [Z8]) {
     let (m, s) = (p.m, p.stride);
     let n = m * R * s;
     assert!(y.len() == n && p.twiddles.len() == m * (R - 1));
     let tau = std::f64::consts::TAU;
-    let s3 = sign * 0.75f64.sqrt();
-    let (c1, c2) = ((tau / 5.0).cos(), (2.0 * tau / 5.0).cos());
-    let (s1, s2) = (sign * (tau / 5.0).sin(), sign * (2.0 * tau / 5.0).sin());
+    let s3 = (sign * 0.75f64.sqrt()) as f32;
+    let (c1, c2) = ((tau / 5.0).cos() as f32, (2.0 * tau / 5.0).cos() as f32);
+    let (s1, s2) = ((sign * (tau / 5.0).sin()) as f32, (sign * (2.0 * tau / 5.0).sin()) as f32);
     // The last pass (m = 1): every twiddle is 1. The inputs are gathered in a plain loop in
     // both loops below: through a shared closure or `std::array::from_fn` the strips ran two
     // to six times slower (measured in place with `examples/mr8_time`).
     if m == 1 {
         for q in 0..s {
-            let mut a = [Z4::default(); R];
+            let mut a = [Z8::default(); R];
             for (j, a) in a.iter_mut().enumerate() {
                 *a = x(q + s * j);
             }
@@ -357,7 +358,7 @@ fn pass<const R: usize, const V: bool>(p: &Pass, sign: f64, x: impl Fn(usize) ->
         let tw = &p.twiddles[pp * (R - 1)..(pp + 1) * (R - 1)];
         for q in 0..s {
             // SAFETY (the stores): q + s (R pp + k) < s m R = n. The reads q + s (pp + j m) < n too.
-            let mut a = [Z4::default(); R];
+            let mut a = [Z8::default(); R];
             for (j, a) in a.iter_mut().enumerate() {
                 *a = x(q + s * (pp + j * m));
             }
@@ -371,14 +372,14 @@ fn pass<const R: usize, const V: bool>(p: &Pass, sign: f64, x: impl Fn(usize) ->
     }
 }
 
-/// The `R`-point DFT with kernel `exp(sign 2 pi i j k / R)` of four lanes.
+/// The `R`-point DFT with kernel `exp(sign 2 pi i j k / R)` of eight lanes.
 #[inline(always)]
 fn butterfly<const R: usize, const V: bool>(
-    a: [Z4; R],
+    a: [Z8; R],
     sign: f64,
-    s3: f64,
-    (c1, c2, s1, s2): (f64, f64, f64, f64),
-) -> [Z4; R] {
+    s3: f32,
+    (c1, c2, s1, s2): (f32, f32, f32, f32),
+) -> [Z8; R] {
     let mut b = a;
     match R {
         2 => {
@@ -433,18 +434,25 @@ mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
 
-    fn naive(x: &[Z4], sign: f64) -> Vec<Z4> {
+    /// The DFT in `f64`, lane by lane: `(re, im)` per element.
+    struct Wide {
+        re: [f64; LANES],
+        im: [f64; LANES],
+    }
+
+    fn naive(x: &[Z8], sign: f64) -> Vec<Wide> {
         let n = x.len();
         (0..n)
             .map(|k| {
-                let mut out = Z4::default();
+                let mut out = Wide { re: [0.0; LANES], im: [0.0; LANES] };
                 for l in 0..LANES {
-                    let (mut re, mut im) = (0.0, 0.0);
+                    let (mut re, mut im) = (0.0f64, 0.0f64);
                     for (j, v) in x.iter().enumerate() {
                         let a = sign * std::f64::consts::TAU * ((j * k) % n) as f64 / n as f64;
                         let (c, s) = (a.cos(), a.sin());
-                        re += v.re[l] * c - v.im[l] * s;
-                        im += v.re[l] * s + v.im[l] * c;
+                        let (vr, vi) = (f64::from(v.re[l]), f64::from(v.im[l]));
+                        re += vr * c - vi * s;
+                        im += vr * s + vi * c;
                     }
                     out.re[l] = re;
                     out.im[l] = im;
@@ -454,10 +462,10 @@ mod tests {
             .collect()
     }
 
-    fn random(n: usize, seed: u64) -> Vec<Z4> {
+    fn random(n: usize, seed: u64) -> Vec<Z8> {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
         (0..n)
-            .map(|_| Z4 {
+            .map(|_| Z8 {
                 re: std::array::from_fn(|_| rng.gen_range(-1.0..1.0)),
                 im: std::array::from_fn(|_| rng.gen_range(-1.0..1.0)),
             })
@@ -486,13 +494,15 @@ mod tests {
                 let plan = StripFft::new(n, inverse).unwrap();
                 let x = random(n, 7 + i as u64);
                 let want = naive(&x, if inverse { 1.0 } else { -1.0 });
-                let (mut a, mut b) = (x.clone(), vec![Z4::default(); n]);
+                let (mut a, mut b) = (x.clone(), vec![Z8::default(); n]);
                 let got = plan.process(&mut a, &mut b).to_vec();
-                let tol = 1e-14 * n as f64;
+                // Inputs in [-1, 1): values up to n; f32 rounding of about 6e-8 per pass.
+                let tol = 4e-7 * n as f64;
                 for (g, w) in got.iter().zip(&want) {
                     for l in 0..LANES {
-                        assert!((g.re[l] - w.re[l]).abs() <= tol, "n = {n}: {g:?} vs {w:?}");
-                        assert!((g.im[l] - w.im[l]).abs() <= tol, "n = {n}: {g:?} vs {w:?}");
+                        let (gr, gi) = (f64::from(g.re[l]), f64::from(g.im[l]));
+                        assert!((gr - w.re[l]).abs() <= tol, "n = {n}: {g:?}");
+                        assert!((gi - w.im[l]).abs() <= tol, "n = {n}: {g:?}");
                     }
                 }
             }
@@ -504,14 +514,14 @@ mod tests {
         for n in [60usize, 320, 360] {
             let x = random(n, n as u64);
             let (f, i) = (StripFft::new(n, false).unwrap(), StripFft::new(n, true).unwrap());
-            let (mut a, mut b) = (x.clone(), vec![Z4::default(); n]);
+            let (mut a, mut b) = (x.clone(), vec![Z8::default(); n]);
             let mut y = f.process(&mut a, &mut b).to_vec();
-            let mut s = vec![Z4::default(); n];
+            let mut s = vec![Z8::default(); n];
             let z = i.process(&mut y, &mut s);
             for (z, x) in z.iter().zip(&x) {
                 for l in 0..LANES {
-                    approx::assert_abs_diff_eq!(z.re[l] / n as f64, x.re[l], epsilon = 1e-13);
-                    approx::assert_abs_diff_eq!(z.im[l] / n as f64, x.im[l], epsilon = 1e-13);
+                    approx::assert_abs_diff_eq!(z.re[l] / n as f32, x.re[l], epsilon = 2e-6);
+                    approx::assert_abs_diff_eq!(z.im[l] / n as f32, x.im[l], epsilon = 2e-6);
                 }
             }
         }
@@ -523,12 +533,12 @@ mod tests {
         let plan = StripFft::new(180, true).unwrap();
         let (x, g) = (random(180, 3), random(180, 4));
         let p = super::super::product::Products::new(&x, &g);
-        let bits = |v: &[Z4]| -> Vec<u64> {
+        let bits = |v: &[Z8]| -> Vec<u32> {
             v.iter().flat_map(|z| z.re.iter().chain(&z.im).map(|v| v.to_bits())).collect()
         };
-        let mut b = vec![Z4::default(); 180];
-        let mut c = vec![Z4::default(); 180];
-        let inputs: [&dyn Fn(usize) -> Z4; 3] = [
+        let mut b = vec![Z8::default(); 180];
+        let mut c = vec![Z8::default(); 180];
+        let inputs: [&dyn Fn(usize) -> Z8; 3] = [
             &|i| x[i],
             // SAFETY: the transform reads only i < 180.
             &|i| unsafe { p.direct(i) },
