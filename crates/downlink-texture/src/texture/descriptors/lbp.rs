@@ -134,20 +134,25 @@ impl Axis {
 pub fn codes(img: &GreyImage, scale: LbpScale) -> Vec<u8> {
     #[cfg(target_arch = "x86_64")]
     if let Some(cpu) = crate::texture::strip::Avx2Fma::detect() {
-        // SAFETY: `cpu` proves the processor has AVX2, the only requirement of `codes_avx2`.
-        return unsafe { codes_avx2(cpu, img, scale) };
+        if std::arch::is_x86_feature_detected!("popcnt") {
+            // SAFETY: `cpu` proves the processor has AVX2 and the check above POPCNT, the only
+            // requirements of `codes_avx2`.
+            return unsafe { codes_avx2(cpu, img, scale) };
+        }
     }
     codes_body(img, scale)
 }
 
-/// [`codes_body`] compiled for AVX2: four columns per 256-bit register in the loop over a row.
+/// [`codes_body`] compiled for AVX2 and POPCNT: four columns per 256-bit register in the loop
+/// over a tile, the bit counts of the codes as one instruction.
 ///
 /// # Safety
-/// `_cpu` proves that the processor has AVX2, which `#[target_feature]` requires of the caller;
-/// nothing else (the body is safe code, and no multiply-add is fused: Rust never contracts
-/// `a * b + c`, so the codes are those of the plain build).
+/// `_cpu` proves that the processor has AVX2, and the caller has checked POPCNT, which
+/// `#[target_feature]` requires of the caller; nothing else (the body is safe code, and no
+/// multiply-add is fused: Rust never contracts `a * b + c`, so the codes are those of the plain
+/// build).
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = "avx2,popcnt")]
 unsafe fn codes_avx2(
     _cpu: crate::texture::strip::Avx2Fma,
     img: &GreyImage,
@@ -176,51 +181,93 @@ fn codes_body(img: &GreyImage, scale: LbpScale) -> Vec<u8> {
     let at = |x: usize, d: i64| (x as i64 + d + pad as i64) as usize;
     let transitions = if p > 1 { (1u64 << (p - 1)) - 1 } else { 0 };
     let mut out = Vec::with_capacity(w * h);
-    let mut bits = vec![0u64; w];
+    // Per neighbour, for the current row: where its four corners start in `padded` (column 0)
+    // and its row fraction.
+    let mut taps = vec![([0usize; 4], 0.0f64); p];
+    let code = |b: u64| {
+        let changes = ((b ^ (b >> 1)) & transitions).count_ones();
+        if changes <= 2 {
+            b.count_ones() as u8
+        } else {
+            (p + 1) as u8
+        }
+    };
     for r in 0..h {
-        bits.fill(0);
-        let centre = &img.data()[r * w..][..w];
-        // One neighbour at a time along the row: the four corners of its samples are contiguous
-        // runs of the padded image, and the loop over columns vectorises.
-        for i in 0..p {
-            let dr = rows.frac[i * h + r];
+        for (i, tap) in taps.iter_mut().enumerate() {
             let (top_row, bottom_row) = (at(r, rows.lo[i]) * pw, at(r, rows.hi[i]) * pw);
             let (left, right) = (at(0, cols.lo[i]), at(0, cols.hi[i]));
-            let tl = &padded[top_row + left..][..w];
-            let tr = &padded[top_row + right..][..w];
-            let bl = &padded[bottom_row + left..][..w];
-            let br = &padded[bottom_row + right..][..w];
-            let fc = &cols.frac[i * w..][..w];
-            for c in 0..w {
-                let dc = fc[c];
-                let top = (1.0 - dc) * tl[c] + dc * tr[c];
-                let bottom = (1.0 - dc) * bl[c] + dc * br[c];
-                let v = (1.0 - dr) * top + dr * bottom;
-                bits[c] |= u64::from(v - centre[c] >= 0.0) << i;
-            }
+            *tap = (
+                [top_row + left, top_row + right, bottom_row + left, bottom_row + right],
+                rows.frac[i * h + r],
+            );
         }
-        for &b in &bits {
-            let changes = ((b ^ (b >> 1)) & transitions).count_ones();
-            let code = if changes <= 2 { b.count_ones() as usize } else { p + 1 };
-            out.push(code as u8);
+        let centre = &img.data()[r * w..][..w];
+        // A tile of columns at a time, all neighbours of the tile before the next, so that the
+        // tile's bits stay in registers; the corners of each neighbour's samples are
+        // contiguous runs of the padded image, and the loop over the tile's lanes vectorises.
+        // The columns after the last whole tile go one by one.
+        let tiles = w / TILE * TILE;
+        for c0 in (0..tiles).step_by(TILE) {
+            let bits = tile_bits::<TILE>(&padded, &taps, &cols.frac, w, centre, c0);
+            out.extend(bits.iter().map(|&b| code(b)));
+        }
+        for c0 in tiles..w {
+            let [bits] = tile_bits::<1>(&padded, &taps, &cols.frac, w, centre, c0);
+            out.push(code(bits));
         }
     }
     out
 }
 
+/// The neighbour bits `s_p` (bit `p`) of the `N` pixels of a row at columns `c0..c0 + N`:
+/// `taps[p]` holds where neighbour `p`'s four corners start in `padded` for this row, and its
+/// row fraction; `frac[p w + c]` its column fraction at column `c`.
+#[inline(always)]
+fn tile_bits<const N: usize>(
+    padded: &[f64],
+    taps: &[([usize; 4], f64)],
+    frac: &[f64],
+    w: usize,
+    centre: &[f64],
+    c0: usize,
+) -> [u64; N] {
+    let run = |v: &[f64], start: usize| -> [f64; N] {
+        let mut out = [0.0; N];
+        out.copy_from_slice(&v[start..start + N]);
+        out
+    };
+    let x = run(centre, c0);
+    let mut bits = [0u64; N];
+    for (i, &(corner, dr)) in taps.iter().enumerate() {
+        let (tl, tr) = (run(padded, corner[0] + c0), run(padded, corner[1] + c0));
+        let (bl, br) = (run(padded, corner[2] + c0), run(padded, corner[3] + c0));
+        let fc = run(frac, i * w + c0);
+        for l in 0..N {
+            let dc = fc[l];
+            let top = (1.0 - dc) * tl[l] + dc * tr[l];
+            let bottom = (1.0 - dc) * bl[l] + dc * br[l];
+            let v = (1.0 - dr) * top + dr * bottom;
+            bits[l] |= u64::from(v - x[l] >= 0.0) << i;
+        }
+    }
+    bits
+}
+
+/// Columns whose codes are computed together (two 256-bit registers of `f64` per value;
+/// measured faster than one, though some of the tile's values then live on the stack).
+const TILE: usize = 8;
+
 /// The code histogram of one scale: `P + 2` fractions of the pixels (all zeros for an empty
 /// image).
 pub fn histogram(img: &GreyImage, scale: LbpScale) -> Vec<f64> {
-    let mut h = vec![0.0; scale.bins()];
+    let mut counts = vec![0usize; scale.bins()];
     let c = codes(img, scale);
     for &v in &c {
-        h[v as usize] += 1.0;
+        counts[usize::from(v)] += 1;
     }
-    if !c.is_empty() {
-        let n = c.len() as f64;
-        h.iter_mut().for_each(|v| *v /= n);
-    }
-    h
+    // Counts below 2^53 are exact in f64: the same fractions as summing 1.0 per pixel.
+    let n = c.len().max(1) as f64;
+    counts.iter().map(|&k| k as f64 / n).collect()
 }
 
 /// The histograms of every scale, concatenated (`sum (P + 2)` values; 54 for
