@@ -7,7 +7,7 @@
 //! their lengths are checked against the classifier's own feature vector on every image.
 use downlink_texture::texture::descriptors::{glcm, lbp};
 use downlink_texture::texture::histogram::histogram;
-use downlink_texture::texture::{GreyImage, Mr8};
+use downlink_texture::texture::{GreyImage, Mr8, Responses};
 use std::time::Instant;
 
 fn main() {
@@ -31,6 +31,8 @@ fn main() {
     let names = ["decode", "crop", "MR8", "textons", "LBP", "GLCM", "SVM"];
     let mut times: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    // The response buffer reused from image to image, as the classifier reuses it per thread.
+    let mut r = Responses { width: 0, height: 0, data: Vec::new() };
     pool.install(|| {
         for f in &files {
             let mut t = vec![Instant::now()];
@@ -38,7 +40,7 @@ fn main() {
             t.push(Instant::now());
             let fg = img.crop(crop).expect("a foreground");
             t.push(Instant::now());
-            let r = mr8.responses(&fg).expect("responses");
+            mr8.responses_into(&fg, &mut r).expect("responses");
             t.push(Instant::now());
             let h = histogram(&r.data, textons);
             t.push(Instant::now());

@@ -16,7 +16,7 @@ use super::histogram::histogram;
 use super::pipeline::{load_foreground, PipelineError};
 use super::textons::Textons;
 use super::types::Normalisation;
-use super::{Crop, GreyImage, Mr8, TextureError};
+use super::{Crop, GreyImage, Mr8, Responses, TextureError};
 use rayon::prelude::*;
 use std::path::PathBuf;
 
@@ -90,8 +90,21 @@ pub fn describe(fg: &GreyImage, needs: &Needs) -> Result<RawDescriptors, Texture
     let textons = if needs.textons.is_empty() {
         Vec::new()
     } else {
-        let r = needs.mr8.responses(fg)?;
-        needs.textons.iter().map(|t| histogram(&r.data, t)).collect()
+        // One response buffer per thread, reused image after image (2 MB for a 256x128
+        // foreground: allocated fresh, its pages were faulted in anew for every image).
+        thread_local! {
+            static RESPONSES: std::cell::RefCell<Responses> =
+                const { std::cell::RefCell::new(Responses { width: 0, height: 0, data: Vec::new() }) };
+        }
+        let histograms = |r: &mut Responses| -> Result<Vec<Vec<f64>>, TextureError> {
+            needs.mr8.responses_into(fg, r)?;
+            Ok(needs.textons.iter().map(|t| histogram(&r.data, t)).collect())
+        };
+        RESPONSES.with(|cell| match cell.try_borrow_mut() {
+            Ok(mut r) => histograms(&mut r),
+            // Not reached (nothing here re-enters `describe` on this thread); a fresh buffer.
+            Err(_) => histograms(&mut Responses { width: 0, height: 0, data: Vec::new() }),
+        })?
     };
     let lbp = if needs.lbp {
         lbp::multiscale_histogram(fg, &needs.params.lbp_scales)

@@ -236,12 +236,38 @@ impl Mr8 {
     /// development machine): about 4.3 ms for a 256x128 image (padded to 180x320); about 40 ms
     /// for the first image of a new size.
     pub fn responses(&self, img: &GreyImage) -> Result<Responses, TextureError> {
+        let mut out = Responses { width: 0, height: 0, data: Vec::new() };
+        self.responses_into(img, &mut out)?;
+        Ok(out)
+    }
+
+    /// [`Mr8::responses`] into `out`, whose buffer is reused: for a run of images of one size
+    /// on one thread, no new memory is allocated (and no fresh pages touched) per image. The
+    /// values are those of [`Mr8::responses`]; `out`'s content on entry does not matter.
+    ///
+    /// # Errors
+    /// As [`Mr8::responses`] (`out` then holds no pixels).
+    ///
+    /// # Complexity
+    /// As [`Mr8::responses`].
+    ///
+    /// ```
+    /// use downlink_texture::texture::{GreyImage, Mr8, Responses};
+    /// let mr8 = Mr8::rfs();
+    /// let img = GreyImage::new(9, 7, (0..63).map(|i| (i % 5) as f64).collect()).unwrap();
+    /// let mut out = Responses { width: 0, height: 0, data: Vec::new() };
+    /// mr8.responses_into(&img, &mut out).unwrap();
+    /// assert_eq!(out, mr8.responses(&img).unwrap());
+    /// ```
+    pub fn responses_into(&self, img: &GreyImage, out: &mut Responses) -> Result<(), TextureError> {
         let (w, h) = (img.width(), img.height());
         let n = w * h;
         let normalised = img.normalise_zero_mean_unit_variance();
         // Pairs (2p, 2p + 1) never straddle two channels: 6 orientations per channel.
         let n_pairs_per_channel = super::filters::RFS_ORIENTATIONS / 2;
         let n_oriented_pairs = 2 * super::filters::RFS_SCALES.len() * n_pairs_per_channel;
+        (out.width, out.height) = (0, 0);
+        out.data.clear();
         let scale = self.scale(img)?;
         // `planes`: the six running maxima, channel-major, in row blocks of eight rows (lane =
         // row), `[k][b][c]`. Filled block by block when the last pair (the Gaussian and the
@@ -250,7 +276,9 @@ impl Mr8 {
         // zero-fill of the whole output).
         let n_blocks = h.div_ceil(LANES);
         let plane_len = n_blocks * w;
-        let mut data = Vec::with_capacity(n * MR8_CHANNELS);
+        let mut data = std::mem::take(&mut out.data);
+        data.clear();
+        data.reserve(n * MR8_CHANNELS);
         let on_block = |lanes: &mut Vec<Lanes>, pair: usize, b: usize, block: &[Z8]| {
             if lanes.len() != 6 * plane_len {
                 lanes.clear();
@@ -274,8 +302,14 @@ impl Mr8 {
                 unsafe { data.set_len((b * LANES + rows) * w * MR8_CHANNELS) };
             }
         };
-        self.filter_pairs(&normalised, on_block)?;
-        Ok(Responses { width: w, height: h, data })
+        let filtered = self.filter_pairs(&normalised, on_block);
+        if filtered.is_ok() {
+            *out = Responses { width: w, height: h, data };
+        } else {
+            data.clear();
+            out.data = data;
+        }
+        filtered
     }
 
     /// [`Mr8::responses`] of several images in parallel (rayon), results in input order. The
