@@ -87,6 +87,15 @@ impl RawDescriptors {
 /// # Errors
 /// The MR8 filtering's ([`TextureError`]), for a foreground too large to filter.
 pub fn describe(fg: &GreyImage, needs: &Needs) -> Result<RawDescriptors, TextureError> {
+    let lbp = if needs.lbp {
+        lbp::multiscale_histogram(fg, &needs.params.lbp_scales)
+    } else {
+        Vec::new()
+    };
+    let grey = if needs.grey { grey::statistics(fg, needs.params.grey_bins) } else { Vec::new() };
+    let glcm = if needs.glcm { glcm::properties(fg, &needs.params.glcm) } else { Vec::new() };
+    // The filtering last: on the first image of a run, while one thread builds the FFT plans
+    // and filter spectra (once per size), the others compute these descriptors first.
     let textons = if needs.textons.is_empty() {
         Vec::new()
     } else {
@@ -106,13 +115,6 @@ pub fn describe(fg: &GreyImage, needs: &Needs) -> Result<RawDescriptors, Texture
             Err(_) => histograms(&mut Responses { width: 0, height: 0, data: Vec::new() }),
         })?
     };
-    let lbp = if needs.lbp {
-        lbp::multiscale_histogram(fg, &needs.params.lbp_scales)
-    } else {
-        Vec::new()
-    };
-    let grey = if needs.grey { grey::statistics(fg, needs.params.grey_bins) } else { Vec::new() };
-    let glcm = if needs.glcm { glcm::properties(fg, &needs.params.glcm) } else { Vec::new() };
     Ok(RawDescriptors { textons, lbp, grey, glcm })
 }
 

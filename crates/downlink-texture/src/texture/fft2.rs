@@ -145,12 +145,15 @@ impl Plan {
         let h = s / 2;
         let mut work = plan.work();
         let mut centred = vec![0.0; ph * pw];
-        let mut spectra = [vec![C::default(); ph * pw], vec![C::default(); ph * pw]];
+        let mut spectra = [Vec::new(), Vec::new()];
         for p in 0..bank.len() / 2 {
-            let mut signs = [None; 2];
+            let signs = [parity(bank.filter(2 * p)), parity(bank.filter(2 * p + 1))];
+            let sign = if signs[0] == signs[1] { signs[0].map(|s| s as f32) } else { None };
+            // A pair with a parity is stored as a half plane, so only the half is transformed.
+            let len = if sign.is_some() { (pw / 2 + 1) * ph } else { pw * ph };
             for (j, spectrum) in spectra.iter_mut().enumerate() {
                 let f = bank.filter(2 * p + j);
-                signs[j] = parity(f);
+                spectrum.resize(len, C::default());
                 centred.fill(0.0);
                 for (a, row) in f.chunks_exact(s).enumerate() {
                     let y = (a + ph - h) % ph;
@@ -160,7 +163,6 @@ impl Plan {
                 }
                 plan.forward_into(&centred, ph, pw, spectrum, &mut work);
             }
-            let sign = if signs[0] == signs[1] { signs[0].map(|s| s as f32) } else { None };
             let [fa, fb] = &spectra;
             let g: Vec<C> =
                 fa.iter().zip(fb).map(|(a, b)| C::new(a.re - b.im, a.im + b.re)).collect();
@@ -228,7 +230,13 @@ impl Plan {
         let half = pw / 2 + 1;
         work.half.resize(nr * half, C::default());
         for r in 0..nr {
-            work.line[..nc].copy_from_slice(&rows[r * nc..(r + 1) * nc]);
+            let row = &rows[r * nc..(r + 1) * nc];
+            if row.iter().all(|&v| v == 0.0) {
+                // The transform of zeros is zeros, exactly (most rows of a centred filter).
+                work.half[r * half..(r + 1) * half].fill(C::default());
+                continue;
+            }
+            work.line[..nc].copy_from_slice(row);
             work.line[nc..].fill(0.0);
             self.r2c
                 .process_with_scratch(
