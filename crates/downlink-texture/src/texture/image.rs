@@ -236,9 +236,12 @@ impl GreyImage {
             path: path.to_path_buf(),
             message: e.to_string(),
         };
-        let side = MAX_IMAGE_SIDE as usize;
-        let options = DecoderOptions::default().set_max_width(side).set_max_height(side);
-        let mut decoder = zune_jpeg::JpegDecoder::new_with_options(bytes, options);
+        // The header is read with the largest size a JPEG can state, so that a size beyond
+        // ours is refused below, with its dimensions, before any pixel is decoded; the decoder
+        // then runs with our limits.
+        let any = usize::from(u16::MAX);
+        let header_options = DecoderOptions::default().set_max_width(any).set_max_height(any);
+        let mut decoder = zune_jpeg::JpegDecoder::new_with_options(bytes, header_options);
         decoder.decode_headers().map_err(decode_err)?;
         let (w, h) = decoder.dimensions().unwrap_or((0, 0));
         let (width, height) =
@@ -248,6 +251,8 @@ impl GreyImage {
         }
         let grey = decoder.get_input_colorspace() == Some(ColorSpace::Luma);
         let out = if grey { ColorSpace::Luma } else { ColorSpace::RGB };
+        let side = MAX_IMAGE_SIDE as usize;
+        let options = DecoderOptions::default().set_max_width(side).set_max_height(side);
         decoder.set_options(options.jpeg_set_out_colorspace(out));
         let raw = decoder.decode().map_err(decode_err)?;
         let channels = if grey { 1 } else { 3 };
