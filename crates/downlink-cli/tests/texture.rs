@@ -196,9 +196,10 @@ fn train_generated(extra: &[&str]) -> (serde_json::Value, std::process::Output) 
 /// presets, kernels, normalisations and class exclusion existed) with the same command minus
 /// `--preset seed`; the new fields are removed before comparing, every other value must be equal
 /// (serde_json round-trips `f64` exactly), except the texton centres and the k-means inertia,
-/// which must agree to 1e-12 relative: they are means of MR8 vectors, whose last bits changed
-/// when the strip FFTs replaced rustfft's (about 1e-16 relative per value), while
-/// every histogram, support vector and SVM coefficient stayed the same.
+/// which must agree to 1e-6 relative: they are means of MR8 vectors, whose last bits changed
+/// when the strip FFTs replaced rustfft's (about 1e-16 relative per value) and again when the
+/// inverse transforms moved to `f32` (a few 1e-7 of the largest response; the inertia moved by
+/// 3e-9 relative), while every histogram, support vector and SVM coefficient stayed the same.
 #[test]
 fn preset_seed_reproduces_the_seed_classifier() {
     let (mut v, _) = train_generated(&["--preset", "seed"]);
@@ -227,7 +228,7 @@ fn preset_seed_reproduces_the_seed_classifier() {
     let (inertia, want_inertia) = (take(&mut v, "inertia"), take(&mut golden, "inertia"));
     assert_eq!(v, golden);
     let num = |x: &serde_json::Value| x.as_f64().unwrap();
-    let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1.0);
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-6 * b.abs().max(1.0);
     assert!(close(num(&inertia), num(&want_inertia)), "{inertia} vs {want_inertia}");
     let (centres, want) = (centres.as_array().unwrap(), want.as_array().unwrap());
     assert_eq!(centres.len(), want.len());

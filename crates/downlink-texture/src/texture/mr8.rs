@@ -47,7 +47,7 @@
 //! the inverse transforms, and the FFT path agrees with direct `f64` summation to a few `1e-7`
 //! of the largest response (`2.3e-7` on a Navcam foreground; the tests allow `1e-6`). On the
 //! 2,602 AI4Mars frames the built-in classifier's labels are those of the all-`f64` route on
-//! all but a handful of images (`docs/design/mr8.md`).
+//! every image, and 21 of 85 million pixels change texton (`docs/design/mr8.md`).
 //!
 //! # References
 //! * M. Varma and A. Zisserman, "A statistical approach to texture classification from single
