@@ -39,6 +39,7 @@ fn main() {
             let img = GreyImage::load(f).expect("an image");
             t.push(Instant::now());
             let fg = img.crop(crop).expect("a foreground");
+            drop(img);
             t.push(Instant::now());
             mr8.responses_into(&fg, &mut r).expect("responses");
             t.push(Instant::now());
