@@ -16,7 +16,7 @@ use super::histogram::histogram;
 use super::pipeline::{load_foreground, PipelineError};
 use super::textons::Textons;
 use super::types::Normalisation;
-use super::{Crop, GreyImage, Mr8, TextureError};
+use super::{Crop, GreyImage, Mr8, Responses, TextureError};
 use rayon::prelude::*;
 use std::path::PathBuf;
 
@@ -87,12 +87,6 @@ impl RawDescriptors {
 /// # Errors
 /// The MR8 filtering's ([`TextureError`]), for a foreground too large to filter.
 pub fn describe(fg: &GreyImage, needs: &Needs) -> Result<RawDescriptors, TextureError> {
-    let textons = if needs.textons.is_empty() {
-        Vec::new()
-    } else {
-        let r = needs.mr8.responses(fg)?;
-        needs.textons.iter().map(|t| histogram(&r.data, t)).collect()
-    };
     let lbp = if needs.lbp {
         lbp::multiscale_histogram(fg, &needs.params.lbp_scales)
     } else {
@@ -100,6 +94,27 @@ pub fn describe(fg: &GreyImage, needs: &Needs) -> Result<RawDescriptors, Texture
     };
     let grey = if needs.grey { grey::statistics(fg, needs.params.grey_bins) } else { Vec::new() };
     let glcm = if needs.glcm { glcm::properties(fg, &needs.params.glcm) } else { Vec::new() };
+    // The filtering last: on the first image of a run, while one thread builds the FFT plans
+    // and filter spectra (once per size), the others compute these descriptors first.
+    let textons = if needs.textons.is_empty() {
+        Vec::new()
+    } else {
+        // One response buffer per thread, reused image after image (2 MB for a 256x128
+        // foreground: allocated fresh, its pages were faulted in anew for every image).
+        thread_local! {
+            static RESPONSES: std::cell::RefCell<Responses> =
+                const { std::cell::RefCell::new(Responses { width: 0, height: 0, data: Vec::new() }) };
+        }
+        let histograms = |r: &mut Responses| -> Result<Vec<Vec<f64>>, TextureError> {
+            needs.mr8.responses_into(fg, r)?;
+            Ok(needs.textons.iter().map(|t| histogram(&r.data, t)).collect())
+        };
+        RESPONSES.with(|cell| match cell.try_borrow_mut() {
+            Ok(mut r) => histograms(&mut r),
+            // Not reached (nothing here re-enters `describe` on this thread); a fresh buffer.
+            Err(_) => histograms(&mut Responses { width: 0, height: 0, data: Vec::new() }),
+        })?
+    };
     Ok(RawDescriptors { textons, lbp, grey, glcm })
 }
 
