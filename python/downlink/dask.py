@@ -553,6 +553,10 @@ def plan_traverses(frame, by="traverse", order="sclk", budget=None, cost_budget=
     meta = _plan_meta(frame._meta, states)
     meta.attrs[_ATTRS] = spec["attrs"]
     # The task-based shuffle runs on every scheduler (a frame of one row per image is small).
+    # Each partition copied first: a copy is consolidated (one block per dtype), which keeps
+    # pandas from warning about a fragmented frame in the shuffle of a wide frame (the
+    # feature columns).
+    frame = frame.map_partitions(pd.DataFrame.copy, meta=frame._meta)
     shuffled = frame.shuffle(on=_columns(by), **{_SHUFFLE_METHOD: "tasks"})
     return shuffled.map_partitions(_plan_frame, spec, meta=meta)
 
