@@ -369,15 +369,7 @@ mod tests {
             let prob = Problem::new(chain.known(), &budget, &cons).unwrap();
             let nodes = Nodes::new(&prob);
             let bounds = BandedBounds::compute(&chain, 1 + case % 6);
-            let mut sel = vec![must];
-            let mut spent = costs[must];
-            for t in (0..t_len).step_by(7) {
-                if t != must && t != must_not && spent + costs[t] <= b {
-                    sel.push(t);
-                    spent += costs[t];
-                }
-            }
-            sel.sort_unstable();
+            let mut sel = super::super::spaced_start(&costs, b, 7, must, Some(must_not));
             let before = bounds.subset_bound(&sel);
             knapsack_moves(&bounds, &nodes, 1e-5, f64::INFINITY, &mut sel);
             let after = bounds.subset_bound(&sel);

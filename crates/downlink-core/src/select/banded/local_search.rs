@@ -272,15 +272,7 @@ mod tests {
             let prob = Problem::new(chain.known(), &budget, &cons).unwrap();
             let nodes = Nodes::new(&prob);
             let exact = SegmentCosts::compute(&chain);
-            let mut sel = vec![t_len / 2];
-            let mut spent = costs[t_len / 2];
-            for t in (0..t_len).step_by(4) {
-                if t != t_len / 2 && spent + costs[t] <= t_len as u64 {
-                    sel.push(t);
-                    spent += costs[t];
-                }
-            }
-            sel.sort_unstable();
+            let mut sel = super::super::spaced_start(&costs, t_len as u64, 4, t_len / 2, None);
             let before = expected_residual_entropy(&chain, &sel).unwrap();
             shift_moves(&exact, &nodes, &mut sel);
             let how = if case % 2 == 0 { Exchange::Pareto } else { Exchange::BestPerGap };
@@ -314,15 +306,13 @@ mod tests {
             let nodes = Nodes::new(&prob);
             let bounds = BandedBounds::compute(&chain, 1 + case % 5);
             // A feasible start: the required image, then every third free image while it fits.
-            let mut sel = must.clone();
-            let mut spent = costs[t_len / 2];
-            for t in (0..t_len).step_by(3) {
-                if t != t_len / 2 && t != t_len / 3 && spent + costs[t] <= 4 * t_len as u64 / 3 {
-                    sel.push(t);
-                    spent += costs[t];
-                }
-            }
-            sel.sort_unstable();
+            let mut sel = super::super::spaced_start(
+                &costs,
+                4 * t_len as u64 / 3,
+                3,
+                must[0],
+                Some(must_not[0]),
+            );
             let before = bounds.subset_bound(&sel);
             match case % 3 {
                 0 => shift_moves(&bounds, &nodes, &mut sel),

@@ -33,3 +33,26 @@ fn random_chain(
     let symbols: Vec<usize> = (0..t_len).map(|_| rng.gen_range(0..hmm.n_states())).collect();
     posterior_chain(hmm, &Evidence::from_symbols(hmm, &symbols).unwrap()).unwrap()
 }
+
+/// A feasible start for the local moves of this module's tests: the required image `must`, then
+/// every `step`-th image from the first (not `must_not`) while the costs stay within `budget`;
+/// ascending.
+#[cfg(test)]
+fn spaced_start(
+    costs: &[u64],
+    budget: u64,
+    step: usize,
+    must: usize,
+    must_not: Option<usize>,
+) -> Vec<usize> {
+    let mut sel = vec![must];
+    let mut spent = costs[must];
+    for t in (0..costs.len()).step_by(step) {
+        if t != must && Some(t) != must_not && spent + costs[t] <= budget {
+            sel.push(t);
+            spent += costs[t];
+        }
+    }
+    sel.sort_unstable();
+    sel
+}
