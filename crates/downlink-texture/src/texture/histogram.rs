@@ -8,7 +8,7 @@
 //! eight pixels at a time (one per SIMD lane), then an exact `f64` comparison of the few
 //! textons the screening cannot tell apart (see `counts_body`).
 
-use super::textons::Textons;
+use super::textons::{squared_distance, Textons};
 
 /// The nearest texton of every pixel (`data` holds `dim` values per pixel, pixel-major).
 pub fn texton_map(data: &[f64], textons: &Textons) -> Vec<u16> {
@@ -57,18 +57,6 @@ fn counts(data: &[f64], textons: &Textons) -> Vec<usize> {
 #[target_feature(enable = "avx2,fma")]
 unsafe fn counts_avx2(_cpu: super::strip::Avx2Fma, data: &[f64], textons: &Textons) -> Vec<usize> {
     counts_body(data, textons)
-}
-
-/// The squared distance of `x` to centre `c` as [`Textons::nearest`] sums it:
-/// `(((0 + e_0^2) + e_1^2) + ...)` with `e = c - x`.
-#[inline(always)]
-fn exact_d2(c: &[f64], x: &[f64]) -> f64 {
-    let mut acc = 0.0;
-    for (c, x) in c.iter().zip(x) {
-        let e = c - x;
-        acc += e * e;
-    }
-    acc
 }
 
 /// The nearest texton of [`LANES`] pixels at a time, exactly the texton (ties to the lower
@@ -164,7 +152,7 @@ fn counts_body(data: &[f64], textons: &Textons) -> Vec<usize> {
                 let mut arg = (0, f64::INFINITY);
                 for (j, dj) in d.iter().enumerate() {
                     if dj[l] <= threshold[l] {
-                        let e = exact_d2(&centres[j * dim..(j + 1) * dim], px);
+                        let e = squared_distance(&centres[j * dim..(j + 1) * dim], px);
                         if e < arg.1 {
                             arg = (j, e);
                         }

@@ -172,11 +172,18 @@ impl Textons {
     }
 }
 
+/// The squared distance of `x` to the centre `c`, summed in coordinate order: the one sum every
+/// texton search uses, so that they all give a pixel the same texton bit for bit.
+#[inline(always)]
+pub(super) fn squared_distance(c: &[f64], x: &[f64]) -> f64 {
+    c.iter().zip(x).map(|(a, b)| (a - b) * (a - b)).sum()
+}
+
 #[inline]
 fn nearest(centres: &[f64], dim: usize, x: &[f64]) -> (usize, f64) {
     let mut best = (0, f64::INFINITY);
     for (j, c) in centres.chunks_exact(dim).enumerate() {
-        let d2: f64 = c.iter().zip(x).map(|(a, b)| (a - b) * (a - b)).sum();
+        let d2 = squared_distance(c, x);
         if d2 < best.1 {
             best = (j, d2);
         }
