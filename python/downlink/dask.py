@@ -384,7 +384,6 @@ def _options_record(spec, model, classifier, select_options):
         "classifier": arg(classifier, "json"),
         "method": str(select_options.get("method", "optimal")),
         "seed": int(select_options.get("seed", 0)),
-        "options": sorted(k for k in select_options if k not in ("method", "seed")),
     }
 
 

@@ -14,9 +14,8 @@ use downlink::io::{commit_folder, read_table, stage_folder, ModelFile};
 use downlink::plan::{self as lib, Classified, ImagePlanInput, ImagePlanParams, PlanFit};
 use pyo3::prelude::*;
 
-/// The traverse's classifications as the library's `Classified`: the manifest's rows, their
-/// paths under `images`, the classes and probabilities, the truth of the label column when the
-/// manifest has it, and the features when the classifier has a novelty model.
+/// The classifications given for the manifest's rows: class index, probabilities and (when
+/// given) feature vector per row.
 struct Rows {
     predicted: Vec<usize>,
     probabilities: Vec<Vec<f64>>,
@@ -109,7 +108,9 @@ pub fn _plan_classified(
     Ok(Plan::wrap(plan))
 }
 
-/// `Classified` of the manifest's rows from the classifications given.
+/// The library's `Classified` of the manifest's rows from the classifications given: their
+/// paths under the images folder, the truth of the label column when the manifest has it, and
+/// the features when the classifier has a novelty model.
 fn classified(input: &ImagePlanInput<'_>, rows: Rows) -> Result<Classified, lib::PlanError> {
     let table = input.table.clone();
     let all: Vec<usize> = (0..table.len()).collect();

@@ -360,7 +360,8 @@ impl TextureClassifier {
                 .collect::<Vec<_>>();
             let feats = features.then(|| {
                 let f = analysed.first().map_or(0, |a| a.features.len());
-                let flat: Vec<f64> = analysed.iter().flat_map(|a| a.features.clone()).collect();
+                let flat: Vec<f64> =
+                    analysed.iter().flat_map(|a| a.features.iter().copied()).collect();
                 (f, flat)
             });
             Ok::<_, String>((predicted, flat, novelty, feats))
