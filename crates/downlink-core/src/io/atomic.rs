@@ -157,13 +157,7 @@ pub fn write_set(dir: &Path, files: &[(&str, &[u8])]) -> Result<(), IoError> {
     if holds_current_dir(dir) {
         return files.iter().try_for_each(|(f, bytes)| write_atomic(&dir.join(f), bytes));
     }
-    let name = dir.file_name().map(|n| n.to_string_lossy().into_owned()).ok_or_else(|| {
-        err("cannot write into", io::Error::new(io::ErrorKind::InvalidInput, "no folder name"))
-    })?;
-    let parent = match dir.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
+    let (parent, name) = parent_and_name(dir).map_err(|e| err("cannot write into", e))?;
     fs::create_dir_all(&parent).map_err(|e| err("cannot create the folder above", e))?;
     // One writer at a time in this folder (the lock goes with its process).
     let _lock = lock_output(&parent).map_err(|e| err("cannot lock the folder above", e))?;
@@ -237,12 +231,12 @@ pub fn commit_folder(staging: &Path, dir: &Path, marker: &str) -> Result<(), IoE
                     let _ = fs::rename(&aside, dir);
                     return Err(err("cannot replace", e));
                 }
-                fs::rename(&aside, staging).map_err(|e| err("cannot move aside", e))?;
+                let _ = fs::remove_dir_all(&aside); // the old tree
             }
             sync_dir(&parent);
             Ok(())
         });
-    // After the exchange `staging` holds the old tree; after a failure, the new one.
+    // After an exchange `staging` holds the old tree; after a failure, the new one.
     let _ = fs::remove_dir_all(staging);
     done
 }
