@@ -100,38 +100,14 @@ pub fn _plan_classified(
         let made = if reclassify {
             lib::from_images(&input, &|_| {})
         } else {
-            classified(&input, rows).and_then(|c| lib::plan_classified(&input, c))
+            let features = rows.features.unwrap_or_default();
+            Classified::of_table(&input, rows.predicted, rows.probabilities, features)
+                .and_then(|c| lib::plan_classified(&input, c))
         };
         made.map(|m| m.plan).map_err(|e| e.to_string())
     })?
     .map_err(error)?;
     Ok(Plan::wrap(plan))
-}
-
-/// The library's `Classified` of the manifest's rows from the classifications given: their
-/// paths under the images folder, the truth of the label column when the manifest has it, and
-/// the features when the classifier has a novelty model.
-fn classified(input: &ImagePlanInput<'_>, rows: Rows) -> Result<Classified, lib::PlanError> {
-    let table = input.table.clone();
-    let all: Vec<usize> = (0..table.len()).collect();
-    let paths = table.image_paths(&input.images, &all)?;
-    let truth = match table.column(&input.params.label_column) {
-        Some(_) => Some(table.indices_of(&input.params.label_column, input.hmm.states())?),
-        None => None,
-    };
-    let features = match input.classifier.novelty() {
-        Some(_) => rows.features.unwrap_or_default(),
-        None => Vec::new(),
-    };
-    Ok(Classified {
-        table,
-        paths,
-        obs: rows.predicted,
-        probs: rows.probabilities,
-        truth,
-        features,
-        skipped: Vec::new(),
-    })
 }
 
 /// A fresh staging folder next to `folder` (`downlink::io::stage_folder`).

@@ -238,10 +238,7 @@ pub fn classify_table(
         let out = clf.analyse_images(&mr8, &paths, progress)?;
         (paths, out, Vec::new())
     };
-    let truth = match table.column(label_column) {
-        Some(_) => Some(table.indices_of(label_column, hmm.states())?),
-        None => None,
-    };
+    let truth = truth_of(&table, label_column, hmm)?;
     let keep = clf.novelty().is_some();
     let (mut obs, mut probs, mut features) = (Vec::new(), Vec::new(), Vec::new());
     for a in out {
@@ -252,6 +249,14 @@ pub fn classify_table(
         }
     }
     Ok(Classified { table, paths, obs, probs, truth, features, skipped })
+}
+
+/// The true state of every row from the manifest's `label_column`, when it has one.
+fn truth_of(table: &Table, label_column: &str, hmm: &Hmm) -> Result<Option<Vec<usize>>, PlanError> {
+    Ok(match table.column(label_column) {
+        Some(_) => Some(table.indices_of(label_column, hmm.states())?),
+        None => None,
+    })
 }
 
 /// Checks that `c` has one path, classification and probability vector per row (and one
@@ -330,6 +335,28 @@ fn classify_each(
 }
 
 impl Classified {
+    /// The rows of `input.table` with classifications made elsewhere (by `input.classifier`,
+    /// e.g. on the workers of a cluster): each row's path under `input.images`, the truth of
+    /// `input.params.label_column` when the manifest has it, and the feature vectors when the
+    /// classifier has a novelty model (dropped otherwise); no image is skipped. What
+    /// [`plan_classified`] plans, as it plans [`classify_table`]'s.
+    ///
+    /// # Errors
+    /// [`PlanError`] for a manifest without `file`, or a label that is not a state of the model.
+    pub fn of_table(
+        input: &ImagePlanInput<'_>,
+        obs: Vec<usize>,
+        probs: Vec<Vec<f64>>,
+        features: Vec<Vec<f64>>,
+    ) -> Result<Classified, PlanError> {
+        let table = input.table.clone();
+        let all: Vec<usize> = (0..table.len()).collect();
+        let paths = table.image_paths(&input.images, &all)?;
+        let truth = truth_of(&table, &input.params.label_column, input.hmm)?;
+        let features = if input.classifier.novelty().is_some() { features } else { Vec::new() };
+        Ok(Classified { table, paths, obs, probs, truth, features, skipped: Vec::new() })
+    }
+
     /// Evidence of every image (soft: class probabilities over the training class frequencies
     /// of `clf`; hard: the predicted class through the emission matrix of `hmm`), with the
     /// labels of the manifest's `known` column where it has one.
